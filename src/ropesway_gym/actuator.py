@@ -1,0 +1,77 @@
+"""The semi-active damper: action mapping, transport delay, first-order lag, clipping. numpy only.
+
+Signal path each sampling period ``dt`` (section 4 of the paper):
+
+    command U_cmd --> delay of ``delay_steps`` samples --> first-order filter (cut-off ``cutoff_hz``)
+    --> clip to [0, c_max] --> U applied to the rope, held over the sampling period.
+
+The filter is discretised exactly for a held input, ``U[k] = alpha U[k-1] + (1 - alpha) U_cmd[k - d]``
+with ``alpha = exp(-2 pi cutoff_hz dt)``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DampingMapping:
+    """Invertible map between a normalised action ``a in [-1, 1]`` and a damping ``U in [0, c_max]``.
+
+    With ``s = (a + 1) / 2`` and ``D = decades``, ``U = c_max (10^(D s) - 1) / (10^D - 1)``: ``a = -1`` is the
+    damper off (U = 0), ``a = 1`` is ``c_max``, and for ``U >> c_max 10^-D`` each ``1/D`` of ``s`` is one
+    decade of damping (for the defaults, ``a = -0.5, 0, 0.5`` give about 0.9, 9.9 and 99 kN s/m).
+    """
+
+    c_max: float = 1.0e6
+    decades: float = 4.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.c_max) and self.c_max > 0):
+            raise ValueError(f"c_max={self.c_max!r} is not allowed: c_max must be a finite number > 0 N s/m")
+        if not (np.isfinite(self.decades) and self.decades > 0):
+            raise ValueError(f"decades={self.decades!r} is not allowed: decades must be a finite number > 0")
+
+    def to_damping(self, action: ArrayLike) -> Array:
+        """Normalised action(s) in [-1, 1] to damping coefficient(s) in N s/m (clipped to the range)."""
+        s = 0.5 * (np.clip(np.asarray(action, dtype=float), -1.0, 1.0) + 1.0)
+        return self.c_max * np.expm1(self.decades * np.log(10.0) * s) / np.expm1(self.decades * np.log(10.0))
+
+    def to_action(self, damping: ArrayLike) -> Array:
+        """Damping coefficient(s) in N s/m to normalised action(s) (clipped to [0, c_max] first)."""
+        U = np.clip(np.asarray(damping, dtype=float), 0.0, self.c_max)
+        k = self.decades * np.log(10.0)
+        s = np.log1p(U / self.c_max * np.expm1(k)) / k
+        return 2.0 * s - 1.0
+
+
+class Actuator:
+    """Delay line and first-order filter between the commanded and the applied damping."""
+
+    def __init__(self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0) -> None:
+        if not (isinstance(delay_steps, (int, np.integer)) and delay_steps >= 0):
+            raise ValueError(f"delay_steps={delay_steps!r} is not allowed: delay_steps must be an integer >= 0")
+        if cutoff_hz is not None and not (np.isfinite(cutoff_hz) and cutoff_hz > 0):
+            raise ValueError(f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be > 0 Hz or None (no filter)")
+        self.c_max = float(c_max)
+        self.delay_steps = int(delay_steps)
+        self.alpha = 0.0 if cutoff_hz is None else float(np.exp(-2.0 * np.pi * cutoff_hz * dt))
+        self.reset()
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Damper off, delay line empty (holding zeros). ``rng`` is unused: the actuator is deterministic."""
+        self._line: deque[float] = deque([0.0] * self.delay_steps)
+        self.U = 0.0
+
+    def step(self, U_cmd: float) -> float:
+        """Take the command for this sample and return the damping applied over it."""
+        self._line.append(float(U_cmd))
+        delayed = self._line.popleft()
+        self.U = float(np.clip(self.alpha * self.U + (1.0 - self.alpha) * delayed, 0.0, self.c_max))
+        return self.U

@@ -1,0 +1,298 @@
+"""``RopeSway-v0``: semi-active damping of an elevator rope's sway, as a Gymnasium environment."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import replace
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from ropesway_gym.actuator import Actuator, DampingMapping
+from ropesway_gym.model import RopeModel
+from ropesway_gym.params import RopeParams
+from ropesway_gym.plant import RopePlant
+from ropesway_gym.scenarios import get_scenario
+from ropesway_gym.sensors import NoiseKind, StateNoise, SwaySensors
+
+Array = NDArray[np.float64]
+
+#: A state whose energy exceeds this many reward units (about 1 km of sway) is a numerical blow-up.
+BLOWUP_ENERGY = 1.0e6
+
+
+class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """
+    ## Description
+
+    A main hoist rope of a high-rise elevator, hanging from the machine room (y = 0) to a parked car
+    (y = l = 390 m), sways when the building moves. A semi-active damper between the car and the rope,
+    ``l_dp`` above the car, can only dissipate: the agent sets its coefficient ``U >= 0`` (N s/m). The
+    rope is the Galerkin model ``M q'' + (C + C~ U) q' + K q = F(t) + F~(t) U`` of Benosman,
+    "Semi-Active Control of the Sway Dynamics for Elevator Ropes" (arXiv 1501.04317), eq. (ODE_model),
+    with the sign and argument typos of its ``F~`` fixed (see ``ropesway_gym.model``).
+
+    Every ``dt`` (0.01 s) the laser sensors sample the sway and the actuator applies the damping it
+    was commanded ``delay_steps`` (5) samples earlier, through a first-order filter with a
+    ``cutoff_hz`` (10 Hz) cut-off, as in the paper's section 4. The agent decides every
+    ``frame_skip`` samples (default 10, i.e. every 0.1 s; one sway period is about 13 s).
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)`` (default, ``action_space="normalized"``): ``a`` maps to the damping
+    ``U = c_max (10^(D s) - 1) / (10^D - 1)``, ``s = (a + 1) / 2``, ``D = 4`` decades: ``a = -1`` is the
+    damper off, ``a = 1`` is ``c_max`` = 1e6 N s/m, and a, -0.5, 0, 0.5 give about 0.9, 9.9 and
+    99 kN s/m. ``env.unwrapped.mapping`` converts both ways. With ``action_space="physical"`` the
+    action is ``U`` itself, ``Box(0, c_max, (1,))``. Out-of-range actions are clipped; NaN, inf or a
+    shape other than ``(1,)`` raise ``ValueError``.
+
+    ## Observation Space
+
+    ``observation="sway"`` (default): the last ``n_history`` (8) sensor readings, one every decision,
+    oldest first, then the previous action; ``Box`` of shape ``(n_history * n_sensors + 1,)``.
+
+    | Index                         | Observation                                   | Min        | Max       | Unit |
+    |-------------------------------|-----------------------------------------------|------------|-----------|------|
+    | ``k * n_sensors + s``         | sway ``w(y_s)`` at sensor ``s``, ``k`` decisions ago from the oldest | -max_sway | max_sway | m |
+    | ``-1``                        | previous action (normalised, -1 = damper off) | -1         | 1         | -    |
+
+    The sensors sit at ``sensor_y`` = (97.5, 195, 292.5) m, a quarter, half and three quarters down the
+    rope, with uniform noise of +-``noise_level`` = 1 cm. ``observation="state"`` is the paper's
+    variant instead: the plant's modal states ``(q, q_dot)`` with noise equivalent to +-1 cm of sway
+    on each, then the previous action; shape ``(2 n_modes + 1,)``, unbounded.
+
+    ## Rewards
+
+    ``r = -V / V_ref - ctrl_cost_weight * U / c_max`` at the end of each decision, where ``V`` is the
+    rope's mechanical energy (eq. lyapunov1-t) and ``V_ref`` that of the first mode alone with 1 m of
+    sway at mid-rope (so ``-r`` is roughly the squared sway amplitude in metres), and ``U`` is the
+    mean damping applied over the decision. ``ctrl_cost_weight`` defaults to 0.1.
+
+    ## Starting State
+
+    Set by ``scenario``: ``"resonant"`` (default; the paper's test 2: at rest, machine room moving
+    ``f1 = 0.2 sin(2 pi 0.08 t)`` m, ``c_p = 0.0315``), ``"free_vibration"`` (test 1:
+    ``q(0) = 20, q_dot(0) = 5`` in the first mode, ``c_p = 0``, no disturbance) or ``"random"`` (random
+    initial sway up to 1.5 m and no, harmonic or gusty disturbance near the first frequency). The
+    sensor history is filled with the first reading.
+
+    ## Episode End
+
+    Truncation after ``max_episode_steps`` = 2000 decisions (200 s at the default periods). The
+    episode terminates only on a numerical blow-up (non-finite state or energy above
+    ``BLOWUP_ENERGY * V_ref``), with ``info["numerical_blowup"] = True``; the observation returned
+    then is the last finite one, never NaN.
+
+    ## Arguments
+
+    ``scenario``, ``params`` (a ``RopeParams``; default Table 1 with the scenario's ``c_p``),
+    ``n_modes`` (2), ``dt`` (0.01 s), ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
+    ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
+    filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
+    ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``max_sway`` (20 m),
+    ``render_mode`` ("rgb_array" or "human").
+
+    >>> import gymnasium as gym
+    >>> import ropesway_gym
+    >>> env = gym.make("RopeSway-v0", scenario="free_vibration")
+    >>> env.observation_space.shape, env.action_space.shape
+    ((25,), (1,))
+    >>> obs, info = env.reset(seed=0)
+    >>> round(info["sway_mid"], 3)
+    1.432
+    >>> obs, reward, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
+    >>> round(float(env.unwrapped.mapping.to_damping(0.0)), 1)
+    9900.0
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scenario: str = "resonant",
+        params: RopeParams | None = None,
+        n_modes: int = 2,
+        dt: float = 0.01,
+        frame_skip: int = 10,
+        substeps: int = 1,
+        c_max: float = 1.0e6,
+        action_decades: float = 4.0,
+        action_space: Literal["normalized", "physical"] = "normalized",
+        delay_steps: int = 5,
+        cutoff_hz: float | None = 10.0,
+        sensor_y: tuple[float, ...] | None = None,
+        noise: NoiseKind = "uniform",
+        noise_level: float = 0.01,
+        observation: Literal["sway", "state"] = "sway",
+        n_history: int = 8,
+        ctrl_cost_weight: float = 0.1,
+        max_sway: float = 20.0,
+        render_mode: str | None = None,
+    ) -> None:
+        self.scenario = get_scenario(scenario)
+        self.params = params if params is not None else replace(RopeParams(), c_p=self.scenario.c_p)
+        if not isinstance(self.params, RopeParams):
+            raise ValueError(f"params={params!r} is not allowed: params must be a RopeParams or None")
+        _require(isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1, "frame_skip", frame_skip, "an integer >= 1")
+        _require(isinstance(n_history, (int, np.integer)) and n_history >= 1, "n_history", n_history, "an integer >= 1")
+        _require(action_space in ("normalized", "physical"), "action_space", action_space, "'normalized' or 'physical'")
+        _require(observation in ("sway", "state"), "observation", observation, "'sway' or 'state'")
+        _require(np.isfinite(ctrl_cost_weight) and ctrl_cost_weight >= 0, "ctrl_cost_weight", ctrl_cost_weight, ">= 0")
+        _require(np.isfinite(max_sway) and max_sway > 0, "max_sway", max_sway, "> 0 m")
+        _require(render_mode is None or render_mode in self.metadata["render_modes"], "render_mode", render_mode,
+                 f"None or one of {self.metadata['render_modes']}")
+
+        self.model = RopeModel(self.params, n_modes)
+        self.plant = RopePlant(self.model, dt, substeps)
+        self.mapping = DampingMapping(c_max, action_decades)
+        self.actuator = Actuator(c_max, dt, delay_steps, cutoff_hz)
+        l = self.params.l
+        self.sensor_y = tuple(float(y) for y in (sensor_y if sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)))
+        self.sensors = SwaySensors(self.model, self.sensor_y, noise, noise_level)
+        self.state_noise = StateNoise(self.model, noise, noise_level)
+        self.frame_skip = int(frame_skip)
+        self.n_history = int(n_history)
+        self.observation_mode = observation
+        self.action_mode = action_space
+        self.ctrl_cost_weight = float(ctrl_cost_weight)
+        self.max_sway = float(max_sway)
+        self.render_mode = render_mode
+        self.decision_period = self.plant.dt * self.frame_skip
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.decision_period))}
+
+        if action_space == "normalized":
+            self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        else:
+            self.action_space = spaces.Box(0.0, np.float32(c_max), (1,), np.float32)
+        if observation == "sway":
+            n = self.n_history * self.sensors.n_sensors
+            low = np.concatenate([np.full(n, -self.max_sway), [-1.0]]).astype(np.float32)
+            self.observation_space = spaces.Box(low, -low, dtype=np.float32)
+        else:
+            n = 2 * self.model.n_modes
+            low = np.concatenate([np.full(n, -np.inf), [-1.0]]).astype(np.float32)
+            self.observation_space = spaces.Box(low, -low, dtype=np.float32)
+
+        self._history: deque[Array] = deque(maxlen=self.n_history)
+        self._prev_action = -1.0
+        self._obs = np.zeros(self.observation_space.shape, np.float32)
+        self._last_U = 0.0
+        self._renderer: Any = None
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        episode = self.scenario.sample(self.model, self.np_random)
+        self.plant.reset(episode.q0, episode.q_dot0, episode.disturbance)
+        self.actuator.reset()
+        self.sensors.reset(self.np_random)
+        self.state_noise.reset(self.np_random)
+        self._prev_action = -1.0
+        self._last_U = 0.0
+        self._history.clear()
+        first = self.sensors.measure(self.plant.q)
+        for _ in range(self.n_history):
+            self._history.append(first)
+        self._obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), self._info(U_cmd=0.0, blowup=False)
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        a = self._validate_action(action)
+        a = np.clip(a, self.action_space.low, self.action_space.high)
+        if self.action_mode == "normalized":
+            U_cmd = float(self.mapping.to_damping(a[0]))
+            self._prev_action = float(a[0])
+        else:
+            U_cmd = float(a[0])
+            self._prev_action = float(self.mapping.to_action(U_cmd))
+        x_before = self.plant.x.copy()
+        U_sum = 0.0
+        blowup = False
+        for _ in range(self.frame_skip):
+            U = self.actuator.step(U_cmd)
+            self.plant.step(U)
+            U_sum += U
+            if not np.all(np.isfinite(self.plant.x)):
+                blowup = True
+                break
+        self._last_U = U
+        energy = self.model.energy(self.plant.q, self.plant.q_dot) if not blowup else np.inf
+        if not blowup and energy > BLOWUP_ENERGY * self.model.energy_ref:
+            blowup = True
+        if blowup:
+            # Keep the last finite state for info, and the last finite observation.
+            self.plant.x = x_before if not np.all(np.isfinite(self.plant.x)) else self.plant.x
+            reward = -BLOWUP_ENERGY - self.ctrl_cost_weight
+        else:
+            self._history.append(self.sensors.measure(self.plant.q))
+            self._obs = self._observe()
+            U_mean = U_sum / self.frame_skip
+            reward = -energy / self.model.energy_ref - self.ctrl_cost_weight * U_mean / self.mapping.c_max
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), float(reward), blowup, False, self._info(U_cmd=U_cmd, blowup=blowup)
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn('Calling render without specifying render_mode, e.g. gym.make("RopeSway-v0", render_mode="rgb_array")')
+            return None
+        from ropesway_gym.rendering import RopeRenderer
+
+        if self._renderer is None:
+            self._renderer = RopeRenderer(self.params, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.draw(self)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ helpers
+    def _validate_action(self, action: Any) -> Array:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (1,):
+            raise ValueError(f"action={action!r} is not allowed: action must have shape (1,), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action={action!r} is not allowed: action must be finite (no NaN or inf)")
+        return a
+
+    def _observe(self) -> NDArray[np.float32]:
+        if self.observation_mode == "sway":
+            w = np.concatenate(list(self._history))
+            body = np.clip(w, -self.max_sway, self.max_sway)
+        else:
+            body = self.state_noise.measure(self.plant.q, self.plant.q_dot)
+        return np.concatenate([body, [self._prev_action]]).astype(np.float32)
+
+    def _info(self, U_cmd: float, blowup: bool) -> dict[str, Any]:
+        q, q_dot = self.plant.q.copy(), self.plant.q_dot.copy()
+        f1 = self.plant.disturbance(self.plant.t)[0]
+        return {
+            "t": self.plant.t,
+            "q": q,
+            "q_dot": q_dot,
+            "sway_mid": float(self.model.sway(q, 0.5 * self.params.l)),
+            "damping": self._last_U,
+            "damping_cmd": U_cmd,
+            "energy": self.model.energy(q, q_dot),
+            "f1": float(f1),
+            "numerical_blowup": blowup,
+        }
+
+
+def _require(ok: bool, name: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{name}={value!r} is not allowed: {name} must be {allowed}")

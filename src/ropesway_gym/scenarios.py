@@ -1,0 +1,126 @@
+"""Episode scenarios: initial sway and disturbance, drawn from the env's generator. numpy only.
+
+``free_vibration`` and ``resonant`` are the paper's two tests (section 4); ``random`` is for training.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
+from ropesway_gym.model import RopeModel
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Initial modal state and disturbance of one episode."""
+
+    q0: Array
+    q_dot0: Array
+    disturbance: Disturbance
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named episode distribution.
+
+    Attributes:
+        name: the value of ``scenario=`` in ``gym.make``.
+        c_p: rope damping the scenario prescribes (N s/m^2); used when the env is given no ``params``.
+        sample: draws an :class:`Episode` for a model from a generator.
+        description: one line for the docs.
+    """
+
+    name: str
+    c_p: float
+    sample: Callable[[RopeModel, np.random.Generator], Episode]
+    description: str
+
+
+def _unit(n: int, value: float) -> Array:
+    x = np.zeros(n)
+    x[0] = value
+    return x
+
+
+def _free_vibration(model: RopeModel, rng: np.random.Generator) -> Episode:
+    n = model.n_modes
+    return Episode(_unit(n, 20.0), _unit(n, 5.0), NoDisturbance())
+
+
+def _resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
+    n = model.n_modes
+    return Episode(np.zeros(n), np.zeros(n), Harmonic(amplitude=0.2, frequency=0.08))
+
+
+def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Random initial sway (up to 1.5 m at mid-rope, random phase, a little in higher modes) and, with
+    probabilities 0.2 / 0.4 / 0.4, no disturbance, a harmonic one or a gust, near the first frequency."""
+    n = model.n_modes
+    f_1 = float(model.natural_frequencies[0])
+    w_1 = 2 * np.pi * f_1
+    phi_mid = abs(float(model.mode_shapes(0.5 * model.params.l)[0]))
+    amp = rng.uniform(0.0, 1.5) / phi_mid
+    theta = rng.uniform(0.0, 2 * np.pi)
+    q0 = np.zeros(n)
+    q_dot0 = np.zeros(n)
+    q0[0], q_dot0[0] = amp * np.cos(theta), -amp * w_1 * np.sin(theta)
+    if n > 1:
+        q0[1:] = rng.uniform(-0.1, 0.1, n - 1) * amp
+    kind = rng.choice(3, p=[0.2, 0.4, 0.4])
+    dist: Disturbance
+    if kind == 0:
+        dist = NoDisturbance()
+    elif kind == 1:
+        dist = Harmonic(
+            amplitude=rng.uniform(0.02, 0.2), frequency=f_1 * rng.uniform(0.85, 1.15), phase=rng.uniform(0, 2 * np.pi)
+        )
+    else:
+        k = 12
+        a = rng.rayleigh(1.0, k)
+        a *= rng.uniform(0.05, 0.3) / np.sqrt(0.5 * np.sum(a**2))  # RMS of the carrier
+        dist = Gust(
+            amplitudes=a,
+            frequencies=f_1 * rng.uniform(0.7, 1.3, k),
+            phases=rng.uniform(0, 2 * np.pi, k),
+            start=rng.uniform(0.0, 50.0),
+            duration=rng.uniform(30.0, 120.0),
+        )
+    return Episode(q0, q_dot0, dist)
+
+
+SCENARIOS: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario(
+            "free_vibration",
+            0.0,
+            _free_vibration,
+            "paper test 1: q(0) = 20, q_dot(0) = 5 (first mode), c_p = 0, no disturbance",
+        ),
+        Scenario(
+            "resonant",
+            0.0315,
+            _resonant,
+            "paper test 2: at rest, f1 = 0.2 sin(2 pi 0.08 t) m, c_p = 0.0315",
+        ),
+        Scenario(
+            "random",
+            0.0315,
+            _random,
+            "training: random initial sway and none / harmonic / gusty disturbance near the first frequency",
+        ),
+    )
+}
+
+
+def get_scenario(name: str) -> Scenario:
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario={name!r} is not allowed: scenario must be one of {sorted(SCENARIOS)}")
+    return SCENARIOS[name]
