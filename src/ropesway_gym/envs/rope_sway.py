@@ -62,7 +62,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     The sensors sit at ``sensor_y`` = (97.5, 195, 292.5) m, a quarter, half and three quarters down the
     rope, with uniform noise of +-``noise_level`` = 1 cm. ``observation="state"`` is the paper's
     variant instead: the plant's modal states ``(q, q_dot)`` with noise equivalent to +-1 cm of sway
-    on each, then the previous action; shape ``(2 n_modes + 1,)``, unbounded.
+    on each, then the previous action; shape ``(2 n_modes + 1,)``, clipped to the ``q`` of ``max_sway``
+    in the first mode at mid-rope (and that times the highest natural angular frequency for ``q_dot``).
 
     ## Rewards
 
@@ -176,8 +177,12 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             low = np.concatenate([np.full(n, -self.max_sway), [-1.0]]).astype(np.float32)
             self.observation_space = spaces.Box(low, -low, dtype=np.float32)
         else:
-            n = 2 * self.model.n_modes
-            low = np.concatenate([np.full(n, -np.inf), [-1.0]]).astype(np.float32)
+            # q bounded by max_sway of the first mode at mid-rope, q_dot by that at the highest frequency.
+            n = self.model.n_modes
+            q_max = self.max_sway / float(self.model.mode_shapes(0.5 * l)[0])
+            w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
+            self._state_bound = np.concatenate([np.full(n, q_max), np.full(n, q_max * w_max)])
+            low = np.concatenate([-self._state_bound, [-1.0]]).astype(np.float32)
             self.observation_space = spaces.Box(low, -low, dtype=np.float32)
 
         self._history: deque[Array] = deque(maxlen=self.n_history)
@@ -274,7 +279,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             w = np.concatenate(list(self._history))
             body = np.clip(w, -self.max_sway, self.max_sway)
         else:
-            body = self.state_noise.measure(self.plant.q, self.plant.q_dot)
+            body = np.clip(self.state_noise.measure(self.plant.q, self.plant.q_dot), -self._state_bound, self._state_bound)
         return np.concatenate([body, [self._prev_action]]).astype(np.float32)
 
     def _info(self, U_cmd: float, blowup: bool) -> dict[str, Any]:

@@ -1,0 +1,269 @@
+r"""Direct finite-difference solution of PDE (1) for the static car: an independent check of :mod:`model`.
+
+This module exists to validate the Galerkin model of :mod:`ropesway_gym.model` (matrices and forcing
+of eq. (ODE_model_coefficients), in particular the sign of the damper's boundary-motion term
+``F~``). It is written from PDE (1) and its boundary conditions (2) alone: it does not use the
+change of coordinates (6), the mode shapes or anything of ``model.py``/``plant.py``, and imports
+only :mod:`ropesway_gym.params`, numpy and scipy. It is much slower than the Galerkin plant and is
+meant for tests and studies, not for the environment.
+
+What it solves
+--------------
+PDE (1) for the static car (``l`` constant, ``v = a = 0``), on ``0 < y < l``::
+
+    rho u_tt = (T(y) u_y)_y - c_p u_t - U delta(y - y_d) (u_t - v_ref(t)),            (1)
+    u(0, t) = f1(t),   u(l, t) = f2(t) = f2_ratio f1(t),                              (2), (BC_relation)
+
+with the per-rope tension ``T(y)`` of eq. (tension1) (:meth:`RopeParams.tension`), the damper at
+``y_d = l - l_dp`` with a constant coefficient ``U = k_dp`` (N s/m), and ``v_ref = 0`` for the
+damper of PDE (1) as printed (``damper_velocity="absolute"``) or ``v_ref = f2'`` for a damper
+mounted on the car (``"relative"``).
+
+Discretisation (method of lines)
+--------------------------------
+Uniform grid ``y_k = k h``, ``h = l / n_cells``, ``k = 0..n_cells``. The grid must put the damper on
+a node, ``y_d = d h`` (i.e. ``l_dp n_cells / l`` is an integer; :func:`solve_pde` checks it). On the
+control volume ``[y_k - h/2, y_k + h/2]`` of each interior node the flux form of (1) reads::
+
+    rho h u_k'' = T_{k+1/2} (u_{k+1} - u_k) / h - T_{k-1/2} (u_k - u_{k-1}) / h
+                  - c_p h u_k' - [k = d] U (u_d' - v_ref),
+
+with the tension evaluated exactly at the half nodes, ``T_{k+1/2} = T(y_k + h/2)``, and the Dirac
+damper applied as a point force on node ``d``. ``u_0 = f1(t)`` and ``u_n = f2(t)`` are imposed
+exactly (they enter the equations of nodes 1 and ``n - 1`` as known values), so the
+non-homogeneous boundary conditions are not transformed away.
+
+Order of accuracy: second order in ``h``. Away from ``y_d`` this is the standard conservative
+three-point scheme (truncation error ``O(h^2)``). The solution has a slope jump at the damper,
+``T(y_d) [u_y] = U (u_t(y_d) - v_ref)``; since ``y_d`` is a node, each one-sided flux difference
+only sees a smooth branch, and the point force balances the jump exactly, so the kink does not
+degrade the order (the tests measure the convergence). Output at points that are not nodes is
+interpolated linearly (also ``O(h^2)``); put the output points on nodes where possible.
+
+Time integration: :func:`scipy.integrate.solve_ivp` with an implicit method (``Radau`` by default,
+order 5, or ``BDF``) and the exact constant sparse Jacobian of the linear system. Implicit
+integration is needed because the damper node is stiff: its velocity relaxes at the rate
+``U / (rho h)``, ``~5e3 1/s`` for ``U = 1e4`` N s/m and ``h = 1`` m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from ropesway_gym.params import RopeParams
+
+Array = NDArray[np.float64]
+#: ``f1(t) -> (f1, f1', f1'')`` in m, m/s, m/s^2, e.g. :class:`ropesway_gym.disturbances.Harmonic`.
+BoundaryFn = Callable[[float], tuple[float, float, float]]
+ProfileFn = Callable[[Array], ArrayLike]
+
+
+@dataclass(frozen=True)
+class PDESolution:
+    """Displacement ``u(y, t)`` of PDE (1) at the requested times and positions.
+
+    Attributes:
+        t: times (s), shape ``(n_t,)``.
+        y: output positions from the machine room (m), shape ``(n_y,)``.
+        u: lateral displacement ``u(y, t)`` (m), shape ``(n_t, n_y)``.
+        f1: ``f1(t)`` and its derivatives at ``t``, shape ``(n_t, 3)``; ``f2 = f2_ratio f1`` (BC_relation).
+        n_cells: number of grid cells.
+        nfev: right-hand-side evaluations of the time integrator.
+    """
+
+    t: Array
+    y: Array
+    u: Array
+    f1: Array
+    n_cells: int
+    nfev: int
+
+
+def grid(params: RopeParams, n_cells: int) -> tuple[Array, int]:
+    """Nodes ``y_k = k l / n_cells`` and the index ``d`` of the damper node ``y_d = l - l_dp``.
+
+    Raises ``ValueError`` unless ``y_d`` is a node, i.e. unless ``l_dp n_cells / l`` is an integer.
+    """
+    if not (isinstance(n_cells, (int, np.integer)) and n_cells >= 2):
+        raise ValueError(f"n_cells={n_cells!r} is not allowed: n_cells must be an integer >= 2")
+    h = params.l / n_cells
+    d_float = params.y_d / h
+    d = round(d_float)
+    if abs(d_float - d) > 1e-9 * n_cells or not (0 < d < n_cells):
+        raise ValueError(
+            f"n_cells={n_cells!r} is not allowed: the damper at y_d = {params.y_d} m must be a grid node, "
+            f"i.e. l_dp * n_cells / l = {params.l_dp * n_cells / params.l} must be an integer"
+        )
+    return np.linspace(0.0, params.l, n_cells + 1), int(d)
+
+
+def quasi_static_line(params: RopeParams, y: ArrayLike, f1: float, f2: float | None = None) -> Array:
+    """The straight line ``(1 - xi) f1 + xi f2``, ``xi = y / l``, of the change of coordinates (6).
+
+    ``f2`` defaults to ``f2_ratio f1`` (BC_relation). Works equally for velocities (pass ``f1'``).
+    """
+    xi = np.asarray(y, dtype=float) / params.l
+    f2 = params.f2_ratio * f1 if f2 is None else f2
+    return (1.0 - xi) * f1 + xi * f2
+
+
+def deflection(params: RopeParams, sol: PDESolution) -> Array:
+    """Deflection ``w = u - (1 - xi) f1 - xi f2`` of eq. (6) at ``sol.y``, shape ``(n_t, n_y)``.
+
+    This is the quantity the Galerkin model represents as ``w = sum_j q_j phi_j`` (eq.
+    discretization_1), i.e. what ``RopeModel.sway(q, y)`` returns, and what the laser sensors see.
+    """
+    xi = sol.y / params.l
+    f1 = sol.f1[:, :1]
+    return sol.u - (1.0 - xi) * f1 - xi * (params.f2_ratio * f1)
+
+
+def _operators(params: RopeParams, U: float, n_cells: int) -> tuple[sp.csc_matrix, Array, Array, int]:
+    """Jacobian ``J`` of the first-order system ``x = (u_1..u_{n-1}, u_1'..u_{n-1}')`` and boundary couplings.
+
+    Returns ``J``, the coefficients ``a_1 = T_{1/2} / (rho h^2)`` and ``a_n = T_{n-1/2} / (rho h^2)``
+    multiplying ``f1`` in node 1 and ``f2`` in node ``n - 1``, and the interior index of the damper.
+    """
+    y, d = grid(params, n_cells)
+    h = params.l / n_cells
+    m = n_cells - 1  # interior nodes 1..n-1
+    T_half = np.array([params.tension(yk) for yk in 0.5 * (y[:-1] + y[1:])])  # T_{k+1/2}, k = 0..n-1
+    a = T_half / (params.rho * h * h)
+    # Stiffness (tension) operator on the interior nodes, flux form.
+    L = sp.diags(
+        [a[1:m], -(a[:m] + a[1 : m + 1]), a[1:m]],
+        offsets=[-1, 0, 1],
+        shape=(m, m),
+        format="csc",
+    )
+    damp = np.full(m, -params.c_p / params.rho)
+    damp[d - 1] -= U / (params.rho * h)
+    D = sp.diags(damp, format="csc")
+    J = sp.bmat([[None, sp.identity(m, format="csc")], [L, D]], format="csc")
+    return J, a[0], a[m], d - 1
+
+
+def solve_pde(
+    params: RopeParams,
+    U: float,
+    disturbance: BoundaryFn,
+    u0_fn: ProfileFn,
+    ut0_fn: ProfileFn,
+    t_eval: ArrayLike,
+    n_cells: int,
+    y_out: ArrayLike,
+    *,
+    method: Literal["Radau", "BDF"] = "Radau",
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+) -> PDESolution:
+    """Solve PDE (1) with boundary conditions (2) for a constant damper coefficient ``U`` (static car).
+
+    Args:
+        params: rope parameters; ``params.damper_velocity`` selects the damper's reference velocity.
+        U: damper coefficient ``k_dp >= 0`` (N s/m), held constant.
+        disturbance: ``f1(t) -> (f1, f1', f1'')`` at the machine room; ``f2 = f2_ratio f1`` (BC_relation).
+        u0_fn, ut0_fn: initial displacement ``u(y, 0)`` and velocity ``u_t(y, 0)`` as vectorised
+            functions of ``y``; :func:`initial_from_deflection` builds them from a deflection.
+        t_eval: output times (s), increasing, starting at or after 0.
+        n_cells: number of grid cells; ``y_d`` must be a node (see :func:`grid`).
+        y_out: output positions in ``[0, l]`` (m); linearly interpolated between nodes.
+        method: implicit integrator of :func:`scipy.integrate.solve_ivp`.
+        rtol, atol: its tolerances (atol in m and m/s).
+
+    Returns:
+        A :class:`PDESolution` with ``u`` of shape ``(len(t_eval), len(y_out))``.
+    """
+    if not (np.isfinite(U) and U >= 0):
+        raise ValueError(f"U={U!r} is not allowed: U must be a finite number >= 0 N s/m")
+    t_eval = np.atleast_1d(np.asarray(t_eval, dtype=float))
+    y_out = np.atleast_1d(np.asarray(y_out, dtype=float))
+    if np.any(y_out < 0) or np.any(y_out > params.l):
+        raise ValueError(f"y_out={y_out.tolist()!r} is not allowed: positions must lie in [0, l] = [0, {params.l}] m")
+    y, _ = grid(params, n_cells)
+    J, a_first, a_last, d_int = _operators(params, U, n_cells)
+    m = n_cells - 1
+    r = params.f2_ratio
+    relative = params.damper_velocity == "relative"
+    rho_h = params.rho * params.l / n_cells
+
+    def boundary_forcing(t: float) -> Array:
+        f1, f1_dot, _ = disturbance(t)
+        b = np.zeros(2 * m)
+        b[m] += a_first * f1  # node 1 sees u_0 = f1
+        b[2 * m - 1] += a_last * r * f1  # node n-1 sees u_n = f2
+        if relative:
+            b[m + d_int] += U / rho_h * r * f1_dot  # damper resists u_t(y_d) - f2'
+        return b
+
+    def rhs(t: float, x: Array) -> Array:
+        return J @ x + boundary_forcing(t)
+
+    yi = y[1:-1]
+    x0 = np.concatenate(
+        [np.broadcast_to(np.asarray(u0_fn(yi), dtype=float), (m,)), np.broadcast_to(np.asarray(ut0_fn(yi)), (m,))]
+    )
+    res = solve_ivp(
+        rhs, (0.0, float(t_eval[-1])), x0, method=method, t_eval=t_eval, jac=J, rtol=rtol, atol=atol
+    )
+    if not res.success:
+        raise RuntimeError(f"solve_ivp failed: {res.message}")
+    f1_hist = np.array([disturbance(float(t)) for t in t_eval])
+    u_nodes = np.empty((t_eval.size, n_cells + 1))
+    u_nodes[:, 0] = f1_hist[:, 0]
+    u_nodes[:, -1] = r * f1_hist[:, 0]
+    u_nodes[:, 1:-1] = res.y[:m].T
+    u = np.stack([np.interp(y_out, y, row) for row in u_nodes])
+    return PDESolution(t=t_eval, y=y_out, u=u, f1=f1_hist, n_cells=int(n_cells), nfev=int(res.nfev))
+
+
+def initial_from_deflection(
+    params: RopeParams,
+    disturbance: BoundaryFn,
+    w0_fn: ProfileFn | None = None,
+    wt0_fn: ProfileFn | None = None,
+) -> tuple[ProfileFn, ProfileFn]:
+    """``u(y, 0)`` and ``u_t(y, 0)`` from a deflection ``w`` and the boundary motion at ``t = 0``, eq. (6).
+
+    ``u = w + (1 - xi) f1 + xi f2``; ``w0_fn``, ``wt0_fn`` default to zero (the Galerkin state
+    ``q = q_dot = 0``).
+    """
+    f1, f1_dot, _ = disturbance(0.0)
+
+    def u0(y: Array) -> Array:
+        w = np.zeros_like(y) if w0_fn is None else np.asarray(w0_fn(y), dtype=float)
+        return w + quasi_static_line(params, y, f1)
+
+    def ut0(y: Array) -> Array:
+        wt = np.zeros_like(y) if wt0_fn is None else np.asarray(wt0_fn(y), dtype=float)
+        return wt + quasi_static_line(params, y, f1_dot)
+
+    return u0, ut0
+
+
+def solve_deflection(
+    params: RopeParams,
+    U: float,
+    disturbance: BoundaryFn,
+    t_eval: ArrayLike,
+    n_cells: int,
+    y_out: Sequence[float] | ArrayLike,
+    w0_fn: ProfileFn | None = None,
+    wt0_fn: ProfileFn | None = None,
+    **kwargs: object,
+) -> Array:
+    """Deflection ``w(y_out, t_eval)`` (eq. (6)) of PDE (1) started from deflection ``w0``, ``wt0`` (zero by default).
+
+    A convenience around :func:`solve_pde` and :func:`deflection` whose output compares directly with
+    ``RopeModel.sway(q(t), y_out)``; ``kwargs`` go to :func:`solve_pde`. Shape ``(n_t, n_y)``.
+    """
+    u0, ut0 = initial_from_deflection(params, disturbance, w0_fn, wt0_fn)
+    sol = solve_pde(params, U, disturbance, u0, ut0, t_eval, n_cells, y_out, **kwargs)  # type: ignore[arg-type]
+    return deflection(params, sol)

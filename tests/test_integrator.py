@@ -1,0 +1,145 @@
+"""Time integration: accuracy against solve_ivp, stability, energy conservation and passivity."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+from ropesway_gym.actuator import Actuator
+from ropesway_gym.disturbances import Gust, Harmonic, NoDisturbance
+from ropesway_gym.integrator import gauss_legendre_step
+from ropesway_gym.model import RopeModel
+from ropesway_gym.params import RopeParams
+from ropesway_gym.plant import RopePlant
+
+C_MAX = 1.0e6
+DT = 0.01
+
+
+def bang_bang_damping(rng: np.random.Generator, n_samples: int, hold: int = 10) -> np.ndarray:
+    """Applied damping for random commands in {0, c_max} or uniform in [0, c_max], held over ``hold``
+    samples (one agent decision), passed through the paper's 5-sample delay and 10 Hz filter."""
+    commands = np.where(rng.random(n_samples // hold) < 0.5, rng.choice([0.0, C_MAX], n_samples // hold),
+                        rng.uniform(0, C_MAX, n_samples // hold)).repeat(hold)
+    act = Actuator(C_MAX, DT)
+    return np.array([act.step(c) for c in commands])
+
+
+def test_gauss_legendre_is_fourth_order() -> None:
+    A = np.array([[0.0, 1.0], [-4.0, -0.3]])
+    x0 = np.array([1.0, 0.0])
+    exact = expm(A * 1.0) @ x0
+    errs = []
+    for n in (10, 20, 40):
+        x = x0.copy()
+        for k in range(n):
+            x = gauss_legendre_step(A, lambda t: np.zeros(2), k / n, x, 1.0 / n)
+        errs.append(np.linalg.norm(x - exact))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 3.8), orders
+
+
+@pytest.mark.parametrize("disturbance", [Harmonic(0.2, 0.08), NoDisturbance()], ids=["resonant", "free"])
+def test_200s_episode_matches_solve_ivp(disturbance) -> None:
+    """200 s with random admissible damping (bang-bang between 0 and c_max included): our state agrees
+    with solve_ivp (DOP853, rtol 1e-10) restarted at every sample, to 1e-6 relative."""
+    model = RopeModel(RopeParams(), 2)
+    plant = RopePlant(model, DT)
+    plant.reset(np.array([20.0, 0.0]), np.array([5.0, 0.0]), disturbance)
+    U = bang_bang_damping(np.random.default_rng(1), 20000)
+    x = plant.x.copy()
+    scale = 0.0
+    worst = 0.0
+    for k, u in enumerate(U):
+        t0 = k * DT
+        sol = solve_ivp(plant.rhs, (t0, t0 + DT), x, method="DOP853", rtol=1e-10, atol=1e-12, args=(u,))
+        x = sol.y[:, -1]
+        plant.step(u)
+        scale = max(scale, np.linalg.norm(x))
+        if k % 100 == 99:
+            worst = max(worst, np.linalg.norm(plant.x - x) / scale)
+    assert plant.t == pytest.approx(200.0)
+    assert worst < 1e-6, worst
+
+
+@pytest.mark.parametrize("n_modes", [2, 20, 100])
+def test_stable_at_maximum_damping_for_many_modes(n_modes: int) -> None:
+    """A-stability: c_max with 100 modes (the damper's rate U phi_d^2 / rho reaches ~2e3 1/s, far beyond 1/dt)."""
+    model = RopeModel(RopeParams(c_p=0.0), n_modes)
+    plant = RopePlant(model, DT)
+    rng = np.random.default_rng(0)
+    plant.reset(rng.normal(size=n_modes), rng.normal(size=n_modes), NoDisturbance())
+    e = [model.energy(plant.q, plant.q_dot)]
+    for _ in range(500):
+        plant.step(C_MAX)
+        e.append(model.energy(plant.q, plant.q_dot))
+    assert np.all(np.isfinite(plant.x))
+    assert np.all(np.diff(e) <= 1e-12 * e[0])
+
+
+def test_energy_conserved_without_damping() -> None:
+    """c_p = 0, U = 0, no disturbance: Gauss-Legendre conserves the quadratic energy V to round-off."""
+    model = RopeModel(RopeParams(c_p=0.0), 4)
+    plant = RopePlant(model, DT)
+    plant.reset(np.array([20.0, -3.0, 1.0, 0.5]), np.array([5.0, 1.0, 0.0, -2.0]), NoDisturbance())
+    e0 = model.energy(plant.q, plant.q_dot)
+    e = []
+    for _ in range(20000):
+        plant.step(0.0)
+        e.append(model.energy(plant.q, plant.q_dot))
+    assert np.max(np.abs(np.array(e) - e0)) < 1e-11 * e0
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    c_p=st.sampled_from([0.0, 0.0315, 1.0]),
+    n_modes=st.integers(1, 8),
+    l_dp=st.floats(0.2, 20.0),
+    damper=st.sampled_from(["absolute", "relative"]),
+)
+def test_passivity_for_any_admissible_damping(seed: int, c_p: float, n_modes: int, l_dp: float, damper: str) -> None:
+    """No disturbance and c_p >= 0: for any damping sequence in [0, c_max] the energy never increases."""
+    rng = np.random.default_rng(seed)
+    model = RopeModel(RopeParams(c_p=c_p, l_dp=l_dp, damper_velocity=damper), n_modes)
+    plant = RopePlant(model, DT)
+    plant.reset(rng.normal(0, 20, n_modes), rng.normal(0, 5, n_modes), NoDisturbance())
+    U = bang_bang_damping(rng, 2000, hold=int(rng.integers(1, 20)))
+    e_prev = model.energy(plant.q, plant.q_dot)
+    e0 = e_prev
+    for u in U:
+        plant.step(u)
+        e = model.energy(plant.q, plant.q_dot)
+        assert e <= e_prev + 1e-12 * e0
+        e_prev = e
+
+
+def test_gust_forcing_is_smooth_and_accurate() -> None:
+    g = Gust(np.array([0.1, 0.05]), np.array([0.07, 0.09]), np.array([0.3, 1.0]), start=5.0, duration=40.0)
+    # derivatives against finite differences
+    for t in (5.0, 6.0, 25.0, 44.9, 45.0, 60.0):
+        h = 1e-4
+        f, f1, f2 = g(t)
+        assert f1 == pytest.approx((g(t + h)[0] - g(t - h)[0]) / (2 * h), abs=1e-7)
+        assert f2 == pytest.approx((g(t + h)[1] - g(t - h)[1]) / (2 * h), abs=1e-6)
+    model = RopeModel(replace(RopeParams(), l_dp=1.0), 2)
+    plant = RopePlant(model, DT)
+    plant.reset(np.zeros(2), np.zeros(2), g)
+    for _ in range(6000):
+        plant.step(1e4)
+    sol = solve_ivp(plant.rhs, (0, 60.0), np.zeros(4), method="DOP853", rtol=1e-11, atol=1e-12, args=(1e4,))
+    np.testing.assert_allclose(plant.x, sol.y[:, -1], rtol=1e-7, atol=1e-9 * np.abs(sol.y).max())
+
+
+def test_plant_rejects_bad_arguments() -> None:
+    model = RopeModel(RopeParams(), 2)
+    with pytest.raises(ValueError, match="dt=-0.01"):
+        RopePlant(model, -0.01)
+    with pytest.raises(ValueError, match="substeps=0"):
+        RopePlant(model, 0.01, 0)

@@ -1,0 +1,139 @@
+"""Reference policies: SB3's predict and evaluate_policy, the state estimate, the paper's control laws."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+
+import ropesway_gym  # noqa: F401
+from ropesway_gym import RopeParams
+from ropesway_gym.policies import (
+    ConstantDampingPolicy,
+    LyapunovPolicy,
+    LyapunovReconstructionPolicy,
+    ZeroPolicy,
+)
+
+ALL = [ZeroPolicy, ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy]
+
+
+@pytest.mark.parametrize("policy_cls", ALL)
+@pytest.mark.parametrize("kwargs", [{}, {"observation": "state"}, {"action_space": "physical"}])
+def test_evaluate_policy_works_for_every_reference_policy(policy_cls, kwargs) -> None:
+    env = Monitor(gym.make("RopeSway-v0", max_episode_steps=20, **kwargs))
+    policy = policy_cls(env)
+    mean, std = evaluate_policy(policy, env, n_eval_episodes=2)
+    assert np.isfinite(mean) and mean < 0
+
+
+@pytest.mark.parametrize("policy_cls", ALL)
+def test_predict_single_and_batched(policy_cls) -> None:
+    env = gym.make("RopeSway-v0", scenario="free_vibration")
+    policy = policy_cls(env)
+    obs, _ = env.reset(seed=0)
+    a, state = policy.predict(obs, deterministic=True)
+    assert a.shape == (1,) and a.dtype == np.float32 and state is None
+    assert env.action_space.contains(a)
+    batch, _ = policy.predict(np.stack([obs, obs]))
+    assert batch.shape == (2, 1)
+    np.testing.assert_array_equal(batch[0], a)
+
+
+def test_passive_policies_command_what_they_say() -> None:
+    env = gym.make("RopeSway-v0")
+    obs, _ = env.reset(seed=0)
+    m = env.unwrapped.mapping
+    assert float(m.to_damping(ZeroPolicy(env).predict(obs)[0][0])) == 0.0
+    assert float(m.to_damping(ConstantDampingPolicy(env, 2e4).predict(obs)[0][0])) == pytest.approx(2e4, rel=1e-5)
+    with pytest.raises(ValueError, match="damping=2000000.0 is not allowed"):
+        ConstantDampingPolicy(env, 2e6)
+
+
+def test_modal_estimate_from_noiseless_sensors() -> None:
+    """Sensors at l/4, l/2, 3l/4: the first mode's column is orthogonal to the second's, so least squares
+    recovers q_1 exactly from a 2-mode plant; the quadratic fit gives q_1_dot to within its window's error."""
+    env = gym.make("RopeSway-v0", scenario="free_vibration", noise="none")
+    policy = LyapunovPolicy(env)
+    obs, info = env.reset(seed=0)
+    for _ in range(20):
+        obs, *_, info = env.step(np.array([-1.0], dtype=np.float32))
+    q, q_dot = policy.estimate(obs.astype(np.float64))
+    assert q[0] == pytest.approx(info["q"][0], rel=1e-5)
+    assert q_dot[0] == pytest.approx(info["q_dot"][0], rel=0.02, abs=0.05)
+
+
+def test_lyapunov_law_is_eq_control_1_t() -> None:
+    env = gym.make("RopeSway-v0", scenario="free_vibration", observation="state", noise="none")
+    policy = LyapunovPolicy(env, u_max=1e9)
+    obs, info = env.reset(seed=0)
+    c11 = env.unwrapped.model.C_tilde[0, 0]
+    s = c11 * 5.0**2
+    assert policy.damping(obs.astype(np.float64)) == pytest.approx(1e9 * s / np.sqrt(1 + s * s), rel=1e-6)
+    # bounded by u_max and never negative, whatever the speed
+    for qd in (0.0, 1.0, 1e3, 1e6):
+        o = obs.astype(np.float64).copy()
+        o[2] = qd
+        assert 0.0 <= policy.damping(o) <= 1e9
+
+
+def test_reconstruction_law_is_eq_control_2_t() -> None:
+    env = gym.make("RopeSway-v0", observation="state", noise="none")
+    p = LyapunovReconstructionPolicy(env, u_max_p=1e9, v1_max=1e5, v2_max=1e5, F_max=1.0, F_tilde_max=1.0)
+    c11 = env.unwrapped.model.C_tilde[0, 0]
+    obs = np.zeros(5)
+    for qd in (0.0, 0.3, 10.0):
+        obs[2] = qd
+        s = c11 * qd**2
+        T1 = qd * (1e9 + 1e5)
+        T2 = qd * (1.0 + 1e5)
+        expected = (
+            1e9 * s / np.sqrt(1 + s**2)
+            + 1e5 * T1 * s / np.sqrt(1 + (T1 * s) ** 2)
+            + 1e5 * T2 * s / np.sqrt(1 + (T2 * s) ** 2)
+        )
+        assert p.damping(obs) == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        assert p.damping(obs) <= 1e9 + 2e5
+
+
+def run(env: gym.Env, policy, seed: int = 0) -> list[dict]:
+    obs, info = env.reset(seed=seed)
+    infos = [info]
+    while True:
+        obs, _, term, trunc, info = env.step(policy.predict(obs)[0])
+        infos.append(info)
+        if term or trunc:
+            return infos
+
+
+def test_lyapunov_policy_damps_free_vibration() -> None:
+    """Theorem 1 under noise, filter and delay: less energy than no control after 200 s, damping
+    bounded by the paper's order of 40 kN s/m (u_max = 1e9 with l_dp = 1 m)."""
+    env = gym.make("RopeSway-v0", scenario="free_vibration")
+    free = run(env, ZeroPolicy(env))
+    ctrl = run(env, LyapunovPolicy(env))
+    assert ctrl[-1]["energy"] < 0.6 * free[-1]["energy"]
+    assert free[-1]["energy"] == pytest.approx(free[0]["energy"], rel=1e-6)  # c_p = 0, U = 0: conserved
+    peak = max(i["damping"] for i in ctrl)
+    assert 2e4 < peak < 8e4
+
+
+def test_reconstruction_policy_reduces_resonant_sway() -> None:
+    env = gym.make("RopeSway-v0", scenario="resonant")
+    free = run(env, ZeroPolicy(env))
+    ctrl = run(env, LyapunovReconstructionPolicy(env))
+    late = slice(-500, None)
+    peak_free = max(abs(i["sway_mid"]) for i in free[late])
+    peak_ctrl = max(abs(i["sway_mid"]) for i in ctrl[late])
+    assert peak_ctrl < 0.6 * peak_free
+
+
+def test_policies_need_enough_sensors() -> None:
+    env = gym.make("RopeSway-v0", sensor_y=(195.0,))
+    with pytest.raises(ValueError, match="design_modes=2 is not allowed"):
+        LyapunovPolicy(env, design_modes=2)
+    with pytest.raises(ValueError, match="fit_window=2 is not allowed"):
+        LyapunovPolicy(env, fit_window=2)
+    LyapunovPolicy(gym.make("RopeSway-v0", n_modes=4, params=RopeParams()), design_modes=2)
