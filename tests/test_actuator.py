@@ -118,5 +118,5 @@ def test_bad_parameters_raise_naming_them(kwargs: dict, name: str) -> None:
 
 @pytest.mark.parametrize("n", [0, -1, 1.5, True])
 def test_bad_mode_count_raises(n) -> None:
-    with pytest.raises(ValueError, match="n_modes=.*integer >= 1"):
+    with pytest.raises(ValueError, match=r"n_modes=.*integer >= 1"):
         RopeModel(RopeParams(), n)

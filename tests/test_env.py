@@ -78,8 +78,12 @@ def test_free_vibration_start_matches_the_paper() -> None:
 
 
 @settings(max_examples=20, deadline=None)
-@given(actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=40), seed=st.integers(0, 1000),
-       obs_mode=st.sampled_from(["sway", "state"]), scenario=st.sampled_from(["random", "resonant"]))
+@given(
+    actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=40),
+    seed=st.integers(0, 1000),
+    obs_mode=st.sampled_from(["sway", "state"]),
+    scenario=st.sampled_from(["random", "resonant"]),
+)
 def test_damping_and_observations_stay_admissible(actions, seed, obs_mode, scenario) -> None:
     env = make(scenario=scenario, observation=obs_mode)
     obs, _ = env.reset(seed=seed)

@@ -25,8 +25,11 @@ DT = 0.01
 def bang_bang_damping(rng: np.random.Generator, n_samples: int, hold: int = 10) -> np.ndarray:
     """Applied damping for random commands in {0, c_max} or uniform in [0, c_max], held over ``hold``
     samples (one agent decision), passed through the paper's 5-sample delay and 10 Hz filter."""
-    commands = np.where(rng.random(n_samples // hold) < 0.5, rng.choice([0.0, C_MAX], n_samples // hold),
-                        rng.uniform(0, C_MAX, n_samples // hold)).repeat(hold)
+    commands = np.where(
+        rng.random(n_samples // hold) < 0.5,
+        rng.choice([0.0, C_MAX], n_samples // hold),
+        rng.uniform(0, C_MAX, n_samples // hold),
+    ).repeat(hold)
     act = Actuator(C_MAX, DT)
     return np.array([act.step(c) for c in commands])
 
@@ -139,7 +142,7 @@ def test_gust_forcing_is_smooth_and_accurate() -> None:
 
 def test_plant_rejects_bad_arguments() -> None:
     model = RopeModel(RopeParams(), 2)
-    with pytest.raises(ValueError, match="dt=-0.01"):
+    with pytest.raises(ValueError, match=r"dt=-0\.01"):
         RopePlant(model, -0.01)
     with pytest.raises(ValueError, match="substeps=0"):
         RopePlant(model, 0.01, 0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -32,8 +33,14 @@ def test_mode_integrals_match_closed_forms() -> None:
             if a == b:
                 expected[a - 1, b - 1] = (a * np.pi) ** 2 / 2
             else:
-                expected[a - 1, b - 1] = a * b * np.pi**2 * (
-                    (1 - (-1.0) ** (a - b)) / ((a - b) * np.pi) ** 2 + (1 - (-1.0) ** (a + b)) / ((a + b) * np.pi) ** 2
+                expected[a - 1, b - 1] = (
+                    a
+                    * b
+                    * np.pi**2
+                    * (
+                        (1 - (-1.0) ** (a - b)) / ((a - b) * np.pi) ** 2
+                        + (1 - (-1.0) ** (a + b)) / ((a + b) * np.pi) ** 2
+                    )
                 )
     np.testing.assert_allclose(I.om_d_d, expected, atol=1e-10)
     # int psi_j = sqrt(2) (1 - (-1)^j) / (j pi);  int xi psi_j = sqrt(2) (-1)^(j+1) / (j pi)
@@ -91,7 +98,7 @@ def test_first_natural_frequency_table1() -> None:
     assert round(freqs[1], 3) == 0.078  # the paper's 2-mode plant: 0.078 Hz, its "0.08 Hz" resonance
     # Rayleigh-Ritz: Galerkin frequencies are upper bounds that decrease with the number of modes.
     assert all(f >= exact * (1 - 1e-12) for f in freqs)
-    assert all(a >= b - 1e-15 for a, b in zip(freqs, freqs[1:]))
+    assert all(a >= b - 1e-15 for a, b in itertools.pairwise(freqs))
     assert freqs[-1] == pytest.approx(exact, rel=1e-5)
 
 
@@ -165,7 +172,7 @@ def test_moving_car_terms_vanish_when_static() -> None:
 
     a = galerkin_matrices(TABLE1, 3)
     b = galerkin_matrices(TABLE1, 3, Kinematics(TABLE1.l, 0.0, 0.0, 0.0))
-    for x, y in zip((a.M, a.C, a.C_tilde, a.K), (b.M, b.C, b.C_tilde, b.K)):
+    for x, y in zip((a.M, a.C, a.C_tilde, a.K), (b.M, b.C, b.C_tilde, b.K), strict=True):
         np.testing.assert_array_equal(x, y)
     moving = galerkin_matrices(TABLE1, 3, Kinematics(TABLE1.l, 2.0, 0.5, 0.5))
     assert np.abs(moving.K_tilde).max() > 0

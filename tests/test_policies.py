@@ -48,7 +48,7 @@ def test_passive_policies_command_what_they_say() -> None:
     m = env.unwrapped.mapping
     assert float(m.to_damping(ZeroPolicy(env).predict(obs)[0][0])) == 0.0
     assert float(m.to_damping(ConstantDampingPolicy(env, 2e4).predict(obs)[0][0])) == pytest.approx(2e4, rel=1e-5)
-    with pytest.raises(ValueError, match="damping=2000000.0 is not allowed"):
+    with pytest.raises(ValueError, match=r"damping=2000000\.0 is not allowed"):
         ConstantDampingPolicy(env, 2e6)
 
 

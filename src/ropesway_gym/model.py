@@ -73,8 +73,10 @@ def psi(j: Array | int, xi: Array | float) -> Array:
 def dpsi(j: Array | int, xi: Array | float) -> Array:
     """Derivative ``psi_j'(xi) = sqrt(2) j pi cos(j pi xi)``."""
     jpi = np.asarray(j, dtype=float) * np.pi
-    return SQRT2 * np.multiply.outer(jpi, np.ones_like(np.asarray(xi, dtype=float))) * np.cos(
-        np.multiply.outer(jpi, np.asarray(xi, dtype=float))
+    return (
+        SQRT2
+        * np.multiply.outer(jpi, np.ones_like(np.asarray(xi, dtype=float)))
+        * np.cos(np.multiply.outer(jpi, np.asarray(xi, dtype=float)))
     )
 
 
@@ -295,9 +297,7 @@ class RopeModel:
 
     def forcing(self, boundary: BoundaryMotion) -> tuple[Array, Array]:
         """``F(t), F~(t)`` for the static car (same values as :func:`forcing`, tabulated)."""
-        bv = np.array(
-            [boundary.f1, boundary.f1_dot, boundary.f1_ddot, boundary.f2, boundary.f2_dot, boundary.f2_ddot]
-        )
+        bv = np.array([boundary.f1, boundary.f1_dot, boundary.f1_ddot, boundary.f2, boundary.f2_dot, boundary.f2_ddot])
         return self._F_basis @ bv, self._F_tilde_basis @ bv
 
     @cached_property

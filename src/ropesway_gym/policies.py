@@ -123,7 +123,9 @@ class LyapunovPolicy(_ModalEstimator):
     ``u_max`` is a gain of the law (the paper's 1e9 N s/m), not the damper's limit ``c_max``.
     """
 
-    def __init__(self, env: gym.Env, u_max: float = 1.0e9, design_modes: int = 1, fit_window: int | None = None) -> None:
+    def __init__(
+        self, env: gym.Env, u_max: float = 1.0e9, design_modes: int = 1, fit_window: int | None = None
+    ) -> None:
         super().__init__(env, design_modes, fit_window)
         self.u_max = float(u_max)
 

@@ -39,13 +39,13 @@ class SwaySensors:
     paper's +-1 cm) or Gaussian with standard deviation ``noise_level``.
     """
 
-    def __init__(
-        self, model: RopeModel, y: ArrayLike, noise: NoiseKind = "uniform", noise_level: float = 0.01
-    ) -> None:
+    def __init__(self, model: RopeModel, y: ArrayLike, noise: NoiseKind = "uniform", noise_level: float = 0.01) -> None:
         y = np.atleast_1d(np.asarray(y, dtype=float))
         l = model.params.l
         if y.ndim != 1 or y.size == 0 or not np.all((y > 0) & (y < l)):
-            raise ValueError(f"sensor_y={y.tolist()!r} is not allowed: sensor positions must lie in (0, l) = (0, {l}) m")
+            raise ValueError(
+                f"sensor_y={y.tolist()!r} is not allowed: sensor positions must lie in (0, l) = (0, {l}) m"
+            )
         _check_noise(noise, noise_level)
         self.y = y
         self.Phi = model.mode_shapes(y)  # (n_sensors, N): w(y_s) = Phi q

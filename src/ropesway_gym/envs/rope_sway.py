@@ -54,10 +54,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``observation="sway"`` (default): the last ``n_history`` (8) sensor readings, one every decision,
     oldest first, then the previous action; ``Box`` of shape ``(n_history * n_sensors + 1,)``.
 
-    | Index                         | Observation                                   | Min        | Max       | Unit |
-    |-------------------------------|-----------------------------------------------|------------|-----------|------|
-    | ``k * n_sensors + s``         | sway ``w(y_s)`` at sensor ``s``, ``k`` decisions ago from the oldest | -max_sway | max_sway | m |
-    | ``-1``                        | previous action (normalised, -1 = damper off) | -1         | 1         | -    |
+    | Index                 | Observation                                          | Min       | Max      | Unit |
+    |-----------------------|------------------------------------------------------|-----------|----------|------|
+    | ``k * n_sensors + s`` | sway ``w(y_s)`` at sensor ``s``, reading ``k`` (0 = oldest) | -max_sway | max_sway | m |
+    | ``-1``                | previous action (normalised, -1 = damper off)        | -1        | 1        | -    |
 
     The sensors sit at ``sensor_y`` = (97.5, 195, 292.5) m, a quarter, half and three quarters down the
     rope, with uniform noise of +-``noise_level`` = 1 cm. ``observation="state"`` is the paper's
@@ -105,8 +105,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     >>> round(info["sway_mid"], 3)
     1.432
     >>> obs, reward, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
-    >>> round(float(env.unwrapped.mapping.to_damping(0.0)), 1)
-    9900.0
+    >>> round(info["damping_cmd"])  # N s/m: action 0 is two decades above c_max / 10^4
+    9901
+    >>> float(env.unwrapped.mapping.to_action(info["damping_cmd"]))  # doctest: +ELLIPSIS
+    0.0...
 
     ## Version History
 
@@ -141,14 +143,20 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.params = params if params is not None else replace(RopeParams(), c_p=self.scenario.c_p)
         if not isinstance(self.params, RopeParams):
             raise ValueError(f"params={params!r} is not allowed: params must be a RopeParams or None")
-        _require(isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1, "frame_skip", frame_skip, "an integer >= 1")
+        _require(
+            isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1, "frame_skip", frame_skip, "an integer >= 1"
+        )
         _require(isinstance(n_history, (int, np.integer)) and n_history >= 1, "n_history", n_history, "an integer >= 1")
         _require(action_space in ("normalized", "physical"), "action_space", action_space, "'normalized' or 'physical'")
         _require(observation in ("sway", "state"), "observation", observation, "'sway' or 'state'")
         _require(np.isfinite(ctrl_cost_weight) and ctrl_cost_weight >= 0, "ctrl_cost_weight", ctrl_cost_weight, ">= 0")
         _require(np.isfinite(max_sway) and max_sway > 0, "max_sway", max_sway, "> 0 m")
-        _require(render_mode is None or render_mode in self.metadata["render_modes"], "render_mode", render_mode,
-                 f"None or one of {self.metadata['render_modes']}")
+        _require(
+            render_mode is None or render_mode in self.metadata["render_modes"],
+            "render_mode",
+            render_mode,
+            f"None or one of {self.metadata['render_modes']}",
+        )
 
         self.model = RopeModel(self.params, n_modes)
         self.plant = RopePlant(self.model, dt, substeps)
@@ -212,9 +220,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self.render()
         return self._obs.copy(), self._info(U_cmd=0.0, blowup=False)
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         a = self._validate_action(action)
         a = np.clip(a, self.action_space.low, self.action_space.high)
         if self.action_mode == "normalized":
@@ -252,7 +258,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
-            gym.logger.warn('Calling render without specifying render_mode, e.g. gym.make("RopeSway-v0", render_mode="rgb_array")')
+            gym.logger.warn(
+                'Calling render without specifying render_mode, e.g. gym.make("RopeSway-v0", render_mode="rgb_array")'
+            )
             return None
         from ropesway_gym.rendering import RopeRenderer
 
@@ -279,7 +287,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             w = np.concatenate(list(self._history))
             body = np.clip(w, -self.max_sway, self.max_sway)
         else:
-            body = np.clip(self.state_noise.measure(self.plant.q, self.plant.q_dot), -self._state_bound, self._state_bound)
+            body = np.clip(
+                self.state_noise.measure(self.plant.q, self.plant.q_dot), -self._state_bound, self._state_bound
+            )
         return np.concatenate([body, [self._prev_action]]).astype(np.float32)
 
     def _info(self, U_cmd: float, blowup: bool) -> dict[str, Any]:
