@@ -43,7 +43,19 @@ interpolated linearly (also ``O(h^2)``); put the output points on nodes where po
 Time integration: :func:`scipy.integrate.solve_ivp` with an implicit method (``Radau`` by default,
 order 5, or ``BDF``) and the exact constant sparse Jacobian of the linear system. Implicit
 integration is needed because the damper node is stiff: its velocity relaxes at the rate
-``U / (rho h)``, ``~5e3 1/s`` for ``U = 1e4`` N s/m and ``h = 1`` m.
+``U / (rho h)``, ``~5e3 1/s`` for ``U = 1e4`` N s/m and ``h = 1`` m. Radau is the better choice:
+with a smooth start its work does not grow with ``n_cells`` and BDF's does (measured for a 40 s
+gust at rtol 1e-8: about 5.3e3 function evaluations for 390, 780 and 1560 cells with Radau, 2.1e4,
+4.0e4 and 8.2e4 with BDF).
+
+Smooth starts
+-------------
+Both this solver and the Galerkin model converge fast only if the data are compatible at
+``t = 0``. Starting at rest on the line (6) with ``f1'(0) != 0`` (e.g. ``Harmonic`` with zero
+phase) switches the damper force on as a step, which launches slope discontinuities (kinks)
+travelling along the rope; any grid or mode set resolves those only at first order. For sharp
+comparisons start from a state with no damper force, e.g. from rest with a disturbance whose
+``f1, f1', f1''`` vanish at ``t = 0`` (``Gust``).
 """
 
 from __future__ import annotations
@@ -56,6 +68,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
+from scipy.linalg import eigh_tridiagonal
 
 from ropesway_gym.params import RopeParams
 
@@ -125,17 +138,38 @@ def deflection(params: RopeParams, sol: PDESolution) -> Array:
     return sol.u - (1.0 - xi) * f1 - xi * (params.f2_ratio * f1)
 
 
+def _tension_coefficients(params: RopeParams, n_cells: int) -> Array:
+    """``a_{k+1/2} = T(y_k + h/2) / (rho h^2)``, k = 0..n_cells-1: the flux-form coefficients of (1)."""
+    y, _ = grid(params, n_cells)
+    h = params.l / n_cells
+    T_half = np.array([params.tension(yk) for yk in 0.5 * (y[:-1] + y[1:])])
+    return T_half / (params.rho * h * h)
+
+
+def natural_frequencies(params: RopeParams, n_cells: int, n_freq: int = 3) -> Array:
+    """Lowest ``n_freq`` undamped natural frequencies (Hz) of the discretised rope (U = c_p = 0, fixed ends).
+
+    The eigenvalues ``omega^2`` of the symmetric tridiagonal operator ``-(T u_y)_y / rho`` of the
+    scheme; second order in ``h`` like the time-domain solution.
+    """
+    a = _tension_coefficients(params, n_cells)
+    m = n_cells - 1
+    if not (isinstance(n_freq, (int, np.integer)) and 1 <= n_freq <= m):
+        raise ValueError(f"n_freq={n_freq!r} is not allowed: n_freq must be an integer in [1, n_cells - 1 = {m}]")
+    lam = eigh_tridiagonal(a[:m] + a[1:], -a[1:m], select="i", select_range=(0, n_freq - 1))[0]
+    return np.sqrt(lam) / (2.0 * np.pi)
+
+
 def _operators(params: RopeParams, U: float, n_cells: int) -> tuple[sp.csc_matrix, Array, Array, int]:
     """Jacobian ``J`` of the first-order system ``x = (u_1..u_{n-1}, u_1'..u_{n-1}')`` and boundary couplings.
 
     Returns ``J``, the coefficients ``a_1 = T_{1/2} / (rho h^2)`` and ``a_n = T_{n-1/2} / (rho h^2)``
     multiplying ``f1`` in node 1 and ``f2`` in node ``n - 1``, and the interior index of the damper.
     """
-    y, d = grid(params, n_cells)
+    _, d = grid(params, n_cells)
     h = params.l / n_cells
     m = n_cells - 1  # interior nodes 1..n-1
-    T_half = np.array([params.tension(yk) for yk in 0.5 * (y[:-1] + y[1:])])  # T_{k+1/2}, k = 0..n-1
-    a = T_half / (params.rho * h * h)
+    a = _tension_coefficients(params, n_cells)  # T_{k+1/2} / (rho h^2), k = 0..n-1
     # Stiffness (tension) operator on the interior nodes, flux form.
     L = sp.diags(
         [a[1:m], -(a[:m] + a[1 : m + 1]), a[1:m]],
@@ -208,11 +242,12 @@ def solve_pde(
 
     yi = y[1:-1]
     x0 = np.concatenate(
-        [np.broadcast_to(np.asarray(u0_fn(yi), dtype=float), (m,)), np.broadcast_to(np.asarray(ut0_fn(yi)), (m,))]
+        [
+            np.broadcast_to(np.asarray(u0_fn(yi), dtype=float), (m,)),
+            np.broadcast_to(np.asarray(ut0_fn(yi), dtype=float), (m,)),
+        ]
     )
-    res = solve_ivp(
-        rhs, (0.0, float(t_eval[-1])), x0, method=method, t_eval=t_eval, jac=J, rtol=rtol, atol=atol
-    )
+    res = solve_ivp(rhs, (0.0, float(t_eval[-1])), x0, method=method, t_eval=t_eval, jac=J, rtol=rtol, atol=atol)
     if not res.success:
         raise RuntimeError(f"solve_ivp failed: {res.message}")
     f1_hist = np.array([disturbance(float(t)) for t in t_eval])
