@@ -22,6 +22,7 @@ from scipy.sparse.linalg import eigs
 
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
+from ropesway_gym.reference import taut_string_damping_ratio
 
 C_GRID = np.logspace(2, 7, 61)
 
@@ -42,22 +43,6 @@ def best_zeta(model: RopeModel) -> tuple[float, float]:
     z = np.array([zeta_1(model, c) for c in C_GRID])
     i = int(np.argmax(z))
     return float(z[i]), float(C_GRID[i])
-
-
-def krenk_zeta(c: float, T: float, rho: float, L: float, a: float) -> float:
-    """Exact first-mode damping ratio of a taut string with a viscous damper at ``a`` from one end."""
-    r = c / np.sqrt(T * rho)
-    k = np.pi / L + 0j
-    for rr in np.geomspace(1e-6, r, 200) if r > 1e-6 else [r]:  # continuation in the damper strength
-        for _ in range(50):
-            f = 1 / np.tan(k * a) + 1 / np.tan(k * (L - a)) + 1j * rr
-            df = -a / np.sin(k * a) ** 2 - (L - a) / np.sin(k * (L - a)) ** 2
-            step = f / df
-            k -= step
-            if abs(step) < 1e-14 * abs(k):
-                break
-    omega = k * np.sqrt(T / rho)
-    return float(abs(omega.imag) / abs(omega))
 
 
 def main() -> None:
@@ -89,14 +74,14 @@ def main() -> None:
     g = 1e-8
     uniform = RopeParams(rho=rho, l=L, m_e=T / g, n_ropes=1, H=L, c_p=0.0, l_dp=a, g=g)
     c_opt = np.sqrt(T * rho) * L / (np.pi * a)
-    z_exact = max(krenk_zeta(c, T, rho, L, a) for c in [*C_GRID, c_opt])
+    z_exact = max(taut_string_damping_ratio(c, T, rho, L, a) for c in [*C_GRID, c_opt])
     lines += [
         "",
         f"## Uniform taut string (T = {T:.0f} N, rho = {rho}, L = {L:.0f} m, damper at a = {a} m)",
         "",
         f"Exact (Krenk 2000): best zeta_1 = {z_exact:.5f}; asymptotic a/(2L) = {a / (2 * L):.5f} at "
         f"c_opt = sqrt(T rho) L / (pi a) = {c_opt:.3g} N s/m; exact zeta_1(c_opt) = "
-        f"{krenk_zeta(c_opt, T, rho, L, a):.5f}.",
+        f"{taut_string_damping_ratio(c_opt, T, rho, L, a):.5f}.",
         "",
         "| N modes | best zeta_1 | ratio to exact |",
         "|---|---|---|",

@@ -37,6 +37,7 @@ cells, so that ``y_d`` and the sensors are nodes.
 
 from __future__ import annotations
 
+import itertools
 from functools import cache
 
 import numpy as np
@@ -47,7 +48,7 @@ from ropesway_gym.disturbances import Disturbance, Gust, NoDisturbance
 from ropesway_gym.model import BoundaryMotion, RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
-from ropesway_gym.reference import grid, natural_frequencies, solve_deflection
+from ropesway_gym.reference import grid, natural_frequencies, solve_deflection, taut_string_damping_ratio
 
 Array = NDArray[np.float64]
 
@@ -212,3 +213,51 @@ def test_grid_must_put_damper_on_a_node() -> None:
     assert y[d] == pytest.approx(params.y_d)
     with pytest.raises(ValueError, match="grid node"):
         grid(params, 25)
+
+
+# --- Damping a point damper adds: Galerkin model against the exact taut-string solution (Krenk 2000) ------------
+
+T_STRING, RHO_STRING, L_STRING, A_DAMPER = 4292.0, 2.11, 390.0, 1.0
+
+
+def _uniform_string() -> RopeParams:
+    """A uniform taut string in RopeParams: g -> 0 with m_e g = T removes the rope's own weight."""
+    g = 1e-8
+    return RopeParams(rho=RHO_STRING, l=L_STRING, m_e=T_STRING / g, n_ropes=1, H=L_STRING, c_p=0.0, l_dp=A_DAMPER, g=g)
+
+
+def _galerkin_zeta_1(n_modes: int, c: float) -> float:
+    model = RopeModel(_uniform_string(), n_modes)
+    lam = np.linalg.eigvals(model.A(c))
+    lam = lam[lam.imag > 0]
+    w1 = 2 * np.pi * model.natural_frequencies[0]
+    pick = lam[np.argmin(np.abs(np.abs(lam) - w1))]
+    return float(-pick.real / abs(pick))
+
+
+def test_krenk_solution_has_its_asymptotic_optimum() -> None:
+    c_opt = np.sqrt(T_STRING * RHO_STRING) * L_STRING / (np.pi * A_DAMPER)
+    z = [
+        taut_string_damping_ratio(c, T_STRING, RHO_STRING, L_STRING, A_DAMPER) for c in c_opt * np.geomspace(0.3, 3, 9)
+    ]
+    assert int(np.argmax(z)) == 4  # the optimum sits at c_opt
+    assert max(z) == pytest.approx(A_DAMPER / (2 * L_STRING), rel=0.01)
+
+
+def test_galerkin_matches_krenk_for_a_light_damper() -> None:
+    """c = 300 N s/m barely bends the string at the damper: 25 sine modes agree to 0.1%."""
+    exact = taut_string_damping_ratio(300.0, T_STRING, RHO_STRING, L_STRING, A_DAMPER)
+    assert _galerkin_zeta_1(25, 300.0) == pytest.approx(exact, rel=1e-3)
+
+
+def test_few_modes_overstate_the_optimal_damper() -> None:
+    """The sine-mode model over-predicts the damping a point damper adds and converges slowly from above
+    (physics notes, section 2): at the exact optimum c_opt still 1.24x with 200 modes, and the paper's
+    2 modes, at their own best c, promise over 100x the exact best."""
+    c_opt = np.sqrt(T_STRING * RHO_STRING) * L_STRING / (np.pi * A_DAMPER)
+    exact = taut_string_damping_ratio(c_opt, T_STRING, RHO_STRING, L_STRING, A_DAMPER)
+    ratios = [_galerkin_zeta_1(n, c_opt) / exact for n in (25, 100, 200)]
+    assert all(a > b > 1.0 for a, b in itertools.pairwise(ratios))
+    assert ratios[-1] < 1.35
+    best_2_modes = max(_galerkin_zeta_1(2, c) for c in np.geomspace(1e4, 1e7, 31))
+    assert best_2_modes > 100 * exact

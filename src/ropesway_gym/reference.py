@@ -302,3 +302,29 @@ def solve_deflection(
     u0, ut0 = initial_from_deflection(params, disturbance, w0_fn, wt0_fn)
     sol = solve_pde(params, U, disturbance, u0, ut0, t_eval, n_cells, y_out, **kwargs)  # type: ignore[arg-type]
     return deflection(params, sol)
+
+
+def taut_string_damping_ratio(c: float, T: float, rho: float, L: float, a: float) -> float:
+    """Exact first-mode damping ratio of a uniform taut string with a viscous damper ``c`` at ``a`` from one end.
+
+    With ``u = X(y) exp(i omega t)`` the damper's force makes the slope jump, ``T [X'] = i c omega X(a)``;
+    with ``X = sin(k y)`` left and ``sin(k (L - y))`` right of the damper this gives (Krenk, "Vibrations of
+    a taut cable with an external damper", J. Appl. Mech. 67, 2000)
+
+        cot(k a) + cot(k (L - a)) = -i c / sqrt(T rho),        omega = k sqrt(T / rho),
+
+    solved by Newton's method from ``k = pi / L``, continued in ``c``. Returns ``Im(omega) / |omega|``;
+    asymptotically its maximum over ``c`` is ``a / (2 L)``, at ``c = sqrt(T rho) L / (pi a)``.
+    """
+    r = c / np.sqrt(T * rho)
+    k = np.pi / L + 0j
+    for rr in np.geomspace(1e-6, r, 200) if r > 1e-6 else [r]:  # continuation in the damper strength
+        for _ in range(50):
+            f = 1 / np.tan(k * a) + 1 / np.tan(k * (L - a)) + 1j * rr
+            df = -a / np.sin(k * a) ** 2 - (L - a) / np.sin(k * (L - a)) ** 2
+            step = f / df
+            k -= step
+            if abs(step) < 1e-14 * abs(k):
+                break
+    omega = k * np.sqrt(T / rho)
+    return float(abs(omega.imag) / abs(omega))
