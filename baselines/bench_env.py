@@ -21,7 +21,9 @@ def main() -> None:
     ap.add_argument("--modes", type=int, nargs="+", default=[2, 10, 50])
     ap.add_argument("--steps", type=int, default=2000)
     args = ap.parse_args()
-    print(f"# RopeSway-v0 throughput ({platform.processor() or platform.machine()}, Python {platform.python_version()})")
+    print(
+        f"# RopeSway-v0 throughput ({platform.processor() or platform.machine()}, Python {platform.python_version()})"
+    )
     print("| n_modes | decisions/s | samples/s (dt = 0.01 s) | simulated s per wall s |")
     print("|---|---|---|---|")
     for n in args.modes:

@@ -1,4 +1,4 @@
-"""Action mapping, delay, filter and sensors."""
+"""Action mapping, delay, filter (actuator.py) and sensors (sensors.py)."""
 
 from __future__ import annotations
 
@@ -92,31 +92,3 @@ def test_state_noise_is_one_centimetre_of_sway() -> None:
     model = RopeModel(RopeParams(), 2)
     sn = StateNoise(model)
     assert sn.level * model.mode_shapes(195.0)[0] == pytest.approx(0.01)
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "name"),
-    [
-        ({"l": 0.0}, "l"),
-        ({"l": -5.0}, "l"),
-        ({"l_dp": 0.0}, "l_dp"),
-        ({"l_dp": 390.0}, "l_dp"),
-        ({"m_e": -1.0}, "m_e"),
-        ({"M_cs": -1.0}, "M_cs"),
-        ({"rho": 0.0}, "rho"),
-        ({"n_ropes": 0}, "n_ropes"),
-        ({"c_p": -0.1}, "c_p"),
-        ({"H": 100.0}, "H"),
-        ({"g": float("nan")}, "g"),
-        ({"damper_velocity": "sideways"}, "damper_velocity"),
-    ],
-)
-def test_bad_parameters_raise_naming_them(kwargs: dict, name: str) -> None:
-    with pytest.raises(ValueError, match=rf"^{name}=.* is not allowed: {name} must be"):
-        RopeParams(**kwargs)
-
-
-@pytest.mark.parametrize("n", [0, -1, 1.5, True])
-def test_bad_mode_count_raises(n) -> None:
-    with pytest.raises(ValueError, match=r"n_modes=.*integer >= 1"):
-        RopeModel(RopeParams(), n)

@@ -233,3 +233,22 @@ def test_observation_history_layout() -> None:
     w = obs[:-1].reshape(u.n_history, 3)
     np.testing.assert_allclose(w[-1], u.model.sway(info["q"], np.array(u.sensor_y)), rtol=1e-6)
     assert obs[-1] == pytest.approx(0.25)
+
+
+def test_custom_scenario_object() -> None:
+    from ropesway_gym.disturbances import Harmonic
+    from ropesway_gym.scenarios import Episode, Scenario
+
+    tuned = Scenario(
+        "tuned",
+        0.0315,
+        lambda model, rng: Episode(
+            np.zeros(model.n_modes), np.zeros(model.n_modes), Harmonic(0.1, float(model.natural_frequencies[0]))
+        ),
+        "harmonic at the plant's first frequency",
+    )
+    env = make(scenario=tuned)
+    _, info = env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([-1.0], dtype=np.float32))
+    f_1 = env.unwrapped.model.natural_frequencies[0]
+    assert info["f1"] == pytest.approx(0.1 * np.sin(2 * np.pi * f_1 * 0.1))

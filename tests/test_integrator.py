@@ -13,7 +13,7 @@ from scipy.linalg import expm
 
 from ropesway_gym.actuator import Actuator
 from ropesway_gym.disturbances import Gust, Harmonic, NoDisturbance
-from ropesway_gym.integrator import gauss_legendre_step
+from ropesway_gym.integrator import GaussLegendre2
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
@@ -35,14 +35,17 @@ def bang_bang_damping(rng: np.random.Generator, n_samples: int, hold: int = 10) 
 
 
 def test_gauss_legendre_is_fourth_order() -> None:
+    """Against the matrix exponential, homogeneous case; the forced case is checked against solve_ivp below."""
     A = np.array([[0.0, 1.0], [-4.0, -0.3]])
     x0 = np.array([1.0, 0.0])
     exact = expm(A * 1.0) @ x0
     errs = []
+    zero = np.zeros((2, 1))
     for n in (10, 20, 40):
+        gl = GaussLegendre2(A, np.zeros((2, 2)), zero, zero, 1.0 / n)
         x = x0.copy()
         for k in range(n):
-            x = gauss_legendre_step(A, lambda t: np.zeros(2), k / n, x, 1.0 / n)
+            x = gl.step(0.0, lambda t: np.zeros(1), k / n, x)
         errs.append(np.linalg.norm(x - exact))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.8), orders

@@ -41,6 +41,8 @@ class RopeParams:
         M_cs: mass of the compensating sheave, kg. Not given by the paper; 0 keeps the first
             natural frequency at 0.078 Hz. Shared by the ropes like the car.
         g: gravitational acceleration, m/s^2.
+        f2_over_f1: replaces eq. (BC_relation)'s ``f2 / f1 = sin(pi (H - l) / (2 H))`` when given (a what-if
+            for studies, e.g. both rope ends moving together); None (default) keeps the paper's relation.
         damper_velocity: which velocity the damper resists. ``"absolute"`` is PDE (1) as printed
             (force ``-U u_t(y_d)``); ``"relative"`` is a damper mounted on the car, resisting the
             rope's velocity relative to the car (force ``-U (u_t(y_d) - f2_dot)``).
@@ -55,11 +57,12 @@ class RopeParams:
     l_dp: float = 1.0
     M_cs: float = 0.0
     g: float = 9.81
+    f2_over_f1: float | None = None
     damper_velocity: DamperVelocity = "absolute"
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name not in ("n_ropes", "damper_velocity"):
+            if f.name not in ("n_ropes", "damper_velocity", "f2_over_f1"):
                 _finite(f.name, getattr(self, f.name))
         _check("rho", self.rho, self.rho > 0, "> 0 kg/m")
         _check("l", self.l, self.l > 0, "> 0 m")
@@ -75,6 +78,8 @@ class RopeParams:
         _check("l_dp", self.l_dp, 0 < self.l_dp < self.l, f"in (0, l) = (0, {self.l}) m")
         _check("M_cs", self.M_cs, self.M_cs >= 0, ">= 0 kg")
         _check("g", self.g, self.g > 0, "> 0 m/s^2")
+        if self.f2_over_f1 is not None:
+            _finite("f2_over_f1", self.f2_over_f1)
         _check(
             "damper_velocity",
             self.damper_velocity,
@@ -94,7 +99,9 @@ class RopeParams:
 
     @property
     def f2_ratio(self) -> float:
-        """``f2 / f1 = sin(pi (H - l) / (2 H))``, eq. (BC_relation), for the static car."""
+        """``f2 / f1 = sin(pi (H - l) / (2 H))``, eq. (BC_relation), for the static car (or ``f2_over_f1``)."""
+        if self.f2_over_f1 is not None:
+            return float(self.f2_over_f1)
         return math.sin(math.pi * (self.H - self.l) / (2.0 * self.H))
 
     def tension(self, y: float, a: float = 0.0) -> float:

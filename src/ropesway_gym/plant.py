@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym.disturbances import Disturbance, NoDisturbance
-from ropesway_gym.integrator import gauss_legendre_step
+from ropesway_gym.integrator import GaussLegendre2
 from ropesway_gym.model import BoundaryMotion, RopeModel
 
 Array = NDArray[np.float64]
@@ -14,6 +14,10 @@ Array = NDArray[np.float64]
 
 class RopePlant:
     """State ``x = (q, q_dot)`` of :class:`RopeModel` advanced with the damper held over each step.
+
+    In first-order form ``x' = A(U) x + b(t, U)`` (see :class:`RopeModel`); for the static car the
+    forcing is linear in ``f(t) = (f1, f1', f1'')`` (``f2`` follows from eq. (BC_relation)), so
+    ``b = (B0 + U B1) f(t)`` with ``B0, B1`` tabulated once from :meth:`RopeModel.b`.
 
     Args:
         model: the Galerkin model.
@@ -33,6 +37,10 @@ class RopePlant:
         self.disturbance: Disturbance = NoDisturbance()
         self.t = 0.0
         self.x = np.zeros(2 * model.n_modes)
+        units = [BoundaryMotion.from_f1(model.params, *e) for e in np.eye(3)]
+        B0 = np.stack([model.b(u, 0.0) for u in units], axis=1)
+        B1 = np.stack([model.b(u, 1.0) for u in units], axis=1) - B0
+        self.integrator = GaussLegendre2(model.A(0.0), model.A(1.0) - model.A(0.0), B0, B1, self.dt / self.substeps)
 
     def reset(self, q: Array, q_dot: Array, disturbance: Disturbance, t: float = 0.0) -> None:
         n = self.model.n_modes
@@ -51,15 +59,16 @@ class RopePlant:
     def boundary(self, t: float) -> BoundaryMotion:
         return BoundaryMotion.from_f1(self.model.params, *self.disturbance(t))
 
+    def _f(self, t: float) -> Array:
+        return np.array(self.disturbance(t))
+
     def step(self, U: float) -> None:
         """Advance one sampling period with damper coefficient ``U`` (N s/m) held."""
-        A = self.model.A(U)
-        h = self.dt / self.substeps
+        h = self.integrator.h
         for i in range(self.substeps):
-            t0 = self.t + i * h
-            self.x = gauss_legendre_step(A, lambda t: self.model.b(self.boundary(t), U), t0, self.x, h)
+            self.x = self.integrator.step(U, self._f, self.t + i * h, self.x)
         self.t += self.dt
 
     def rhs(self, t: float, x: Array, U: float) -> Array:
-        """Continuous right-hand side ``A(U) x + b(t, U)``, for reference solvers."""
+        """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the model, for reference solvers."""
         return self.model.A(U) @ x + self.model.b(self.boundary(t), U)

@@ -15,7 +15,7 @@ from ropesway_gym.actuator import Actuator, DampingMapping
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
-from ropesway_gym.scenarios import get_scenario
+from ropesway_gym.scenarios import Scenario, get_scenario
 from ropesway_gym.sensors import NoiseKind, StateNoise, SwaySensors
 
 Array = NDArray[np.float64]
@@ -35,10 +35,11 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     "Semi-Active Control of the Sway Dynamics for Elevator Ropes" (arXiv 1501.04317), eq. (ODE_model),
     with the sign and argument typos of its ``F~`` fixed (see ``ropesway_gym.model``).
 
-    Every ``dt`` (0.01 s) the laser sensors sample the sway and the actuator applies the damping it
-    was commanded ``delay_steps`` (5) samples earlier, through a first-order filter with a
-    ``cutoff_hz`` (10 Hz) cut-off, as in the paper's section 4. The agent decides every
-    ``frame_skip`` samples (default 10, i.e. every 0.1 s; one sway period is about 13 s).
+    The plant is sampled every ``dt`` (0.01 s): each sample the actuator applies the damping it was
+    commanded ``delay_steps`` (5) samples earlier, through a first-order filter with a ``cutoff_hz``
+    (10 Hz) cut-off, as in the paper's section 4, held over the sample. The agent decides every
+    ``frame_skip`` samples (default 10, i.e. every 0.1 s; one sway period is about 13 s), and the
+    laser sensors are read once per decision, at its end.
 
     ## Action Space
 
@@ -89,7 +90,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Arguments
 
-    ``scenario``, ``params`` (a ``RopeParams``; default Table 1 with the scenario's ``c_p``),
+    ``scenario`` (a name above or a ``ropesway_gym.scenarios.Scenario`` of your own), ``params`` (a
+    ``RopeParams``; default Table 1 with the scenario's ``c_p``; given, it is used as it is),
     ``n_modes`` (2), ``dt`` (0.01 s), ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
@@ -119,7 +121,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def __init__(
         self,
-        scenario: str = "resonant",
+        scenario: str | Scenario = "resonant",
         params: RopeParams | None = None,
         n_modes: int = 2,
         dt: float = 0.01,
@@ -139,7 +141,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         max_sway: float = 20.0,
         render_mode: str | None = None,
     ) -> None:
-        self.scenario = get_scenario(scenario)
+        self.scenario = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
         self.params = params if params is not None else replace(RopeParams(), c_p=self.scenario.c_p)
         if not isinstance(self.params, RopeParams):
             raise ValueError(f"params={params!r} is not allowed: params must be a RopeParams or None")

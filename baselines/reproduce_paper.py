@@ -1,0 +1,1018 @@
+#!/usr/bin/env python
+"""Reproduce section 4 ("Numerical example") of Benosman, "Semi-Active Control of the Sway Dynamics for
+Elevator Ropes" (arXiv 1501.04317) with ``RopeSway-v0``.
+
+Test 1 (free vibration, controller control_1_t) and test 2 (resonant disturbance, controller control_2_t),
+each against the uncontrolled rope and a passive damper, with the env's sensor observation (laser sensors)
+and the paper's ``observation="state"``; sweeps of what the paper does not give (damper position ``l_dp``,
+sampling time ``dt``, decision period); an analytic frequency response to explain test 2's uncontrolled
+amplitude. Writes PNG figures, ``reproduction.md`` and ``results.json`` to ``--out``.
+
+    python baselines/reproduce_paper.py                # full run, ~5-10 min on 2 cores
+    python baselines/reproduce_paper.py --quick        # smoke run, ~10 s, to baselines/results_quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import multiprocessing as mp
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import gymnasium as gym
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.optimize import brentq
+
+import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.disturbances import Harmonic
+from ropesway_gym.model import BoundaryMotion, RopeModel
+from ropesway_gym.params import RopeParams
+from ropesway_gym.policies import (
+    ConstantDampingPolicy,
+    LyapunovPolicy,
+    LyapunovReconstructionPolicy,
+    ZeroPolicy,
+)
+from ropesway_gym.scenarios import Episode, Scenario
+
+# ----------------------------------------------------------------------------- the paper's numbers
+PAPER = {
+    "t1_unc_max": 1.5,  # m, "without control the rope sway reaches a maximum value of about 1.5 m"
+    "t1_ratio": 0.5,  # "reduces the sway amplitude by half"
+    "t1_peak_U": 40e3,  # N s/m, "bounded by a maximum value of 40 kN sec/m"
+    "t2_unc": 8.4,  # m, steady-state maximum sway, uncontrolled
+    "t2_ctrl": 2.4,  # m, steady-state maximum sway, controller control_2_t
+}
+C_P = {"free_vibration": 0.0, "resonant": 0.0315}  # N s/m^2: test 1 sets c_p = 0, test 2 uses Table 1
+F_DIST = 0.08  # Hz, the paper's disturbance frequency
+A_DIST = 0.2  # m, its amplitude
+OBS_LABEL = {"sway": "sensor obs.", "state": "state obs. (paper)"}
+POLICY_LABEL = {
+    "zero": "no control",
+    "lyapunov": "controller (control_1_t)",
+    "reconstruction": "controller (control_2_t)",
+    "constant": "passive damper",
+}
+
+
+# ----------------------------------------------------------------------------- one simulation
+@dataclass(frozen=True)
+class RunSpec:
+    """One episode. ``frequency`` replaces the resonant scenario's 0.08 Hz when given."""
+
+    scenario: str
+    policy: str  # zero | constant | lyapunov | reconstruction
+    duration: float  # s
+    seed: int = 0
+    observation: str = "sway"
+    dt: float = 0.01
+    decision: float = 0.1  # decision period, s (frame_skip = decision / dt)
+    l_dp: float = 1.0
+    damping: float = 0.0  # N s/m, for the passive damper
+    frequency: float | None = None
+    f2_ratio: float | None = None  # replaces eq. (BC_relation)'s f2 / f1 when given (a what-if)
+    damper_velocity: str = "absolute"  # RopeParams.damper_velocity: PDE (1) as printed, or "relative" to the car
+
+    @property
+    def frame_skip(self) -> int:
+        k = round(self.decision / self.dt)
+        if k < 1 or abs(k * self.dt - self.decision) > 1e-9:
+            raise ValueError(f"decision period {self.decision} s is not a multiple of dt = {self.dt} s")
+        return k
+
+    @property
+    def cost(self) -> float:
+        """Rough CPU cost: plant steps plus per-decision overhead."""
+        return self.duration / self.dt + 3.0 * self.duration / self.decision
+
+
+def make_env(spec: RunSpec) -> gym.Env:
+    # params override the scenario's c_p: pass it
+    params = RopeParams(
+        l_dp=spec.l_dp, c_p=C_P[spec.scenario], damper_velocity=spec.damper_velocity, f2_over_f1=spec.f2_ratio
+    )
+    scenario: str | Scenario = spec.scenario
+    if spec.frequency is not None:  # the resonant scenario at another frequency (the rope starts at rest)
+        dist = Harmonic(amplitude=A_DIST, frequency=spec.frequency)
+        scenario = Scenario(
+            f"harmonic {spec.frequency:.4f} Hz",
+            C_P["resonant"],
+            lambda model, rng: Episode(np.zeros(model.n_modes), np.zeros(model.n_modes), dist),
+            "paper test 2 at another frequency",
+        )
+    return gym.make(
+        "RopeSway-v0",
+        scenario=scenario,
+        params=params,
+        dt=spec.dt,
+        frame_skip=spec.frame_skip,
+        observation=spec.observation,
+        max_episode_steps=round(spec.duration / spec.decision),
+    )
+
+
+def make_policy(spec: RunSpec, env: gym.Env) -> Any:
+    if spec.policy == "zero":
+        return ZeroPolicy(env)
+    if spec.policy == "constant":
+        return ConstantDampingPolicy(env, damping=spec.damping)
+    if spec.policy == "lyapunov":
+        return LyapunovPolicy(env, u_max=1.0e9)  # test 1: u_max = 1e9 N s/m
+    if spec.policy == "reconstruction":  # test 2 gains
+        return LyapunovReconstructionPolicy(env, u_max_p=1.0e9, v1_max=1.0e5, v2_max=1.0e5, F_max=1.0, F_tilde_max=1.0)
+    raise ValueError(spec.policy)
+
+
+def simulate(spec: RunSpec) -> dict[str, Any]:
+    """Run one episode; return the time series at the decision instants (t = 0 included)."""
+    t0 = time.perf_counter()
+    env = make_env(spec)
+    policy = make_policy(spec, env)
+    obs, info = env.reset(seed=spec.seed)
+    t, sway, U, U_cmd = [info["t"]], [info["sway_mid"]], [info["damping"]], [info["damping_cmd"]]
+    blowup = False
+    while True:
+        a, _ = policy.predict(obs, deterministic=True)
+        obs, _, term, trunc, info = env.step(a)
+        t.append(info["t"])
+        sway.append(info["sway_mid"])
+        U.append(info["damping"])
+        U_cmd.append(info["damping_cmd"])
+        blowup |= bool(info["numerical_blowup"])
+        if term or trunc:
+            break
+    f_n = float(env.unwrapped.model.natural_frequencies[0])
+    env.close()
+    return {
+        "spec": spec,
+        "t": np.asarray(t),
+        "sway": np.asarray(sway),
+        "U": np.asarray(U),
+        "U_cmd": np.asarray(U_cmd),
+        "f_n": f_n,
+        "blowup": blowup,
+        "wall": time.perf_counter() - t0,
+    }
+
+
+def run_all(specs: Iterable[RunSpec], jobs: int) -> dict[RunSpec, dict[str, Any]]:
+    todo = sorted(set(specs), key=lambda s: -s.cost)  # longest first, for load balance
+    if jobs <= 1:
+        return {s: simulate(s) for s in todo}
+    with mp.get_context("fork").Pool(jobs) as pool:
+        return {r["spec"]: r for r in pool.imap_unordered(simulate, todo)}
+
+
+# ----------------------------------------------------------------------------- metrics
+def envelope(t: np.ndarray, x: np.ndarray, period: float) -> np.ndarray:
+    """Trailing running maximum of |x| over one period (NaN for the first period)."""
+    dtd = t[1] - t[0]
+    n = max(1, int(np.ceil(period / dtd)))
+    a = np.abs(x)
+    out = np.full_like(a, np.nan)
+    if a.size >= n:
+        out[n - 1 :] = np.lib.stride_tricks.sliding_window_view(a, n).max(axis=1)
+    return out
+
+
+def metrics(r: dict[str, Any], window: float) -> dict[str, float]:
+    t, s, U = r["t"], r["sway"], r["U"]
+    period = 1.0 / r["f_n"]
+    env = envelope(t, s, period)
+    end = t[-1]
+    return {
+        "max_sway": float(np.max(np.abs(s))),
+        "final_amp": float(np.max(np.abs(s[t > end - period]))),  # amplitude over the last period
+        "ss_max": float(np.max(np.abs(s[t > end - window]))),  # maximum over the final stretch
+        "ss_prev": float(np.max(np.abs(s[(t > end - 2 * window) & (t <= end - window)]))),  # stretch before
+        "peak_U": float(np.max(U)),
+        "mean_U": float(np.mean(U[1:])),
+        "peak_U_cmd": float(np.max(r["U_cmd"])),
+        "env": env,
+        "wall": r["wall"],
+        "blowup": r["blowup"],
+    }
+
+
+def time_to_ratio(t: np.ndarray, env_ctrl: np.ndarray, ref_amp: float, ratio: float = 0.5) -> float:
+    """First time from which the controlled envelope stays at or below ``ratio * ref_amp`` (NaN if never)."""
+    ok = env_ctrl <= ratio * ref_amp
+    ok[np.isnan(env_ctrl)] = False
+    if not ok[-1]:
+        return float("nan")
+    bad = np.flatnonzero(~ok)
+    return float(t[bad[-1] + 1]) if bad.size else float(t[0])
+
+
+# ----------------------------------------------------------------------------- analytic steady state
+@functools.lru_cache(maxsize=64)
+def model_for(params: RopeParams, n_modes: int) -> RopeModel:
+    return RopeModel(params, n_modes)
+
+
+def steady_amplitude(
+    params: RopeParams,
+    f: float | np.ndarray,
+    n_modes: int = 2,
+    absolute: bool = False,
+    amplitude: float = A_DIST,
+    f2_ratio: float | None = None,
+) -> np.ndarray | float:
+    """Steady-state amplitude of the mid-rope sway for f1 = amplitude sin(2 pi f t), damper off.
+
+    F(t) is linear in (f1, f1', f1''): its phasor is F(sin part) + i F(cos part); then
+    q = (K - w^2 M + i w C)^-1 F. ``absolute`` adds the quasi-static line (u instead of w).
+    ``f`` may be an array (one model is built for all frequencies). ``f2_ratio`` replaces eq. (BC_relation)'s
+    f2 / f1 (a what-if for the paper's numbers).
+    """
+    r = params.f2_ratio if f2_ratio is None else f2_ratio
+    m = model_for(params, n_modes)
+    phi = m.mode_shapes(0.5 * params.l)
+    freqs = np.atleast_1d(np.asarray(f, dtype=float))
+    out = np.empty(freqs.size)
+    for k, fk in enumerate(freqs):
+        w = 2 * np.pi * fk
+        a0, a2 = amplitude, -amplitude * w * w  # sin part: f1, f1''; cos part: f1'
+        F_re, _ = m.forcing(BoundaryMotion(a0, 0.0, a2, r * a0, 0.0, r * a2))
+        F_im, _ = m.forcing(BoundaryMotion(0.0, amplitude * w, 0.0, 0.0, r * amplitude * w, 0.0))
+        q = np.linalg.solve(m.K - w * w * m.M + 1j * w * m.C, F_re + 1j * F_im)
+        s = complex(phi @ q)
+        if absolute:
+            s += 0.5 * amplitude * (1.0 + r)  # (1 - xi) f1 + xi f2 at xi = 1/2, in phase with f1
+        out[k] = abs(s)
+    return float(out[0]) if np.ndim(f) == 0 else out
+
+
+def resonance_peak(params: RopeParams, n_modes: int = 2, f2_ratio: float | None = None) -> tuple[float, float]:
+    f_n = float(model_for(params, n_modes).natural_frequencies[0])
+    fs = np.linspace(0.97 * f_n, 1.03 * f_n, 1201)
+    a = steady_amplitude(params, fs, n_modes, f2_ratio=f2_ratio)
+    i = int(np.argmax(a))
+    return float(fs[i]), float(a[i])
+
+
+def swapped_ratio(p: RopeParams) -> float:
+    """f2 / f1 = sin(pi l / (2 H)): eq. (BC_relation) with the car's height H - l in place of the rope length l."""
+    return float(np.sin(np.pi * p.l / (2.0 * p.H)))
+
+
+def analysis_test2() -> dict[str, Any]:
+    p = RopeParams(c_p=C_P["resonant"])
+    out: dict[str, Any] = {}
+    for n in (1, 2, 4, 10, 50):
+        out[f"modes{n}"] = {
+            "f_n": float(RopeModel(p, n).natural_frequencies[0]),
+            "amp": steady_amplitude(p, F_DIST, n),
+            "peak": resonance_peak(p, n),
+        }
+    out["absolute"] = steady_amplitude(p, F_DIST, 2, absolute=True)
+    out["undamped"] = steady_amplitude(replace(p, c_p=0.0), F_DIST, 2)
+    one_rope = replace(p, n_ropes=1)
+    out["one_rope"] = {
+        "f_n": float(RopeModel(one_rope, 2).natural_frequencies[0]),
+        "amp": steady_amplitude(one_rope, F_DIST),
+    }
+    M_cs = brentq(lambda M: RopeModel(replace(p, M_cs=M), 2).natural_frequencies[0] - F_DIST, 0.0, 1.0e4)
+    out["tuned"] = {"M_cs": M_cs, "amp": steady_amplitude(replace(p, M_cs=M_cs), F_DIST)}
+    # BC_relation with l and H - l swapped: f2 = f1 sin(pi l / (2 H)) ~ f1, both rope ends move (almost) together
+    r_sw = swapped_ratio(p)
+    out["swapped"] = {
+        "ratio": r_sw,
+        **{f"amp{n}": steady_amplitude(p, F_DIST, n, f2_ratio=r_sw) for n in (1, 2, 50)},
+        **{f"peak{n}": resonance_peak(p, n, f2_ratio=r_sw) for n in (1, 2, 50)},
+    }
+    out["f2_ratio"] = p.f2_ratio
+    # c_p that would give the paper's 8.4 m at the (tuned) resonance
+    out["cp_needed"] = brentq(
+        lambda c: steady_amplitude(replace(p, M_cs=M_cs, c_p=c), F_DIST) - PAPER["t2_unc"], 1e-4, 0.0315
+    )
+    # frequency response for the figure
+    fs = np.linspace(0.06, 0.10, 801)
+    out["curve"] = {
+        "f": fs,
+        "2": steady_amplitude(p, fs, 2),
+        "1": steady_amplitude(p, fs, 1),
+        "50": steady_amplitude(p, fs, 50),
+        "2sw": steady_amplitude(p, fs, 2, f2_ratio=r_sw),
+    }
+    return out
+
+
+# ----------------------------------------------------------------------------- figures
+def _save(fig: plt.Figure, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def running_minmax(
+    t: np.ndarray, y: np.ndarray, window: float, npts: int = 600
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centred running minimum and maximum of y over ``window`` seconds, at ``npts`` instants: the envelope
+    of a long oscillating signal, drawn as a band (small PNGs, no aliasing)."""
+    n = max(1, round(float(window / (t[1] - t[0]))))
+    n = min(n, y.size)
+    win = np.lib.stride_tricks.sliding_window_view(y, n)  # window k is centred on sample k + n // 2
+    k = np.unique(np.linspace(0, win.shape[0] - 1, npts).astype(int))
+    return t[k + n // 2], win[k].min(axis=1), win[k].max(axis=1)
+
+
+def plot_series(
+    path: Path,
+    title: str,
+    runs: list[tuple[str, dict[str, Any], dict[str, Any]]],
+    key: str,
+    ylabel: str,
+    scale: float = 1.0,
+    xlim: tuple[float, float] | None = None,
+) -> None:
+    """Time series of ``key`` for several runs: lines on a zoom, min/max bands over a whole long run."""
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    for label, r, style in runs:
+        t, y = r["t"], r[key] / scale
+        if xlim is not None:
+            keep = (t >= xlim[0]) & (t <= xlim[1])
+            ax.plot(t[keep], y[keep], label=label, **style)
+            continue
+        tb, lo, hi = running_minmax(t, y, 1.0 / r["f_n"])
+        if style.get("ls") in ("--", ":"):  # outline only, so the bands below stay visible
+            ax.plot(tb, hi, label=label, **style)
+            ax.plot(tb, lo, **style)
+        else:
+            ax.fill_between(tb, lo, hi, color=style["color"], alpha=0.45 if style["lw"] < 1 else 0.7, lw=0, label=label)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title + ("" if xlim is not None else " (envelope: min/max over one period)"), fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    if xlim is not None:
+        ax.set_xlim(*xlim)
+    _save(fig, path)
+
+
+def plot_sway(path: Path, title: str, runs: list[tuple[str, dict[str, Any], dict[str, Any]]], xlim=None) -> None:
+    plot_series(path, title, runs, "sway", "sway at y = 195 m (m)", 1.0, xlim)
+
+
+def plot_damping(path: Path, title: str, runs: list[tuple[str, dict[str, Any], dict[str, Any]]], xlim=None) -> None:
+    plot_series(path, title, runs, "U", "damping coefficient U (kN s/m)", 1e3, xlim)
+
+
+def plot_frequency_response(path: Path, an: dict[str, Any]) -> None:
+    c = an["curve"]
+    fig, ax = plt.subplots(figsize=(10, 3.8))
+    ax.semilogy(c["f"], c["2"], label="2-mode plant (env, paper's plant)", lw=1.8)
+    ax.semilogy(c["f"], c["1"], label="1-mode model (paper's design model)", lw=1.0, ls="--")
+    ax.semilogy(c["f"], c["50"], label="50 modes (converged)", lw=1.0, ls=":")
+    ax.semilogy(c["f"], c["2sw"], label="2 modes, f2 = sin(pi l / 2H) f1 ~ f1 (hypothesis)", lw=1.0, color="C4")
+    ax.axvline(F_DIST, color="k", lw=0.8)
+    ax.axhline(PAPER["t2_unc"], color="r", lw=0.8, ls="--", label=f"paper, uncontrolled: {PAPER['t2_unc']} m")
+    ax.set_xlabel("disturbance frequency (Hz), f1 = 0.2 sin(2 pi f t) m")
+    ax.set_ylabel("steady sway amplitude at 195 m (m)")
+    ax.set_title("Uncontrolled steady state vs disturbance frequency (c_p = 0.0315)", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _save(fig, path)
+
+
+# ----------------------------------------------------------------------------- markdown helpers
+def fmt(x: float, digits: int = 3, unit: str = "") -> str:
+    if x is None or not np.isfinite(x):
+        return "never"
+    return f"{x:.{digits}g}{unit}"
+
+
+def kn(x: float) -> str:
+    v = x / 1e3
+    return f"{v:.0f} kN s/m" if abs(v) >= 1000 else f"{v:.3g} kN s/m"
+
+
+def stats(values: list[float], unit: str = "", scale: float = 1.0, digits: int = 3) -> str:
+    """'mean (min-max, n seeds)' or a single value."""
+    v = np.asarray(values, dtype=float) / scale
+    if not np.all(np.isfinite(v)):
+        n_bad = int(np.sum(~np.isfinite(v)))
+        return f"not reached in {n_bad} of {v.size} runs" if n_bad < v.size else "not reached"
+    if v.size == 1:
+        return f"{v[0]:.{digits}g}{unit} (1 seed)"
+    if np.ptp(v) == 0:
+        return f"{v[0]:.{digits}g}{unit} ({v.size} seeds, identical)"
+    return f"{v.mean():.{digits}g}{unit} ({v.min():.{digits}g}-{v.max():.{digits}g}, {v.size} seeds)"
+
+
+def near(target: float, values: list[float]) -> str:
+    """Verdict on how close ``values`` come to the paper's ``target``."""
+    lo, hi = min(values), max(values)
+    if lo <= target <= hi:
+        return f"**brackets the paper's {target:g} m**"
+    worst = max(abs(v / target - 1) for v in values)
+    return f"within {100 * worst:.0f}% of the paper's {target:g} m" + (" (**close**)" if worst < 0.1 else "")
+
+
+def table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def git_state() -> str:
+    try:
+        root = Path(__file__).resolve().parent.parent
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "src"], cwd=root, capture_output=True, text=True)
+        return head.stdout.strip() + (" (src/ has uncommitted changes)" if dirty.stdout.strip() else "")
+    except OSError:
+        return "unknown"
+
+
+def cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+# ----------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default baselines/results, --quick: baselines/results_quick)",
+    )
+    ap.add_argument("--quick", action="store_true", help="short smoke run (~10 s): short episodes, one seed")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes (default 2)")
+    args = ap.parse_args(argv)
+    here = Path(__file__).resolve().parent
+    out: Path = args.out or (here / ("results_quick" if args.quick else "results"))
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+
+    if args.quick:
+        T1, T2, W2, seeds = 20.0, 30.0, 8.0, (0,)
+        ldps, dts, decisions = (0.5, 1.0), (0.01, 0.02), (0.1, 0.2)
+    else:
+        T1, T2, W2, seeds = 600.0, 1200.0, 200.0, (0, 1, 2)
+        ldps, dts, decisions = (0.5, 1.0, 2.0), (0.005, 0.01, 0.02), (0.01, 0.05, 0.1, 0.2)
+    obs_modes = ("sway", "state")
+    dur = {"free_vibration": T1, "resonant": T2}
+    W = {"free_vibration": min(100.0, T1 / 4), "resonant": W2}  # final stretch for the steady-state maximum
+    ctrl = {"free_vibration": "lyapunov", "resonant": "reconstruction"}
+
+    def S(scen: str, pol: str, **kw: Any) -> RunSpec:
+        return RunSpec(scen, pol, dur[scen], **kw)
+
+    # ---- phase 1: everything that does not depend on another run
+    main_specs: list[RunSpec] = [S("free_vibration", "zero"), S("resonant", "zero")]
+    for o in obs_modes:
+        for sd in seeds:
+            main_specs += [
+                S("free_vibration", "lyapunov", observation=o, seed=sd),
+                S("resonant", "reconstruction", observation=o, seed=sd),
+            ]
+        main_specs.append(S("resonant", "lyapunov", observation=o, seed=seeds[0]))  # comparison only: one seed
+    f_n = float(RopeModel(RopeParams(c_p=C_P["resonant"]), 2).natural_frequencies[0])
+    f_peak = resonance_peak(RopeParams(c_p=C_P["resonant"]))[0]
+    natural = [S("resonant", p, frequency=f_peak) for p in ("zero", "reconstruction")]
+    r_sw = swapped_ratio(RopeParams())
+    f_sw = resonance_peak(RopeParams(c_p=C_P["resonant"]), 2, f2_ratio=r_sw)[0]
+    hyp = [S("resonant", "zero", frequency=f_sw, f2_ratio=r_sw)] + [
+        S("resonant", p, frequency=f_sw, f2_ratio=r_sw, damper_velocity=dv)
+        for dv in ("absolute", "relative")
+        for p in ("reconstruction", "lyapunov")
+    ]
+    rel2 = [S("resonant", p, damper_velocity="relative") for p in ("reconstruction", "lyapunov")]
+    sweep_specs: dict[str, list[RunSpec]] = {"l_dp": [], "dt": [], "decision": []}
+    for scen in ("free_vibration", "resonant"):
+        for o in obs_modes:
+            sweep_specs["l_dp"] += [S(scen, ctrl[scen], observation=o, l_dp=v) for v in ldps]
+            sweep_specs["dt"] += [S(scen, ctrl[scen], observation=o, dt=v) for v in dts]
+            sweep_specs["decision"] += [S(scen, ctrl[scen], observation=o, decision=v) for v in decisions]
+    phase1 = main_specs + natural + hyp + rel2 + [s for v in sweep_specs.values() for s in v]
+    res = run_all(phase1, args.jobs)
+
+    # ---- phase 2: passive dampers at the controllers' mean (and test 1's peak) damping
+    m1 = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
+    lyap1 = S("free_vibration", "lyapunov", observation="sway", seed=seeds[0])
+    rec2 = S("resonant", "reconstruction", observation="sway", seed=seeds[0])
+    passive = [
+        S("free_vibration", "constant", damping=round(m1[lyap1]["mean_U"], -1)),
+        S("free_vibration", "constant", damping=round(m1[lyap1]["peak_U"], -1)),
+        S("resonant", "constant", damping=round(m1[rec2]["mean_U"], -1)),
+    ]
+    res.update(run_all(passive, args.jobs))
+    M = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
+    an = analysis_test2()
+
+    # ---- metrics of the two tests
+    z1, z2 = S("free_vibration", "zero"), S("resonant", "zero")
+    unc1 = M[z1]["max_sway"]
+    unc1_env = M[z1]["env"][~np.isnan(M[z1]["env"])]
+
+    def t_half(spec: RunSpec) -> float:
+        return time_to_ratio(res[spec]["t"], M[spec]["env"], unc1)
+
+    def over_seeds(scen: str, pol: str, o: str, key: str | None = None, fn=None) -> list[float]:
+        vals = []
+        for sd in seeds:
+            sp = S(scen, pol, observation=o, seed=sd)
+            if sp in M:  # some comparison runs use the first seed only
+                vals.append(fn(sp) if fn is not None else M[sp][key])
+        return vals
+
+    p0 = RopeParams(c_p=0.0)
+    m_free = RopeModel(p0, 2)
+    w1 = 2 * np.pi * float(m_free.natural_frequencies[0])
+    phi_mid = float(m_free.mode_shapes(0.5 * p0.l)[0])
+    a0_formula = np.hypot(20.0, 5.0 / w1) * phi_mid
+    C11 = {v: float(RopeModel(RopeParams(l_dp=v, c_p=0.0), 1).C_tilde[0, 0]) for v in (0.5, 1.0, 2.0)}
+
+    # ---- figures
+    thin = {"color": "0.55", "lw": 0.7}
+    bold = {"color": "C0", "lw": 1.8}
+    alt = {"color": "C1", "lw": 0.9, "ls": "--"}
+    pas = {"color": "C2", "lw": 0.9, "ls": ":"}
+    sd0 = seeds[0]
+    c1s, c1x = S("free_vibration", "lyapunov", seed=sd0), S("free_vibration", "lyapunov", observation="state", seed=sd0)
+    c2s, c2x = S("resonant", "reconstruction", seed=sd0), S("resonant", "reconstruction", observation="state", seed=sd0)
+    l2 = S("resonant", "lyapunov", seed=sd0)
+    zoom1 = (0.0, min(T1, 60.0))
+    zoom1b = (max(0.0, T1 - 60.0), T1)
+    zoom2 = (max(0.0, T2 - 60.0), T2)
+    figs = []
+    runs1 = [
+        ("no control", res[z1], thin),
+        ("control_1_t, sensor obs.", res[c1s], bold),
+        ("control_1_t, state obs.", res[c1x], alt),
+    ]
+    t1title = "Test 1: free vibration, q(0)=20, q_dot(0)=5, c_p=0, u_max=1e9, l_dp=1 m"
+    plot_sway(out / "test1_sway.png", t1title, runs1)
+    plot_sway(out / "test1_sway_zoom.png", t1title + " (zoom, end of run)", runs1, zoom1b)
+    plot_damping(out / "test1_damping.png", "Test 1: output of controller (control_1_t)", runs1[1:])
+    plot_damping(out / "test1_damping_zoom.png", "Test 1: output of controller (control_1_t), zoom", runs1[1:], zoom1)
+    runs2 = [
+        ("no control", res[z2], thin),
+        ("control_2_t, sensor obs.", res[c2s], bold),
+        ("control_2_t, state obs.", res[c2x], alt),
+        ("control_1_t, sensor obs.", res[l2], pas),
+    ]
+    t2title = "Test 2: f1 = 0.2 sin(2 pi 0.08 t), c_p = 0.0315, l_dp = 1 m"
+    plot_sway(out / "test2_sway.png", t2title, runs2)
+    plot_sway(out / "test2_sway_zoom.png", t2title + " (zoom, steady state)", runs2, zoom2)
+    plot_damping(out / "test2_damping.png", "Test 2: output of controller (control_2_t)", runs2[1:])
+    plot_damping(out / "test2_damping_zoom.png", "Test 2: output of controllers, zoom (steady state)", runs2[1:], zoom2)
+    nat = [("no control", res[natural[0]], thin), ("control_2_t, sensor obs.", res[natural[1]], bold)]
+    plot_sway(out / "test2_natural_freq_sway.png", f"Test 2 at the plant's resonance, {f_peak:.4f} Hz", nat)
+    plot_frequency_response(out / "test2_frequency_response.png", an)
+    figs = sorted(p.name for p in out.glob("*.png"))
+
+    # ---- markdown
+    wall = time.perf_counter() - t_start
+    E = make_env(S("resonant", "zero")).unwrapped  # the defaults used, read back from the env
+    P2 = E.params
+    cutoff = -np.log(E.actuator.alpha) / (2 * np.pi * E.plant.dt) if E.actuator.alpha > 0 else float("inf")
+    rec_pol = make_policy(S("resonant", "reconstruction"), E)
+    v_sum = rec_pol.v1_max + rec_pol.v2_max
+    md: list[str] = []
+    cmd = "python baselines/reproduce_paper.py" + (
+        " " + " ".join(sys.argv[1:]) if argv is None and sys.argv[1:] else ""
+    )
+    md += [
+        "# Reproduction of Benosman (arXiv 1501.04317), section 4, with RopeSway-v0",
+        "",
+        "Generated by `baselines/reproduce_paper.py`; every number below is computed by that script.",
+        "",
+        f"- Command: `{cmd}`"
+        + (" (**quick smoke run: short episodes, numbers not meaningful**)" if args.quick else ""),
+        f"- Seeds: {', '.join(map(str, seeds))} (the seed drives the measurement noise only; the uncontrolled and "
+        "passive runs do not depend on it). Several seeds: mean (min-max).",
+        f"- Durations: test 1 {T1:g} s, test 2 {T2:g} s; test 2 steady state = maximum |sway| over the final {W2:g} s "
+        f"(the rope's damping time constant 2 rho / c_p is {2 * P2.rho / P2.c_p:.0f} s).",
+        f"- Plant: {E.model.n_modes} modes, per-rope car mass (f_1 = {f_n:.4f} Hz), dt = {E.plant.dt:g} s, decision "
+        f"period {E.decision_period:g} s (frame_skip {E.frame_skip}), delay {E.actuator.delay_steps} samples, "
+        f"{cutoff:.3g} Hz actuator filter, +-{100 * E.sensors.noise_level:g} cm {E.sensors.noise} noise, "
+        f"l_dp = {E.params.l_dp:g} m (unless swept), controllers designed on 1 mode as in the paper.",
+        f"- Observations: *sensor* = env default ({E.sensors.n_sensors} laser sensors at "
+        f"{'/'.join(f'{y:g}' for y in E.sensor_y)} m, q by least squares, q_dot by a quadratic fit over the last "
+        f"{E.n_history} decisions); *state* = the paper's variant (noise on the fed-back q, q_dot).",
+        f"- Machine: {os.cpu_count()}-core CPU ({cpu_name()}), Python {platform.python_version()}, "
+        f"numpy {np.__version__}, gymnasium {gym.__version__}; {args.jobs} worker processes; "
+        f"src at git {git_state()}.",
+        f"- Wall time: {wall:.0f} s for {len(res)} episodes "
+        f"({sum(r['wall'] for r in res.values()):.0f} s of CPU in the workers).",
+        "",
+        "## Paper vs ours",
+        "",
+    ]
+
+    def seedrow(q: str, paper: str, scen: str, pol: str, key: str, reason: str, unit=" m", scale=1.0):
+        return [
+            [
+                f"{q}, {OBS_LABEL[o]}",
+                paper,
+                stats(over_seeds(scen, pol, o, key), unit, scale),
+                reason if o == "sway" else "",
+            ]
+            for o in obs_modes
+        ]
+
+    ratio1 = {
+        o: [M[S("free_vibration", "lyapunov", observation=o, seed=sd)]["final_amp"] / unc1 for sd in seeds]
+        for o in obs_modes
+    }
+    th = {o: over_seeds("free_vibration", "lyapunov", o, fn=t_half) for o in obs_modes}
+    pasv1m, pasv1p, pasv2 = passive
+    rows: list[list[str]] = [
+        [
+            "T1: max sway at 195 m, no control",
+            f"about {PAPER['t1_unc_max']} m",
+            f"{unc1:.3g} m",
+            f"q(0) = 20 alone gives {20 * phi_mid:.3g} m; with q_dot(0) = 5 the free amplitude is "
+            f"sqrt(20^2 + (5/w_1)^2) phi_1(l/2) = {a0_formula:.3g} m. Envelope constant within "
+            f"{unc1_env.min():.4g}-{unc1_env.max():.4g} m (c_p = 0, energy-conserving integrator).",
+        ],
+    ]
+    for o in obs_modes:
+        rows.append(
+            [
+                f"T1: amplitude ratio controlled / uncontrolled after {T1:g} s, {OBS_LABEL[o]}",
+                f"{PAPER['t1_ratio']} ('by half')",
+                stats(ratio1[o]),
+                "The paper gives no time axis; see the next row for when half is reached." if o == "sway" else "",
+            ]
+        )
+    for o in obs_modes:
+        rows.append(
+            [
+                f"T1: time when the amplitude stays below half the uncontrolled one, {OBS_LABEL[o]}",
+                "not given",
+                stats(th[o], " s"),
+                "One-period running maximum of abs(sway) vs 0.5 x the uncontrolled maximum." if o == "sway" else "",
+            ]
+        )
+    T1_LYAP = ("free_vibration", "lyapunov", "sway")
+    rows += seedrow(
+        "T1: peak damping, control_1_t",
+        f"{PAPER['t1_peak_U'] / 1e3:g} kN s/m",
+        "free_vibration",
+        "lyapunov",
+        "peak_U",
+        f"l_dp is not in the paper; U scales with C~_11 = phi_1(l - l_dp)^2 ~ l_dp^2 (C~_11 = {C11[0.5]:.3g}, "
+        f"{C11[1.0]:.3g}, {C11[2.0]:.3g} 1/m for l_dp = 0.5, 1, 2 m). l_dp = 1 m is within "
+        f"{100 * abs(np.mean(over_seeds(*T1_LYAP, 'peak_U')) / PAPER['t1_peak_U'] - 1):.0f}%"
+        " of the paper; see the l_dp sweep.",
+        " kN s/m",
+        1e3,
+    )
+    rows += seedrow(
+        "T1: mean damping, control_1_t", "not given", "free_vibration", "lyapunov", "mean_U", "", " kN s/m", 1e3
+    )
+    rows += [
+        [
+            f"T1: amplitude ratio after {T1:g} s, passive damper U = {kn(pasv1m.damping)} (control_1_t's mean)",
+            "-",
+            f"{M[pasv1m]['final_amp'] / unc1:.3g}",
+            "Passive baseline at the same mean damping (remark after Theorem 1: a constant U also converges).",
+        ],
+        [
+            f"T1: amplitude ratio after {T1:g} s, passive damper U = {kn(pasv1p.damping)} (control_1_t's peak)",
+            "-",
+            f"{M[pasv1p]['final_amp'] / unc1:.3g}",
+            "On the 2-mode plant more damping always helps up to ~1e6 N s/m (physics notes, section 2).",
+        ],
+        [
+            "T2: steady max sway, no control",
+            f"{PAPER['t2_unc']} m",
+            f"{M[z2]['ss_max']:.3g} m (transient max {M[z2]['max_sway']:.3g} m)",
+            f"Analytic steady state on this plant {an['modes2']['amp']:.3g} m. 0.08 Hz is "
+            f"{100 * (F_DIST / f_n - 1):.1f}% above f_1 = {f_n:.4f} Hz; detuning caps the response "
+            f"(even with c_p = 0: {an['undamped']:.3g} m). At the resonance peak ({an['modes2']['peak'][0]:.4f} Hz) "
+            f"{an['modes2']['peak'][1]:.3g} m. See 'Why not 8.4 m'.",
+        ],
+    ]
+    rows += seedrow(
+        "T2: steady max sway, control_2_t",
+        f"{PAPER['t2_ctrl']} m",
+        "resonant",
+        "reconstruction",
+        "ss_max",
+        "Starts from a smaller uncontrolled response (previous row); the relative reduction is the comparable figure.",
+    )
+    for o in obs_modes:
+        v = [M[S("resonant", "reconstruction", observation=o, seed=sd)]["ss_max"] / M[z2]["ss_max"] for sd in seeds]
+        rows.append(
+            [
+                f"T2: ratio controlled / uncontrolled, control_2_t, {OBS_LABEL[o]}",
+                f"{PAPER['t2_ctrl'] / PAPER['t2_unc']:.3g}",
+                stats(v),
+                f"control_2_t acts like a constant ~{kn(M[rec2]['mean_U'])} damper here (see Checks); from a "
+                "resonant uncontrolled response the ratio is smaller (next row)."
+                if o == "sway"
+                else "",
+            ]
+        )
+    rows += [
+        [
+            f"T2 at the plant's resonance peak ({f_peak:.4f} Hz): no control / control_2_t, sensor obs.",
+            f"{PAPER['t2_unc']} m / {PAPER['t2_ctrl']} m",
+            f"{M[natural[0]]['ss_max']:.3g} m / {M[natural[1]]['ss_max']:.3g} m "
+            f"(ratio {M[natural[1]]['ss_max'] / M[natural[0]]['ss_max']:.3g})",
+            "Disturbance moved onto the 2-mode plant's resonance, the paper's stated intent ('equal to the first "
+            "resonance frequency').",
+        ],
+    ]
+    rows += seedrow(
+        "T2: peak damping, control_2_t",
+        "not given",
+        "resonant",
+        "reconstruction",
+        "peak_U",
+        "Bounded by u_max_p + v_1max + v_2max (clipped at c_max); v_1 and v_2 saturate at "
+        f"{kn(rec_pol.v1_max)} each for most of each cycle (test2_damping_zoom.png).",
+        " kN s/m",
+        1e3,
+    )
+    rows += seedrow(
+        "T2: mean damping, control_2_t", "not given", "resonant", "reconstruction", "mean_U", "", " kN s/m", 1e3
+    )
+    rows += seedrow("T2: steady max sway, control_1_t (for comparison)", "-", "resonant", "lyapunov", "ss_max", "")
+    rows += seedrow("T2: peak damping, control_1_t", "-", "resonant", "lyapunov", "peak_U", "", " kN s/m", 1e3)
+    rows.append(
+        [
+            f"T2: steady max sway, passive damper U = {kn(pasv2.damping)} (control_2_t's mean)",
+            "-",
+            f"{M[pasv2]['ss_max']:.3g} m",
+            "The remark after Theorem 2 warns a constant U might destabilise; on this linear plant it cannot "
+            "(constant coefficients, dissipative), it only changes the forced response.",
+        ]
+    )
+    md += [table(["quantity", "paper", "ours", "reason for any difference"], rows), ""]
+
+    # ---- why not 8.4 m
+    a = an
+    sw = a["swapped"]
+    m2 = RopeModel(RopeParams(), 2)
+    phi_ratio_d = float(m2.mode_shapes(m2.params.y_d)[0] / m2.mode_shapes(0.5 * m2.params.l)[0])
+    md += [
+        "## Why not 8.4 m (test 2, uncontrolled)",
+        "",
+        "Analytic steady-state amplitude at mid-rope, damper off, f1 = 0.2 sin(2 pi f t) (frequency response of "
+        "the Galerkin model; see `test2_frequency_response.png`). The time-domain run confirms the 2-mode value: "
+        f"{M[z2]['ss_max']:.4g} m simulated vs {a['modes2']['amp']:.4g} m analytic; drift between the last two "
+        f"{W2:g} s stretches {abs(M[z2]['ss_max'] - M[z2]['ss_prev']):.1e} m.",
+        "",
+    ]
+    hrows = []
+    for n in (1, 2, 4, 10, 50):
+        d = a[f"modes{n}"]
+        note = {1: "the paper's design model", 2: "the paper's (and env's) plant", 50: "converged"}.get(n, "")
+        hrows.append(
+            [
+                f"{n} mode{'s' if n > 1 else ''}" + (f" ({note})" if note else ""),
+                f"{d['f_n']:.4f}",
+                f"{d['amp']:.3g}",
+                f"{d['peak'][1]:.3g} at {d['peak'][0]:.4f} Hz",
+            ]
+        )
+    md += [table(["model", "f_1 (Hz)", "amplitude at 0.08 Hz (m)", "resonance peak (m)"], hrows), ""]
+    md += [
+        "Hypotheses for the paper's 8.4 m (2-mode plant unless stated):",
+        "",
+        table(
+            ["hypothesis", "amplitude (m)", "verdict"],
+            [
+                ["as stated (0.08 Hz, c_p = 0.0315)", f"{a['modes2']['amp']:.3g}", "our number"],
+                [
+                    "no rope damping at all (c_p = 0), 0.08 Hz",
+                    f"{a['undamped']:.3g}",
+                    "0.08 Hz is off resonance: no damping value reaches 8.4 m",
+                ],
+                [
+                    "absolute displacement u instead of w",
+                    f"{a['absolute']:.3g}",
+                    f"the quasi-static line changes it by {a['absolute'] - a['modes2']['amp']:+.2g} m",
+                ],
+                [
+                    f"all the car on one rope (f_1 = {a['one_rope']['f_n']:.3f} Hz)",
+                    f"{a['one_rope']['amp']:.2g}",
+                    "far from resonance",
+                ],
+                [
+                    f"1-mode model as plant (f_1 = {a['modes1']['f_n']:.4f} Hz)",
+                    f"{a['modes1']['amp']:.3g}",
+                    f"closer to resonance, still {PAPER['t2_unc'] / a['modes1']['amp']:.2g}x short",
+                ],
+                [
+                    f"exact tuning: M_cs = {a['tuned']['M_cs']:.0f} kg puts f_1 at 0.08 Hz",
+                    f"{a['tuned']['amp']:.3g}",
+                    "the best the stated c_p allows",
+                ],
+                [
+                    f"f2 = sin(pi l / 2H) f1 = {sw['ratio']:.3f} f1 (BC_relation with l and H - l swapped) instead "
+                    f"of {a['f2_ratio']:.3f} f1, 0.08 Hz",
+                    f"{sw['amp2']:.3g}",
+                    "both rope ends move together: about twice the forcing; still detuned",
+                ],
+                [
+                    "same f2, at the resonance peak: 1 / 2 / 50 modes",
+                    f"{sw['peak1'][1]:.3g} / {sw['peak2'][1]:.3g} / {sw['peak50'][1]:.3g}",
+                    near(PAPER["t2_unc"], [sw["peak1"][1], sw["peak2"][1], sw["peak50"][1]]),
+                ],
+                [
+                    "same f2, 1-mode model as plant, 0.08 Hz",
+                    f"{sw['amp1']:.3g}",
+                    near(PAPER["t2_unc"], [sw["amp1"]]),
+                ],
+                [
+                    "peak-to-peak of the tuned response",
+                    f"{2 * a['tuned']['amp']:.3g}",
+                    "same order, but test 1's 1.5 m is an amplitude, not peak-to-peak",
+                ],
+                [
+                    "tuned, and c_p lowered until 8.4 m",
+                    f"{PAPER['t2_unc']:g}",
+                    f"needs c_p = {a['cp_needed']:.3g} N s/m^2 ({a['cp_needed'] / 0.0315:.2f} x Table 1)",
+                ],
+            ],
+        ),
+        "",
+        "Conclusion: with Table 1's parameters and 0.08 Hz, a consistent 2-mode model gives "
+        f"{a['modes2']['amp']:.2g} m (converged model {a['modes50']['amp']:.2g} m). The paper's 8.4 m needs the "
+        "disturbance on the resonance "
+        f"(which the paper says it intended) *and* about {PAPER['t2_unc'] / a['tuned']['amp']:.2g}x less damping or "
+        "more forcing than the stated model gives (e.g. a smaller effective c_p, or a larger forcing such as "
+        "both rope ends moving with f1); the paper does not say which. The controlled "
+        "figure should be compared as a ratio.",
+        "",
+        "The one single change found that lands on 8.4 m is f2 ~ f1 (both ends of the rope moving with the "
+        "building's top) with the disturbance on the resonance. It is only a hypothesis: the paper's text defines "
+        "f2 = f1 sin(pi (H - l) / 2H), i.e. f2 = f1 for a rope of length 0. Simulated in the env (boundary motion "
+        f"overridden, 2 modes, {f_sw:.4f} Hz, sensor obs., seed {seeds[0]}, steady max over the final {W2:g} s):",
+        "",
+        table(
+            ["damper", "no control", "control_2_t", "control_1_t", "control_2_t: mean / peak damping"],
+            [
+                [
+                    f"{dv} velocity" + (" (PDE (1), env default)" if dv == "absolute" else " (mounted on the car)"),
+                    f"{M[hyp[0]]['ss_max']:.3g} m",
+                    f"{M[hs[0]]['ss_max']:.3g} m",
+                    f"{M[hs[1]]['ss_max']:.3g} m",
+                    f"{kn(M[hs[0]]['mean_U'])} / {kn(M[hs[0]]['peak_U'])}",
+                ]
+                for dv, hs in (("absolute", hyp[1:3]), ("relative", hyp[3:5]))
+            ]
+            + [["paper", f"{PAPER['t2_unc']:g} m", f"{PAPER['t2_ctrl']:g} m", "-", "not given"]],
+        ),
+        "",
+        "With the absolute-velocity damper and both rope ends moving, the term F~ U of (ODE_model) is a forcing "
+        "proportional to U: the controllers raise U to c_max, and on 2 global modes, which are tiny at the damper "
+        "(phi_1(y_d) / phi_1(l/2) = "
+        f"{phi_ratio_d:.1e}), "
+        "holding the damper point still in absolute terms needs a huge modal amplitude. So the hypothesis fits "
+        "the paper's uncontrolled 8.4 m, and its controlled 2.4 m only with a damper that acts on the velocity "
+        "relative to the car (or without the F~ U term).",
+        "",
+        "At the stated conditions (0.08 Hz, f2 = "
+        f"{a['f2_ratio']:.3f} f1), for comparison: relative-velocity damper, sensor obs., seed "
+        f"{seeds[0]}: control_2_t {M[rel2[0]]['ss_max']:.3g} m, control_1_t {M[rel2[1]]['ss_max']:.3g} m "
+        f"(absolute: {M[S('resonant', 'reconstruction', seed=seeds[0])]['ss_max']:.3g} m and "
+        f"{M[S('resonant', 'lyapunov', seed=seeds[0])]['ss_max']:.3g} m).",
+        "",
+    ]
+
+    # ---- sweeps
+    def sweep_rows(key: str, values: tuple, label, extra=None) -> list[list[str]]:
+        rws = []
+        for v in values:
+            row = [label(v)]
+            for scen in ("free_vibration", "resonant"):
+                for o in obs_modes:
+                    sp = next(
+                        s
+                        for s in sweep_specs[key]
+                        if s.scenario == scen and s.observation == o and getattr(s, key) == v
+                    )
+                    mm = M[sp]
+                    if scen == "free_vibration":
+                        row.append(
+                            f"{kn(mm['peak_U'])}, ratio {mm['final_amp'] / unc1:.3g}, t_half {fmt(t_half(sp), 3, ' s')}"
+                        )
+                    else:
+                        row.append(f"{mm['ss_max']:.3g} m, peak {kn(mm['peak_U'])}")
+            rws.append(row + (extra(v) if extra else []))
+        return rws
+
+    hdr = ["value"] + [
+        f"{'T1 control_1_t' if s == 'free_vibration' else 'T2 control_2_t'}, {OBS_LABEL[o]}"
+        for s in ("free_vibration", "resonant")
+        for o in obs_modes
+    ]
+    md += [
+        "## Sweeps of what the paper does not give",
+        "",
+        f"Seed {sd0}. T1 cells: peak damping, amplitude ratio (last period / uncontrolled) after {T1:g} s, time from "
+        f"which the amplitude stays below half. T2 cells: steady max sway over the final {W2:g} s (uncontrolled: "
+        f"{M[z2]['ss_max']:.3g} m), peak damping. Other settings at their defaults (l_dp = 1 m, dt = 0.01 s, "
+        "decision period 0.1 s).",
+        "",
+        "### Damper position l_dp",
+        "",
+        table(
+            [*hdr, "C~_11 (1/m)"],
+            sweep_rows(
+                "l_dp",
+                ldps,
+                lambda v: f"l_dp = {v:g} m",
+                lambda v: [f"{RopeModel(RopeParams(l_dp=v), 1).C_tilde[0, 0]:.3g}"],
+            ),
+        ),
+        "",
+        f"### Sampling time dt (decision period kept at 0.1 s; the {E.actuator.delay_steps}-sample delay is "
+        f"{E.actuator.delay_steps} dt)",
+        "",
+        table(
+            [*hdr, "delay (s)"],
+            sweep_rows("dt", dts, lambda v: f"dt = {v:g} s", lambda v: [f"{E.actuator.delay_steps * v:.3g}"]),
+        ),
+        "",
+        "### Decision period (dt = 0.01 s; frame_skip = period / dt; the sensor history is "
+        f"{E.n_history} decisions long)",
+        "",
+        table(
+            [*hdr, "q_dot fit window (s)"],
+            sweep_rows(
+                "decision",
+                decisions,
+                lambda v: f"{v:g} s (frame_skip {round(v / 0.01)})",
+                lambda v: [f"{E.n_history * v:.3g}"],
+            ),
+        ),
+        "",
+    ]
+
+    # ---- noise and checks
+    p2, m1d = RopeParams(c_p=C_P["resonant"]), RopeModel(RopeParams(c_p=C_P["resonant"]), 1)
+    w_d = 2 * np.pi * F_DIST
+    Fs, Fts = m1d.forcing(BoundaryMotion.from_f1(p2, A_DIST, 0.0, -A_DIST * w_d * w_d))
+    Fc, Ftc = m1d.forcing(BoundaryMotion.from_f1(p2, 0.0, A_DIST * w_d, 0.0))
+    tt, UU = res[c2s]["t"], res[c2s]["U"]
+    frac180 = float(np.mean(UU[tt > tt[-1] - W2] >= 0.9 * v_sum))
+    F_amp, Ft_amp = float(np.abs(Fs + 1j * Fc)[0]), float(np.abs(Fts + 1j * Ftc)[0])
+    blow = [s for s, m in M.items() if m["blowup"]]
+    md += [
+        "## Checks",
+        "",
+        f"- Numerical blow-ups: {len(blow)}.",
+        f"- Test 2 steady state reached: |max over final {W2:g} s - max over the {W2:g} s before| <= "
+        f"{max(abs(m['ss_max'] - m['ss_prev']) for s, m in M.items() if s.scenario == 'resonant'):.2g} m over all "
+        "test-2 runs.",
+        f"- Theorem 2's disturbance bounds for test 2 on the 1-mode design model: max |F| = {F_amp:.3g}, max |F~| = "
+        f"{Ft_amp:.2g} (paper: F_max = F~_max = 1). With F~_max = 1 the gains T_1, T_2 are so large that v_1 + v_2 "
+        f"saturates near v_1max + v_2max = {kn(v_sum)}: U >= {kn(0.9 * v_sum)} for {frac180:.0%} of the final {W2:g} s "
+        f"(sensor obs., seed {sd0}). control_2_t acts close to a constant damper (passive damper at its mean: "
+        f"{M[pasv2]['ss_max']:.3g} m vs {M[c2s]['ss_max']:.3g} m).",
+        "- Commanded vs applied peak damping (the filter and the decision hold smooth the command): test 1 "
+        f"{kn(M[c1s]['peak_U_cmd'])} commanded, {kn(M[c1s]['peak_U'])} applied (sensor obs., seed {sd0}).",
+        "",
+        "## Figures",
+        "",
+    ]
+    md += [f"- `{f}`" for f in figs] + [""]
+    (out / "reproduction.md").write_text("\n".join(md))
+
+    # ---- raw numbers
+    raw = []
+    for s, m in sorted(M.items(), key=lambda kv: (kv[0].scenario, kv[0].policy, kv[0].observation, kv[0].seed)):
+        d = asdict(s)
+        d.update({k: v for k, v in m.items() if k != "env"})
+        if s.scenario == "free_vibration" and s.policy != "zero":
+            d["t_half"] = t_half(s)
+        raw.append(d)
+    an_json = {k: v for k, v in an.items() if k != "curve"}
+    (out / "results.json").write_text(
+        json.dumps({"runs": raw, "analysis_test2": an_json, "wall_s": wall}, indent=1, default=float)
+    )
+    print(f"wrote {out}/reproduction.md, results.json and {len(figs)} figures in {wall:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
