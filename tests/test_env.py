@@ -18,7 +18,10 @@ def make(**kwargs) -> gym.Env:
     return gym.make("RopeSway-v0", **kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"observation": "state"}, {"action_space": "physical"}, {"scenario": "random"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"observation": "state"}, {"action_space": "physical"}, {"scenario": "random"}, {"render_mode": "rgb_array"}],
+)
 def test_gymnasium_check_env_without_warnings(kwargs) -> None:
     from gymnasium.utils.env_checker import check_env
 
@@ -26,7 +29,7 @@ def test_gymnasium_check_env_without_warnings(kwargs) -> None:
         warnings.simplefilter("error")
         if kwargs.get("action_space") == "physical":  # Box(0, c_max) in N s/m is the point of this option
             warnings.filterwarnings("ignore", message=".*recommend using a symmetric and normalized space")
-        check_env(make(**kwargs).unwrapped, skip_render_check=True)
+        check_env(make(**kwargs).unwrapped, skip_render_check="render_mode" not in kwargs)
 
 
 def test_sb3_check_env_without_warnings() -> None:
