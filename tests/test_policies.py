@@ -137,3 +137,8 @@ def test_policies_need_enough_sensors() -> None:
     with pytest.raises(ValueError, match="fit_window=2 is not allowed"):
         LyapunovPolicy(env, fit_window=2)
     LyapunovPolicy(gym.make("RopeSway-v0", n_modes=4, params=RopeParams()), design_modes=2)
+
+
+def test_policies_need_a_rope_sway_env() -> None:
+    with pytest.raises(ValueError, match=r"env=.* is not allowed: env must be a RopeSwayEnv"):
+        LyapunovPolicy(gym.make("Pendulum-v1"))

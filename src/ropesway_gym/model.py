@@ -57,7 +57,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym.params import RopeParams
 
@@ -65,12 +65,12 @@ Array = NDArray[np.float64]
 SQRT2 = np.sqrt(2.0)
 
 
-def psi(j: Array | int, xi: Array | float) -> Array:
+def psi(j: ArrayLike, xi: ArrayLike) -> Array:
     """Normalised mode shapes ``psi_j(xi) = sqrt(2) sin(j pi xi)`` (section 2), ``int_0^1 psi_i psi_j = delta_ij``."""
     return SQRT2 * np.sin(np.multiply.outer(np.asarray(j, dtype=float) * np.pi, np.asarray(xi, dtype=float)))
 
 
-def dpsi(j: Array | int, xi: Array | float) -> Array:
+def dpsi(j: ArrayLike, xi: ArrayLike) -> Array:
     """Derivative ``psi_j'(xi) = sqrt(2) j pi cos(j pi xi)``."""
     jpi = np.asarray(j, dtype=float) * np.pi
     return (

@@ -14,12 +14,12 @@ from typing import Literal
 DamperVelocity = Literal["absolute", "relative"]
 
 
-def _check(name: str, value: float, ok: bool, allowed: str) -> None:
+def _check(name: str, value: object, ok: bool, allowed: str) -> None:
     if not ok:
         raise ValueError(f"{name}={value!r} is not allowed: {name} must be {allowed}")
 
 
-def _finite(name: str, value: float) -> None:
+def _finite(name: str, value: object) -> None:
     _check(name, value, isinstance(value, (int, float)) and math.isfinite(value), "a finite number")
 
 

@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from ropesway_gym.envs.rope_sway import RopeSwayEnv
 from ropesway_gym.model import RopeModel
 
 Array = NDArray[np.float64]
@@ -30,7 +31,9 @@ class ReferencePolicy:
     """Base class: SB3-style ``predict`` over the control law :meth:`damping`, in N s/m."""
 
     def __init__(self, env: gym.Env) -> None:
-        self.env = env.unwrapped
+        if not isinstance(env.unwrapped, RopeSwayEnv):
+            raise ValueError(f"env={env!r} is not allowed: env must be a RopeSwayEnv or a wrapper of one")
+        self.env: RopeSwayEnv = env.unwrapped
         self.mapping = self.env.mapping
         self.physical = self.env.action_mode == "physical"
 
@@ -91,7 +94,7 @@ class _ModalEstimator(ReferencePolicy):
                     f"design_modes={design_modes} is not allowed: it needs at least as many sensors ({n_s} here)"
                 )
             self.n_s = n_s
-            self.inv = np.linalg.pinv(self.design.mode_shapes(np.asarray(e.sensor_y)))  # (n_d, n_s)
+            self.inv = np.linalg.pinv(self.design.mode_shapes(np.asarray(e.sensor_y, dtype=float)))  # (n_d, n_s)
             n = e.n_history if fit_window is None else fit_window
             if not (isinstance(n, int) and 3 <= n <= e.n_history):
                 raise ValueError(

@@ -182,6 +182,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         else:
             self.action_space = spaces.Box(0.0, np.float32(c_max), (1,), np.float32)
+        self._action_low, self._action_high = self.action_space.low, self.action_space.high
         if observation == "sway":
             n = self.n_history * self.sensors.n_sensors
             low = np.concatenate([np.full(n, -self.max_sway), [-1.0]]).astype(np.float32)
@@ -224,7 +225,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         a = self._validate_action(action)
-        a = np.clip(a, self.action_space.low, self.action_space.high)
+        a = np.clip(a, self._action_low, self._action_high)
         if self.action_mode == "normalized":
             U_cmd = float(self.mapping.to_damping(a[0]))
             self._prev_action = float(a[0])
