@@ -71,8 +71,8 @@ def test_reset_without_seed_continues_the_generator() -> None:
 
 def test_free_vibration_start_matches_the_paper() -> None:
     obs, info = make(scenario="free_vibration").reset(seed=0)
-    np.testing.assert_array_equal(info["q"], [20.0, 0.0])
-    np.testing.assert_array_equal(info["q_dot"], [5.0, 0.0])
+    np.testing.assert_allclose(info["q"], [20.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(info["q_dot"], [5.0, 0.0], atol=1e-12)
     assert info["sway_mid"] == pytest.approx(20 * np.sqrt(2 / 390))
     assert make(scenario="free_vibration").unwrapped.params.c_p == 0.0
     assert make(scenario="resonant").unwrapped.params.c_p == 0.0315

@@ -13,7 +13,7 @@ from scipy.linalg import expm
 
 from ropesway_gym.actuator import Actuator
 from ropesway_gym.disturbances import Gust, Harmonic, NoDisturbance
-from ropesway_gym.integrator import GaussLegendre2
+from ropesway_gym.integrator import ModalGaussLegendre
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
@@ -34,21 +34,24 @@ def bang_bang_damping(rng: np.random.Generator, n_samples: int, hold: int = 10) 
     return np.array([act.step(c) for c in commands])
 
 
-def test_gauss_legendre_is_fourth_order() -> None:
-    """Against the matrix exponential, homogeneous case; the forced case is checked against solve_ivp below."""
-    A = np.array([[0.0, 1.0], [-4.0, -0.3]])
-    x0 = np.array([1.0, 0.0])
-    exact = expm(A * 1.0) @ x0
+def test_gauss_legendre_is_fourth_order_with_the_rank_one_damper() -> None:
+    """Three oscillators coupled by a rank-one damper (the Woodbury path), against the matrix exponential."""
+    lam, m, c = np.array([1.0, 4.0, 9.0]), 2.0, 0.1
+    beta, U = np.array([0.3, -0.5, 0.8]), 1.7
+    A = np.block([[np.zeros((3, 3)), np.eye(3)], [-np.diag(lam) / m, -(c * np.eye(3) + U * np.outer(beta, beta)) / m]])
+    z0 = np.array([[1.0, -0.5, 0.2], [0.0, 0.3, -1.0]])
+    exact = (expm(A * 2.0) @ z0.reshape(-1)).reshape(2, 3)
+    zero = np.zeros((3, 1))
     errs = []
-    zero = np.zeros((2, 1))
-    for n in (10, 20, 40):
-        gl = GaussLegendre2(A, np.zeros((2, 2)), zero, zero, 1.0 / n)
-        x = x0.copy()
+    for n in (20, 40, 80):
+        gl = ModalGaussLegendre(lam, m, c, beta, zero, zero, 2.0 / n)
+        z = z0.copy()
         for k in range(n):
-            x = gl.step(0.0, lambda t: np.zeros(1), k / n, x)
-        errs.append(np.linalg.norm(x - exact))
+            z = gl.step(U, lambda t: np.zeros(1), 2.0 * k / n, z)
+        errs.append(np.abs(z - exact).max())
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.8), orders
+    assert errs[-1] < 1e-7
 
 
 @pytest.mark.parametrize("disturbance", [Harmonic(0.2, 0.08), NoDisturbance()], ids=["resonant", "free"])
