@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from ropesway_gym.actuator import Actuator, DampingMapping
@@ -14,6 +14,7 @@ from ropesway_gym.sensors import StateNoise, SwaySensors
 
 
 @given(a=st.floats(-1.0, 1.0), c_max=st.floats(1e2, 1e8), decades=st.floats(0.5, 8.0))
+@example(a=1.0, c_max=100.0, decades=7.999999999999999)  # once gave c_max + 1 ulp
 def test_mapping_round_trips(a: float, c_max: float, decades: float) -> None:
     m = DampingMapping(c_max, decades)
     U = m.to_damping(a)

@@ -41,7 +41,8 @@ class DampingMapping:
     def to_damping(self, action: ArrayLike) -> Array:
         """Normalised action(s) in [-1, 1] to damping coefficient(s) in N s/m (clipped to the range)."""
         s = 0.5 * (np.clip(np.asarray(action, dtype=float), -1.0, 1.0) + 1.0)
-        return self.c_max * np.expm1(self.decades * np.log(10.0) * s) / np.expm1(self.decades * np.log(10.0))
+        U = self.c_max * np.expm1(self.decades * np.log(10.0) * s) / np.expm1(self.decades * np.log(10.0))
+        return np.clip(U, 0.0, self.c_max)  # round-off can put a = 1 a few ulps above c_max
 
     def to_action(self, damping: ArrayLike) -> Array:
         """Damping coefficient(s) in N s/m to normalised action(s) (clipped to [0, c_max] first)."""
