@@ -65,11 +65,11 @@ class ModalGaussLegendre:
         P[:, 1, :] = GL2_A[0][None, :] * self.beta[:, None]
         P[:, 3, :] = GL2_A[1][None, :] * self.beta[:, None]
         self._DinvP = np.einsum("nij,njk->nik", self._Dinv, P)  # (N, 4, 2)
-        self._QDinvP = self._qt(self._DinvP)  # (2, 2)
+        self._QDinvP = np.einsum("n,nsk->sk", self.beta, self._DinvP[:, 1::2, :])  # Q' D^-1 P, (2, 2)
 
     def _qt(self, y: Array) -> Array:
         """``Q' y``: the damper's velocity ``beta' eta_dot`` at each of the two stages (leading axis 2)."""
-        return self.beta @ y[:, 1::2] if y.ndim == 2 else np.einsum("n,nsk->sk", self.beta, y[:, 1::2, :])
+        return self.beta @ y[:, 1::2]
 
     def step(self, U: float, f: Callable[[float], Array], t: float, z: Array) -> Array:
         """Advance ``z = (eta, eta_dot)`` from ``t`` to ``t + h`` with ``U`` held; ``f(t)`` is the input signal."""

@@ -49,16 +49,17 @@ class RopePlant:
         self.integrator = ModalGaussLegendre(
             lam, p.rho, p.c_p, self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1, self.dt / self.substeps
         )
-        self._z = np.zeros((2, n))
+        #: Modal state ``(eta, eta_dot)``, shape ``(2, N)``; each step replaces the array (never mutates it).
+        self.z = np.zeros((2, n))
 
     @property
     def x(self) -> Array:
         """The Galerkin state ``(q, q_dot)``, shape ``(2 N,)``."""
-        return (self._z @ self.V.T).reshape(-1)
+        return (self.z @ self.V.T).reshape(-1)
 
     @x.setter
     def x(self, value: Array) -> None:
-        self._z = np.asarray(value, dtype=float).reshape(2, self.model.n_modes) @ self.V
+        self.z = np.asarray(value, dtype=float).reshape(2, self.model.n_modes) @ self.V
 
     def reset(self, q: Array, q_dot: Array, disturbance: Disturbance, t: float = 0.0) -> None:
         n = self.model.n_modes
@@ -68,11 +69,11 @@ class RopePlant:
 
     @property
     def q(self) -> Array:
-        return self.V @ self._z[0]
+        return self.V @ self.z[0]
 
     @property
     def q_dot(self) -> Array:
-        return self.V @ self._z[1]
+        return self.V @ self.z[1]
 
     def boundary(self, t: float) -> BoundaryMotion:
         return BoundaryMotion.from_f1(self.model.params, *self.disturbance(t))
@@ -84,7 +85,7 @@ class RopePlant:
         """Advance one sampling period with damper coefficient ``U`` (N s/m) held."""
         h = self.integrator.h
         for i in range(self.substeps):
-            self._z = self.integrator.step(U, self._f, self.t + i * h, self._z)
+            self.z = self.integrator.step(U, self._f, self.t + i * h, self.z)
         self.t += self.dt
 
     def rhs(self, t: float, x: Array, U: float) -> Array:

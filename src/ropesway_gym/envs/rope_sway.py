@@ -215,13 +215,14 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._prev_action = -1.0
         self._last_U = 0.0
         self._history.clear()
-        first = self.sensors.measure(self.plant.q)
+        q, q_dot = self.plant.q, self.plant.q_dot
+        first = self.sensors.measure(q)
         for _ in range(self.n_history):
             self._history.append(first)
-        self._obs = self._observe()
+        self._obs = self._observe(q, q_dot)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self._info(U_cmd=0.0, blowup=False)
+        return self._obs.copy(), self._info(q, q_dot, self.model.energy(q, q_dot), U_cmd=0.0, blowup=False)
 
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         a = self._validate_action(action)
@@ -232,32 +233,32 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         else:
             U_cmd = float(a[0])
             self._prev_action = float(self.mapping.to_action(U_cmd))
-        x_before = self.plant.x.copy()
+        z_before = self.plant.z  # plant steps replace the array, so no copy is needed
         U_sum = 0.0
         blowup = False
         for _ in range(self.frame_skip):
             U = self.actuator.step(U_cmd)
             self.plant.step(U)
             U_sum += U
-            if not np.all(np.isfinite(self.plant.x)):
+            if not np.isfinite(self.plant.z).all():
                 blowup = True
+                self.plant.z = z_before  # keep the last finite state for info
                 break
         self._last_U = U
-        energy = self.model.energy(self.plant.q, self.plant.q_dot) if not blowup else np.inf
-        if not blowup and energy > BLOWUP_ENERGY * self.model.energy_ref:
+        q, q_dot = self.plant.q, self.plant.q_dot
+        energy = self.model.energy(q, q_dot)
+        if energy > BLOWUP_ENERGY * self.model.energy_ref:
             blowup = True
-        if blowup:
-            # Keep the last finite state for info, and the last finite observation.
-            self.plant.x = x_before if not np.all(np.isfinite(self.plant.x)) else self.plant.x
+        if blowup:  # the observation stays the last finite one
             reward = -BLOWUP_ENERGY - self.ctrl_cost_weight
         else:
-            self._history.append(self.sensors.measure(self.plant.q))
-            self._obs = self._observe()
+            self._history.append(self.sensors.measure(q))
+            self._obs = self._observe(q, q_dot)
             U_mean = U_sum / self.frame_skip
             reward = -energy / self.model.energy_ref - self.ctrl_cost_weight * U_mean / self.mapping.c_max
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), float(reward), blowup, False, self._info(U_cmd=U_cmd, blowup=blowup)
+        return self._obs.copy(), float(reward), blowup, False, self._info(q, q_dot, energy, U_cmd, blowup)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -285,18 +286,15 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"action={action!r} is not allowed: action must be finite (no NaN or inf)")
         return a
 
-    def _observe(self) -> NDArray[np.float32]:
+    def _observe(self, q: Array, q_dot: Array) -> NDArray[np.float32]:
         if self.observation_mode == "sway":
             w = np.concatenate(list(self._history))
             body = np.clip(w, -self.max_sway, self.max_sway)
         else:
-            body = np.clip(
-                self.state_noise.measure(self.plant.q, self.plant.q_dot), -self._state_bound, self._state_bound
-            )
+            body = np.clip(self.state_noise.measure(q, q_dot), -self._state_bound, self._state_bound)
         return np.concatenate([body, [self._prev_action]]).astype(np.float32)
 
-    def _info(self, U_cmd: float, blowup: bool) -> dict[str, Any]:
-        q, q_dot = self.plant.q.copy(), self.plant.q_dot.copy()
+    def _info(self, q: Array, q_dot: Array, energy: float, U_cmd: float, blowup: bool) -> dict[str, Any]:
         f1 = self.plant.disturbance(self.plant.t)[0]
         return {
             "t": self.plant.t,
@@ -305,7 +303,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "sway_mid": float(self.model.sway(q, 0.5 * self.params.l)),
             "damping": self._last_U,
             "damping_cmd": U_cmd,
-            "energy": self.model.energy(q, q_dot),
+            "energy": energy,
             "f1": float(f1),
             "numerical_blowup": blowup,
         }
