@@ -1,8 +1,9 @@
 """ropesway_gym: semi-active damping of elevator rope sway as a Gymnasium environment.
 
-``import ropesway_gym`` registers ``RopeSway-v0``. The physics (``params``, ``model``, ``integrator``,
-``plant``) imports numpy only; ``envs`` wraps it for Gymnasium; ``policies`` holds the paper's
-Lyapunov controllers and passive baselines behind Stable-Baselines3's ``predict``.
+``import ropesway_gym`` registers ``RopeSway-v0`` (with its native vector env for ``gym.make_vec``). The
+physics (``params``, ``model``, ``integrator``, ``plant``) imports numpy only; ``envs`` wraps it for
+Gymnasium; ``policies`` holds the paper's Lyapunov controllers and passive baselines behind
+Stable-Baselines3's ``predict``.
 """
 
 from gymnasium.envs.registration import register
@@ -10,14 +11,16 @@ from gymnasium.envs.registration import register
 from ropesway_gym import policies
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.envs.rope_sway import RopeSwayEnv
+from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 
 __version__ = "0.1.0"
-__all__ = ["DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "policies"]
+__all__ = ["DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "RopeSwayVectorEnv", "policies"]
 
 register(
     id="RopeSway-v0",
     entry_point="ropesway_gym.envs.rope_sway:RopeSwayEnv",
+    vector_entry_point="ropesway_gym.envs.rope_sway_vector:RopeSwayVectorEnv",
     max_episode_steps=2000,
 )

@@ -11,7 +11,6 @@ with ``alpha = exp(-2 pi cutoff_hz dt)``.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,27 +51,63 @@ class DampingMapping:
         return 2.0 * s - 1.0
 
 
-class Actuator:
-    """Delay line and first-order filter between the commanded and the applied damping."""
+class BatchActuator:
+    """Delay line and first-order filter between the commanded and the applied damping, for ``n_envs`` dampers.
 
-    def __init__(self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0) -> None:
+    The delay line is a ring of ``delay_steps`` samples per damper; all dampers step together.
+    """
+
+    def __init__(
+        self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0, n_envs: int = 1
+    ) -> None:
         if not (isinstance(delay_steps, (int, np.integer)) and delay_steps >= 0):
             raise ValueError(f"delay_steps={delay_steps!r} is not allowed: delay_steps must be an integer >= 0")
         if cutoff_hz is not None and not (np.isfinite(cutoff_hz) and cutoff_hz > 0):
             raise ValueError(f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be > 0 Hz or None (no filter)")
         self.c_max = float(c_max)
         self.delay_steps = int(delay_steps)
+        self.cutoff_hz = cutoff_hz
         self.alpha = 0.0 if cutoff_hz is None else float(np.exp(-2.0 * np.pi * cutoff_hz * dt))
-        self.reset()
+        self.n_envs = int(n_envs)
+        self._line = np.zeros((self.n_envs, self.delay_steps))
+        self._head = 0
+        #: Damping applied over the last sample (N s/m), shape (n_envs,).
+        self.U = np.zeros(self.n_envs)
+
+    def reset(self, index: int | NDArray[np.intp] | slice = slice(None)) -> None:
+        """Dampers ``index`` off, their delay lines empty (holding zeros)."""
+        self._line[index] = 0.0
+        self.U[index] = 0.0
+
+    def step(self, U_cmd: Array) -> Array:
+        """Take the commands (n_envs,) for this sample and return the damping applied over it (a new array)."""
+        if self.delay_steps:
+            delayed = self._line[:, self._head].copy()
+            self._line[:, self._head] = U_cmd
+            self._head = (self._head + 1) % self.delay_steps
+        else:
+            delayed = np.asarray(U_cmd, dtype=float)
+        self.U = np.clip(self.alpha * self.U + (1.0 - self.alpha) * delayed, 0.0, self.c_max)
+        return self.U
+
+
+class Actuator:
+    """One damper: :class:`BatchActuator` with a batch of one and scalar arguments."""
+
+    def __init__(self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0) -> None:
+        self.batch = BatchActuator(c_max, dt, delay_steps, cutoff_hz, 1)
+        self.c_max, self.delay_steps, self.alpha = self.batch.c_max, self.batch.delay_steps, self.batch.alpha
+        self.cutoff_hz = cutoff_hz
+
+    @property
+    def U(self) -> float:
+        """Damping applied over the last sample, N s/m."""
+        return float(self.batch.U[0])
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Damper off, delay line empty (holding zeros). ``rng`` is unused: the actuator is deterministic."""
-        self._line: deque[float] = deque([0.0] * self.delay_steps)
-        self.U = 0.0
+        self.batch.reset()
 
     def step(self, U_cmd: float) -> float:
         """Take the command for this sample and return the damping applied over it."""
-        self._line.append(float(U_cmd))
-        delayed = self._line.popleft()
-        self.U = float(np.clip(self.alpha * self.U + (1.0 - self.alpha) * delayed, 0.0, self.c_max))
-        return self.U
+        return float(self.batch.step(np.array([float(U_cmd)]))[0])

@@ -3,6 +3,9 @@
 Each disturbance is an immutable, smooth function of time returning ``(f1, f1_dot, f1_ddot)``
 in m, m/s, m/s^2; ``f2`` follows from eq. (BC_relation) in :class:`ropesway_gym.model.BoundaryMotion`.
 Random disturbances are drawn by :mod:`ropesway_gym.scenarios` from the env's generator.
+
+All the built-in ones are a sum of sines under an optional envelope (:class:`Sines`), which is how they
+are evaluated, one at a time (``d(t)``) or many environments at once (:class:`DisturbanceBank`).
 """
 
 from __future__ import annotations
@@ -10,16 +13,75 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class Sines:
+    """``f1(t) = e(t) sum_k a_k sin(2 pi nu_k t + phi_k)``, with ``e = sin^4(pi (t - start) / duration)`` on
+    ``[start, start + duration]`` and 0 elsewhere if ``enveloped``, else ``e = 1``."""
+
+    amplitudes: Array
+    frequencies: Array
+    phases: Array
+    start: float = 0.0
+    duration: float = 1.0
+    enveloped: bool = False
+
+
+def sum_of_sines(
+    a: Array, nu: Array, phi: Array, start: Array, duration: Array, enveloped: Array, t: Array
+) -> tuple[Array, Array, Array]:
+    """Batched :class:`Sines`: ``(f1, f1', f1'')`` at times ``t`` (B, S) for B parameter sets.
+
+    ``a, nu, phi`` are (B, K) (pad with zero amplitudes), ``start, duration, enveloped`` are (B,).
+    """
+    w = 2 * np.pi * nu[:, None, :]
+    arg = w * t[:, :, None] + phi[:, None, :]
+    sn, cs = np.sin(arg), np.cos(arg)
+    aw = a[:, None, :] * w
+    g = np.sum(a[:, None, :] * sn, axis=-1)
+    g1 = np.sum(aw * cs, axis=-1)
+    g2 = np.sum(-aw * w * sn, axis=-1)
+    if not np.any(enveloped):
+        return g, g1, g2
+    s = (t - start[:, None]) / duration[:, None]
+    k = (np.pi / duration)[:, None]
+    sn, cs = np.sin(np.pi * s), np.cos(np.pi * s)
+    e = sn**4
+    e1 = 4 * sn**3 * cs * k
+    e2 = (12 * sn**2 * cs**2 - 4 * sn**4) * k * k
+    inside = (s > 0.0) & (s < 1.0)
+    env = enveloped[:, None]
+    f = np.where(env, np.where(inside, e * g, 0.0), g)
+    f1 = np.where(env, np.where(inside, e1 * g + e * g1, 0.0), g1)
+    f2 = np.where(env, np.where(inside, e2 * g + 2 * e1 * g1 + e * g2, 0.0), g2)
+    return f, f1, f2
+
+
 class Disturbance:
-    """Machine-room displacement ``f1(t)``; the base class is no disturbance."""
+    """Machine-room displacement ``f1(t)``; the base class is no disturbance.
+
+    Subclasses either return their :class:`Sines` from :meth:`sines` (then ``__call__`` and batches use it)
+    or override ``__call__`` (then batches call it once per environment and sample: slower).
+    """
+
+    def sines(self) -> Sines | None:
+        """The sum-of-sines form, or None if ``__call__`` is the definition."""
+        return None if type(self).__call__ is not Disturbance.__call__ else Sines(np.zeros(0), np.zeros(0), np.zeros(0))
 
     def __call__(self, t: float) -> tuple[float, float, float]:
-        return 0.0, 0.0, 0.0
+        s = self.sines()
+        if s is None or s.amplitudes.size == 0:
+            return 0.0, 0.0, 0.0
+        one = np.ones(1)
+        f = sum_of_sines(
+            s.amplitudes[None], s.frequencies[None], s.phases[None], s.start * one, s.duration * one,
+            np.array([s.enveloped]), np.array([[float(t)]]),
+        )  # fmt: skip
+        return float(f[0][0, 0]), float(f[1][0, 0]), float(f[2][0, 0])
 
 
 @dataclass(frozen=True)
@@ -35,11 +97,10 @@ class Harmonic(Disturbance):
     frequency: float
     phase: float = 0.0
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        w = 2 * np.pi * self.frequency
-        s, c = np.sin(w * t + self.phase), np.cos(w * t + self.phase)
-        A = self.amplitude
-        return float(A * s), float(A * w * c), float(-A * w * w * s)
+    def sines(self) -> Sines:
+        return Sines(
+            np.array([self.amplitude], float), np.array([self.frequency], float), np.array([self.phase], float)
+        )
 
 
 @dataclass(frozen=True)
@@ -57,19 +118,48 @@ class Gust(Disturbance):
     start: float = 0.0
     duration: float = 1.0
 
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        s = (t - self.start) / self.duration
-        if s <= 0.0 or s >= 1.0:
-            return 0.0, 0.0, 0.0
-        k = np.pi / self.duration
-        sn, cs = np.sin(np.pi * s), np.cos(np.pi * s)
-        e = sn**4
-        e1 = 4 * sn**3 * cs * k
-        e2 = (12 * sn**2 * cs**2 - 4 * sn**4) * k * k
-        w = 2 * np.pi * np.asarray(self.frequencies)
-        arg = w * t + np.asarray(self.phases)
-        a = np.asarray(self.amplitudes)
-        g = float(np.sum(a * np.sin(arg)))
-        g1 = float(np.sum(a * w * np.cos(arg)))
-        g2 = float(np.sum(-a * w * w * np.sin(arg)))
-        return e * g, e1 * g + e * g1, e2 * g + 2 * e1 * g1 + e * g2
+    def sines(self) -> Sines:
+        a, nu, phi = (np.atleast_1d(np.asarray(x, float)) for x in (self.amplitudes, self.frequencies, self.phases))
+        return Sines(a, nu, phi, float(self.start), float(self.duration), True)
+
+
+class DisturbanceBank:
+    """The disturbances of ``n_envs`` environments as padded :class:`Sines` arrays, evaluated together.
+
+    ``bank(t)`` with ``t`` of shape (n_envs, S) returns ``(f1, f1', f1'')`` stacked last, (n_envs, S, 3).
+    """
+
+    def __init__(self, n_envs: int) -> None:
+        self.n_envs = int(n_envs)
+        self.disturbances: list[Disturbance] = [NoDisturbance()] * self.n_envs
+        self.a = np.zeros((self.n_envs, 1))
+        self.nu = np.zeros((self.n_envs, 1))
+        self.phi = np.zeros((self.n_envs, 1))
+        self.start = np.zeros(self.n_envs)
+        self.duration = np.ones(self.n_envs)
+        self.enveloped = np.zeros(self.n_envs, bool)
+        self._custom: dict[int, Disturbance] = {}  # environments whose disturbance is not a Sines
+
+    def set(self, i: int, disturbance: Disturbance) -> None:
+        """Give environment ``i`` a new disturbance."""
+        self.disturbances[i] = disturbance
+        s = disturbance.sines()
+        self._custom.pop(i, None)
+        if s is None:
+            self._custom[i] = disturbance
+            s = Sines(np.zeros(0), np.zeros(0), np.zeros(0))
+        k = s.amplitudes.size
+        if k > self.a.shape[1]:
+            pad = ((0, 0), (0, k - self.a.shape[1]))
+            self.a, self.nu, self.phi = (np.pad(x, pad) for x in (self.a, self.nu, self.phi))
+        for arr, v in ((self.a, s.amplitudes), (self.nu, s.frequencies), (self.phi, s.phases)):
+            arr[i] = 0.0
+            arr[i, :k] = v
+        self.start[i], self.duration[i], self.enveloped[i] = s.start, s.duration, s.enveloped
+
+    def __call__(self, t: ArrayLike) -> Array:
+        t = np.asarray(t, dtype=float)
+        out = np.stack(sum_of_sines(self.a, self.nu, self.phi, self.start, self.duration, self.enveloped, t), axis=-1)
+        for i, d in self._custom.items():
+            out[i] = [d(float(ti)) for ti in t[i]]
+        return out

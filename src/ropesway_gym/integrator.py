@@ -16,6 +16,10 @@ against ``scipy.integrate.solve_ivp``.
 Each step solves the stage equations ``(I - h a (x) A) k = r`` of size ``4 N``. Without the damper the
 matrix is block diagonal (one 4 x 4 block per oscillator, inverted once); the damper adds a rank-2
 term (rank one in the state, times two stages), handled by the Woodbury identity with a 2 x 2 solve.
+
+The step is linear in the state, the damper's velocity, the input signal and the Woodbury unknowns, so
+:meth:`ModalGaussLegendre.step_batch` folds the stage solve into per-mode coefficient tables built once:
+a step of B environments is then a few (B, N) array operations and two small matrix products.
 """
 
 from __future__ import annotations
@@ -67,31 +71,59 @@ class ModalGaussLegendre:
         self._DinvP = np.einsum("nij,njk->nik", self._Dinv, P)  # (N, 4, 2)
         self._QDinvP = np.einsum("n,nsk->sk", self.beta, self._DinvP[:, 1::2, :])  # Q' D^-1 P, (2, 2)
 
-    def _qt(self, y: Array) -> Array:
-        """``Q' y``: the damper's velocity ``beta' eta_dot`` at each of the two stages (leading axis 2)."""
-        return self.beta @ y[:, 1::2]
+        self._fold()
+
+    def _fold(self) -> None:
+        """Tables of :meth:`step_batch`: ``y = D^-1 r`` written out as linear in its inputs (module docstring)."""
+        h, m, c, lam, beta = self.h, self.m, self.c, self.lam, self.beta
+        D = [self._Dinv[:, :, k] for k in range(4)]  # columns of D^-1, each (N, 4)
+        # r = (eta_dot, acc + g1, eta_dot, acc + g2), acc = -(lam eta + c eta_dot) / m - beta (U beta' eta_dot / m)
+        Y_e = -(lam / m)[:, None] * (D[1] + D[3])
+        Y_ed = D[0] + D[2] - (c / m) * (D[1] + D[3])
+        Y_v = -beta[:, None] * (D[1] + D[3])
+        n, n_f = lam.size, self.G0.shape[1]
+
+        def rows(Y: Array) -> Array:  # h/2 (y0 + y2, y1 + y3): the increments of (eta, eta_dot)
+            return 0.5 * h * np.stack([Y[..., 0] + Y[..., 2], Y[..., 1] + Y[..., 3]], axis=-2)
+
+        self._Ae = rows(Y_e) + np.array([[1.0], [0.0]])  # (2, N)
+        self._Aed = rows(Y_ed) + np.array([[0.0], [1.0]])
+        # Inputs X = (U beta' eta_dot / m, f(t1), f(t2), U f(t1), U f(t2), s w): out += X @ W
+        W = np.zeros((1 + 4 * n_f + 2, 2, n))
+        W[0] = rows(Y_v)
+        for j, (G, Dk) in enumerate(((self.G0, D[1]), (self.G0, D[3]), (self.G1, D[1]), (self.G1, D[3]))):
+            W[1 + j * n_f : 1 + (j + 1) * n_f] = np.moveaxis(rows(Dk)[:, :, None] * G[None], 2, 0)
+        W[-2:] = -rows(self._DinvP.transpose(0, 2, 1)).transpose(2, 1, 0)  # (n, o, k) -> (k, o, n)
+        self._W = W.reshape(W.shape[0], 2 * n)
+        # Woodbury right-hand side Q' y = (beta' y[:, 1], beta' y[:, 3]) from the same inputs.
+        self._Qe = beta[:, None] * Y_e[:, 1::2]
+        self._Qed = beta[:, None] * Y_ed[:, 1::2]
+        Wq = np.zeros((1 + 4 * n_f, 2))
+        Wq[0] = beta @ Y_v[:, 1::2]
+        for j, (G, Dk) in enumerate(((self.G0, D[1]), (self.G0, D[3]), (self.G1, D[1]), (self.G1, D[3]))):
+            Wq[1 + j * n_f : 1 + (j + 1) * n_f] = G.T @ (beta[:, None] * Dk[:, 1::2])
+        self._Wq = Wq
+
+    def step_batch(self, U: Array, f: Array, z: Array) -> Array:
+        """Advance B states ``z`` (B, 2, N) by ``h`` with dampers ``U`` (B,) held; ``f`` (B, 2, n_f) is the input
+        signal at the two collocation times ``t + c_s h``. The same step as :meth:`step`."""
+        B, n_f = U.shape[0], f.shape[2]
+        eta, eta_dot = z[:, 0], z[:, 1]
+        X = np.empty((B, self._W.shape[0]))
+        X[:, 0] = U * (eta_dot @ self.beta) / self.m
+        ff = f.reshape(B, 2 * n_f)
+        X[:, 1 : 1 + 2 * n_f] = ff
+        X[:, 1 + 2 * n_f : 1 + 4 * n_f] = U[:, None] * ff
+        q = eta @ self._Qe + eta_dot @ self._Qed + X[:, :-2] @ self._Wq
+        s = U * self.h / self.m  # Woodbury: w = (I + s Q' D^-1 P)^-1 Q' y, y -= s D^-1 P w
+        (a, b), (c, d) = self._QDinvP
+        a, b, c, d = 1.0 + s * a, s * b, s * c, 1.0 + s * d
+        det = a * d - b * c
+        X[:, -2] = s * (d * q[:, 0] - b * q[:, 1]) / det
+        X[:, -1] = s * (a * q[:, 1] - c * q[:, 0]) / det
+        return eta[:, None, :] * self._Ae + eta_dot[:, None, :] * self._Aed + (X @ self._W).reshape(B, 2, -1)
 
     def step(self, U: float, f: Callable[[float], Array], t: float, z: Array) -> Array:
         """Advance ``z = (eta, eta_dot)`` from ``t`` to ``t + h`` with ``U`` held; ``f(t)`` is the input signal."""
-        h, m = self.h, self.m
-        eta, eta_dot = z
-        acc = -(self.lam * eta + self.c * eta_dot) / m  # A z, velocity rows
-        if U != 0.0:
-            acc -= U / m * (self.beta @ eta_dot) * self.beta
-        G = self.G0 + U * self.G1
-        r = np.empty((eta.size, 4))
-        r[:, 0] = r[:, 2] = eta_dot
-        r[:, 1] = acc + G @ f(t + GL2_C[0] * h)
-        r[:, 3] = acc + G @ f(t + GL2_C[1] * h)
-        y = np.einsum("nij,nj->ni", self._Dinv, r)
-        if U != 0.0:  # Woodbury: (D + s P Q')^-1 r = y - s D^-1 P (I + s Q' D^-1 P)^-1 Q' y
-            s = U * h / m
-            (a, b), (c, d) = np.eye(2) + s * self._QDinvP
-            q1, q2 = self._qt(y)
-            det = a * d - b * c
-            w = np.array([d * q1 - b * q2, a * q2 - c * q1]) / det
-            y -= s * (self._DinvP @ w)
-        out = np.empty_like(z)
-        out[0] = eta + 0.5 * h * (y[:, 0] + y[:, 2])
-        out[1] = eta_dot + 0.5 * h * (y[:, 1] + y[:, 3])
-        return out
+        F = np.stack([np.asarray(f(t + c * self.h), dtype=float) for c in GL2_C])
+        return self.step_batch(np.array([float(U)]), F[None], np.asarray(z, dtype=float)[None])[0]

@@ -3,21 +3,22 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from ropesway_gym.disturbances import Disturbance, NoDisturbance
-from ropesway_gym.integrator import ModalGaussLegendre
+from ropesway_gym.disturbances import Disturbance, DisturbanceBank
+from ropesway_gym.integrator import GL2_C, ModalGaussLegendre
 from ropesway_gym.model import BoundaryMotion, RopeModel
 
 Array = NDArray[np.float64]
 
 
-class RopePlant:
-    """State ``x = (q, q_dot)`` of :class:`RopeModel` advanced with the damper held over each step.
+class BatchPlant:
+    """``n_envs`` ropes of one :class:`RopeModel`, each with its own state, time and disturbance, advanced together
+    with their dampers held over each step.
 
     The integrator (:class:`ModalGaussLegendre`) works in the eigen-coordinates ``eta = V' q`` of ``K``,
     where the rope is N independent oscillators coupled by the rank-one damper, so a step costs O(N);
-    ``x`` is converted on access. For the static car the forcing is linear in ``f(t) = (f1, f1', f1'')``
+    ``q, q_dot`` are converted on access. For the static car the forcing is linear in ``f(t) = (f1, f1', f1'')``
     (``f2`` follows from eq. (BC_relation)), so ``F + F~ U = (F0 + U F1) f(t)`` with ``F0, F1`` tabulated
     once from :meth:`RopeModel.forcing`.
 
@@ -26,9 +27,10 @@ class RopePlant:
         dt: sampling time (s); the damper coefficient is held constant over each step.
         substeps: Gauss-Legendre steps per sampling period (1 is accurate to ~1e-10 for the
             paper's 2-mode rope at dt = 0.01 s; more are useful for many-mode plants).
+        n_envs: number of ropes.
     """
 
-    def __init__(self, model: RopeModel, dt: float, substeps: int = 1) -> None:
+    def __init__(self, model: RopeModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} is not allowed: dt must be a finite number > 0 s")
         if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
@@ -40,17 +42,98 @@ class RopePlant:
         self.model = model
         self.dt = float(dt)
         self.substeps = int(substeps)
-        self.disturbance: Disturbance = NoDisturbance()
-        self.t = 0.0
-        lam, self.V = np.linalg.eigh(model.K)
+        self.n_envs = int(n_envs)
+        self.lam, self.V = np.linalg.eigh(model.K)
         units = [model.forcing(BoundaryMotion.from_f1(p, *e)) for e in np.eye(3)]
         F0 = np.stack([u[0] for u in units], axis=1)
         F1 = np.stack([u[1] for u in units], axis=1)
         self.integrator = ModalGaussLegendre(
-            lam, p.rho, p.c_p, self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1, self.dt / self.substeps
+            self.lam, p.rho, p.c_p, self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1, self.dt / self.substeps
         )
-        #: Modal state ``(eta, eta_dot)``, shape ``(2, N)``; each step replaces the array (never mutates it).
-        self.z = np.zeros((2, n))
+        self.disturbances = DisturbanceBank(self.n_envs)
+        #: Time of each rope (s), shape (n_envs,).
+        self.t = np.zeros(self.n_envs)
+        #: Modal states ``(eta, eta_dot)``, shape ``(n_envs, 2, N)``; each step replaces the array (never mutates it).
+        self.z = np.zeros((self.n_envs, 2, n))
+
+    def reset(self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, t: float = 0.0) -> None:
+        """Rope ``i`` to the Galerkin state ``(q, q_dot)`` at time ``t`` with a new disturbance."""
+        n = self.model.n_modes
+        x = np.stack([np.broadcast_to(q, (n,)), np.broadcast_to(q_dot, (n,))]).astype(float)
+        self.z = self.z.copy()
+        self.z[i] = x @ self.V
+        self.disturbances.set(i, disturbance)
+        self.t = self.t.copy()
+        self.t[i] = float(t)
+
+    @property
+    def q(self) -> Array:
+        """Galerkin displacements ``q`` (n_envs, N)."""
+        return self.z[:, 0] @ self.V.T
+
+    @property
+    def q_dot(self) -> Array:
+        """Galerkin velocities ``q_dot`` (n_envs, N)."""
+        return self.z[:, 1] @ self.V.T
+
+    def energy(self) -> Array:
+        """``V = q_dot' M q_dot / 2 + q' K q / 2`` (eq. lyapunov1-t) of each rope, J, computed in the modal
+        coordinates (``M = rho I``, ``K = V diag(lambda) V'``): O(N)."""
+        eta, eta_dot = self.z[:, 0], self.z[:, 1]
+        return 0.5 * self.model.params.rho * np.sum(eta_dot * eta_dot, axis=1) + 0.5 * np.sum(
+            self.lam * eta * eta, axis=1
+        )
+
+    def forcing(self, n_samples: int) -> Array:
+        """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,
+        shape ``(n_envs, n_samples, substeps, 2, 3)``: one batched evaluation instead of one per sample."""
+        h = self.integrator.h
+        steps = np.concatenate([self.t[:, None], np.full((self.n_envs, n_samples - 1), self.dt)], axis=1)
+        t0 = np.cumsum(steps, axis=1)  # t, t + dt, (t + dt) + dt, ...: the times step() accumulates
+        tc = (t0[:, :, None] + np.arange(self.substeps) * h)[..., None] + GL2_C * h
+        f = self.disturbances(tc.reshape(self.n_envs, -1))
+        return f.reshape(self.n_envs, n_samples, self.substeps, 2, 3)
+
+    def step(self, U: Array, f: Array | None = None) -> None:
+        """Advance one sampling period with damper coefficients ``U`` (n_envs,) held; ``f`` is this sample's
+        :meth:`forcing` (computed here if None)."""
+        f = self.forcing(1)[:, 0] if f is None else f
+        for i in range(self.substeps):
+            self.z = self.integrator.step_batch(U, f[:, i], self.z)
+        self.t = self.t + self.dt
+
+
+class RopePlant:
+    """One rope: :class:`BatchPlant` with a batch of one, state ``x = (q, q_dot)`` and scalar arguments.
+
+    Args:
+        model: the Galerkin model.
+        dt: sampling time (s); the damper coefficient is held constant over each step.
+        substeps: Gauss-Legendre steps per sampling period.
+    """
+
+    def __init__(self, model: RopeModel, dt: float, substeps: int = 1) -> None:
+        self.batch = BatchPlant(model, dt, substeps, 1)
+        self.model, self.dt, self.substeps = model, self.batch.dt, self.batch.substeps
+        self.V, self.integrator = self.batch.V, self.batch.integrator
+        self._planned: list[Array] = []  # forcing of the next samples, from plan()
+
+    @property
+    def disturbance(self) -> Disturbance:
+        return self.batch.disturbances.disturbances[0]
+
+    @property
+    def t(self) -> float:
+        return float(self.batch.t[0])
+
+    @property
+    def z(self) -> Array:
+        """Modal state ``(eta, eta_dot)``, shape ``(2, N)``; each step replaces the array (never mutates it)."""
+        return self.batch.z[0]
+
+    @z.setter
+    def z(self, value: Array) -> None:
+        self.batch.z = np.asarray(value, dtype=float).reshape(1, 2, self.model.n_modes)
 
     @property
     def x(self) -> Array:
@@ -62,31 +145,32 @@ class RopePlant:
         self.z = np.asarray(value, dtype=float).reshape(2, self.model.n_modes) @ self.V
 
     def reset(self, q: Array, q_dot: Array, disturbance: Disturbance, t: float = 0.0) -> None:
-        n = self.model.n_modes
-        self.x = np.concatenate([np.broadcast_to(q, (n,)), np.broadcast_to(q_dot, (n,))]).astype(float)
-        self.disturbance = disturbance
-        self.t = float(t)
+        self.batch.reset(0, q, q_dot, disturbance, t)
+        self._planned = []
+
+    def plan(self, n_samples: int) -> None:
+        """Evaluate the forcing of the next ``n_samples`` steps at once (:meth:`BatchPlant.forcing`)."""
+        f = self.batch.forcing(n_samples) if n_samples > 0 else np.zeros((1, 0))
+        self._planned = [f[:, k] for k in range(n_samples - 1, -1, -1)]
 
     @property
     def q(self) -> Array:
-        return self.V @ self.z[0]
+        return self.batch.q[0]
 
     @property
     def q_dot(self) -> Array:
-        return self.V @ self.z[1]
+        return self.batch.q_dot[0]
+
+    def energy(self) -> float:
+        """The rope's mechanical energy ``V`` (eq. lyapunov1-t), J."""
+        return float(self.batch.energy()[0])
 
     def boundary(self, t: float) -> BoundaryMotion:
         return BoundaryMotion.from_f1(self.model.params, *self.disturbance(t))
 
-    def _f(self, t: float) -> Array:
-        return np.array(self.disturbance(t))
-
     def step(self, U: float) -> None:
         """Advance one sampling period with damper coefficient ``U`` (N s/m) held."""
-        h = self.integrator.h
-        for i in range(self.substeps):
-            self.z = self.integrator.step(U, self._f, self.t + i * h, self.z)
-        self.t += self.dt
+        self.batch.step(np.array([float(U)]), self._planned.pop() if self._planned else None)
 
     def rhs(self, t: float, x: Array, U: float) -> Array:
         """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the model, for reference solvers."""

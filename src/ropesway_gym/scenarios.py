@@ -1,6 +1,8 @@
 """Episode scenarios: initial sway and disturbance, drawn from the env's generator. numpy only.
 
-``free_vibration`` and ``resonant`` are the paper's two tests (section 4); ``random`` is for training.
+``free_vibration`` and ``resonant`` are the paper's two tests (section 4); ``random`` is for training;
+``free_random``, ``disturbed_random`` (the training distribution split by disturbance, evaluated on held-out
+seeds) and ``disturbed_ood`` (disturbances outside the training range) are for the benchmark.
 """
 
 from __future__ import annotations
@@ -95,6 +97,29 @@ def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(q0, q_dot0, dist)
 
 
+def _free_random(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Held-out free vibration: the ``random`` scenario's initial sway, no disturbance."""
+    ep = _random(model, rng)
+    return Episode(ep.q0, ep.q_dot0, NoDisturbance())
+
+
+def _disturbed_random(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Held-out disturbed episodes: the ``random`` scenario redrawn until it has a disturbance."""
+    while isinstance((ep := _random(model, rng)).disturbance, NoDisturbance):
+        pass
+    return ep
+
+
+def _disturbed_ood(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Out of the training range: at rest, a harmonic machine-room motion of 0.2-0.4 m (training: up to
+    0.2 m) at 0.5-0.7 or 1.3-1.6 times the first frequency (training: 0.7-1.3)."""
+    n = model.n_modes
+    f_1 = float(model.natural_frequencies[0])
+    ratio = rng.uniform(0.5, 0.7) if rng.random() < 0.5 else rng.uniform(1.3, 1.6)
+    dist = Harmonic(amplitude=rng.uniform(0.2, 0.4), frequency=f_1 * ratio, phase=rng.uniform(0, 2 * np.pi))
+    return Episode(np.zeros(n), np.zeros(n), dist)
+
+
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
@@ -115,6 +140,14 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _random,
             "training: random initial sway and none / harmonic / gusty disturbance near the first frequency",
+        ),
+        Scenario("free_random", 0.0315, _free_random, "held out: the random initial sway, no disturbance"),
+        Scenario("disturbed_random", 0.0315, _disturbed_random, "held out: random episodes that have a disturbance"),
+        Scenario(
+            "disturbed_ood",
+            0.0315,
+            _disturbed_ood,
+            "out of range: at rest, harmonic 0.2-0.4 m at 0.5-0.7 or 1.3-1.6 x f_1 (training: <= 0.2 m, 0.7-1.3 x f_1)",
         ),
     )
 }

@@ -1,11 +1,12 @@
 """Laser sway sensors and the paper's state-noise variant. numpy only.
 
-Randomness comes from the generator given to ``reset(rng)`` (the env's ``np_random``).
+Randomness comes from the generator given to ``reset(rng)`` (the env's ``np_random``). Batches of
+environments draw through :class:`NoiseBuffer`, one generator per environment, exactly the same values.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,13 +17,23 @@ Array = NDArray[np.float64]
 NoiseKind = Literal["uniform", "gaussian", "none"]
 
 
-def _noise(rng: np.random.Generator, kind: NoiseKind, level: float, size: int) -> Array:
-    """Uniform on ``[-level, level]``, Gaussian with standard deviation ``level``, or zeros."""
+def standard_noise(rng: np.random.Generator, kind: NoiseKind, size: int | tuple[int, ...]) -> Array:
+    """Standard draws: uniform on ``[0, 1)`` (scaled by :func:`scale_noise` exactly as ``rng.uniform`` does),
+    standard normal, or zeros (no draw)."""
     if kind == "uniform":
-        return rng.uniform(-level, level, size)
+        return rng.random(size)
     if kind == "gaussian":
-        return rng.normal(0.0, level, size)
+        return rng.standard_normal(size)
     return np.zeros(size)
+
+
+def scale_noise(u: Array, kind: NoiseKind, level: float) -> Array:
+    """Uniform on ``[-level, level]``, Gaussian with standard deviation ``level``, or zeros, from standard draws."""
+    if kind == "uniform":
+        return -level + (level - (-level)) * u
+    if kind == "gaussian":
+        return level * u
+    return np.zeros_like(u)
 
 
 def _check_noise(kind: str, level: float) -> None:
@@ -60,7 +71,11 @@ class SwaySensors:
         self.rng = rng
 
     def measure(self, q: Array) -> Array:
-        return self.Phi @ q + _noise(self.rng, self.noise, self.noise_level, self.n_sensors)
+        return self.measure_batch(q[None], standard_noise(self.rng, self.noise, (1, self.n_sensors)))[0]
+
+    def measure_batch(self, q: Array, u: Array) -> Array:
+        """Readings (B, n_sensors) for states ``q`` (B, N), from standard draws ``u`` (B, n_sensors)."""
+        return q @ self.Phi.T + scale_noise(u, self.noise, self.noise_level)
 
 
 class StateNoise:
@@ -80,5 +95,57 @@ class StateNoise:
         self.rng = rng
 
     def measure(self, q: Array, q_dot: Array) -> Array:
-        x = np.concatenate([q, q_dot])
-        return x + _noise(self.rng, self.noise, self.level, 2 * self.n)
+        x = np.concatenate([q, q_dot])[None]
+        return self.measure_batch(x, standard_noise(self.rng, self.noise, (1, 2 * self.n)))[0]
+
+    def measure_batch(self, x: Array, u: Array) -> Array:
+        """Noisy states (B, 2 N) for ``x = (q, q_dot)`` (B, 2 N), from standard draws ``u`` (B, 2 N)."""
+        return x + scale_noise(u, self.noise, self.level)
+
+
+class NoiseBuffer:
+    """Standard noise for ``n_envs`` environments, each from its own generator: ``size`` values per decision,
+    drawn ``block`` decisions at a time (one generator call per block instead of one per decision).
+
+    Drawing ahead moves a generator past where drawing one decision at a time would leave it; :meth:`sync`
+    puts it back exactly there (restores its state from before the block and redraws what was used), so what
+    is drawn from it next (the next episode's scenario) is the same as without the buffer.
+    """
+
+    def __init__(self, kind: NoiseKind, size: int, n_envs: int, block: int = 1) -> None:
+        self.kind, self.size, self.block = kind, int(size), max(1, int(block))
+        self.active = kind != "none" and self.size > 0
+        self.rngs: list[np.random.Generator | None] = [None] * n_envs
+        self._saved: list[dict[str, Any] | None] = [None] * n_envs
+        self._buf = np.zeros((n_envs, self.block if self.active else 0, self.size))
+        self._pos = np.full(n_envs, self.block)
+
+    def attach(self, i: int, rng: np.random.Generator) -> None:
+        """Environment ``i`` draws from ``rng`` from now on (its previous generator is synchronised first)."""
+        self.sync(i)
+        self.rngs[i] = rng
+
+    def sync(self, i: int) -> None:
+        """Leave environment ``i``'s generator where one-decision-at-a-time drawing would have left it."""
+        rng, pos = self.rngs[i], int(self._pos[i])
+        saved = self._saved[i]
+        if rng is not None and saved is not None and pos < self.block:
+            rng.bit_generator.state = saved
+            standard_noise(rng, self.kind, pos * self.size)
+        self._saved[i] = None
+        self._pos[i] = self.block
+
+    def take(self, index: NDArray[np.intp]) -> Array:
+        """The next decision's draws (len(index), size) for environments ``index``."""
+        if not self.active:
+            return np.zeros((len(index), self.size))
+        for i in index[self._pos[index] >= self.block]:
+            rng = self.rngs[i]
+            assert rng is not None, "NoiseBuffer.take before attach"
+            if self.block > 1:
+                self._saved[i] = rng.bit_generator.state
+            self._buf[i] = standard_noise(rng, self.kind, (self.block, self.size))
+            self._pos[i] = 0
+        out = self._buf[index, self._pos[index]]
+        self._pos[index] += 1
+        return out

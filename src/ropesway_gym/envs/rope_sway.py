@@ -16,9 +16,10 @@ from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
 from ropesway_gym.scenarios import Scenario, get_scenario
-from ropesway_gym.sensors import NoiseKind, StateNoise, SwaySensors
+from ropesway_gym.sensors import NoiseBuffer, NoiseKind, StateNoise, SwaySensors
 
 Array = NDArray[np.float64]
+_FIRST = np.zeros(1, np.intp)
 
 #: A state whose energy exceeds this many reward units (about 1 km of sway) is a numerical blow-up.
 BLOWUP_ENERGY = 1.0e6
@@ -196,6 +197,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             low = np.concatenate([-self._state_bound, [-1.0]]).astype(np.float32)
             self.observation_space = spaces.Box(low, -low, dtype=np.float32)
 
+        # Sensor noise, then the state noise of observation="state": drawn per decision, one generator call.
+        n_draws = self.sensors.n_sensors + (2 * self.model.n_modes if observation == "state" else 0)
+        self._noise = NoiseBuffer(noise, n_draws, 1)
         self._history: deque[Array] = deque(maxlen=self.n_history)
         self._prev_action = -1.0
         self._obs = np.zeros(self.observation_space.shape, np.float32)
@@ -212,17 +216,15 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.actuator.reset()
         self.sensors.reset(self.np_random)
         self.state_noise.reset(self.np_random)
+        self._noise.attach(0, self.np_random)
         self._prev_action = -1.0
         self._last_U = 0.0
         self._history.clear()
         q, q_dot = self.plant.q, self.plant.q_dot
-        first = self.sensors.measure(q)
-        for _ in range(self.n_history):
-            self._history.append(first)
-        self._obs = self._observe(q, q_dot)
+        self._read(q, q_dot, fill=True)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self._info(q, q_dot, self.model.energy(q, q_dot), U_cmd=0.0, blowup=False)
+        return self._obs.copy(), self._info(q, q_dot, self.plant.energy(), U_cmd=0.0, blowup=False)
 
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         a = self._validate_action(action)
@@ -236,6 +238,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         z_before = self.plant.z  # plant steps replace the array, so no copy is needed
         U_sum = 0.0
         blowup = False
+        self.plant.plan(self.frame_skip)
         for _ in range(self.frame_skip):
             U = self.actuator.step(U_cmd)
             self.plant.step(U)
@@ -243,17 +246,17 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             if not np.isfinite(self.plant.z).all():
                 blowup = True
                 self.plant.z = z_before  # keep the last finite state for info
+                self.plant.plan(0)
                 break
         self._last_U = U
         q, q_dot = self.plant.q, self.plant.q_dot
-        energy = self.model.energy(q, q_dot)
+        energy = self.plant.energy()
         if energy > BLOWUP_ENERGY * self.model.energy_ref:
             blowup = True
         if blowup:  # the observation stays the last finite one
             reward = -BLOWUP_ENERGY - self.ctrl_cost_weight
         else:
-            self._history.append(self.sensors.measure(q))
-            self._obs = self._observe(q, q_dot)
+            self._read(q, q_dot)
             U_mean = U_sum / self.frame_skip
             reward = -energy / self.model.energy_ref - self.ctrl_cost_weight * U_mean / self.mapping.c_max
         if self.render_mode == "human":
@@ -286,13 +289,19 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"action={action!r} is not allowed: action must be finite (no NaN or inf)")
         return a
 
-    def _observe(self, q: Array, q_dot: Array) -> NDArray[np.float32]:
+    def _read(self, q: Array, q_dot: Array, fill: bool = False) -> None:
+        """Read the sensors (into the history; ``fill``: all of it) and form the observation."""
+        u = self._noise.take(_FIRST)
+        n_s = self.sensors.n_sensors
+        w = self.sensors.measure_batch(q[None], u[:, :n_s])[0]
+        for _ in range(self.n_history if fill else 1):
+            self._history.append(w)
         if self.observation_mode == "sway":
-            w = np.concatenate(list(self._history))
-            body = np.clip(w, -self.max_sway, self.max_sway)
+            body = np.clip(np.concatenate(list(self._history)), -self.max_sway, self.max_sway)
         else:
-            body = np.clip(self.state_noise.measure(q, q_dot), -self._state_bound, self._state_bound)
-        return np.concatenate([body, [self._prev_action]]).astype(np.float32)
+            x = self.state_noise.measure_batch(np.concatenate([q, q_dot])[None], u[:, n_s:])[0]
+            body = np.clip(x, -self._state_bound, self._state_bound)
+        self._obs = np.concatenate([body, [self._prev_action]]).astype(np.float32)
 
     def _info(self, q: Array, q_dot: Array, energy: float, U_cmd: float, blowup: bool) -> dict[str, Any]:
         f1 = self.plant.disturbance(self.plant.t)[0]

@@ -1,0 +1,31 @@
+# PPO hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
+# Run keys: n_timesteps, n_envs, normalize (true, or a mapping of VecNormalize arguments), env_kwargs,
+# vec_env (dummy | subproc), eval_freq / checkpoint_freq (in env steps, all envs together), n_eval_episodes.
+# Everything else goes to the PPO constructor; policy_kwargs is a mapping (activation_fn by name).
+default:
+  policy: MlpPolicy
+  n_timesteps: 1000000
+  n_envs: 8
+  normalize: true
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  eval_freq: 100000
+  n_eval_episodes: 10
+  checkpoint_freq: 100000
+
+RopeSway-v0:
+  # The benchmark's environment as it is (noise, filter, delay, sampling, action mapping); training episodes
+  # from the "random" scenario. One sway period is ~128 decisions: gamma 0.995 looks ~200 decisions ahead.
+  env_kwargs:
+    scenario: random
+  gamma: 0.995
+  gae_lambda: 0.95
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5

@@ -1,0 +1,27 @@
+# SAC hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
+# Run keys as in ppo.yml; everything else goes to the SAC constructor.
+default:
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 1
+  normalize: false
+  learning_rate: 3.0e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.99
+  ent_coef: auto
+  eval_freq: 20000
+  n_eval_episodes: 10
+  checkpoint_freq: 20000
+
+RopeSway-v0:
+  # The benchmark's environment as it is; training episodes from the "random" scenario.
+  env_kwargs:
+    scenario: random
+  gamma: 0.995
+  policy_kwargs:
+    net_arch: [256, 256]

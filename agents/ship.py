@@ -1,0 +1,104 @@
+#!/usr/bin/env python
+"""Ship a trained run as a small agent folder and record its evaluation on fixed seeds.
+
+    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0
+
+Copies the run's best model (best validation score) with the normalisation statistics saved with it, the
+resolved config, the command line, the learning curve and the training time; plots the learning curve; then
+evaluates the shipped agent deterministically on ``--episodes`` episodes of the training scenario from seeds
+``RECORD_SEED ..`` (one env per seed) and writes ``evaluation.json``. ``tests/test_agents.py`` reloads every
+shipped agent and checks that it reproduces these numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.learned import load_agent
+
+RECORD_SEED = 20_000
+FILES = (
+    ("best_model.zip", "model.zip"),
+    ("best_vecnormalize.pkl", "vecnormalize.pkl"),
+    ("config.yml", "config.yml"),
+    ("command.txt", "command.txt"),
+    ("learning_curve.csv", "learning_curve.csv"),
+    ("train_time.txt", "train_time.txt"),
+)
+
+
+def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dict[str, Any]:
+    """Deterministic episodes of the agent's training env, one fresh env reset per seed."""
+    config = yaml.safe_load((agent_dir / "config.yml").read_text())
+    agent = load_agent(agent_dir)
+    kwargs = dict(config["env_kwargs"])
+    if steps is not None:
+        kwargs["max_episode_steps"] = steps
+    env = gym.make(config["env"], **kwargs)
+    returns, rms = [], []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        total, sq, n, done = 0.0, 0.0, 0, False
+        while not done:
+            action, _ = agent.predict(obs, deterministic=True)
+            obs, r, terminated, truncated, info = env.step(action)
+            total += float(r)
+            sq += info["sway_mid"] ** 2
+            n += 1
+            done = terminated or truncated
+        returns.append(total)
+        rms.append(float(np.sqrt(sq / n)))
+    return {"env": config["env"], "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
+
+
+def plot_curve(agent_dir: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader((agent_dir / "learning_curve.csv").open()))
+    t = np.array([float(r["timesteps"]) for r in rows])
+    m = np.array([float(r["mean_return"]) for r in rows])
+    s = np.array([float(r["std_return"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(t, m, "o-", ms=3)
+    ax.fill_between(t, m - s, m + s, alpha=0.2)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("validation return (mean +- std)")
+    ax.set_title(f"{agent_dir.parent.name.upper()} on {agent_dir.name}")
+    fig.tight_layout()
+    fig.savefig(agent_dir / "learning_curve.png", dpi=100)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("dest", type=Path)
+    ap.add_argument("--episodes", type=int, default=5)
+    args = ap.parse_args(argv)
+    if not (args.run_dir / "best_model.zip").exists():
+        raise SystemExit(f"run_dir={str(args.run_dir)!r} is not allowed: it has no best_model.zip")
+    args.dest.mkdir(parents=True, exist_ok=True)
+    for src, name in FILES:
+        if (args.run_dir / src).exists():
+            shutil.copy(args.run_dir / src, args.dest / name)
+    plot_curve(args.dest)
+    result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))
+    (args.dest / "evaluation.json").write_text(json.dumps(result, indent=1))
+    print(f"shipped {args.run_dir} -> {args.dest}: mean return {np.mean(result['returns']):.2f}")
+
+
+if __name__ == "__main__":
+    main()

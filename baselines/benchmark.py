@@ -1,0 +1,480 @@
+#!/usr/bin/env python
+"""Benchmark every policy on RopeSway-v0: passive baselines, the paper's Lyapunov controllers, learned agents.
+
+Policies: ``ZeroPolicy``, the best constant damper (a sweep of constant coefficients on the validation set picks
+it), ``LyapunovPolicy`` (control_1_t), ``LyapunovReconstructionPolicy`` (control_2_t), the shipped PPO and SAC
+agents in ``agents/`` and any ``--agent NAME=PATH`` (a run directory of ``train.py``, or ``algo:model.zip``).
+All run on the environment the agents were trained on (same noise, filter, delay, sampling, action mapping);
+only the scenario changes. Writes ``benchmark.md``, ``benchmark.json`` and figures to ``--out``.
+
+    python baselines/benchmark.py              # full suite, 20 episodes per scenario
+    python baselines/benchmark.py --quick      # smoke run: 2 episodes of 100 decisions per scenario
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import multiprocessing as mp
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import gymnasium as gym
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import stats
+
+import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV_ID = "RopeSway-v0"
+#: Scenario suite: name -> (description, first seed). Seeds >= 1_000_000 are used by nothing else: training
+#: envs start from seeds 0..n_envs-1 and the validation set (train.py, constant-damper sweep) from 10_000.
+SUITE: dict[str, tuple[str, int]] = {
+    "free_vibration": ("paper test 1 (20 sensor-noise seeds)", 1_000_000),
+    "resonant": ("paper test 2 (20 sensor-noise seeds)", 1_100_000),
+    "free_random": ("held-out seeds: random initial sway, no disturbance", 1_200_000),
+    "disturbed_random": ("held-out seeds: random sway and disturbance in the training range", 1_300_000),
+    "disturbed_ood": ("disturbances outside the training range (amplitude and frequency)", 1_400_000),
+}
+HELD_OUT = ("free_random", "disturbed_random", "disturbed_ood")
+VALIDATION = ("random", 10_000)
+SHIPPED = {"PPO": ROOT / "agents" / "ppo" / ENV_ID, "SAC": ROOT / "agents" / "sac" / ENV_ID}
+#: Constant coefficients swept (N s/m): 0.1 decade steps from 1 kN s/m to c_max.
+SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
+METRICS = {
+    "rms_sway": ("RMS sway (m)", "root mean square of the true mid-rope sway over the episode"),
+    "peak_sway": ("peak sway (m)", "largest |mid-rope sway|"),
+    "steady_sway": ("steady sway (m)", "largest |mid-rope sway| over the last quarter of the episode"),
+    "mean_energy": ("mean energy (J)", "rope mechanical energy, mean over the episode"),
+    "mean_damping": ("mean U (kN s/m)", "applied damping coefficient, mean"),
+    "peak_damping": ("peak U (kN s/m)", "applied damping coefficient, largest"),
+    "damper_energy": ("damper work (kJ)", "energy dissipated in the damper, int U v_d^2 dt"),
+    "return": ("return", "sum of rewards"),
+}
+SCALE = {"mean_damping": 1e-3, "peak_damping": 1e-3, "damper_energy": 1e-3}
+
+PolicyFactory = Callable[[gym.Env], Any]
+
+
+# ----------------------------------------------------------------------------- running episodes
+def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
+    kind, arg = spec
+    if kind == "zero":
+        return ZeroPolicy(env)
+    if kind == "constant":
+        return ConstantDampingPolicy(env, float(arg))
+    if kind == "lyapunov":
+        return LyapunovPolicy(env)
+    if kind == "lyapunov_reconstruction":
+        return LyapunovReconstructionPolicy(env)
+    if kind == "agent":
+        from ropesway_gym.learned import load_agent
+
+        path = str(arg)
+        algo, sep, rest = path.partition(":")
+        return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
+    raise ValueError(f"policy kind={kind!r} is not allowed")
+
+
+def run_episodes(spec: tuple[str, Any], scenario: str, seed: int, n: int, steps: int) -> dict[str, Any]:
+    """``n`` episodes of ``scenario`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
+    kwargs = {"scenario": scenario, "max_episode_steps": steps}
+    env = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", **kwargs)
+    single = gym.make(ENV_ID, **kwargs)
+    policy = make_policy(spec, single)
+    model = single.unwrapped.model
+    dt = single.unwrapped.decision_period
+    obs, info = env.reset(seed=seed)
+    T = steps
+    rec = {k: np.zeros((T, n)) for k in ("sway", "damping", "energy", "reward", "v_d")}
+    alive = np.ones(n, bool)
+    alive_t = np.zeros((T, n), bool)
+    v_prev = np.abs(info["q_dot"] @ model.phi_d)
+    for t in range(T):
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        alive_t[t] = alive
+        rec["sway"][t] = info["sway_mid"]
+        rec["damping"][t] = info["damping"]
+        rec["energy"][t] = info["energy"]
+        rec["reward"][t] = reward
+        rec["v_d"][t] = info["q_dot"] @ model.phi_d
+        alive &= ~(terminated | truncated)
+        if not alive.any():
+            break
+    env.close()
+    # Damper work: U v_d^2 by the trapezoidal rule over decisions (U is the applied damping at decision end).
+    p = rec["damping"] * rec["v_d"] ** 2
+    p_prev = np.vstack([(rec["damping"][:1] * v_prev**2), p[:-1]])
+    w = np.where(alive_t, 0.5 * (p + p_prev) * dt, 0.0)
+    q = T - T // 4
+    masked = {k: np.where(alive_t, v, np.nan) for k, v in rec.items()}
+    per_episode = {
+        "rms_sway": np.sqrt(np.nanmean(masked["sway"] ** 2, axis=0)),
+        "peak_sway": np.nanmax(np.abs(masked["sway"]), axis=0),
+        "steady_sway": np.nanmax(np.abs(masked["sway"][q:]), axis=0),
+        "mean_energy": np.nanmean(masked["energy"], axis=0),
+        "mean_damping": np.nanmean(masked["damping"], axis=0),
+        "peak_damping": np.nanmax(masked["damping"], axis=0),
+        "damper_energy": w.sum(axis=0),
+        "return": np.nansum(masked["reward"], axis=0),
+    }
+    return {
+        "episodes": {k: v.tolist() for k, v in per_episode.items()},
+        "blowups": int((~alive_t[-1]).sum()) if T else 0,
+        "trace": {"sway": rec["sway"][:, 0].tolist(), "damping": rec["damping"][:, 0].tolist()},
+    }
+
+
+def summarise(values: Sequence[float]) -> dict[str, float]:
+    """Mean and the half-width of its 95% confidence interval (Student t)."""
+    x = np.asarray(values, float)
+    n = len(x)
+    half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
+    return {"mean": float(x.mean()), "ci95": half}
+
+
+def _task(args: tuple[str, tuple[str, Any], str, int, int, int]) -> tuple[str, str, dict[str, Any]]:
+    name, spec, scenario, seed, n, steps = args
+    return name, scenario, run_episodes(spec, scenario, seed, n, steps)
+
+
+def run_all(tasks: list[tuple[str, tuple[str, Any], str, int, int, int]], jobs: int) -> list[Any]:
+    if jobs <= 1:
+        return [_task(t) for t in tasks]
+    with mp.get_context("spawn").Pool(jobs) as pool:
+        return pool.map(_task, tasks, chunksize=1)
+
+
+# ----------------------------------------------------------------------------- analysis
+def constant_for_sway(sweep: dict[float, float], target: float) -> float | None:
+    """Smallest constant coefficient whose mean RMS sway is at most ``target`` (log-interpolated), or None."""
+    cs = sorted(sweep)
+    for lo, hi in itertools.pairwise(cs):
+        if sweep[lo] > target >= sweep[hi]:
+            f = (sweep[lo] - target) / (sweep[lo] - sweep[hi])
+            return float(10 ** (np.log10(lo) + f * (np.log10(hi) - np.log10(lo))))
+        if sweep[lo] <= target:
+            return lo
+    return cs[-1] if sweep[cs[-1]] <= target else None
+
+
+def verdicts(
+    table: dict[str, dict[str, dict[str, dict[str, float]]]], references: list[str], agents: list[str]
+) -> list[str]:
+    lines = []
+    for scen in HELD_OUT:
+        best = min(references, key=lambda p: table[p][scen]["rms_sway"]["mean"])
+        b = table[best][scen]
+        for a in agents:
+            r = table[a][scen]
+            apart = r["rms_sway"]["mean"] + r["rms_sway"]["ci95"] < b["rms_sway"]["mean"] - b["rms_sway"]["ci95"]
+            effort_ok = r["mean_damping"]["mean"] <= b["mean_damping"]["mean"]
+            if apart and effort_ok:
+                word = "**beats**"
+            elif apart:
+                word = "has lower sway but needs more effort than"
+            elif r["rms_sway"]["mean"] < b["rms_sway"]["mean"]:
+                word = "is lower but not significantly (intervals overlap) than"
+            else:
+                word = "does **not** beat"
+            lines.append(
+                f"- {scen}: {a} {word} {best} (RMS sway {r['rms_sway']['mean']:.4f} +- {r['rms_sway']['ci95']:.4f} m "
+                f"vs {b['rms_sway']['mean']:.4f} +- {b['rms_sway']['ci95']:.4f} m; mean U "
+                f"{r['mean_damping']['mean'] / 1e3:.1f} vs {b['mean_damping']['mean'] / 1e3:.1f} kN s/m)"
+            )
+    return lines
+
+
+# ----------------------------------------------------------------------------- output
+def fmt(s: dict[str, float], scale: float = 1.0) -> str:
+    m, h = s["mean"] * scale, s["ci95"] * scale
+    digits = max(0, 3 - int(np.floor(np.log10(abs(m))))) if m != 0 and np.isfinite(m) else 3
+    digits = min(digits, 6)
+    return f"{m:.{digits}f} ± {h:.{digits}f}"
+
+
+def plot_traces(results: dict[str, Any], names: list[str], dt: float, out: Path) -> None:
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7), sharex="col")
+    for j, scen in enumerate(("free_vibration", "resonant")):
+        for name in names:
+            tr = results[name][scen]["trace"]
+            t = dt * np.arange(1, len(tr["sway"]) + 1)
+            axes[0, j].plot(t, tr["sway"], lw=0.8, label=name)
+            axes[1, j].plot(t, np.asarray(tr["damping"]) / 1e3, lw=0.8, label=name)
+        axes[0, j].set_title(f"{scen}: {SUITE[scen][0]}, seed {SUITE[scen][1]}")
+        axes[0, j].set_ylabel("mid-rope sway (m)")
+        axes[1, j].set_ylabel("damping U (kN s/m)")
+        axes[1, j].set_yscale("symlog", linthresh=1.0)
+        axes[1, j].set_xlabel("t (s)")
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "benchmark_traces.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_tradeoff(
+    table: dict[str, Any], sweep: dict[str, dict[float, dict[str, Any]]], names: list[str], out: Path
+) -> None:
+    scens = list(SUITE)
+    fig, axes = plt.subplots(1, len(scens), figsize=(4 * len(scens), 3.8))
+    for ax, scen in zip(np.atleast_1d(axes), scens, strict=True):
+        cs = sorted(sweep[scen])
+        ax.plot(
+            [sweep[scen][c]["mean_damping"]["mean"] / 1e3 for c in cs],
+            [sweep[scen][c]["rms_sway"]["mean"] for c in cs],
+            "k.-",
+            lw=0.8,
+            label="constant U (sweep)",
+        )
+        for name in names:
+            s = table[name][scen]
+            ax.errorbar(
+                max(s["mean_damping"]["mean"] / 1e3, 1e-3),
+                s["rms_sway"]["mean"],
+                xerr=s["mean_damping"]["ci95"] / 1e3,
+                yerr=s["rms_sway"]["ci95"],
+                fmt="o",
+                ms=4,
+                label=name,
+            )
+        ax.set_xscale("log")
+        ax.set_xlabel("mean damping U (kN s/m)")
+        ax.set_title(scen, fontsize=9)
+    np.atleast_1d(axes)[0].set_ylabel("RMS mid-rope sway (m)")
+    np.atleast_1d(axes)[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out / "benchmark_tradeoff.png", dpi=110)
+    plt.close(fig)
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        model = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+        cpu = model
+    except (OSError, StopIteration):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def git_rev() -> str:
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=20, help="episodes per scenario (default 20)")
+    ap.add_argument("--steps", type=int, default=2000, help="decisions per episode (default 2000 = 200 s)")
+    ap.add_argument("--sweep-episodes", type=int, default=None, help="episodes per sweep point (default: --episodes)")
+    ap.add_argument("--agent", action="append", default=[], metavar="NAME=PATH", help="a saved SB3 agent to add")
+    ap.add_argument("--no-shipped", action="store_true", help="leave out the shipped PPO and SAC agents")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--out", type=Path, default=None, help="default baselines/results (quick: baselines/results_quick)")
+    ap.add_argument("--quick", action="store_true", help="2 episodes of 100 decisions, 3 sweep points")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.episodes, args.steps = 2, 100
+    for name, v in (("--episodes", args.episodes), ("--steps", args.steps), ("--jobs", args.jobs)):
+        if v < 1:
+            raise SystemExit(f"{name}={v} is not allowed: {name} must be >= 1")
+    n_sweep = args.sweep_episodes or args.episodes
+    out = args.out or ROOT / "baselines" / ("results_quick" if args.quick else "results")
+    out.mkdir(parents=True, exist_ok=True)
+    sweep_cs = SWEEP[::6] if args.quick else SWEEP
+    t0 = time.perf_counter()
+
+    # 1. Constant-damper sweep, on the validation set and on every scenario (the passive trade-off curve).
+    tasks = [(f"constant {c:g}", ("constant", c), VALIDATION[0], VALIDATION[1], n_sweep, args.steps) for c in sweep_cs]
+    tasks += [
+        (f"constant {c:g}", ("constant", c), s, seed, n_sweep, args.steps)
+        for c in sweep_cs
+        for s, (_, seed) in SUITE.items()
+    ]
+    # 2. Policies.
+    agents: dict[str, str] = {}
+    if not args.no_shipped:
+        agents.update({k: str(p) for k, p in SHIPPED.items() if (p / "model.zip").exists()})
+    for item in args.agent:
+        name, sep, path = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--agent={item!r} is not allowed: --agent must be NAME=PATH")
+        agents[name] = path
+    policies: dict[str, tuple[str, Any]] = {
+        "zero": ("zero", None),
+        "lyapunov (control_1_t)": ("lyapunov", None),
+        "lyapunov reconstruction (control_2_t)": ("lyapunov_reconstruction", None),
+        **{name: ("agent", path) for name, path in agents.items()},
+    }
+    tasks += [
+        (name, spec, s, seed, args.episodes, args.steps)
+        for name, spec in policies.items()
+        for s, (_, seed) in SUITE.items()
+    ]
+    raw: dict[str, dict[str, Any]] = {}
+    for name, scen, res in run_all(tasks, args.jobs):
+        raw.setdefault(name, {})[scen] = res
+
+    validation = {c: summarise(raw[f"constant {c:g}"][VALIDATION[0]]["episodes"]["rms_sway"])["mean"] for c in sweep_cs}
+    c_best = min(validation, key=lambda c: validation[c])
+    best_name = f"best constant ({c_best / 1e3:g} kN s/m)"
+    raw[best_name] = raw[f"constant {c_best:g}"]
+    table = {name: {s: {m: summarise(raw[name][s]["episodes"][m]) for m in METRICS} for s in SUITE} for name in [*raw]}
+    sweep = {s: {c: table[f"constant {c:g}"][s] for c in sweep_cs} for s in SUITE}
+    shown = ["zero", best_name, "lyapunov (control_1_t)", "lyapunov reconstruction (control_2_t)", *agents]
+    references = ["zero", best_name, "lyapunov (control_1_t)", "lyapunov reconstruction (control_2_t)"]
+
+    # The paper's claim: the Lyapunov controllers need less effort than a constant damper with the same sway.
+    claim = []
+    for s in SUITE:
+        curve = {c: sweep[s][c]["rms_sway"]["mean"] for c in sweep_cs}
+        for name in ("lyapunov (control_1_t)", "lyapunov reconstruction (control_2_t)"):
+            r = table[name][s]
+            c_eq = constant_for_sway(curve, r["rms_sway"]["mean"])
+            claim.append(
+                {
+                    "scenario": s,
+                    "policy": name,
+                    "rms_sway": r["rms_sway"]["mean"],
+                    "mean_damping": r["mean_damping"]["mean"],
+                    "constant_for_same_sway": c_eq,
+                }
+            )
+
+    wall = time.perf_counter() - t0
+    single = gym.make(ENV_ID)
+    plot_traces(raw, shown, single.unwrapped.decision_period, out)
+    plot_tradeoff(table, sweep, shown, out)
+    result = {
+        "how": {
+            "episodes": args.episodes,
+            "sweep_episodes": n_sweep,
+            "decisions_per_episode": args.steps,
+            "deterministic": True,
+            "suite": SUITE,
+            "validation": VALIDATION,
+            "sweep": list(sweep_cs),
+            "best_constant": c_best,
+            "agents": agents,
+            "wall_time_s": wall,
+            "machine": machine(),
+            "git": git_rev(),
+            "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        },
+        "table": table,
+        "validation_sweep": validation,
+        "claim": claim,
+        "verdicts": verdicts(table, references, list(agents)) if agents else [],
+        "blowups": {n: {s: raw[n][s]["blowups"] for s in SUITE} for n in raw},
+    }
+    (out / "benchmark.json").write_text(json.dumps(result, indent=1))
+    (out / "benchmark.md").write_text(report(result, shown))
+    print(f"benchmark: {len(tasks)} batches, wall time {wall:.0f} s -> {out / 'benchmark.md'}")
+    return result
+
+
+def report(r: dict[str, Any], shown: list[str]) -> str:
+    h = r["how"]
+    L = [
+        "# RopeSway-v0 benchmark",
+        "",
+        "Generated by `python baselines/benchmark.py`"
+        + (" (quick)" if h["decisions_per_episode"] < 2000 else "")
+        + f"; do not edit. Git {h['git']}, {h['machine']}, wall time {h['wall_time_s']:.0f} s.",
+        "",
+        "How the numbers were made:",
+        f"- {h['episodes']} episodes per scenario, {h['decisions_per_episode']} decisions of 0.1 s each, "
+        "deterministic policies, seeds consecutive from the scenario's first seed (below); a 95% confidence "
+        "interval (Student t over episodes) follows each mean.",
+        '- Every policy acts on the same environment: `gym.make("RopeSway-v0", scenario=...)` with its defaults '
+        "(3 sway sensors with +-1 cm noise, 8-reading history, 5-sample delay, 10 Hz actuator filter, 0.01 s "
+        "sampling, decision every 0.1 s, log action mapping over 4 decades up to c_max = 1e6 N s/m), "
+        "2-mode paper plant.",
+        f"- The best constant damper is the coefficient of the sweep {[f'{c:g}' for c in h['sweep']]} N s/m with "
+        f"the lowest mean RMS sway on the validation set (scenario `{h['validation'][0]}`, seeds from "
+        f"{h['validation'][1]}, {h['sweep_episodes']} episodes): **{h['best_constant']:g} N s/m**.",
+        "- Metrics use the true (noise-free) mid-rope sway and the damping actually applied: "
+        + "; ".join(f"{v[0]}: {v[1]}" for v in METRICS.values())
+        + ".",
+        "- Caveat: the 2-mode plant overstates what a damper 1 m above the car can do by about two orders of "
+        "magnitude (README, `baselines/results/damping_convergence.md`); these numbers rank policies on the "
+        "paper's model, not on a real rope.",
+        "",
+        "| scenario | description | first seed |",
+        "|---|---|---|",
+        *[f"| {s} | {d} | {seed} |" for s, (d, seed) in h["suite"].items()],
+        "",
+    ]
+    if r["verdicts"]:
+        L += [
+            "## Learned against reference policies (held-out scenarios, RMS sway, effort = mean U)",
+            "",
+            *r["verdicts"],
+            "",
+        ]
+    for s in h["suite"]:
+        L += [
+            f"## {s}",
+            "",
+            "| policy | " + " | ".join(v[0] for v in METRICS.values()) + " |",
+            "|---|" + "---|" * len(METRICS),
+        ]
+        for name in shown:
+            row = r["table"][name][s]
+            L.append(f"| {name} | " + " | ".join(fmt(row[m], SCALE.get(m, 1.0)) for m in METRICS) + " |")
+        L.append("")
+    L += [
+        "## The paper's claim: less effort than a constant damper with the same sway?",
+        "",
+        "Constant coefficient needed for the controller's mean RMS sway, interpolated on the sweep "
+        "(`none` if no constant damper of the sweep reaches it).",
+        "",
+        "| scenario | controller | RMS sway (m) | mean U (kN s/m) | constant U, same sway (kN s/m) | less effort? |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in r["claim"]:
+        eq = c["constant_for_same_sway"]
+        less = "n/a (no constant reaches it)" if eq is None else ("yes" if c["mean_damping"] < eq else "no")
+        eq_s = "none" if eq is None else f"{eq / 1e3:.1f}"
+        L.append(
+            f"| {c['scenario']} | {c['policy']} | {c['rms_sway']:.4f} | {c['mean_damping'] / 1e3:.1f} | {eq_s} "
+            f"| {less} |"
+        )
+    L += [
+        "",
+        "## Constant-damper sweep (validation set, mean RMS sway in m)",
+        "",
+        "| U (N s/m) | " + " | ".join(f"{c:g}" for c in r["validation_sweep"]) + " |",
+        "|---|" + "---|" * len(r["validation_sweep"]),
+        "| RMS sway | " + " | ".join(f"{v:.4f}" for v in r["validation_sweep"].values()) + " |",
+        "",
+        "Figures: `benchmark_traces.png` (sway and damping of every policy on the paper's two experiments, "
+        "first seed), `benchmark_tradeoff.png` (effort against sway per scenario; the black line is the constant "
+        "damper sweep).",
+        "",
+    ]
+    blown = {n: b for n, b in r["blowups"].items() if any(b.values())}
+    L.append(f"Numerical blow-ups: {blown if blown else 'none'}.")
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":
+    main()
