@@ -34,10 +34,12 @@ import torch
 import yaml
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import ropesway_gym
+from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.learned import ALGOS
+from ropesway_gym.sb3_vec import SB3VecEnvAdapter
 
 ROOT = Path(__file__).resolve().parent
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -93,11 +95,31 @@ def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
         pk["activation_fn"] = allowed[name]
     if pk:
         kw["policy_kwargs"] = pk
+    for key in ("learning_rate", "clip_range"):  # zoo's "lin_<value>": linear decay from value to 0
+        if isinstance(kw.get(key), str) and kw[key].startswith("lin_"):
+            kw[key] = linear_schedule(float(kw[key][4:]))
     return kw
 
 
+def linear_schedule(initial: float) -> Any:
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
 def make_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str) -> VecEnv:
-    cls = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}[vec_env]
+    """``n_envs`` copies of the env; env ``i`` is seeded ``seed + i`` at its first reset. ``vec_env``: ``dummy``
+    (one process), ``subproc`` (one process per env) or ``native`` (RopeSway's own batched vector env)."""
+    if vec_env not in ("dummy", "subproc", "native"):
+        raise SystemExit(f"vec_env={vec_env!r} is not allowed: vec_env must be 'dummy', 'subproc' or 'native'")
+    if vec_env == "native":
+        if env_id.rpartition(":")[2] != "RopeSway-v0":
+            raise SystemExit(f"vec_env='native' is not allowed for env={env_id!r}: it is RopeSway-v0's own")
+        venv = VecMonitor(SB3VecEnvAdapter(RopeSwayVectorEnv(num_envs=n_envs, **env_kwargs)))
+        venv.seed(seed)
+        return venv
+    cls: type[DummyVecEnv] | type[SubprocVecEnv] = DummyVecEnv if vec_env == "dummy" else SubprocVecEnv
     env_id_full = env_id if ":" in env_id or vec_env == "dummy" else f"ropesway_gym:{env_id}"
     return make_vec_env(env_id_full, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls)
 
@@ -249,7 +271,11 @@ def main(argv: list[str] | None = None) -> Path:
     env = make_env(args.env, env_kwargs, n_envs, args.seed + done, vec_env)
     stats = ckpt_dir / f"model_vecnormalize_{done}_steps.pkl" if resume_from else None
     env = wrap_normalize(env, hp.get("normalize", False), gamma, stats if stats and stats.exists() else None, True)
-    eval_env = make_env(args.env, env_kwargs, 1, VALIDATION_SEED, "dummy")
+    # Validation set: one episode per env, seeds VALIDATION_SEED + i, stepped together in RopeSway's native
+    # vector env (wrapped at least as deeply as the training env: SB3 syncs VecNormalize wrapper by wrapper).
+    n_eval = int(hp.get("n_eval_episodes", 10))
+    eval_vec = "native" if args.env.rpartition(":")[2] == "RopeSway-v0" else "dummy"
+    eval_env = make_env(args.env, env_kwargs, n_eval, VALIDATION_SEED, eval_vec)
     eval_env = wrap_normalize(eval_env, hp.get("normalize", False), gamma, None, False)
 
     Algo = ALGOS[args.algo]
@@ -280,7 +306,7 @@ def main(argv: list[str] | None = None) -> Path:
             VALIDATION_SEED,
             done if resume_from else None,
             eval_freq=eval_freq,
-            n_eval_episodes=int(hp.get("n_eval_episodes", 10)),
+            n_eval_episodes=n_eval,
             deterministic=True,
             verbose=0,
         ),

@@ -36,6 +36,7 @@ import numpy as np
 from scipy import stats
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.envs.rope_sway import RopeSwayEnv
 from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,12 +92,13 @@ def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
 
 def run_episodes(spec: tuple[str, Any], scenario: str, seed: int, n: int, steps: int) -> dict[str, Any]:
     """``n`` episodes of ``scenario`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
-    kwargs = {"scenario": scenario, "max_episode_steps": steps}
-    env = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", **kwargs)
-    single = gym.make(ENV_ID, **kwargs)
+    env = gym.make_vec(
+        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario, max_episode_steps=steps
+    )
+    single = gym.make(ENV_ID, scenario=scenario)
     policy = make_policy(spec, single)
-    model = single.unwrapped.model
-    dt = single.unwrapped.decision_period
+    rope: RopeSwayEnv = single.unwrapped  # type: ignore[assignment]
+    model, dt = rope.model, rope.decision_period
     obs, info = env.reset(seed=seed)
     T = steps
     rec = {k: np.zeros((T, n)) for k in ("sway", "damping", "energy", "reward", "v_d")}
@@ -360,8 +362,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
 
     wall = time.perf_counter() - t0
-    single = gym.make(ENV_ID)
-    plot_traces(raw, shown, single.unwrapped.decision_period, out)
+    plot_traces(raw, shown, RopeSwayEnv().decision_period, out)
     plot_tradeoff(table, sweep, shown, out)
     result = {
         "how": {

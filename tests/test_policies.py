@@ -142,3 +142,33 @@ def test_policies_need_enough_sensors() -> None:
 def test_policies_need_a_rope_sway_env() -> None:
     with pytest.raises(ValueError, match=r"env=.* is not allowed: env must be a RopeSwayEnv"):
         LyapunovPolicy(gym.make("Pendulum-v1"))
+
+
+@pytest.mark.parametrize("observation", ["sway", "state"])
+def test_batched_predict_equals_row_by_row(observation: str) -> None:
+    """A batch (as a vector env gives) is the same law applied to each row, vectorised."""
+    import gymnasium as gym
+
+    from ropesway_gym.policies import (
+        ConstantDampingPolicy,
+        LyapunovPolicy,
+        LyapunovReconstructionPolicy,
+        ZeroPolicy,
+    )
+
+    env = gym.make_vec("RopeSway-v0", num_envs=6, scenario="random", observation=observation)
+    obs, _ = env.reset(seed=0)
+    for _ in range(12):
+        obs, *_ = env.step(np.full((6, 1), 0.2, np.float32))
+    single = gym.make("RopeSway-v0", scenario="random", observation=observation)
+    for policy in (
+        ZeroPolicy(single),
+        ConstantDampingPolicy(single, 3e4),
+        LyapunovPolicy(single),
+        LyapunovReconstructionPolicy(single),
+    ):
+        batch, _ = policy.predict(obs)
+        rows = np.stack([policy.predict(o)[0] for o in obs])
+        assert batch.shape == (6, 1)
+        np.testing.assert_allclose(batch, rows, rtol=1e-6, atol=1e-7)
+        assert np.allclose(policy.damping(obs), [policy.damping(o) for o in obs], rtol=1e-12)

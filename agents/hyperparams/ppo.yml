@@ -1,6 +1,7 @@
 # PPO hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
 # Run keys: n_timesteps, n_envs, normalize (true, or a mapping of VecNormalize arguments), env_kwargs,
-# vec_env (dummy | subproc), eval_freq / checkpoint_freq (in env steps, all envs together), n_eval_episodes.
+# vec_env (dummy | subproc | native: RopeSway's batched vector env), eval_freq / checkpoint_freq (in env steps,
+# all envs together), n_eval_episodes.
 # Everything else goes to the PPO constructor; policy_kwargs is a mapping (activation_fn by name).
 default:
   policy: MlpPolicy
@@ -22,8 +23,18 @@ default:
 RopeSway-v0:
   # The benchmark's environment as it is (noise, filter, delay, sampling, action mapping); training episodes
   # from the "random" scenario. One sway period is ~128 decisions: gamma 0.995 looks ~200 decisions ahead.
+  # The native vector env steps 256 episodes in one call (short rollouts of 32 decisions each, bootstrapped
+  # by the value function); the learning rate decays linearly to 0 (a constant 3e-4 with 8 envs x 256 steps
+  # peaked at 0.5M steps and then fell back, in a first 1M-step run).
   env_kwargs:
     scenario: random
+  vec_env: native
+  n_timesteps: 5000000
+  n_envs: 256
+  n_steps: 32
+  batch_size: 512
+  eval_freq: 250000
+  learning_rate: lin_3e-4
   gamma: 0.995
   gae_lambda: 0.95
   policy_kwargs:

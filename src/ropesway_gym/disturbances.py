@@ -45,19 +45,30 @@ def sum_of_sines(
     g = np.sum(a[:, None, :] * sn, axis=-1)
     g1 = np.sum(aw * cs, axis=-1)
     g2 = np.sum(-aw * w * sn, axis=-1)
-    if not np.any(enveloped):
+    return _envelope(g, g1, g2, start, duration, enveloped, t)
+
+
+def _envelope(
+    g: Array, g1: Array, g2: Array, start: Array, duration: Array, enveloped: Array, t: Array
+) -> tuple[Array, Array, Array]:
+    """Product rule for ``e(t) g(t)`` where ``enveloped`` (see :class:`Sines`), ``g`` unchanged elsewhere."""
+    idx = np.flatnonzero(enveloped)
+    if idx.size == 0:
         return g, g1, g2
-    s = (t - start[:, None]) / duration[:, None]
-    k = (np.pi / duration)[:, None]
-    sn, cs = np.sin(np.pi * s), np.cos(np.pi * s)
-    e = sn**4
-    e1 = 4 * sn**3 * cs * k
-    e2 = (12 * sn**2 * cs**2 - 4 * sn**4) * k * k
-    inside = (s > 0.0) & (s < 1.0)
-    env = enveloped[:, None]
-    f = np.where(env, np.where(inside, e * g, 0.0), g)
-    f1 = np.where(env, np.where(inside, e1 * g + e * g1, 0.0), g1)
-    f2 = np.where(env, np.where(inside, e2 * g + 2 * e1 * g1 + e * g2, 0.0), g2)
+    s = (t[idx] - start[idx, None]) / duration[idx, None]
+    k = (np.pi / duration[idx])[:, None]
+    inside = (s > 0.0) & (s < 1.0)  # e, e', e'' vanish outside the window
+    sn = np.where(inside, np.sin(np.pi * s), 0.0)
+    cs = np.cos(np.pi * s)
+    sn2 = sn * sn
+    e = sn2 * sn2
+    e1 = 4 * sn2 * sn * cs * k
+    e2 = (12 * sn2 * cs * cs - 4 * e) * k * k
+    gi, g1i, g2i = g[idx], g1[idx], g2[idx]
+    f, f1, f2 = g.copy(), g1.copy(), g2.copy()
+    f[idx] = e * gi
+    f1[idx] = e1 * gi + e * g1i
+    f2[idx] = e2 * gi + 2 * e1 * g1i + e * g2i
     return f, f1, f2
 
 
@@ -139,6 +150,7 @@ class DisturbanceBank:
         self.duration = np.ones(self.n_envs)
         self.enveloped = np.zeros(self.n_envs, bool)
         self._custom: dict[int, Disturbance] = {}  # environments whose disturbance is not a Sines
+        self._rotation: tuple[bytes, Array] | None = None  # cache of exp(i w offsets), see at()
 
     def set(self, i: int, disturbance: Disturbance) -> None:
         """Give environment ``i`` a new disturbance."""
@@ -156,6 +168,27 @@ class DisturbanceBank:
             arr[i] = 0.0
             arr[i, :k] = v
         self.start[i], self.duration[i], self.enveloped[i] = s.start, s.duration, s.enveloped
+        self._rotation = None
+
+    def at(self, t0: Array, offsets: Array) -> Array:
+        """``(f1, f1', f1'')`` at the times ``t0[:, None] + offsets`` (``t0`` (n_envs,), ``offsets`` (S,)),
+        stacked last: (n_envs, S, 3). Same values as ``self(t)`` to round-off, but each sine costs a complex
+        product, not a ``sin`` and a ``cos``: ``exp(i (w (t0 + o) + phi)) = exp(i (w t0 + phi)) exp(i w o)``,
+        with the second factor cached while the disturbances and offsets stay the same."""
+        w = 2 * np.pi * self.nu
+        key = offsets.tobytes()
+        if self._rotation is None or self._rotation[0] != key:
+            self._rotation = (key, np.exp(1j * w[:, None, :] * offsets[None, :, None]))
+        Z = np.exp(1j * (w * t0[:, None] + self.phi))[:, None, :] * self._rotation[1]  # (n_envs, S, K)
+        a = self.a[:, :, None]
+        g = (Z.imag @ a)[..., 0]
+        g1 = (Z.real @ (a * w[:, :, None]))[..., 0]
+        g2 = -(Z.imag @ (a * (w * w)[:, :, None]))[..., 0]
+        t = t0[:, None] + offsets
+        f = np.stack(_envelope(g, g1, g2, self.start, self.duration, self.enveloped, t), axis=-1)
+        for i, d in self._custom.items():
+            f[i] = [d(float(ti)) for ti in t[i]]
+        return f
 
     def __call__(self, t: ArrayLike) -> Array:
         t = np.asarray(t, dtype=float)

@@ -88,10 +88,8 @@ class BatchPlant:
         """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,
         shape ``(n_envs, n_samples, substeps, 2, 3)``: one batched evaluation instead of one per sample."""
         h = self.integrator.h
-        steps = np.concatenate([self.t[:, None], np.full((self.n_envs, n_samples - 1), self.dt)], axis=1)
-        t0 = np.cumsum(steps, axis=1)  # t, t + dt, (t + dt) + dt, ...: the times step() accumulates
-        tc = (t0[:, :, None] + np.arange(self.substeps) * h)[..., None] + GL2_C * h
-        f = self.disturbances(tc.reshape(self.n_envs, -1))
+        offsets = (np.arange(n_samples)[:, None, None] * self.dt + np.arange(self.substeps)[:, None] * h) + GL2_C * h
+        f = self.disturbances.at(self.t, offsets.reshape(-1))
         return f.reshape(self.n_envs, n_samples, self.substeps, 2, 3)
 
     def step(self, U: Array, f: Array | None = None) -> None:

@@ -37,8 +37,15 @@ class ReferencePolicy:
         self.mapping = self.env.mapping
         self.physical = self.env.action_mode == "physical"
 
-    def damping(self, obs: Array) -> float:
-        """Damping coefficient (N s/m) commanded for one observation."""
+    def damping(self, obs: Array) -> Any:
+        """Damping coefficient (N s/m) commanded for one observation (a float), or for each row of a batch of
+        observations (an array)."""
+        batch = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        U = self.damping_batch(batch)
+        return float(U[0]) if np.ndim(obs) == 1 else U
+
+    def damping_batch(self, obs: Array) -> Array:
+        """The control law on a batch of observations (B, obs_dim) -> (B,), in N s/m."""
         raise NotImplementedError
 
     def predict(
@@ -50,17 +57,17 @@ class ReferencePolicy:
     ) -> tuple[NDArray[np.float32], tuple[NDArray[Any], ...] | None]:
         obs = np.asarray(observation, dtype=np.float64)
         batch = obs.reshape(-1, obs.shape[-1])
-        U = np.array([self.damping(o) for o in batch])
-        a = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
-        a = a.astype(np.float32).reshape(-1, 1)
+        U = self.damping_batch(batch)
+        a64 = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
+        a = a64.astype(np.float32).reshape(-1, 1)
         return (a if obs.ndim > 1 else a[0]), state
 
 
 class ZeroPolicy(ReferencePolicy):
     """Damper off, ``U = 0``: the uncontrolled rope."""
 
-    def damping(self, obs: Array) -> float:
-        return 0.0
+    def damping_batch(self, obs: Array) -> Array:
+        return np.zeros(len(obs))
 
 
 class ConstantDampingPolicy(ReferencePolicy):
@@ -74,8 +81,8 @@ class ConstantDampingPolicy(ReferencePolicy):
             )
         self.U = float(damping)
 
-    def damping(self, obs: Array) -> float:
-        return self.U
+    def damping_batch(self, obs: Array) -> Array:
+        return np.full(len(obs), self.U)
 
 
 class _ModalEstimator(ReferencePolicy):
@@ -106,17 +113,24 @@ class _ModalEstimator(ReferencePolicy):
             self.fit_window = n
 
     def estimate(self, obs: Array) -> tuple[Array, Array]:
+        """``(q, q_dot)`` of the design modes from one observation (each (n_d,)) or a batch (each (B, n_d))."""
+        o = np.atleast_2d(obs)
         if self.env.observation_mode == "state":
             n = self.env.model.n_modes
-            return obs[: self.n_d], obs[n : n + self.n_d]
-        w = obs[:-1].reshape(self.env.n_history, self.n_s)
-        q_hist = w @ self.inv.T  # (n_history, n_d)
-        q = q_hist[-1]
-        q_dot = self.d_weights @ q_hist[-self.fit_window :]
-        return q, q_dot
+            q, q_dot = o[:, : self.n_d], o[:, n : n + self.n_d]
+        else:
+            w = o[:, :-1].reshape(len(o), self.env.n_history, self.n_s)
+            q_hist = w @ self.inv.T  # (B, n_history, n_d)
+            q = q_hist[:, -1]
+            q_dot = np.einsum("k,bkd->bd", self.d_weights, q_hist[:, -self.fit_window :])
+        return (q[0], q_dot[0]) if np.ndim(obs) == 1 else (q, q_dot)
+
+    def power(self, q_dot: Array) -> Array:
+        """``s = q_dot' C~ q_dot`` for each row of ``q_dot`` (B, n_d)."""
+        return np.einsum("bi,ij,bj->b", q_dot, self.C_tilde, q_dot)
 
 
-def _saturate(u_max: float, s: float) -> float:
+def _saturate(u_max: float, s: Array) -> Array:
     return u_max * s / np.sqrt(1.0 + s * s)
 
 
@@ -132,9 +146,9 @@ class LyapunovPolicy(_ModalEstimator):
         super().__init__(env, design_modes, fit_window)
         self.u_max = float(u_max)
 
-    def damping(self, obs: Array) -> float:
+    def damping_batch(self, obs: Array) -> Array:
         _, q_dot = self.estimate(obs)
-        return _saturate(self.u_max, float(q_dot @ self.C_tilde @ q_dot))
+        return _saturate(self.u_max, self.power(q_dot))
 
 
 class LyapunovReconstructionPolicy(_ModalEstimator):
@@ -160,10 +174,10 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         self.u_max_p, self.v1_max, self.v2_max = float(u_max_p), float(v1_max), float(v2_max)
         self.F_max, self.F_tilde_max = float(F_max), float(F_tilde_max)
 
-    def damping(self, obs: Array) -> float:
+    def damping_batch(self, obs: Array) -> Array:
         _, q_dot = self.estimate(obs)
-        s = float(q_dot @ self.C_tilde @ q_dot)
-        speed = float(np.linalg.norm(q_dot))
+        s = self.power(q_dot)
+        speed = np.linalg.norm(q_dot, axis=1)
         T1 = speed * self.F_tilde_max * (self.u_max_p + self.v1_max)
         T2 = speed * (self.F_max + self.v2_max * self.F_tilde_max)
         return _saturate(self.u_max_p, s) + self.v1_max * _saturate(1.0, T1 * s) + self.v2_max * _saturate(1.0, T2 * s)

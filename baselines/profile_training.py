@@ -1,0 +1,116 @@
+#!/usr/bin/env python
+"""Share of training wall time spent in the environment, for the shipped PPO and SAC configurations.
+
+    python baselines/profile_training.py --algo ppo --timesteps 100000
+    python baselines/profile_training.py --algo sac --timesteps 10000
+
+Two measurements of the same configuration (``agents/hyperparams/<algo>.yml``, validation runs included):
+
+1. cProfile over ``train.py``: cumulative time inside ``RopeSwayEnv.step/reset`` and
+   ``RopeSwayVectorEnv.step/reset`` (the environment), and inside SB3's vec-env layer around it (Monitor,
+   VecNormalize, the native-env adapter), against the whole run. The profiler slows Python code more than
+   torch's compiled kernels, so this share is an upper bound.
+2. Without a profiler: the wall time of ``train.py``, against the wall time of stepping the same envs (same
+   vec-env layer, same number of env steps and validation episodes) with random actions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import importlib.util
+import pstats
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_train() -> Any:
+    spec = importlib.util.spec_from_file_location("train", ROOT / "train.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["train"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def env_time(stats: pstats.Stats) -> tuple[float, float]:
+    """Cumulative seconds inside the env's step/reset, and inside SB3's ``VecEnv.step`` (wrappers included)."""
+    env, layer = 0.0, 0.0
+    for (file, _, name), (_, _, _, ct, _) in stats.stats.items():  # type: ignore[attr-defined]
+        if name in ("step", "reset") and file.endswith(("envs/rope_sway.py", "envs/rope_sway_vector.py")):
+            env += ct
+        if name == "step" and file.endswith("base_vec_env.py"):  # VecEnv.step: the outermost wrapper's
+            layer += ct
+    return env, layer
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--algo", choices=["ppo", "sac"], required=True)
+    ap.add_argument("--timesteps", type=int, default=None, help="default: 100000 (ppo), 10000 (sac)")
+    args = ap.parse_args(argv)
+    steps = args.timesteps or (100_000 if args.algo == "ppo" else 10_000)
+    train = load_train()
+    hp = train.load_hyperparams(args.algo, "RopeSway-v0", {})
+    n_envs = int(hp.get("n_envs", 1))
+    # Validation as often, relative to the run, as in a full run.
+    eval_freq = int(hp.get("eval_freq", 20_000))
+    n_eval = int(hp.get("n_eval_episodes", 10))
+    evals = steps // eval_freq
+    print(
+        f"{args.algo}: {steps} env steps, {n_envs} envs ({hp.get('vec_env', 'dummy')}), "
+        f"{evals} validation runs of {n_eval} episodes"
+    )
+
+    with tempfile.TemporaryDirectory() as tmp:
+        argv_train = ["--algo", args.algo, "--timesteps", str(steps), "--log-dir", tmp, "--no-progress"]
+        prof = cProfile.Profile()
+        t0 = time.perf_counter()
+        prof.runcall(train.main, argv_train)
+        wall_prof = time.perf_counter() - t0
+    stats = pstats.Stats(prof)
+    env_s, layer_s = env_time(stats)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        train.main(["--algo", args.algo, "--timesteps", str(steps), "--log-dir", tmp, "--no-progress"])
+        wall = time.perf_counter() - t0
+
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    venv = train.make_env("RopeSway-v0", env_kwargs, n_envs, 0, str(hp.get("vec_env", "dummy")))
+    venv.reset()
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    for _ in range(steps // n_envs):
+        venv.step(rng.uniform(-1, 1, (n_envs, 1)).astype(np.float32))
+    eval_env = train.make_env("RopeSway-v0", env_kwargs, n_eval, 0, "native")  # as train.py validates
+    eval_env.reset()
+    for _ in range(evals * 2000):
+        eval_env.step(rng.uniform(-1, 1, (n_eval, 1)).astype(np.float32))
+    env_only = time.perf_counter() - t0
+
+    print("| measurement | training wall (s) | in the env (s) | share |")
+    print("|---|---|---|---|")
+    print(
+        f"| cProfile: RopeSwayEnv / RopeSwayVectorEnv step+reset | {wall_prof:.1f} | {env_s:.1f} | "
+        f"{100 * env_s / wall_prof:.1f}% |"
+    )
+    print(
+        f"| cProfile: SB3 VecEnv.step incl. wrappers (train + validation) | {wall_prof:.1f} | {layer_s:.1f} | "
+        f"{100 * layer_s / wall_prof:.1f}% |"
+    )
+    print(
+        f"| no profiler: same env steps with random actions | {wall:.1f} | {env_only:.1f} | "
+        f"{100 * env_only / wall:.1f}% |"
+    )
+
+
+if __name__ == "__main__":
+    main()
