@@ -25,6 +25,7 @@ import re
 import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -157,6 +158,11 @@ class ValidationCallback(EvalCallback):
             self.evaluations_length = [list(r) for r in data["ep_lengths"][keep]]
             if keep.any():
                 self.best_mean_reward = float(np.max(np.mean(data["results"][keep], axis=1)))
+
+    def _init_callback(self) -> None:
+        with warnings.catch_warnings():  # validation runs in the native vector env whatever the training env is
+            warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
+            super()._init_callback()
 
     def _on_step(self) -> bool:
         if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:

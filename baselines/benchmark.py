@@ -174,29 +174,49 @@ def constant_for_sway(sweep: dict[float, float], target: float) -> float | None:
     return cs[-1] if sweep[cs[-1]] <= target else None
 
 
-def verdicts(
-    table: dict[str, dict[str, dict[str, dict[str, float]]]], references: list[str], agents: list[str]
-) -> list[str]:
+def paired(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
+    """Mean of ``a - b`` over episodes with the same seeds, and its 95% interval half-width."""
+    return summarise(np.asarray(a, float) - np.asarray(b, float))
+
+
+def verdicts(raw: dict[str, Any], table: dict[str, Any], references: list[str], agents: list[str]) -> list[str]:
+    """For each held-out scenario and agent: (1) RMS sway against the best reference that uses no more effort
+    (mean U at most the agent's; references are zero, the Lyapunov laws and every constant of the sweep);
+    (2) return against the best reference by return. Both with the intervals of the means and of the paired
+    difference (same seeds)."""
     lines = []
     for scen in HELD_OUT:
-        best = min(references, key=lambda p: table[p][scen]["rms_sway"]["mean"])
-        b = table[best][scen]
         for a in agents:
             r = table[a][scen]
+            affordable = [p for p in references if table[p][scen]["mean_damping"]["mean"] <= r["mean_damping"]["mean"]]
+            best = min(affordable, key=lambda p: table[p][scen]["rms_sway"]["mean"])
+            b = table[best][scen]
+            d = paired(raw[a][scen]["episodes"]["rms_sway"], raw[best][scen]["episodes"]["rms_sway"])
             apart = r["rms_sway"]["mean"] + r["rms_sway"]["ci95"] < b["rms_sway"]["mean"] - b["rms_sway"]["ci95"]
-            effort_ok = r["mean_damping"]["mean"] <= b["mean_damping"]["mean"]
-            if apart and effort_ok:
-                word = "**beats**"
-            elif apart:
-                word = "has lower sway but needs more effort than"
-            elif r["rms_sway"]["mean"] < b["rms_sway"]["mean"]:
-                word = "is lower but not significantly (intervals overlap) than"
+            if apart:
+                word = "**beats** (intervals apart)"
+            elif d["mean"] + d["ci95"] < 0:
+                word = "beats only by the paired difference (intervals of the means overlap)"
+            elif d["mean"] - d["ci95"] > 0:
+                word = "is **worse** than"
             else:
-                word = "does **not** beat"
+                word = "is not significantly different from"
             lines.append(
-                f"- {scen}: {a} {word} {best} (RMS sway {r['rms_sway']['mean']:.4f} +- {r['rms_sway']['ci95']:.4f} m "
-                f"vs {b['rms_sway']['mean']:.4f} +- {b['rms_sway']['ci95']:.4f} m; mean U "
-                f"{r['mean_damping']['mean'] / 1e3:.1f} vs {b['mean_damping']['mean'] / 1e3:.1f} kN s/m)"
+                f"- {scen}, RMS sway at no more effort: {a} {word} {best}: {r['rms_sway']['mean']:.4f} ± "
+                f"{r['rms_sway']['ci95']:.4f} m vs {b['rms_sway']['mean']:.4f} ± {b['rms_sway']['ci95']:.4f} m, "
+                f"paired difference {d['mean']:+.4f} ± {d['ci95']:.4f} m; mean U {r['mean_damping']['mean'] / 1e3:.1f} "
+                f"vs {b['mean_damping']['mean'] / 1e3:.1f} kN s/m"
+            )
+            best_r = max(references, key=lambda p: table[p][scen]["return"]["mean"])
+            br = table[best_r][scen]
+            dr = paired(raw[a][scen]["episodes"]["return"], raw[best_r][scen]["episodes"]["return"])
+            apart_r = r["return"]["mean"] - r["return"]["ci95"] > br["return"]["mean"] + br["return"]["ci95"]
+            sig = "intervals apart" if apart_r else ("paired only" if dr["mean"] - dr["ci95"] > 0 else "")
+            word_r = "higher" if dr["mean"] > 0 else "lower"
+            lines.append(
+                f"- {scen}, return: {a} {r['return']['mean']:.1f} ± {r['return']['ci95']:.1f} vs best reference "
+                f"{best_r} {br['return']['mean']:.1f} ± {br['return']['ci95']:.1f}: {word_r}, paired difference "
+                f"{dr['mean']:+.1f} ± {dr['ci95']:.1f}" + (f" ({sig})" if sig and dr["mean"] > 0 else "")
             )
     return lines
 
@@ -383,7 +403,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "table": table,
         "validation_sweep": validation,
         "claim": claim,
-        "verdicts": verdicts(table, references, list(agents)) if agents else [],
+        "verdicts": verdicts(raw, table, references + [f"constant {c:g}" for c in sweep_cs], list(agents))
+        if agents
+        else [],
         "blowups": {n: {s: raw[n][s]["blowups"] for s in SUITE} for n in raw},
     }
     (out / "benchmark.json").write_text(json.dumps(result, indent=1))

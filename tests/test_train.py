@@ -66,7 +66,7 @@ def test_hyperparams_default_updated_by_env_entry() -> None:
     table = yaml.safe_load((ROOT / "agents" / "hyperparams" / "ppo.yml").read_text())
     hp = train.load_hyperparams("ppo", "RopeSway-v0", {})
     assert hp["gamma"] == table["RopeSway-v0"]["gamma"] != table["default"]["gamma"]
-    assert hp["n_steps"] == table["default"]["n_steps"]
+    assert "n_epochs" not in table["RopeSway-v0"] and hp["n_epochs"] == table["default"]["n_epochs"]
     assert train.load_hyperparams("ppo", "Pendulum-v1", {}) == table["default"]
     assert train.load_hyperparams("sac", "RopeSway-v0", {"net_arch": [8]})["policy_kwargs"]["net_arch"] == [8]
 
