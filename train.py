@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import re
 import shlex
 import sys
@@ -29,6 +30,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # numpy's small products: no BLAS threads
 import gymnasium as gym
 import numpy as np
 import torch

@@ -26,6 +26,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # numpy's small products: no BLAS threads
 import matplotlib
 
 matplotlib.use("Agg")
@@ -410,8 +411,25 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     }
     (out / "benchmark.json").write_text(json.dumps(result, indent=1))
     (out / "benchmark.md").write_text(report(result, shown))
-    print(f"benchmark: {len(tasks)} batches, wall time {wall:.0f} s -> {out / 'benchmark.md'}")
+    print(summary(result, shown))
+    print(
+        f"benchmark: {len(tasks)} batches of {args.episodes} episodes, wall time {wall:.0f} s -> {out / 'benchmark.md'}"
+    )
     return result
+
+
+def summary(r: dict[str, Any], shown: list[str]) -> str:
+    """The comparison for the terminal: RMS sway (m) / mean U (kN s/m) per policy and scenario, then verdicts."""
+    scens = list(r["how"]["suite"])
+    width = max(len(n) for n in shown)
+    lines = [f"{'RMS sway m / mean U kN s/m':<{width}} | " + " | ".join(f"{s:>17}" for s in scens)]
+    for name in shown:
+        cells = [
+            f"{r['table'][name][s]['rms_sway']['mean']:7.4f} / {r['table'][name][s]['mean_damping']['mean'] / 1e3:7.1f}"
+            for s in scens
+        ]
+        lines.append(f"{name:<{width}} | " + " | ".join(f"{c:>17}" for c in cells))
+    return "\n".join([*lines, "", *r["verdicts"]])
 
 
 def report(r: dict[str, Any], shown: list[str]) -> str:
