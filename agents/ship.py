@@ -4,8 +4,9 @@
     python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0
 
 Copies the run's best model (best validation score) with the normalisation statistics saved with it, the
-resolved config, the command line, the learning curve and the training time; plots the learning curve; then
-evaluates the shipped agent deterministically on ``--episodes`` episodes of the training scenario from seeds
+resolved config, the command line, the learning curve and the training time; plots the learning curve; draws on it the
+mean returns of the reference policies on the same validation set; then evaluates the shipped agent
+deterministically on ``--episodes`` episodes of the training scenario from seeds
 ``RECORD_SEED ..`` (one env per seed) and writes ``evaluation.json``. ``tests/test_agents.py`` reloads every
 shipped agent and checks that it reproduces these numbers.
 """
@@ -27,6 +28,7 @@ import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.learned import load_agent
 
 RECORD_SEED = 20_000
+VALIDATION_SEED = 10_000  # train.py's validation set
 FILES = (
     ("best_model.zip", "model.zip"),
     ("best_vecnormalize.pkl", "vecnormalize.pkl"),
@@ -61,7 +63,32 @@ def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dic
     return {"env": config["env"], "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
 
 
-def plot_curve(agent_dir: Path) -> None:
+def validation_references(env_id: str, env_kwargs: dict[str, Any], n: int = 10) -> dict[str, float]:
+    """Mean return of the reference policies on train.py's validation set (seeds 10000 + i, one episode each)."""
+    from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
+
+    single = gym.make(env_id, **env_kwargs)
+    policies = {
+        "zero": ZeroPolicy(single),
+        "lyapunov (control_1_t)": LyapunovPolicy(single),
+        "lyapunov reconstruction (control_2_t)": LyapunovReconstructionPolicy(single),
+        **{f"constant {c:g} N s/m": ConstantDampingPolicy(single, c) for c in (1e5, 3e5, 5e5, 1e6)},
+    }
+    out = {}
+    for name, policy in policies.items():
+        env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs)
+        obs, _ = env.reset(seed=VALIDATION_SEED)
+        total, done = np.zeros(n), np.zeros(n, bool)
+        while not done.all():
+            action, _ = policy.predict(obs)
+            obs, r, terminated, truncated, _ = env.step(action)
+            total += np.where(done, 0.0, r)
+            done |= terminated | truncated
+        out[name] = float(total.mean())
+    return out
+
+
+def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -74,6 +101,10 @@ def plot_curve(agent_dir: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(t, m, "o-", ms=3)
     ax.fill_between(t, m - s, m + s, alpha=0.2)
+    for k, (name, value) in enumerate(sorted((references or {}).items(), key=lambda kv: -kv[1])[:4]):
+        ax.axhline(value, color=f"C{k + 1}", ls="--", lw=0.8, label=f"{name}: {value:.0f}")
+    if references:
+        ax.legend(fontsize=6, loc="lower right")
     ax.set_xlabel("env steps")
     ax.set_ylabel("validation return (mean +- std)")
     ax.set_title(f"{agent_dir.parent.name.upper()} on {agent_dir.name}")
@@ -94,8 +125,11 @@ def main(argv: list[str] | None = None) -> None:
     for src, name in FILES:
         if (args.run_dir / src).exists():
             shutil.copy(args.run_dir / src, args.dest / name)
-    plot_curve(args.dest)
+    config = yaml.safe_load((args.dest / "config.yml").read_text())
+    references = validation_references(config["env"], dict(config["env_kwargs"]))
+    plot_curve(args.dest, references)
     result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))
+    result["validation_references"] = references
     (args.dest / "evaluation.json").write_text(json.dumps(result, indent=1))
     print(f"shipped {args.run_dir} -> {args.dest}: mean return {np.mean(result['returns']):.2f}")
 

@@ -54,14 +54,15 @@ def env_time(stats: pstats.Stats) -> tuple[float, float]:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--algo", choices=["ppo", "sac"], required=True)
-    ap.add_argument("--timesteps", type=int, default=None, help="default: 100000 (ppo), 10000 (sac)")
+    ap.add_argument("--timesteps", type=int, default=None, help="default: 500000 (ppo), 10000 (sac)")
+    ap.add_argument("--eval-freq", type=int, default=None, help="validation period (default: the yml's)")
     args = ap.parse_args(argv)
-    steps = args.timesteps or (100_000 if args.algo == "ppo" else 10_000)
+    steps = args.timesteps or (500_000 if args.algo == "ppo" else 10_000)
     train = load_train()
     hp = train.load_hyperparams(args.algo, "RopeSway-v0", {})
     n_envs = int(hp.get("n_envs", 1))
     # Validation as often, relative to the run, as in a full run.
-    eval_freq = int(hp.get("eval_freq", 20_000))
+    eval_freq = args.eval_freq or int(hp.get("eval_freq", 20_000))
     n_eval = int(hp.get("n_eval_episodes", 10))
     evals = steps // eval_freq
     print(
@@ -69,18 +70,30 @@ def main(argv: list[str] | None = None) -> None:
         f"{evals} validation runs of {n_eval} episodes"
     )
 
+    def argv_train(tmp: str) -> list[str]:
+        return [
+            "--algo",
+            args.algo,
+            "--timesteps",
+            str(steps),
+            "--log-dir",
+            tmp,
+            "--no-progress",
+            "--hyperparams",
+            f"eval_freq={eval_freq}",
+        ]
+
     with tempfile.TemporaryDirectory() as tmp:
-        argv_train = ["--algo", args.algo, "--timesteps", str(steps), "--log-dir", tmp, "--no-progress"]
         prof = cProfile.Profile()
         t0 = time.perf_counter()
-        prof.runcall(train.main, argv_train)
+        prof.runcall(train.main, argv_train(tmp))
         wall_prof = time.perf_counter() - t0
     stats = pstats.Stats(prof)
     env_s, layer_s = env_time(stats)
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        train.main(["--algo", args.algo, "--timesteps", str(steps), "--log-dir", tmp, "--no-progress"])
+        train.main(argv_train(tmp))
         wall = time.perf_counter() - t0
 
     env_kwargs = dict(hp.get("env_kwargs") or {})

@@ -34,3 +34,13 @@ def test_damping_convergence_small(tmp_path: Path) -> None:
 
 def test_bench_env_prints_rows() -> None:
     assert "| 2 |" in run("baselines/bench_env.py", "--modes", "2", "--steps", "50")
+
+
+def test_bench_vector_quick_prints_tables() -> None:
+    out = run("baselines/bench_vector.py", "--quick")
+    assert "CartPoleVectorEnv" in out and "Pendulum-v1" in out
+
+
+def test_profile_training_prints_shares() -> None:
+    out = run("baselines/profile_training.py", "--algo", "ppo", "--timesteps", "8192")
+    assert out.count("%") >= 3
