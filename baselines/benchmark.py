@@ -53,7 +53,9 @@ SUITE: dict[str, tuple[str, int]] = {
 }
 HELD_OUT = ("free_random", "disturbed_random", "disturbed_ood")
 VALIDATION = ("random", 10_000)
+#: Shipped agents, trained on the paper plant; and a PPO trained on the converged plant.
 SHIPPED = {"PPO": ROOT / "agents" / "ppo" / ENV_ID, "SAC": ROOT / "agents" / "sac" / ENV_ID}
+SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / f"{ENV_ID}_converged"
 #: Constant coefficients swept (N s/m): 0.1 decade steps from 1 kN s/m to c_max.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 METRICS = {
@@ -91,21 +93,23 @@ def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
     raise ValueError(f"policy kind={kind!r} is not allowed")
 
 
-def run_episodes(spec: tuple[str, Any], scenario: str, seed: int, n: int, steps: int) -> dict[str, Any]:
-    """``n`` episodes of ``scenario`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
+def run_episodes(
+    spec: tuple[str, Any], scenario: str, seed: int, n: int, steps: int, plant: str = "paper"
+) -> dict[str, Any]:
+    """``n`` episodes of ``scenario`` on ``plant`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
     env = gym.make_vec(
         ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario, max_episode_steps=steps
     )
-    single = gym.make(ENV_ID, scenario=scenario)
+    single = gym.make(ENV_ID, scenario=scenario, plant=plant)
     policy = make_policy(spec, single)
     rope: RopeSwayEnv = single.unwrapped  # type: ignore[assignment]
-    model, dt = rope.model, rope.decision_period
+    dt = rope.decision_period
     obs, info = env.reset(seed=seed)
     T = steps
     rec = {k: np.zeros((T, n)) for k in ("sway", "damping", "energy", "reward", "v_d")}
     alive = np.ones(n, bool)
     alive_t = np.zeros((T, n), bool)
-    v_prev = np.abs(info["q_dot"] @ model.phi_d)
+    v_prev = np.abs(info["damper_velocity"])
     for t in range(T):
         action, _ = policy.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -114,7 +118,7 @@ def run_episodes(spec: tuple[str, Any], scenario: str, seed: int, n: int, steps:
         rec["damping"][t] = info["damping"]
         rec["energy"][t] = info["energy"]
         rec["reward"][t] = reward
-        rec["v_d"][t] = info["q_dot"] @ model.phi_d
+        rec["v_d"][t] = info["damper_velocity"]
         alive &= ~(terminated | truncated)
         if not alive.any():
             break
@@ -150,12 +154,15 @@ def summarise(values: Sequence[float]) -> dict[str, float]:
     return {"mean": float(x.mean()), "ci95": half}
 
 
-def _task(args: tuple[str, tuple[str, Any], str, int, int, int]) -> tuple[str, str, dict[str, Any]]:
-    name, spec, scenario, seed, n, steps = args
-    return name, scenario, run_episodes(spec, scenario, seed, n, steps)
+Task = tuple[str, tuple[str, Any], str, int, int, int, str]
 
 
-def run_all(tasks: list[tuple[str, tuple[str, Any], str, int, int, int]], jobs: int) -> list[Any]:
+def _task(args: Task) -> tuple[str, str, dict[str, Any]]:
+    name, spec, scenario, seed, n, steps, plant = args
+    return name, scenario, run_episodes(spec, scenario, seed, n, steps, plant)
+
+
+def run_all(tasks: list[Task], jobs: int) -> list[Any]:
     if jobs <= 1:
         return [_task(t) for t in tasks]
     with mp.get_context("spawn").Pool(jobs) as pool:
@@ -230,7 +237,7 @@ def fmt(s: dict[str, float], scale: float = 1.0) -> str:
     return f"{m:.{digits}f} ± {h:.{digits}f}"
 
 
-def plot_traces(results: dict[str, Any], names: list[str], dt: float, out: Path) -> None:
+def plot_traces(results: dict[str, Any], names: list[str], dt: float, file: Path, plant: str) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(13, 7), sharex="col")
     for j, scen in enumerate(("free_vibration", "resonant")):
         for name in names:
@@ -238,19 +245,19 @@ def plot_traces(results: dict[str, Any], names: list[str], dt: float, out: Path)
             t = dt * np.arange(1, len(tr["sway"]) + 1)
             axes[0, j].plot(t, tr["sway"], lw=0.8, label=name)
             axes[1, j].plot(t, np.asarray(tr["damping"]) / 1e3, lw=0.8, label=name)
-        axes[0, j].set_title(f"{scen}: {SUITE[scen][0]}, seed {SUITE[scen][1]}")
+        axes[0, j].set_title(f"{plant} plant, {scen}: {SUITE[scen][0]}, seed {SUITE[scen][1]}", fontsize=9)
         axes[0, j].set_ylabel("mid-rope sway (m)")
         axes[1, j].set_ylabel("damping U (kN s/m)")
         axes[1, j].set_yscale("symlog", linthresh=1.0)
         axes[1, j].set_xlabel("t (s)")
     axes[0, 0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(out / "benchmark_traces.png", dpi=110)
+    fig.savefig(file, dpi=110)
     plt.close(fig)
 
 
 def plot_tradeoff(
-    table: dict[str, Any], sweep: dict[str, dict[float, dict[str, Any]]], names: list[str], out: Path
+    table: dict[str, Any], sweep: dict[str, dict[float, dict[str, Any]]], names: list[str], file: Path, plant: str
 ) -> None:
     scens = list(SUITE)
     fig, axes = plt.subplots(1, len(scens), figsize=(4 * len(scens), 3.8))
@@ -276,11 +283,11 @@ def plot_tradeoff(
             )
         ax.set_xscale("log")
         ax.set_xlabel("mean damping U (kN s/m)")
-        ax.set_title(scen, fontsize=9)
+        ax.set_title(f"{plant} plant: {scen}", fontsize=9)
     np.atleast_1d(axes)[0].set_ylabel("RMS mid-rope sway (m)")
     np.atleast_1d(axes)[0].legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(out / "benchmark_tradeoff.png", dpi=110)
+    fig.savefig(file, dpi=110)
     plt.close(fig)
 
 
@@ -303,7 +310,7 @@ def git_rev() -> str:
         return "unknown"
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
+def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=20, help="episodes per scenario (default 20)")
     ap.add_argument("--steps", type=int, default=2000, help="decisions per episode (default 2000 = 200 s)")
@@ -313,22 +320,39 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--out", type=Path, default=None, help="default baselines/results (quick: baselines/results_quick)")
     ap.add_argument("--quick", action="store_true", help="2 episodes of 100 decisions, 3 sweep points")
+    ap.add_argument(
+        "--plant",
+        choices=["paper", "converged", "both"],
+        default="both",
+        help="plant fidelity: the paper's 2-mode plant, the converged one, or both (default)",
+    )
     args = ap.parse_args(argv)
     if args.quick:
         args.episodes, args.steps = 2, 100
     for name, v in (("--episodes", args.episodes), ("--steps", args.steps), ("--jobs", args.jobs)):
         if v < 1:
             raise SystemExit(f"{name}={v} is not allowed: {name} must be >= 1")
-    n_sweep = args.sweep_episodes or args.episodes
     out = args.out or ROOT / "baselines" / ("results_quick" if args.quick else "results")
     out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for plant in ("paper", "converged") if args.plant == "both" else (args.plant,):
+        results[plant] = run_benchmark(args, plant, out)
+    return results
+
+
+def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, Any]:
+    """The whole suite on one plant; writes ``benchmark[_converged].{md,json}`` and figures to ``out``."""
+    stem = "benchmark" if plant == "paper" else f"benchmark_{plant}"
+    n_sweep = args.sweep_episodes or args.episodes
     sweep_cs = SWEEP[::6] if args.quick else SWEEP
     t0 = time.perf_counter()
 
     # 1. Constant-damper sweep, on the validation set and on every scenario (the passive trade-off curve).
-    tasks = [(f"constant {c:g}", ("constant", c), VALIDATION[0], VALIDATION[1], n_sweep, args.steps) for c in sweep_cs]
+    tasks: list[Task] = [
+        (f"constant {c:g}", ("constant", c), VALIDATION[0], VALIDATION[1], n_sweep, args.steps, plant) for c in sweep_cs
+    ]
     tasks += [
-        (f"constant {c:g}", ("constant", c), s, seed, n_sweep, args.steps)
+        (f"constant {c:g}", ("constant", c), s, seed, n_sweep, args.steps, plant)
         for c in sweep_cs
         for s, (_, seed) in SUITE.items()
     ]
@@ -336,6 +360,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     agents: dict[str, str] = {}
     if not args.no_shipped:
         agents.update({k: str(p) for k, p in SHIPPED.items() if (p / "model.zip").exists()})
+        if plant == "converged" and (SHIPPED_CONVERGED / "model.zip").exists():
+            agents["PPO (trained on converged)"] = str(SHIPPED_CONVERGED)
     for item in args.agent:
         name, sep, path = item.partition("=")
         if not sep:
@@ -348,7 +374,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         **{name: ("agent", path) for name, path in agents.items()},
     }
     tasks += [
-        (name, spec, s, seed, args.episodes, args.steps)
+        (name, spec, s, seed, args.episodes, args.steps, plant)
         for name, spec in policies.items()
         for s, (_, seed) in SUITE.items()
     ]
@@ -383,14 +409,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
 
     wall = time.perf_counter() - t0
-    plot_traces(raw, shown, RopeSwayEnv().decision_period, out)
-    plot_tradeoff(table, sweep, shown, out)
+    plot_traces(raw, shown, RopeSwayEnv().decision_period, out / f"{stem}_traces.png", plant)
+    plot_tradeoff(table, sweep, shown, out / f"{stem}_tradeoff.png", plant)
     result = {
         "how": {
             "episodes": args.episodes,
             "sweep_episodes": n_sweep,
             "decisions_per_episode": args.steps,
             "deterministic": True,
+            "plant": plant,
             "suite": SUITE,
             "validation": VALIDATION,
             "sweep": list(sweep_cs),
@@ -409,11 +436,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         else [],
         "blowups": {n: {s: raw[n][s]["blowups"] for s in SUITE} for n in raw},
     }
-    (out / "benchmark.json").write_text(json.dumps(result, indent=1))
-    (out / "benchmark.md").write_text(report(result, shown))
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+    (out / f"{stem}.md").write_text(report(result, shown, stem))
+    print(f"== plant: {plant}")
     print(summary(result, shown))
     print(
-        f"benchmark: {len(tasks)} batches of {args.episodes} episodes, wall time {wall:.0f} s -> {out / 'benchmark.md'}"
+        f"benchmark ({plant} plant): {len(tasks)} batches of {args.episodes} episodes, wall time {wall:.0f} s "
+        f"-> {out / stem}.md"
     )
     return result
 
@@ -432,10 +461,21 @@ def summary(r: dict[str, Any], shown: list[str]) -> str:
     return "\n".join([*lines, "", *r["verdicts"]])
 
 
-def report(r: dict[str, Any], shown: list[str]) -> str:
+def report(r: dict[str, Any], shown: list[str], stem: str = "benchmark") -> str:
     h = r["how"]
+    if h["plant"] == "paper":
+        plant = (
+            'the paper\'s 2-mode plant (`plant="paper"`, the default). Caveat: it overstates what a damper 1 m '
+            "above the car can do by two orders of magnitude (README, `baselines/results/converged_plant.md`); "
+            "these numbers rank policies on the paper's model, not on a real rope (`benchmark_converged.md`)"
+        )
+    else:
+        plant = (
+            'the converged finite-element plant (`plant="converged"`, 199 modes), whose damper physics matches '
+            'the exact solution; PPO and SAC were trained on the paper plant, "PPO (trained on converged)" on this one'
+        )
     L = [
-        "# RopeSway-v0 benchmark",
+        f"# RopeSway-v0 benchmark: {h['plant']} plant",
         "",
         "Generated by `python baselines/benchmark.py`"
         + (" (quick)" if h["decisions_per_episode"] < 2000 else "")
@@ -447,17 +487,13 @@ def report(r: dict[str, Any], shown: list[str]) -> str:
         "interval (Student t over episodes) follows each mean.",
         '- Every policy acts on the same environment: `gym.make("RopeSway-v0", scenario=...)` with its defaults '
         "(3 sway sensors with +-1 cm noise, 8-reading history, 5-sample delay, 10 Hz actuator filter, 0.01 s "
-        "sampling, decision every 0.1 s, log action mapping over 4 decades up to c_max = 1e6 N s/m), "
-        "2-mode paper plant.",
+        "sampling, decision every 0.1 s, log action mapping over 4 decades up to c_max = 1e6 N s/m), on " + plant + ".",
         f"- The best constant damper is the coefficient of the sweep {[f'{c:g}' for c in h['sweep']]} N s/m with "
         f"the lowest mean RMS sway on the validation set (scenario `{h['validation'][0]}`, seeds from "
         f"{h['validation'][1]}, {h['sweep_episodes']} episodes): **{h['best_constant']:g} N s/m**.",
         "- Metrics use the true (noise-free) mid-rope sway and the damping actually applied: "
         + "; ".join(f"{v[0]}: {v[1]}" for v in METRICS.values())
         + ".",
-        "- Caveat: the 2-mode plant overstates what a damper 1 m above the car can do by about two orders of "
-        "magnitude (README, `baselines/results/damping_convergence.md`); these numbers rank policies on the "
-        "paper's model, not on a real rope.",
         "",
         "| scenario | description | first seed |",
         "|---|---|---|",
@@ -466,7 +502,12 @@ def report(r: dict[str, Any], shown: list[str]) -> str:
     ]
     if r["verdicts"]:
         L += [
-            "## Learned against reference policies (held-out scenarios, RMS sway, effort = mean U)",
+            "## Learned against reference policies (held-out scenarios)",
+            "",
+            "RMS sway is the primary metric, compared with the best reference policy whose mean damping is no "
+            "larger (effort = mean U; references: zero, both Lyapunov laws, every constant of the sweep); the "
+            "return (which prices effort) second. Every policy sees the same seeds, so the paired difference "
+            "(mean and 95% interval over episodes) is given too.",
             "",
             *r["verdicts"],
             "",
@@ -507,8 +548,8 @@ def report(r: dict[str, Any], shown: list[str]) -> str:
         "|---|" + "---|" * len(r["validation_sweep"]),
         "| RMS sway | " + " | ".join(f"{v:.4f}" for v in r["validation_sweep"].values()) + " |",
         "",
-        "Figures: `benchmark_traces.png` (sway and damping of every policy on the paper's two experiments, "
-        "first seed), `benchmark_tradeoff.png` (effort against sway per scenario; the black line is the constant "
+        f"Figures: `{stem}_traces.png` (sway and damping of every policy on the paper's two experiments, "
+        "first seed), `{stem}_tradeoff.png` (effort against sway per scenario; the black line is the constant "
         "damper sweep).",
         "",
     ]

@@ -22,7 +22,7 @@ spec.loader.exec_module(ship)
 
 
 def test_both_algorithms_are_shipped() -> None:
-    assert {p.parent.name for p in SHIPPED} >= {"ppo"}, SHIPPED
+    assert {p.parent.name for p in SHIPPED} >= {"ppo", "sac"}, SHIPPED
 
 
 @pytest.mark.parametrize("agent_dir", SHIPPED, ids=lambda p: p.parent.name)

@@ -52,6 +52,6 @@ def test_tiny_suite_end_to_end(tmp_path: Path) -> None:
     assert "## The paper's claim" in md and "wall time" in md
     assert (tmp_path / "benchmark_traces.png").exists() and (tmp_path / "benchmark_tradeoff.png").exists()
     if "my_ppo" in data["how"]["agents"]:
-        assert len(result["verdicts"]) == 2 * len(bench.HELD_OUT)
+        assert len(result["paper"]["verdicts"]) == 2 * len(bench.HELD_OUT)
     # The uncontrolled rope in test 1 (c_p = 0) keeps its energy: RMS sway about 1.6 / sqrt(2) m.
     assert data["table"]["zero"]["free_vibration"]["rms_sway"]["mean"] == pytest.approx(1.6 / np.sqrt(2), rel=0.1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.disturbances import Disturbance, DisturbanceBank
 from ropesway_gym.integrator import GL2_C, ModalGaussLegendre
 from ropesway_gym.model import BoundaryMotion, RopeModel
@@ -22,34 +23,43 @@ class BatchPlant:
     (``f2`` follows from eq. (BC_relation)), so ``F + F~ U = (F0 + U F1) f(t)`` with ``F0, F1`` tabulated
     once from :meth:`RopeModel.forcing`.
 
+    With a :class:`ConvergedRopeModel` (``plant="converged"``) the model is already modal (``V' M0 V = I``):
+    the state is its ``(eta, eta_dot)``, and ``q, q_dot`` are the paper's sine-mode coordinates of the deflection,
+    in and out through precomputed ``from_q``, ``to_q`` (O(N n_q)).
+
     Args:
-        model: the Galerkin model.
+        model: the Galerkin model, or the converged finite-element model.
         dt: sampling time (s); the damper coefficient is held constant over each step.
         substeps: Gauss-Legendre steps per sampling period (1 is accurate to ~1e-10 for the
             paper's 2-mode rope at dt = 0.01 s; more are useful for many-mode plants).
         n_envs: number of ropes.
     """
 
-    def __init__(self, model: RopeModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
+    def __init__(self, model: RopeModel | ConvergedRopeModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} is not allowed: dt must be a finite number > 0 s")
         if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
             raise ValueError(f"substeps={substeps!r} is not allowed: substeps must be an integer >= 1")
         p = model.params
         n = model.n_modes
-        if not (np.allclose(model.M, p.rho * np.eye(n)) and np.allclose(model.C, p.c_p * np.eye(n))):
-            raise ValueError("RopePlant needs M = rho I and C = c_p I (the static car)")
         self.model = model
         self.dt = float(dt)
         self.substeps = int(substeps)
         self.n_envs = int(n_envs)
-        self.lam, self.V = np.linalg.eigh(model.K)
         units = [model.forcing(BoundaryMotion.from_f1(p, *e)) for e in np.eye(3)]
         F0 = np.stack([u[0] for u in units], axis=1)
         F1 = np.stack([u[1] for u in units], axis=1)
-        self.integrator = ModalGaussLegendre(
-            self.lam, p.rho, p.c_p, self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1, self.dt / self.substeps
-        )
+        if isinstance(model, ConvergedRopeModel):  # already modal; q are the paper's coordinates of its first modes
+            self.lam, beta, G0, G1 = model.lam, model.beta, F0, F1
+            #: ``eta = q @ from_q`` and ``q = eta @ to_q``: (n_q, N) and (N, n_q).
+            self.from_q, self.to_q = model.from_q, model.to_q
+        else:
+            if not (np.allclose(model.M, p.rho * np.eye(n)) and np.allclose(model.C, p.c_p * np.eye(n))):
+                raise ValueError("RopePlant needs M = rho I and C = c_p I (the static car)")
+            self.lam, self.V = np.linalg.eigh(model.K)
+            beta, G0, G1 = self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1
+            self.from_q, self.to_q = self.V, self.V.T
+        self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, beta, G0, G1, self.dt / self.substeps)
         self.disturbances = DisturbanceBank(self.n_envs)
         #: Time of each rope (s), shape (n_envs,).
         self.t = np.zeros(self.n_envs)
@@ -57,24 +67,25 @@ class BatchPlant:
         self.z = np.zeros((self.n_envs, 2, n))
 
     def reset(self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, t: float = 0.0) -> None:
-        """Rope ``i`` to the Galerkin state ``(q, q_dot)`` at time ``t`` with a new disturbance."""
-        n = self.model.n_modes
+        """Rope ``i`` to the Galerkin state ``(q, q_dot)`` at time ``t`` with a new disturbance (for the converged
+        plant ``q`` are the paper's sine-mode coordinates of its first ``n_q`` modes)."""
+        n = self.from_q.shape[0]
         x = np.stack([np.broadcast_to(q, (n,)), np.broadcast_to(q_dot, (n,))]).astype(float)
         self.z = self.z.copy()
-        self.z[i] = x @ self.V
+        self.z[i] = x @ self.from_q
         self.disturbances.set(i, disturbance)
         self.t = self.t.copy()
         self.t[i] = float(t)
 
     @property
     def q(self) -> Array:
-        """Galerkin displacements ``q`` (n_envs, N)."""
-        return self.z[:, 0] @ self.V.T
+        """Galerkin displacements ``q`` (n_envs, N; n_q for the converged plant: the projection on its sine modes)."""
+        return self.z[:, 0] @ self.to_q
 
     @property
     def q_dot(self) -> Array:
-        """Galerkin velocities ``q_dot`` (n_envs, N)."""
-        return self.z[:, 1] @ self.V.T
+        """Galerkin velocities ``q_dot`` (n_envs, N; n_q for the converged plant)."""
+        return self.z[:, 1] @ self.to_q
 
     def energy(self) -> Array:
         """``V = q_dot' M q_dot / 2 + q' K q / 2`` (eq. lyapunov1-t) of each rope, J, computed in the modal
@@ -110,10 +121,12 @@ class RopePlant:
         substeps: Gauss-Legendre steps per sampling period.
     """
 
-    def __init__(self, model: RopeModel, dt: float, substeps: int = 1) -> None:
+    def __init__(self, model: RopeModel | ConvergedRopeModel, dt: float, substeps: int = 1) -> None:
         self.batch = BatchPlant(model, dt, substeps, 1)
         self.model, self.dt, self.substeps = model, self.batch.dt, self.batch.substeps
-        self.V, self.integrator = self.batch.V, self.batch.integrator
+        self.integrator = self.batch.integrator
+        if not isinstance(model, ConvergedRopeModel):
+            self.V = self.batch.V
         self._planned: list[Array] = []  # forcing of the next samples, from plan()
 
     @property
@@ -135,12 +148,12 @@ class RopePlant:
 
     @property
     def x(self) -> Array:
-        """The Galerkin state ``(q, q_dot)``, shape ``(2 N,)``."""
-        return (self.z @ self.V.T).reshape(-1)
+        """The Galerkin state ``(q, q_dot)``, shape ``(2 N,)`` (``(2 n_q,)`` for the converged plant)."""
+        return (self.z @ self.batch.to_q).reshape(-1)
 
     @x.setter
     def x(self, value: Array) -> None:
-        self.z = np.asarray(value, dtype=float).reshape(2, self.model.n_modes) @ self.V
+        self.z = np.asarray(value, dtype=float).reshape(2, self.batch.from_q.shape[0]) @ self.batch.from_q
 
     def reset(self, q: Array, q_dot: Array, disturbance: Disturbance, t: float = 0.0) -> None:
         self.batch.reset(0, q, q_dot, disturbance, t)
@@ -171,5 +184,7 @@ class RopePlant:
         self.batch.step(np.array([float(U)]), self._planned.pop() if self._planned else None)
 
     def rhs(self, t: float, x: Array, U: float) -> Array:
-        """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the model, for reference solvers."""
+        """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the Galerkin model, for reference solvers."""
+        if isinstance(self.model, ConvergedRopeModel):
+            raise ValueError("rhs is only for the Galerkin model (plant='paper')")
         return self.model.A(U) @ x + self.model.b(self.boundary(t), U)

@@ -69,6 +69,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 from scipy.linalg import eigh_tridiagonal
+from scipy.special import jv, yv
 
 from ropesway_gym.params import RopeParams
 
@@ -304,8 +305,9 @@ def solve_deflection(
     return deflection(params, sol)
 
 
-def taut_string_damping_ratio(c: float, T: float, rho: float, L: float, a: float) -> float:
-    """Exact first-mode damping ratio of a uniform taut string with a viscous damper ``c`` at ``a`` from one end.
+def taut_string_frequency(c: float, T: float, rho: float, L: float, a: float) -> complex:
+    """Exact complex first-mode angular frequency ``omega`` (rad/s; ``u ~ exp(i omega t)``) of a uniform taut
+    string with a viscous damper ``c`` at ``a`` from one end.
 
     With ``u = X(y) exp(i omega t)`` the damper's force makes the slope jump, ``T [X'] = i c omega X(a)``;
     with ``X = sin(k y)`` left and ``sin(k (L - y))`` right of the damper this gives (Krenk, "Vibrations of
@@ -313,8 +315,7 @@ def taut_string_damping_ratio(c: float, T: float, rho: float, L: float, a: float
 
         cot(k a) + cot(k (L - a)) = -i c / sqrt(T rho),        omega = k sqrt(T / rho),
 
-    solved by Newton's method from ``k = pi / L``, continued in ``c``. Returns ``Im(omega) / |omega|``;
-    asymptotically its maximum over ``c`` is ``a / (2 L)``, at ``c = sqrt(T rho) L / (pi a)``.
+    solved by Newton's method from ``k = pi / L``, continued in ``c``.
     """
     r = c / np.sqrt(T * rho)
     k = np.pi / L + 0j
@@ -326,5 +327,77 @@ def taut_string_damping_ratio(c: float, T: float, rho: float, L: float, a: float
             k -= step
             if abs(step) < 1e-14 * abs(k):
                 break
-    omega = k * np.sqrt(T / rho)
+    return complex(k * np.sqrt(T / rho))
+
+
+def taut_string_damping_ratio(c: float, T: float, rho: float, L: float, a: float) -> float:
+    """Exact first-mode damping ratio ``Im(omega) / |omega|`` of the damped taut string
+    (:func:`taut_string_frequency`, Krenk 2000); asymptotically its maximum over ``c`` is ``a / (2 L)``, at
+    ``c = sqrt(T rho) L / (pi a)``."""
+    omega = taut_string_frequency(c, T, rho, L, a)
     return float(abs(omega.imag) / abs(omega))
+
+
+def hanging_rope_eigenvalue(params: RopeParams, c: float, s0: complex) -> complex:
+    """Exact complex eigenvalue ``s`` (1/s) of PDE (1) for the static car with a constant damper ``c`` (N s/m),
+    the root of the characteristic equation nearest ``s0`` (e.g. ``i omega`` of an undamped mode).
+
+    With ``u = X(y) e^(s t)``, ``f1 = f2 = 0`` and the tension of eq. (tension1), ``T(y) = rho g zeta``,
+    ``zeta = l - y + T(l) / (rho g)``, PDE (1) becomes ``g (zeta X_zeta)_zeta = (s^2 + c_p s / rho) X`` away from
+    the damper, solved by ``J0(x), Y0(x)``, ``x = 2 kappa sqrt(zeta)``, ``kappa^2 = -(s^2 + c_p s / rho) / g``.
+    ``X_L`` (zero at the machine room) and ``X_R`` (zero at the car) meet at ``y_d`` with the damper's slope
+    jump ``T(y_d) [X_y] = c s X(y_d)``:
+
+        G(s) = T(y_d) (X_L' X_R - X_R' X_L)(zeta_d) - c s X_L X_R = 0          (' = d / d zeta),
+
+    solved by Newton's method (central-difference derivative). Independent of any grid or mode set; this is
+    the hanging rope's exact solution (the undamped first mode is 0.07771 Hz for Table 1). Continue in ``c``
+    from an undamped root for large dampers (the root moves far from ``i omega``).
+    """
+    g, rho = params.g, params.rho
+    z_car, z_d, z_top = (params.tension(v) / (rho * g) for v in (params.l, params.y_d, 0.0))
+    T_d = params.tension(params.y_d)
+
+    def G(s: complex) -> complex:
+        kap = np.sqrt(-(s * s + params.c_p * s / rho) / g + 0j)
+        x_car, x_d, x_top = (2 * kap * np.sqrt(z) for z in (z_car, z_d, z_top))
+        XL = jv(0, x_d) * yv(0, x_top) - yv(0, x_d) * jv(0, x_top)
+        XR = jv(0, x_d) * yv(0, x_car) - yv(0, x_d) * jv(0, x_car)
+        dx = -kap / np.sqrt(z_d)  # d J0(x) / d zeta = -J1(x) kappa / sqrt(zeta)
+        XL_z = dx * (jv(1, x_d) * yv(0, x_top) - yv(1, x_d) * jv(0, x_top))
+        XR_z = dx * (jv(1, x_d) * yv(0, x_car) - yv(1, x_d) * jv(0, x_car))
+        return complex(T_d * (XL_z * XR - XR_z * XL) - c * s * XL * XR)
+
+    s = complex(s0)
+    for _ in range(100):
+        d = 1e-7 * abs(s)
+        step = G(s) / ((G(s + d) - G(s - d)) / (2 * d))
+        s -= step
+        if abs(step) < 1e-13 * abs(s):
+            break
+    return s
+
+
+def hanging_rope_damping_ratio(params: RopeParams, c: float, s0: complex, n_continuation: int = 30) -> float:
+    """Exact damping ratio ``-Re s / |s|`` of the mode whose undamped eigenvalue is near ``s0``, with a constant
+    damper ``c``: :func:`hanging_rope_eigenvalue` continued from ``c = 0`` over a geometric ladder."""
+    s = hanging_rope_eigenvalue(params, 0.0, s0)
+    for cc in np.geomspace(1e-2, c, n_continuation) if c > 1e-2 else [c]:
+        s = hanging_rope_eigenvalue(params, float(cc), s)
+    return float(-s.real / abs(s))
+
+
+def damped_exponentials(x: ArrayLike, dt: float, order: int) -> Array:
+    """Complex exponents ``s_k`` (1/s) of ``x(t_n) ~ sum_k a_k exp(s_k t_n)``, ``t_n = n dt``, by the matrix-pencil
+    method (Hua and Sarkar, 1990): a model-free measurement of the decay rates ``-Re s_k`` and frequencies
+    ``Im s_k`` in a sampled free response, e.g. a simulated sway record. ``order`` is the number of exponentials
+    kept (two per oscillating mode). Returns them sorted by ``|Im s|``.
+    """
+    x = np.asarray(x, dtype=float)
+    L = x.size // 3
+    Y = np.lib.stride_tricks.sliding_window_view(x, L + 1)  # Hankel, (n - L, L + 1)
+    _, _, Vh = np.linalg.svd(Y, full_matrices=False)
+    Vr = Vh[:order].T  # dominant right singular vectors, (L + 1, order)
+    z = np.linalg.eigvals(np.linalg.pinv(Vr[:-1]) @ Vr[1:])
+    s = np.log(z.astype(complex)) / dt
+    return s[np.argsort(np.abs(s.imag))]

@@ -11,6 +11,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.model import RopeModel
 
 Array = NDArray[np.float64]
@@ -47,10 +48,18 @@ class SwaySensors:
     """Laser sensors measuring the sway ``w(y_s)`` (Remark 2) at positions ``y`` (m from the machine room).
 
     Each reading is ``w(y_s) + n`` with ``n`` uniform on ``[-noise_level, noise_level]`` (default, the
-    paper's +-1 cm) or Gaussian with standard deviation ``noise_level``.
+    paper's +-1 cm) or Gaussian with standard deviation ``noise_level``. ``Phi`` holds the rows of the model's
+    :meth:`mode_shapes` at the sensors, in its coordinates (``q`` for the Galerkin model, the modal ``eta`` for the
+    converged one), computed once: a reading is ``O(n_sensors N)``.
     """
 
-    def __init__(self, model: RopeModel, y: ArrayLike, noise: NoiseKind = "uniform", noise_level: float = 0.01) -> None:
+    def __init__(
+        self,
+        model: RopeModel | ConvergedRopeModel,
+        y: ArrayLike,
+        noise: NoiseKind = "uniform",
+        noise_level: float = 0.01,
+    ) -> None:
         y = np.atleast_1d(np.asarray(y, dtype=float))
         l = model.params.l
         if y.ndim != 1 or y.size == 0 or not np.all((y > 0) & (y < l)):
@@ -59,7 +68,7 @@ class SwaySensors:
             )
         _check_noise(noise, noise_level)
         self.y = y
-        self.Phi = model.mode_shapes(y)  # (n_sensors, N): w(y_s) = Phi q
+        self.Phi = model.mode_shapes(y)  # (n_sensors, N): w(y_s) = Phi q (or Phi eta)
         self.noise, self.noise_level = noise, float(noise_level)
         self.rng = np.random.default_rng(0)
 

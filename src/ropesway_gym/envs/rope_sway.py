@@ -12,6 +12,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from ropesway_gym.actuator import Actuator, DampingMapping
+from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import RopePlant
@@ -93,7 +94,12 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ``scenario`` (a name above or a ``ropesway_gym.scenarios.Scenario`` of your own), ``params`` (a
     ``RopeParams``; default Table 1 with the scenario's ``c_p``; given, it is used as it is),
-    ``n_modes`` (2), ``dt`` (0.01 s), ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
+    ``plant`` (``"paper"``: the paper's ``n_modes``-mode Galerkin plant; ``"converged"``: the finite-element
+    plant of ``ropesway_gym.converged``, whose response to the damper is converged, with ``n_elements``
+    elements, default 200; the same sensors, actuator, disturbances, scenarios, observation, action and reward,
+    with ``q, q_dot`` in ``info`` and ``observation="state"`` the rope's coordinates on the first ``n_modes``
+    sine modes, and its modal state in ``env.unwrapped.plant.z``), ``n_modes`` (2), ``dt`` (0.01 s),
+    ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
     ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``max_sway`` (20 m),
@@ -124,6 +130,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self,
         scenario: str | Scenario = "resonant",
         params: RopeParams | None = None,
+        plant: Literal["paper", "converged"] = "paper",
+        n_elements: int | None = None,
         n_modes: int = 2,
         dt: float = 0.01,
         frame_skip: int = 10,
@@ -161,13 +169,26 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             f"None or one of {self.metadata['render_modes']}",
         )
 
+        _require(plant in ("paper", "converged"), "plant", plant, "'paper' or 'converged'")
+        _require(n_elements is None or plant == "converged", "n_elements", n_elements, "None unless plant='converged'")
+        #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
+        #: ``info``'s; for ``plant="paper"`` also the plant.
         self.model = RopeModel(self.params, n_modes)
-        self.plant = RopePlant(self.model, dt, substeps)
+        self.plant_kind = plant
+        #: The model the plant integrates and the sensors read (its ``mode_shapes`` act on the plant's coordinates).
+        self.plant_model: RopeModel | ConvergedRopeModel = (
+            self.model
+            if plant == "paper"
+            else ConvergedRopeModel(self.params, DEFAULT_ELEMENTS if n_elements is None else n_elements, n_modes)
+        )
+        self.plant = RopePlant(self.plant_model, dt, substeps)
         self.mapping = DampingMapping(c_max, action_decades)
         self.actuator = Actuator(c_max, dt, delay_steps, cutoff_hz)
         l = self.params.l
         self.sensor_y = tuple(float(y) for y in (sensor_y if sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)))
-        self.sensors = SwaySensors(self.model, self.sensor_y, noise, noise_level)
+        self.sensors = SwaySensors(self.plant_model, self.sensor_y, noise, noise_level)
+        self._phi_mid = self.plant_model.mode_shapes(0.5 * l)
+        self._phi_d = self.plant_model.mode_shapes(self.params.y_d)
         self.state_noise = StateNoise(self.model, noise, noise_level)
         self.frame_skip = int(frame_skip)
         self.n_history = int(n_history)
@@ -293,7 +314,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Read the sensors (into the history; ``fill``: all of it) and form the observation."""
         u = self._noise.take(_FIRST)
         n_s = self.sensors.n_sensors
-        w = self.sensors.measure_batch(q[None], u[:, :n_s])[0]
+        w = self.sensors.measure_batch(self._sensed(q)[None], u[:, :n_s])[0]
         for _ in range(self.n_history if fill else 1):
             self._history.append(w)
         if self.observation_mode == "sway":
@@ -303,13 +324,20 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             body = np.clip(x, -self._state_bound, self._state_bound)
         self._obs = np.concatenate([body, [self._prev_action]]).astype(np.float32)
 
+    def _sensed(self, q: Array) -> Array:
+        """The coordinates the sensors' rows act on: ``q`` for the paper plant, the modal ``eta`` for the converged."""
+        return q if self.plant_kind == "paper" else self.plant.z[0]
+
     def _info(self, q: Array, q_dot: Array, energy: float, U_cmd: float, blowup: bool) -> dict[str, Any]:
         f1 = self.plant.disturbance(self.plant.t)[0]
         return {
             "t": self.plant.t,
             "q": q,
             "q_dot": q_dot,
-            "sway_mid": float(self.model.sway(q, 0.5 * self.params.l)),
+            "sway_mid": float(self.model.sway(q, 0.5 * self.params.l))
+            if self.plant_kind == "paper"
+            else float(self.plant.z[0] @ self._phi_mid),
+            "damper_velocity": float((q_dot if self.plant_kind == "paper" else self.plant.z[1]) @ self._phi_d),
             "damping": self._last_U,
             "damping_cmd": U_cmd,
             "energy": energy,

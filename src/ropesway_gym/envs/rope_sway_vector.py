@@ -30,13 +30,15 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
     sub-environment ``i`` has its own generator (``reset(seed=s)`` seeds it with ``s + i``, like
     ``SyncVectorEnv``) and draws from it exactly what ``RopeSwayEnv`` seeded with ``s + i`` draws, so given
     the same actions the two give the same transitions (to round-off). The integrator, actuator, sensors and
-    disturbances are the batched classes the single env uses with a batch of one.
+    disturbances are the batched classes the single env uses with a batch of one; ``plant="converged"`` works the same
+    way (its ``info["q"]``, ``info["q_dot"]`` are the paper's coordinates of shape ``(num_envs, n_modes)``, the modal
+    state is ``plant.z``).
 
     Autoreset is Gymnasium's next-step mode: the step after a sub-environment terminates or truncates
     resets it (its action is ignored, its reward is 0). ``reset(options={"reset_mask": mask})`` resets only
     the masked sub-environments now. ``info`` holds arrays (``q``, ``q_dot`` of shape ``(num_envs, N)``;
-    ``sway_mid``, ``damping``, ``damping_cmd``, ``energy``, ``f1``, ``t``, ``numerical_blowup`` of shape
-    ``(num_envs,)``), each with its ``_key`` mask.
+    ``sway_mid``, ``damper_velocity``, ``damping``, ``damping_cmd``, ``energy``, ``f1``, ``t``,
+    ``numerical_blowup`` of shape ``(num_envs,)``), each with its ``_key`` mask.
 
     >>> import gymnasium as gym
     >>> import ropesway_gym
@@ -70,13 +72,15 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self.single_observation_space = e.observation_space
         self.action_space = batch_space(e.action_space, n)
         self.observation_space = batch_space(e.observation_space, n)
-        self.plant = BatchPlant(e.model, e.plant.dt, e.plant.substeps, n)
+        self.plant = BatchPlant(e.plant_model, e.plant.dt, e.plant.substeps, n)
         a = e.actuator
         self.actuator = BatchActuator(a.c_max, e.plant.dt, a.delay_steps, a.cutoff_hz, n)
         size = e._noise.size
         self._noise = NoiseBuffer(e._noise.kind, size, n, NOISE_BUFFER_VALUES // max(size, 1))
         self._rngs: list[np.random.Generator | None] = [None] * n
-        self._phi_mid = e.model.mode_shapes(0.5 * e.params.l)
+        self._phi_mid = e._phi_mid  # rows in the sensed coordinates (RopeSwayEnv._sensed)
+        self._phi_d = e._phi_d
+        self._paper = e.plant_kind == "paper"
         self._history = np.zeros((n, self.n_history, self.sensors.n_sensors))
         self._obs = np.zeros((n, *np.shape(e.observation_space.sample())), np.float32)
         self._prev_action = np.full(n, -1.0)
@@ -187,8 +191,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         u = self._noise.take(idx)
         n_s = self.sensors.n_sensors
         z = self.plant.z[idx]
-        q = z[:, 0] @ self.plant.V.T
-        w = self.sensors.measure_batch(q, u[:, :n_s])
+        q = z[:, 0] @ self.plant.to_q
+        w = self.sensors.measure_batch(q if self._paper else z[:, 0], u[:, :n_s])
         if fill:
             self._history[idx] = w[:, None, :]
         else:
@@ -198,19 +202,20 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         if e.observation_mode == "sway":
             body = np.clip(self._history[idx].reshape(idx.size, -1), -e.max_sway, e.max_sway)
         else:
-            x = self.state_noise.measure_batch(np.concatenate([q, z[:, 1] @ self.plant.V.T], axis=1), u[:, n_s:])
+            x = self.state_noise.measure_batch(np.concatenate([q, z[:, 1] @ self.plant.to_q], axis=1), u[:, n_s:])
             body = np.clip(x, -e._state_bound, e._state_bound)
         self._obs[idx, :-1] = body
         self._obs[idx, -1] = self._prev_action[idx]
 
     def _info(self, blowup: NDArray[np.bool_]) -> dict[str, Any]:
         plant = self.plant
-        q = plant.q
+        q, q_dot = plant.q, plant.q_dot
         info: dict[str, Any] = {
             "t": plant.t.copy(),
             "q": q,
-            "q_dot": plant.q_dot,
-            "sway_mid": q @ self._phi_mid,
+            "q_dot": q_dot,
+            "sway_mid": q @ self._phi_mid if self._paper else plant.z[:, 0] @ self._phi_mid,
+            "damper_velocity": q_dot @ self._phi_d if self._paper else plant.z[:, 1] @ self._phi_d,
             "damping": self._last_U.copy(),
             "damping_cmd": self._U_cmd.copy(),
             "energy": plant.energy(),
