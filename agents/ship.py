@@ -63,12 +63,14 @@ def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dic
     return {"env": config["env"], "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
 
 
-def validation_references(env_id: str, env_kwargs: dict[str, Any], n: int = 10) -> dict[str, float]:
-    """Mean return of the reference policies on train.py's validation set (seeds 10000 + i, one episode each)."""
+def validation_references(agent_dir: Path, env_id: str, env_kwargs: dict[str, Any], n: int = 10) -> dict[str, float]:
+    """Mean return of the shipped agent and the reference policies on train.py's validation set (seeds
+    10000 + i, one episode each, in the native vector env)."""
     from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
 
     single = gym.make(env_id, **env_kwargs)
     policies = {
+        "this agent": load_agent(agent_dir),
         "zero": ZeroPolicy(single),
         "lyapunov (control_1_t)": LyapunovPolicy(single),
         "lyapunov reconstruction (control_2_t)": LyapunovReconstructionPolicy(single),
@@ -101,7 +103,8 @@ def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> N
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(t, m, "o-", ms=3)
     ax.fill_between(t, m - s, m + s, alpha=0.2)
-    for k, (name, value) in enumerate(sorted((references or {}).items(), key=lambda kv: -kv[1])[:4]):
+    others = {k: v for k, v in (references or {}).items() if k != "this agent"}
+    for k, (name, value) in enumerate(sorted(others.items(), key=lambda kv: -kv[1])[:4]):
         ax.axhline(value, color=f"C{k + 1}", ls="--", lw=0.8, label=f"{name}: {value:.0f}")
     if references:
         ax.legend(fontsize=6, loc="lower right")
@@ -126,10 +129,10 @@ def main(argv: list[str] | None = None) -> None:
         if (args.run_dir / src).exists():
             shutil.copy(args.run_dir / src, args.dest / name)
     config = yaml.safe_load((args.dest / "config.yml").read_text())
-    references = validation_references(config["env"], dict(config["env_kwargs"]))
+    references = validation_references(args.dest, config["env"], dict(config["env_kwargs"]))
     plot_curve(args.dest, references)
     result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))
-    result["validation_references"] = references
+    result["validation_returns"] = references
     (args.dest / "evaluation.json").write_text(json.dumps(result, indent=1))
     print(f"shipped {args.run_dir} -> {args.dest}: mean return {np.mean(result['returns']):.2f}")
 

@@ -25,7 +25,7 @@ def test_both_algorithms_are_shipped() -> None:
     assert {p.parent.name for p in SHIPPED} >= {"ppo", "sac"}, SHIPPED
 
 
-@pytest.mark.parametrize("agent_dir", SHIPPED, ids=lambda p: p.parent.name)
+@pytest.mark.parametrize("agent_dir", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> None:
     recorded = json.loads((agent_dir / "evaluation.json").read_text())
     for f in ("model.zip", "config.yml", "learning_curve.csv", "train_time.txt"):
