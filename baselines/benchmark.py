@@ -98,7 +98,12 @@ def run_episodes(
 ) -> dict[str, Any]:
     """``n`` episodes of ``scenario`` on ``plant`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
     env = gym.make_vec(
-        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario, max_episode_steps=steps
+        ENV_ID,
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        scenario=scenario,
+        max_episode_steps=steps,
+        plant=plant,
     )
     single = gym.make(ENV_ID, scenario=scenario, plant=plant)
     policy = make_policy(spec, single)

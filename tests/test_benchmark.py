@@ -38,7 +38,7 @@ def test_constant_for_same_sway_interpolates_in_log_c() -> None:
 
 
 def test_tiny_suite_end_to_end(tmp_path: Path) -> None:
-    args = ["--quick", "--jobs", "1", "--out", str(tmp_path), "--no-shipped"]
+    args = ["--quick", "--jobs", "1", "--out", str(tmp_path), "--no-shipped", "--plant", "both"]
     shipped = ROOT / "agents" / "ppo" / "RopeSway-v0"
     if (shipped / "model.zip").exists():
         args += ["--agent", f"my_ppo={shipped}"]
@@ -55,3 +55,9 @@ def test_tiny_suite_end_to_end(tmp_path: Path) -> None:
         assert len(result["paper"]["verdicts"]) == 2 * len(bench.HELD_OUT)
     # The uncontrolled rope in test 1 (c_p = 0) keeps its energy: RMS sway about 1.6 / sqrt(2) m.
     assert data["table"]["zero"]["free_vibration"]["rms_sway"]["mean"] == pytest.approx(1.6 / np.sqrt(2), rel=0.1)
+    conv = json.loads((tmp_path / "benchmark_converged.json").read_text())
+    assert conv["how"]["plant"] == "converged" and (tmp_path / "benchmark_converged_tradeoff.png").exists()
+    # The converged plant's damper is far weaker: the same large constant damps the free vibration much less.
+    paper_c = data["table"]["constant 1e+06"]["free_vibration"]["rms_sway"]["mean"]
+    conv_c = conv["table"]["constant 1e+06"]["free_vibration"]["rms_sway"]["mean"]
+    assert conv_c > 1.02 * paper_c
