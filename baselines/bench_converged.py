@@ -13,27 +13,16 @@ import argparse
 import os
 import platform
 import time
-from collections.abc import Callable
 from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: one core, no BLAS threads for small products
 import gymnasium as gym
 import numpy as np
+from bench_vector import rate  # this folder is on sys.path when a script in it runs
 
 import ropesway_gym  # noqa: F401
 
 SIZES = (25, 50, 100, 200, 400, 800, 1600)
-
-
-def rate(step: Callable[[], object], n_envs: int, seconds: float) -> float:
-    """Env-steps per second of ``step`` (which advances ``n_envs`` env-steps), timed for about ``seconds``."""
-    for _ in range(3):
-        step()
-    calls, t0 = 0, time.perf_counter()
-    while (elapsed := time.perf_counter() - t0) < seconds:
-        step()
-        calls += 1
-    return calls * n_envs / elapsed
 
 
 def main() -> None:

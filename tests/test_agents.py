@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
-spec = importlib.util.spec_from_file_location("ship", ROOT / "agents" / "ship.py")
-assert spec is not None and spec.loader is not None
-ship = importlib.util.module_from_spec(spec)
-sys.modules["ship"] = ship
-spec.loader.exec_module(ship)
+ship = load_script("ship", "agents/ship.py")
 
 
 def test_both_algorithms_are_shipped() -> None:

@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from script_loader import load_script
 
 pytest.importorskip("matplotlib")
 pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("benchmark", ROOT / "baselines" / "benchmark.py")
-assert spec is not None and spec.loader is not None
-bench = importlib.util.module_from_spec(spec)
-sys.modules["benchmark"] = bench
-spec.loader.exec_module(bench)
+bench = load_script("benchmark", "baselines/benchmark.py")
 
 
 def test_confidence_interval_is_student_t() -> None:

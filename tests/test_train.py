@@ -2,25 +2,20 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
 import ropesway_gym  # noqa: F401
 from ropesway_gym.learned import SB3Agent, load_agent
 
 ROOT = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("train", ROOT / "train.py")
-assert spec is not None and spec.loader is not None
-train = importlib.util.module_from_spec(spec)
-sys.modules["train"] = train
-spec.loader.exec_module(train)
+train = load_script("train", "train.py")
 
 TINY = {
     "ppo": [
