@@ -56,10 +56,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--algo", choices=["ppo", "sac"], required=True)
     ap.add_argument("--timesteps", type=int, default=None, help="default: 500000 (ppo), 10000 (sac)")
     ap.add_argument("--eval-freq", type=int, default=None, help="validation period (default: the yml's)")
+    ap.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=[],
+        metavar="K=V",
+        help="overrides, e.g. learning_starts=500 to measure SAC's steady state in a short run",
+    )
     args = ap.parse_args(argv)
     steps = args.timesteps or (500_000 if args.algo == "ppo" else 10_000)
     train = load_train()
-    hp = train.load_hyperparams(args.algo, "RopeSway-v0", {})
+    hp = train.load_hyperparams(args.algo, "RopeSway-v0", train.parse_kv(args.hyperparams, "--hyperparams"))
     n_envs = int(hp.get("n_envs", 1))
     # Validation as often, relative to the run, as in a full run.
     eval_freq = args.eval_freq or int(hp.get("eval_freq", 20_000))
