@@ -69,7 +69,7 @@ def validation_references(agent_dir: Path, env_id: str, env_kwargs: dict[str, An
     from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
 
     single = gym.make(env_id, **env_kwargs)
-    policies = {
+    policies: dict[str, Any] = {
         "this agent": load_agent(agent_dir),
         "zero": ZeroPolicy(single),
         "lyapunov (control_1_t)": LyapunovPolicy(single),
