@@ -43,3 +43,13 @@ def test_readme_usage_example_runs() -> None:
     out = subprocess.run([sys.executable, "-c", block.group(1)], capture_output=True, text=True, cwd=ROOT, check=True)
     sway, damping = map(float, out.stdout.split())
     assert abs(sway) < 0.1 and damping == 0.0  # resonant scenario starts at rest; the damper waits out the delay
+
+
+def test_readme_agent_loading_example_runs() -> None:
+    readme = (ROOT / "README.md").read_text()
+    usage = readme[readme.index("## Usage") : readme.index("## The model")]
+    blocks = re.findall(r"```python\n(.*?)```", usage, re.S)
+    assert len(blocks) == 2 and "load_agent" in blocks[1]
+    code = blocks[0] + blocks[1] + "print(action.shape, action.dtype)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.split("\n")[-2] == "(1,) float32"
