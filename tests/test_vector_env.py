@@ -14,12 +14,14 @@ from ropesway_gym.disturbances import Disturbance
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.scenarios import SCENARIOS, Episode, Scenario
 
-KEYS = ("sway_mid", "damping", "energy", "damping_cmd", "f1", "t")
+KEYS = ("sway_mid", "damper_velocity", "damping", "energy", "damping_cmd", "f1", "t")
 
 
-def _close(a: Any, b: Any, what: str) -> None:
+def _close(a: Any, b: Any, what: str, scale: float = 0.0) -> None:
+    """Equal to 1e-12 relative to ``b`` or to ``scale`` (the size of the terms summed into ``b``, for sums that
+    cancel, like the damper velocity of a 199-mode rope near its fixed end)."""
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    scale = max(float(np.abs(b).max(initial=0.0)), 1e-300)
+    scale = max(float(np.abs(b).max(initial=0.0)), scale, 1e-300)
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * scale, err_msg=what)
 
 
@@ -53,15 +55,22 @@ def run_side_by_side(n: int, steps: int, max_episode_steps: int, seed: int = 0, 
             _close(reward[i], r, f"reward, {where}")
             assert (term[i], trunc[i]) == (te, tr), where
             for k in (*KEYS, "q", "q_dot"):
-                _close(info[k][i], inf[k], f"{k}, {where}")
+                rope = env.unwrapped
+                terms = float(np.abs(np.ravel(rope.plant.z)[rope.plant.z.size // 2 :] * rope._phi_d).sum())
+                # the damper velocity sums 199 modal velocities that nearly cancel near the rope's end: 1e-10 of
+                # the sum of |terms| (measured 1.4e-12), not of the result
+                _close(info[k][i], inf[k], f"{k}, {where}", 100 * terms if k == "damper_velocity" else 0.0)
             done[i] = te or tr
     return resets
 
 
+@pytest.mark.parametrize("plant", ["paper", "converged"])
 @pytest.mark.parametrize("observation", ["sway", "state"])
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_same_transitions_as_single_envs(scenario: str, observation: str) -> None:
-    resets = run_side_by_side(3, 16, max_episode_steps=6, seed=7, scenario=scenario, observation=observation)
+def test_same_transitions_as_single_envs(scenario: str, observation: str, plant: str) -> None:
+    resets = run_side_by_side(
+        3, 16, max_episode_steps=6, seed=7, scenario=scenario, observation=observation, plant=plant
+    )
     assert resets == 6  # two autoreset boundaries per env
 
 
