@@ -22,7 +22,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -69,8 +69,6 @@ METRICS = {
     "return": ("return", "sum of rewards"),
 }
 SCALE = {"mean_damping": 1e-3, "peak_damping": 1e-3, "damper_energy": 1e-3}
-
-PolicyFactory = Callable[[gym.Env], Any]
 
 
 # ----------------------------------------------------------------------------- running episodes

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from scipy.sparse.linalg import eigs
+from damping_convergence import zeta_1  # this folder is on sys.path when a script in it runs
 
 import ropesway_gym  # noqa: F401
 from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel, fe_grid
@@ -35,18 +35,6 @@ from ropesway_gym.reference import damped_exponentials, hanging_rope_eigenvalue,
 C_GRID = np.geomspace(1e2, 1e6, 41)
 SINE_MODES = (2, 10, 50, 200)
 ELEMENTS = (12, 25, 50, 100, DEFAULT_ELEMENTS, 400, 800)
-
-
-def sine_zeta(model: RopeModel, c: float) -> float:
-    """First-mode damping ratio of the sine-mode Galerkin model (as baselines/damping_convergence.py)."""
-    w1 = 2 * np.pi * model.natural_frequencies[0]
-    if model.n_modes <= 50:
-        lam = np.linalg.eigvals(model.A(c))
-        lam = lam[lam.imag > 0]
-        s = lam[np.argmin(np.abs(np.abs(lam) - w1))]
-    else:
-        s = eigs(model.A(c).astype(complex), k=1, sigma=1j * w1, return_eigenvectors=False)[0]
-    return float(-s.real / abs(s))
 
 
 def exact_curve(p: RopeParams, s0: complex, cs: np.ndarray) -> np.ndarray:
@@ -116,12 +104,12 @@ def main() -> None:
     s_ex = hanging_rope_eigenvalue(p, 0.0, 2j * np.pi * default.natural_frequencies[0])
     for n in SINE_MODES:
         m = RopeModel(p, n)
-        z = np.array([sine_zeta(m, c) for c in C_GRID])
+        z = np.array([zeta_1(m, c) for c in C_GRID])
         curves[f"{n} sine modes" + (" (paper)" if n == 2 else "")] = z
         cb, zb = best(C_GRID, z)
         lines.append(
             f"| sine{' (paper plant)' if n == 2 else ''} | {n} | {cb:.3g} | {zb:.5f} | {zb / zb_ex:.2f} | "
-            f"{sine_zeta(m, 4e4):.5f} | {m.natural_frequencies[0]:.5f} | {m.natural_frequencies[-1]:.2f} |"
+            f"{zeta_1(m, 4e4):.5f} | {m.natural_frequencies[0]:.5f} | {m.natural_frequencies[-1]:.2f} |"
         )
         print(lines[-1], flush=True)
     for n in ELEMENTS:

@@ -38,14 +38,20 @@ def sum_of_sines(
 
     ``a, nu, phi`` are (B, K) (pad with zero amplitudes), ``start, duration, enveloped`` are (B,).
     """
-    w = 2 * np.pi * nu[:, None, :]
-    arg = w * t[:, :, None] + phi[:, None, :]
-    sn, cs = np.sin(arg), np.cos(arg)
-    aw = a[:, None, :] * w
-    g = np.sum(a[:, None, :] * sn, axis=-1)
-    g1 = np.sum(aw * cs, axis=-1)
-    g2 = np.sum(-aw * w * sn, axis=-1)
-    return _envelope(g, g1, g2, start, duration, enveloped, t)
+    w = 2 * np.pi * nu
+    Z = np.exp(1j * (w[:, None, :] * t[:, :, None] + phi[:, None, :]))
+    return _envelope(*_phasor_sums(Z, a, w), start, duration, enveloped, t)
+
+
+def _phasor_sums(Z: NDArray[np.complex128], a: Array, w: Array) -> tuple[Array, Array, Array]:
+    """``g = sum_k a_k sin(theta_k)`` and its first two time derivatives from the phasors
+    ``Z_k = exp(i theta_k)``, ``theta_k' = w_k``: ``Z`` (B, S, K), ``a, w`` (B, K)."""
+    a3 = a[:, :, None]
+    return (
+        (Z.imag @ a3)[..., 0],
+        (Z.real @ (a3 * w[:, :, None]))[..., 0],
+        -(Z.imag @ (a3 * (w * w)[:, :, None]))[..., 0],
+    )
 
 
 def _envelope(
@@ -180,19 +186,20 @@ class DisturbanceBank:
         if self._rotation is None or self._rotation[0] != key:
             self._rotation = (key, np.exp(1j * w[:, None, :] * offsets[None, :, None]))
         Z = np.exp(1j * (w * t0[:, None] + self.phi))[:, None, :] * self._rotation[1]  # (n_envs, S, K)
-        a = self.a[:, :, None]
-        g = (Z.imag @ a)[..., 0]
-        g1 = (Z.real @ (a * w[:, :, None]))[..., 0]
-        g2 = -(Z.imag @ (a * (w * w)[:, :, None]))[..., 0]
         t = t0[:, None] + offsets
-        f = np.stack(_envelope(g, g1, g2, self.start, self.duration, self.enveloped, t), axis=-1)
-        for i, d in self._custom.items():
-            f[i] = [d(float(ti)) for ti in t[i]]
-        return f
+        return self._with_custom(
+            _envelope(*_phasor_sums(Z, self.a, w), self.start, self.duration, self.enveloped, t), t
+        )
 
     def __call__(self, t: ArrayLike) -> Array:
         t = np.asarray(t, dtype=float)
-        out = np.stack(sum_of_sines(self.a, self.nu, self.phi, self.start, self.duration, self.enveloped, t), axis=-1)
+        return self._with_custom(
+            sum_of_sines(self.a, self.nu, self.phi, self.start, self.duration, self.enveloped, t), t
+        )
+
+    def _with_custom(self, parts: tuple[Array, Array, Array], t: Array) -> Array:
+        """Stack ``(f1, f1', f1'')`` last and fill in the environments whose disturbance has no :class:`Sines`."""
+        f = np.stack(parts, axis=-1)
         for i, d in self._custom.items():
-            out[i] = [d(float(ti)) for ti in t[i]]
-        return out
+            f[i] = [d(float(ti)) for ti in t[i]]
+        return f
