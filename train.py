@@ -119,7 +119,8 @@ def make_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, ve
     if vec_env == "native":
         if env_id.rpartition(":")[2] != "RopeSway-v0":
             raise SystemExit(f"vec_env='native' is not allowed for env={env_id!r}: it is RopeSway-v0's own")
-        venv = VecMonitor(SB3VecEnvAdapter(RopeSwayVectorEnv(num_envs=n_envs, **env_kwargs)))
+        # SB3 reads no env info entry: info_keys=() builds empty per-env dicts (plus SB3's terminal keys).
+        venv = VecMonitor(SB3VecEnvAdapter(RopeSwayVectorEnv(num_envs=n_envs, **env_kwargs), info_keys=()))
         venv.seed(seed)
         return venv
     cls: type[DummyVecEnv] | type[SubprocVecEnv] = DummyVecEnv if vec_env == "dummy" else SubprocVecEnv

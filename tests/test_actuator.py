@@ -7,7 +7,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from ropesway_gym.actuator import Actuator, DampingMapping
+from ropesway_gym.actuator import Actuator, BatchActuator, DampingMapping
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.sensors import StateNoise, SwaySensors
@@ -66,6 +66,19 @@ def test_actuator_without_filter_or_delay() -> None:
         Actuator(1e6, 0.01, delay_steps=-1)
     with pytest.raises(ValueError, match="cutoff_hz=0"):
         Actuator(1e6, 0.01, cutoff_hz=0)
+
+
+@pytest.mark.parametrize("delay_steps", [0, 3, 5, 12])
+def test_run_is_n_steps_in_one(delay_steps: int) -> None:
+    """``run(U_cmd, n)`` (one decision of the env) equals ``n`` calls of ``step``, across decisions."""
+    rng = np.random.default_rng(delay_steps)
+    one, many = (BatchActuator(1e6, 0.01, delay_steps, 10.0, 4) for _ in range(2))
+    for _ in range(6):
+        U_cmd = rng.uniform(0, 1e6, 4)
+        n = int(rng.integers(1, 12))
+        expected = np.stack([one.step(U_cmd) for _ in range(n)], axis=1)
+        np.testing.assert_array_equal(many.run(U_cmd, n), expected)
+        np.testing.assert_array_equal(many.U, one.U)
 
 
 def test_sensor_noise_is_seeded_and_bounded() -> None:

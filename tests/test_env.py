@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nan_disturbance import NaNAfter
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym import RopeParams
@@ -199,18 +200,15 @@ def test_time_limit_is_2000_decisions() -> None:
 
 
 def test_numerical_blowup_ends_episode_without_nan() -> None:
-    env = make()
-    obs0, _ = env.reset(seed=0)
-    plant = env.unwrapped.plant
-
-    def broken_step(U: float) -> None:
-        plant.x = np.full_like(plant.x, np.nan)
-
-    plant.step = broken_step
+    env = make(scenario="free_vibration")
+    obs0, info0 = env.reset(seed=0)
+    env.unwrapped.plant.batch.disturbances.set(0, NaNAfter(0.035))  # NaN input in the 4th of 10 samples
     obs, r, term, trunc, info = env.step(np.array([0.0], dtype=np.float32))
     assert term and info["numerical_blowup"]
     assert np.all(np.isfinite(obs)) and np.isfinite(r)
-    assert np.all(np.isfinite(info["q"]))
+    np.testing.assert_array_equal(obs[:-1], obs0[:-1])  # the last finite observation
+    np.testing.assert_array_equal(info["q"], info0["q"])  # the last finite state
+    assert info["t"] == pytest.approx(0.04)  # stopped after the sample that went non-finite
 
 
 def test_passive_energy_decay_through_the_env() -> None:

@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+from nan_disturbance import NaNAfter
 
 import ropesway_gym  # noqa: F401
 from ropesway_gym.disturbances import Disturbance
@@ -147,22 +148,14 @@ def test_numerical_blowup_terminates_one_env_without_nan() -> None:
     ref = RopeSwayVectorEnv(3, scenario="free_vibration")
     obs0, _ = envs.reset(seed=0)
     ref.reset(seed=0)
-    plant = envs.plant
-    step = plant.step
-
-    def broken_step(U: np.ndarray, f: np.ndarray | None = None) -> None:
-        step(U, f)
-        z = plant.z.copy()
-        z[1] = np.nan
-        plant.z = z
-
-    plant.step = broken_step  # type: ignore[method-assign]
+    envs.plant.disturbances.set(1, NaNAfter(0.035))  # NaN input in the 4th of 10 samples of env 1
     a = np.zeros((3, 1), np.float32)
     obs, reward, term, trunc, info = envs.step(a)
     o_ref, r_ref, *_ = ref.step(a)
     assert list(term) == [False, True, False] and list(info["numerical_blowup"]) == [False, True, False]
     assert np.all(np.isfinite(obs)) and np.all(np.isfinite(reward)) and np.all(np.isfinite(info["q"]))
     np.testing.assert_array_equal(obs[1], obs0[1])  # the last finite observation
+    assert info["t"][1] == pytest.approx(0.04) and info["t"][0] == pytest.approx(0.1)
     np.testing.assert_array_equal(obs[[0, 2]], o_ref[[0, 2]])
     np.testing.assert_array_equal(reward[[0, 2]], r_ref[[0, 2]])
 

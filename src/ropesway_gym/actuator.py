@@ -1,4 +1,4 @@
-"""The semi-active damper: action mapping, transport delay, first-order lag, clipping. numpy only.
+"""The semi-active damper: action mapping, transport delay, first-order lag, clipping.
 
 Signal path each sampling period ``dt`` (section 4 of the paper):
 
@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -81,14 +82,33 @@ class BatchActuator:
 
     def step(self, U_cmd: Array) -> Array:
         """Take the commands (n_envs,) for this sample and return the damping applied over it (a new array)."""
-        if self.delay_steps:
-            delayed = self._line[:, self._head].copy()
-            self._line[:, self._head] = U_cmd
-            self._head = (self._head + 1) % self.delay_steps
+        return self.run(U_cmd, 1)[:, 0]
+
+    def run(self, U_cmd: Array, n: int) -> Array:
+        """Take the same commands (n_envs,) for ``n`` samples and return the damping applied over each,
+        (n_envs, n): ``n`` calls of :meth:`step` in one."""
+        cmd = np.broadcast_to(np.asarray(U_cmd, dtype=float)[:, None], (self.n_envs, n))
+        if self.delay_steps:  # the line's samples, oldest first, then the new commands
+            queue = np.concatenate([np.roll(self._line, -self._head, axis=1), cmd], axis=1)
+            delayed, self._line, self._head = queue[:, :n], queue[:, n:], 0
         else:
-            delayed = np.asarray(U_cmd, dtype=float)
-        self.U = np.clip(self.alpha * self.U + (1.0 - self.alpha) * delayed, 0.0, self.c_max)
-        return self.U
+            delayed = cmd
+        U = _lag(self.U, np.ascontiguousarray(delayed), self.alpha, self.c_max)
+        self.U = U[:, -1].copy()
+        return U
+
+
+@njit(cache=True)
+def _lag(U0: Array, delayed: Array, alpha: float, c_max: float) -> Array:
+    """``U[k] = clip(alpha U[k-1] + (1 - alpha) delayed[k], 0, c_max)`` along axis 1, from ``U[-1] = U0``."""
+    B, n = delayed.shape
+    U = np.empty((B, n))
+    for i in range(B):
+        u = U0[i]
+        for k in range(n):
+            u = min(max(alpha * u + (1.0 - alpha) * delayed[i, k], 0.0), c_max)
+            U[i, k] = u
+    return U
 
 
 class Actuator:

@@ -1,4 +1,4 @@
-"""Disturbances ``f1(t)`` at the machine room (BC1), with the derivatives the model needs. numpy only.
+"""Disturbances ``f1(t)`` at the machine room (BC1), with the derivatives the model needs.
 
 Each disturbance is an immutable, smooth function of time returning ``(f1, f1_dot, f1_ddot)``
 in m, m/s, m/s^2; ``f2`` follows from eq. (BC_relation) in :class:`ropesway_gym.model.BoundaryMotion`.
@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -32,50 +33,57 @@ class Sines:
 
 
 def sum_of_sines(
-    a: Array, nu: Array, phi: Array, start: Array, duration: Array, enveloped: Array, t: Array
+    a: Array, nu: Array, phi: Array, start: Array, duration: Array, enveloped: NDArray[np.bool_], t: Array
 ) -> tuple[Array, Array, Array]:
     """Batched :class:`Sines`: ``(f1, f1', f1'')`` at times ``t`` (B, S) for B parameter sets.
 
     ``a, nu, phi`` are (B, K) (pad with zero amplitudes), ``start, duration, enveloped`` are (B,).
     """
     w = 2 * np.pi * nu
-    Z = np.exp(1j * (w[:, None, :] * t[:, :, None] + phi[:, None, :]))
-    return _envelope(*_phasor_sums(Z, a, w), start, duration, enveloped, t)
+    f = _sines(a, w, phi, np.zeros(len(t)), np.exp(1j * w[:, None, :] * t[:, :, None]), t, start, duration, enveloped)
+    return f[..., 0], f[..., 1], f[..., 2]
 
 
-def _phasor_sums(Z: NDArray[np.complex128], a: Array, w: Array) -> tuple[Array, Array, Array]:
-    """``g = sum_k a_k sin(theta_k)`` and its first two time derivatives from the phasors
-    ``Z_k = exp(i theta_k)``, ``theta_k' = w_k``: ``Z`` (B, S, K), ``a, w`` (B, K)."""
-    a3 = a[:, :, None]
-    return (
-        (Z.imag @ a3)[..., 0],
-        (Z.real @ (a3 * w[:, :, None]))[..., 0],
-        -(Z.imag @ (a3 * (w * w)[:, :, None]))[..., 0],
-    )
-
-
-def _envelope(
-    g: Array, g1: Array, g2: Array, start: Array, duration: Array, enveloped: Array, t: Array
-) -> tuple[Array, Array, Array]:
-    """Product rule for ``e(t) g(t)`` where ``enveloped`` (see :class:`Sines`), ``g`` unchanged elsewhere."""
-    idx = np.flatnonzero(enveloped)
-    if idx.size == 0:
-        return g, g1, g2
-    s = (t[idx] - start[idx, None]) / duration[idx, None]
-    k = (np.pi / duration[idx])[:, None]
-    inside = (s > 0.0) & (s < 1.0)  # e, e', e'' vanish outside the window
-    sn = np.where(inside, np.sin(np.pi * s), 0.0)
-    cs = np.cos(np.pi * s)
-    sn2 = sn * sn
-    e = sn2 * sn2
-    e1 = 4 * sn2 * sn * cs * k
-    e2 = (12 * sn2 * cs * cs - 4 * e) * k * k
-    gi, g1i, g2i = g[idx], g1[idx], g2[idx]
-    f, f1, f2 = g.copy(), g1.copy(), g2.copy()
-    f[idx] = e * gi
-    f1[idx] = e1 * gi + e * g1i
-    f2[idx] = e2 * gi + 2 * e1 * g1i + e * g2i
-    return f, f1, f2
+@njit(cache=True)
+def _sines(
+    a: Array, w: Array, phi: Array, t0: Array, rot: NDArray[np.complex128], t: Array, start: Array,
+    duration: Array, enveloped: NDArray[np.bool_],
+) -> Array:  # fmt: skip
+    """``e(t) g(t)`` and its first two time derivatives, stacked last (B, S, 3), with ``g = sum_k a_k sin(theta_k)``
+    summed from the phasors ``exp(i theta_k) = exp(i (w_k t0 + phi_k)) rot_k`` (``a, w, phi`` (B, K), ``t0`` (B,),
+    ``rot`` (B, S, K); ``theta_k' = w_k``) and the :class:`Sines` envelope ``e`` (product rule) where
+    ``enveloped``, else ``e = 1``."""
+    B, S, K = rot.shape
+    out = np.zeros((B, S, 3))
+    Z0 = np.empty(K, np.complex128)
+    for i in range(B):
+        for k in range(K):
+            if a[i, k] != 0.0:
+                theta = w[i, k] * t0[i] + phi[i, k]
+                Z0[k] = complex(np.cos(theta), np.sin(theta))
+        for j in range(S):
+            g = g1 = g2 = 0.0
+            for k in range(K):
+                if a[i, k] == 0.0:
+                    continue
+                Z = Z0[k] * rot[i, j, k]
+                aw = a[i, k] * w[i, k]
+                g += a[i, k] * Z.imag
+                g1 += aw * Z.real
+                g2 -= aw * w[i, k] * Z.imag
+            if enveloped[i]:
+                x = (t[i, j] - start[i]) / duration[i]
+                if not (0.0 < x < 1.0):  # e, e', e'' vanish outside the window
+                    continue
+                kk = np.pi / duration[i]
+                sn, cs = np.sin(np.pi * x), np.cos(np.pi * x)
+                sn2 = sn * sn
+                e = sn2 * sn2
+                e1 = 4.0 * sn2 * sn * cs * kk
+                e2 = (12.0 * sn2 * cs * cs - 4.0 * e) * kk * kk
+                g, g1, g2 = e * g, e1 * g + e * g1, e2 * g + 2.0 * e1 * g1 + e * g2
+            out[i, j, 0], out[i, j, 1], out[i, j, 2] = g, g1, g2
+    return out
 
 
 class Disturbance:
@@ -156,7 +164,7 @@ class DisturbanceBank:
         self.duration = np.ones(self.n_envs)
         self.enveloped = np.zeros(self.n_envs, bool)
         self._custom: dict[int, Disturbance] = {}  # environments whose disturbance is not a Sines
-        self._rotation: tuple[bytes, Array] | None = None  # cache of exp(i w offsets), see at()
+        self._rotation: dict[bytes, NDArray[np.complex128]] = {}  # exp(i w offsets) by offsets, see at()
 
     def set(self, i: int, disturbance: Disturbance) -> None:
         """Give environment ``i`` a new disturbance."""
@@ -174,32 +182,30 @@ class DisturbanceBank:
             arr[i] = 0.0
             arr[i, :k] = v
         self.start[i], self.duration[i], self.enveloped[i] = s.start, s.duration, s.enveloped
-        self._rotation = None
+        self._rotation = {}
 
     def at(self, t0: Array, offsets: Array) -> Array:
         """``(f1, f1', f1'')`` at the times ``t0[:, None] + offsets`` (``t0`` (n_envs,), ``offsets`` (S,)),
         stacked last: (n_envs, S, 3). Same values as ``self(t)`` to round-off, but each sine costs a complex
         product, not a ``sin`` and a ``cos``: ``exp(i (w (t0 + o) + phi)) = exp(i (w t0 + phi)) exp(i w o)``,
-        with the second factor cached while the disturbances and offsets stay the same."""
+        with the second factor cached for each ``offsets`` while the disturbances stay the same."""
         w = 2 * np.pi * self.nu
         key = offsets.tobytes()
-        if self._rotation is None or self._rotation[0] != key:
-            self._rotation = (key, np.exp(1j * w[:, None, :] * offsets[None, :, None]))
-        Z = np.exp(1j * (w * t0[:, None] + self.phi))[:, None, :] * self._rotation[1]  # (n_envs, S, K)
+        if key not in self._rotation:
+            self._rotation[key] = np.exp(1j * w[:, None, :] * offsets[None, :, None])
         t = t0[:, None] + offsets
-        return self._with_custom(
-            _envelope(*_phasor_sums(Z, self.a, w), self.start, self.duration, self.enveloped, t), t
-        )
+        f = _sines(
+            self.a, w, self.phi, t0, self._rotation[key], t, self.start, self.duration, self.enveloped
+        )  # fmt: skip
+        return self._with_custom(f, t)
 
     def __call__(self, t: ArrayLike) -> Array:
         t = np.asarray(t, dtype=float)
-        return self._with_custom(
-            sum_of_sines(self.a, self.nu, self.phi, self.start, self.duration, self.enveloped, t), t
-        )
+        f = sum_of_sines(self.a, self.nu, self.phi, self.start, self.duration, self.enveloped, t)
+        return self._with_custom(np.stack(f, axis=-1), t)
 
-    def _with_custom(self, parts: tuple[Array, Array, Array], t: Array) -> Array:
-        """Stack ``(f1, f1', f1'')`` last and fill in the environments whose disturbance has no :class:`Sines`."""
-        f = np.stack(parts, axis=-1)
+    def _with_custom(self, f: Array, t: Array) -> Array:
+        """Fill in the environments whose disturbance has no :class:`Sines` (``f`` is (n_envs, S, 3))."""
         for i, d in self._custom.items():
             f[i] = [d(float(ti)) for ti in t[i]]
         return f

@@ -1,4 +1,4 @@
-"""Time integration of the rope over one sampling period, at a cost linear in the number of modes. numpy only.
+"""Time integration of the rope over one sampling period, at a cost linear in the number of modes.
 
 With the damper coefficient ``U`` held over each sampling period, the static-car rope (ODE_model) in the
 eigen-coordinates ``eta = V' q`` of ``K = V diag(lambda) V'`` (``M = rho I``, ``C = c_p I``) reads
@@ -18,8 +18,9 @@ matrix is block diagonal (one 4 x 4 block per oscillator, inverted once); the da
 term (rank one in the state, times two stages), handled by the Woodbury identity with a 2 x 2 solve.
 
 The step is linear in the state, the damper's velocity, the input signal and the Woodbury unknowns, so
-:meth:`ModalGaussLegendre.step_batch` folds the stage solve into per-mode coefficient tables built once:
-a step of B environments is then a few (B, N) array operations and two small matrix products.
+the stage solve folds into per-mode coefficient tables built once (numpy), which one compiled loop
+(:func:`_run`, numba) applies: :meth:`ModalGaussLegendre.run` advances B environments over many steps in
+one call, ~20 N + 150 flops per environment and step, instead of ~25 numpy calls per step.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
@@ -74,7 +76,7 @@ class ModalGaussLegendre:
         self._fold()
 
     def _fold(self) -> None:
-        """Tables of :meth:`step_batch`: ``y = D^-1 r`` written out as linear in its inputs (module docstring)."""
+        """Tables of :func:`_run`: ``y = D^-1 r`` written out as linear in its inputs (module docstring)."""
         h, m, c, lam, beta = self.h, self.m, self.c, self.lam, self.beta
         D = [self._Dinv[:, :, k] for k in range(4)]  # columns of D^-1, each (N, 4)
         # r = (eta_dot, acc + g1, eta_dot, acc + g2), acc = -(lam eta + c eta_dot) / m - beta (U beta' eta_dot / m)
@@ -104,26 +106,85 @@ class ModalGaussLegendre:
             Wq[1 + j * n_f : 1 + (j + 1) * n_f] = G.T @ (beta[:, None] * Dk[:, 1::2])
         self._Wq = Wq
 
+    def run(self, U: Array, f: Array, z: Array) -> tuple[Array, NDArray[np.intp]]:
+        """Advance B states ``z`` (B, 2, N) over K periods of ``S`` steps ``h`` each, damper ``U[:, k]`` (B, K) held
+        over period k; ``f`` (B, K, S, 2, n_f) is the input signal at the two collocation times of every step.
+
+        Returns the new states and, per environment, the first period after which its state is not finite
+        (-1 if none); such an environment is not advanced further (its returned state is that non-finite one).
+        """
+        return _run(
+            self._Ae, self._Aed, self._W, self._Qe, self._Qed, self._Wq, self._QDinvP, self.beta, self.m, self.h,
+            np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(f, dtype=float),
+            np.ascontiguousarray(z, dtype=float),
+        )  # fmt: skip
+
     def step_batch(self, U: Array, f: Array, z: Array) -> Array:
         """Advance B states ``z`` (B, 2, N) by ``h`` with dampers ``U`` (B,) held; ``f`` (B, 2, n_f) is the input
-        signal at the two collocation times ``t + c_s h``. The same step as :meth:`step`."""
-        B, n_f = U.shape[0], f.shape[2]
-        eta, eta_dot = z[:, 0], z[:, 1]
-        X = np.empty((B, self._W.shape[0]))
-        X[:, 0] = U * (eta_dot @ self.beta) / self.m
-        ff = f.reshape(B, 2 * n_f)
-        X[:, 1 : 1 + 2 * n_f] = ff
-        X[:, 1 + 2 * n_f : 1 + 4 * n_f] = U[:, None] * ff
-        q = eta @ self._Qe + eta_dot @ self._Qed + X[:, :-2] @ self._Wq
-        s = U * self.h / self.m  # Woodbury: w = (I + s Q' D^-1 P)^-1 Q' y, y -= s D^-1 P w
-        (a, b), (c, d) = self._QDinvP
-        a, b, c, d = 1.0 + s * a, s * b, s * c, 1.0 + s * d
-        det = a * d - b * c
-        X[:, -2] = s * (d * q[:, 0] - b * q[:, 1]) / det
-        X[:, -1] = s * (a * q[:, 1] - c * q[:, 0]) / det
-        return eta[:, None, :] * self._Ae + eta_dot[:, None, :] * self._Aed + (X @ self._W).reshape(B, 2, -1)
+        signal at the two collocation times ``t + c_s h``."""
+        return self.run(np.asarray(U, dtype=float)[:, None], np.asarray(f)[:, None, None], z)[0]
 
     def step(self, U: float, f: Callable[[float], Array], t: float, z: Array) -> Array:
         """Advance ``z = (eta, eta_dot)`` from ``t`` to ``t + h`` with ``U`` held; ``f(t)`` is the input signal."""
         F = np.stack([np.asarray(f(t + c * self.h), dtype=float) for c in GL2_C])
         return self.step_batch(np.array([float(U)]), F[None], np.asarray(z, dtype=float)[None])[0]
+
+
+@njit(cache=True)
+def _run(
+    Ae: Array, Aed: Array, W: Array, Qe: Array, Qed: Array, Wq: Array, QDinvP: Array, beta: Array, m: float,
+    h: float, U: Array, f: Array, z: Array,
+) -> tuple[Array, NDArray[np.intp]]:  # fmt: skip
+    """The folded Gauss-Legendre step (:meth:`ModalGaussLegendre._fold`) for every environment, period and step of
+    :meth:`ModalGaussLegendre.run`: inputs ``X = (U beta' eta_dot / m, f(t1), f(t2), U f(t1), U f(t2), w)``,
+    Woodbury ``w = s (I + s Q' D^-1 P)^-1 Q' y`` with ``s = U h / m``, then
+    ``(eta, eta_dot) <- Ae eta + Aed eta_dot + X W``."""
+    B, K, S, _, n_f = f.shape
+    N = z.shape[2]
+    nx = W.shape[0]
+    out = z.copy()
+    bad = np.full(B, -1, np.intp)
+    X = np.empty(nx)
+    a0, b0, c0, d0 = QDinvP[0, 0], QDinvP[0, 1], QDinvP[1, 0], QDinvP[1, 1]
+    for i in range(B):
+        eta = out[i, 0]
+        eta_dot = out[i, 1]
+        for k in range(K):
+            u = U[i, k]
+            s = u * h / m
+            a, b, c, d = 1.0 + s * a0, s * b0, s * c0, 1.0 + s * d0
+            det = a * d - b * c
+            for j in range(S):
+                v = 0.0
+                for n in range(N):
+                    v += eta_dot[n] * beta[n]
+                X[0] = u * v / m
+                for r in range(2):
+                    for g in range(n_f):
+                        X[1 + r * n_f + g] = f[i, k, j, r, g]
+                        X[1 + (2 + r) * n_f + g] = u * f[i, k, j, r, g]
+                q0, q1 = 0.0, 0.0
+                for n in range(N):
+                    q0 += eta[n] * Qe[n, 0] + eta_dot[n] * Qed[n, 0]
+                    q1 += eta[n] * Qe[n, 1] + eta_dot[n] * Qed[n, 1]
+                for r in range(nx - 2):
+                    q0 += X[r] * Wq[r, 0]
+                    q1 += X[r] * Wq[r, 1]
+                X[nx - 2] = s * (d * q0 - b * q1) / det
+                X[nx - 1] = s * (a * q1 - c * q0) / det
+                for n in range(N):
+                    e1 = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
+                    e2 = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
+                    for r in range(nx):
+                        e1 += X[r] * W[r, n]
+                        e2 += X[r] * W[r, N + n]
+                    eta[n] = e1  # mode n's update reads only mode n's state
+                    eta_dot[n] = e2
+            finite = True
+            for n in range(N):
+                if not (np.isfinite(eta[n]) and np.isfinite(eta_dot[n])):
+                    finite = False
+            if not finite:
+                bad[i] = k
+                break
+    return out, bad

@@ -103,13 +103,20 @@ class BatchPlant:
         f = self.disturbances.at(self.t, offsets.reshape(-1))
         return f.reshape(self.n_envs, n_samples, self.substeps, 2, 3)
 
+    def run(self, U: Array, f: Array | None = None) -> NDArray[np.intp]:
+        """Advance ``K = U.shape[1]`` sampling periods, damper ``U[:, k]`` held over period k; ``f`` is their
+        :meth:`forcing` (computed here if None). Returns, per rope, the first period after which its state is not
+        finite (-1 if none): that rope stops there, with that state and the time at the end of that period."""
+        K = U.shape[1]
+        f = self.forcing(K) if f is None else f
+        self.z, bad = self.integrator.run(U, f, self.z)
+        self.t = self.t + self.dt * np.where(bad < 0, K, bad + 1)
+        return bad
+
     def step(self, U: Array, f: Array | None = None) -> None:
         """Advance one sampling period with damper coefficients ``U`` (n_envs,) held; ``f`` is this sample's
         :meth:`forcing` (computed here if None)."""
-        f = self.forcing(1)[:, 0] if f is None else f
-        for i in range(self.substeps):
-            self.z = self.integrator.step_batch(U, f[:, i], self.z)
-        self.t = self.t + self.dt
+        self.run(U[:, None], None if f is None else f[:, None])
 
 
 class RopePlant:

@@ -257,19 +257,13 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             U_cmd = float(a[0])
             self._prev_action = float(self.mapping.to_action(U_cmd))
         z_before = self.plant.z  # plant steps replace the array, so no copy is needed
-        U_sum = 0.0
-        blowup = False
-        self.plant.plan(self.frame_skip)
-        for _ in range(self.frame_skip):
-            U = self.actuator.step(U_cmd)
-            self.plant.step(U)
-            U_sum += U
-            if not np.isfinite(self.plant.z).all():
-                blowup = True
-                self.plant.z = z_before  # keep the last finite state for info
-                self.plant.plan(0)
-                break
-        self._last_U = U
+        U_k = self.actuator.batch.run(np.array([U_cmd]), self.frame_skip)[0]
+        bad = int(self.plant.batch.run(U_k[None])[0])
+        blowup = bad >= 0
+        if blowup:
+            self.plant.z = z_before  # keep the last finite state for info
+        self._last_U = float(U_k[bad])  # the last sample's, or the one after which the state was not finite
+        U_sum = float(U_k.sum())
         q, q_dot = self.plant.q, self.plant.q_dot
         energy = self.plant.energy()
         if energy > BLOWUP_ENERGY * self.model.energy_ref:

@@ -20,6 +20,7 @@ Index = NDArray[np.intp]
 
 #: Upper bound on the noise values buffered per environment (see :class:`ropesway_gym.sensors.NoiseBuffer`).
 NOISE_BUFFER_VALUES = 1024
+_NOW = np.zeros(1)  # time offset of info["f1"]
 
 
 class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[Any]]):
@@ -131,24 +132,15 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self._prev_action = np.where(active, prev_action, self._prev_action)
 
         plant, z_before = self.plant, self.plant.z
-        f = plant.forcing(self.frame_skip)
-        U_sum = np.zeros(n)
-        blown = np.zeros(n, bool)
-        U_at, t_at = np.zeros(n), np.zeros(n)
-        with np.errstate(all="ignore"):  # blown-up sub-environments are restored below
-            for k in range(self.frame_skip):
-                U = self.actuator.step(self._U_cmd)
-                plant.step(U, f[:, k])
-                U_sum += U
-                bad = ~np.isfinite(plant.z).all(axis=(1, 2)) & ~blown
-                if bad.any():
-                    U_at[bad], t_at[bad] = U[bad], plant.t[bad]
-                    blown |= bad
-        self._last_U = np.where(blown, U_at, U)
+        U_k = self.actuator.run(self._U_cmd, self.frame_skip)
+        bad = plant.run(U_k)  # a blown-up sub-environment stops after the period where it became non-finite
+        blown = bad >= 0
+        U_sum = U_k.sum(axis=1)
+        self._last_U = U_k[np.arange(n), bad]  # the last period's, or that one's
         if blown.any():  # keep the last finite state, as the single env does
             plant.z = np.where(blown[:, None, None], z_before, plant.z)
-            plant.t = np.where(blown, t_at, plant.t)
-        energy = plant.energy()
+        with np.errstate(all="ignore"):
+            energy = plant.energy()
         blown |= energy > BLOWUP_ENERGY * self.model.energy_ref
         reward = np.where(
             blown,
@@ -166,7 +158,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self._read(idx, fill=True)
         reward[idx] = 0.0
         self.prev_done = terminated | truncated
-        return self._obs.copy(), reward, terminated, truncated, self._info(terminated)
+        info = self._info(terminated, energy if idx.size == 0 else None)  # energy after the resets
+        return self._obs.copy(), reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ helpers
     def _reset_env(self, i: int, seed: int | None) -> None:
@@ -207,7 +200,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self._obs[idx, :-1] = body
         self._obs[idx, -1] = self._prev_action[idx]
 
-    def _info(self, blowup: NDArray[np.bool_]) -> dict[str, Any]:
+    def _info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
         plant = self.plant
         q, q_dot = plant.q, plant.q_dot
         info: dict[str, Any] = {
@@ -218,8 +211,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
             "damper_velocity": q_dot @ self._phi_d if self._paper else plant.z[:, 1] @ self._phi_d,
             "damping": self._last_U.copy(),
             "damping_cmd": self._U_cmd.copy(),
-            "energy": plant.energy(),
-            "f1": plant.disturbances(plant.t[:, None])[:, 0, 0],
+            "energy": plant.energy() if energy is None else energy,
+            "f1": plant.disturbances.at(plant.t, _NOW)[:, 0, 0],
             "numerical_blowup": blowup,
         }
         mask = np.ones(self.num_envs, bool)
