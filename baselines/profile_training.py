@@ -107,14 +107,19 @@ def main(argv: list[str] | None = None) -> None:
     venv = train.make_env("RopeSway-v0", env_kwargs, n_envs, 0, str(hp.get("vec_env", "dummy")))
     venv.reset()
     rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (64, n_envs, 1)).astype(np.float32)
     t0 = time.perf_counter()
-    for _ in range(steps // n_envs):
-        venv.step(rng.uniform(-1, 1, (n_envs, 1)).astype(np.float32))
+    for k in range(steps // n_envs):
+        venv.step(actions[k % 64])
+    env_train = time.perf_counter() - t0
     eval_env = train.make_env("RopeSway-v0", env_kwargs, n_eval, 0, "native")  # as train.py validates
     eval_env.reset()
-    for _ in range(evals * 2000):
-        eval_env.step(rng.uniform(-1, 1, (n_eval, 1)).astype(np.float32))
-    env_only = time.perf_counter() - t0
+    eval_actions = rng.uniform(-1, 1, (64, n_eval, 1)).astype(np.float32)
+    t0 = time.perf_counter()
+    for k in range(evals * 2000):
+        eval_env.step(eval_actions[k % 64])
+    env_val = time.perf_counter() - t0
+    env_only = env_train + env_val
 
     print("| measurement | training wall (s) | in the env (s) | share |")
     print("|---|---|---|---|")
@@ -127,8 +132,8 @@ def main(argv: list[str] | None = None) -> None:
         f"{100 * layer_s / wall_prof:.1f}% |"
     )
     print(
-        f"| no profiler: same env steps with random actions | {wall:.1f} | {env_only:.1f} | "
-        f"{100 * env_only / wall:.1f}% |"
+        f"| no profiler: same env steps with random actions (training {env_train:.1f} s + validation "
+        f"{env_val:.1f} s) | {wall:.1f} | {env_only:.1f} | {100 * env_only / wall:.1f}% |"
     )
 
 

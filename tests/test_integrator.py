@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nan_disturbance import NaNAfter
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from ropesway_gym.actuator import Actuator
-from ropesway_gym.disturbances import Gust, Harmonic, NoDisturbance
+from ropesway_gym.disturbances import DisturbanceBank, Gust, Harmonic, NoDisturbance
 from ropesway_gym.integrator import ModalGaussLegendre
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
@@ -152,3 +153,47 @@ def test_plant_rejects_bad_arguments() -> None:
         RopePlant(model, -0.01)
     with pytest.raises(ValueError, match="substeps=0"):
         RopePlant(model, 0.01, 0)
+
+
+def direct(d: object, t: float) -> tuple[float, float, float]:
+    """``(f1, f1', f1'')`` of a built-in disturbance written out with sin/cos and the product rule."""
+    if isinstance(d, NoDisturbance | NaNAfter):
+        return d(t)
+    if isinstance(d, Harmonic):
+        a, w, phi, env = np.array([d.amplitude]), np.array([2 * np.pi * d.frequency]), np.array([d.phase]), None
+    else:
+        assert isinstance(d, Gust)
+        a, w, phi, env = d.amplitudes, 2 * np.pi * d.frequencies, d.phases, (d.start, d.duration)
+    th = w * t + phi
+    g = (np.sum(a * np.sin(th)), np.sum(a * w * np.cos(th)), -np.sum(a * w * w * np.sin(th)))
+    if env is None:
+        return g
+    x = (t - env[0]) / env[1]
+    if not 0 < x < 1:
+        return 0.0, 0.0, 0.0
+    k, sn, cs = np.pi / env[1], np.sin(np.pi * x), np.cos(np.pi * x)
+    e = (sn**4, 4 * sn**3 * cs * k, (12 * sn**2 * cs**2 - 4 * sn**4) * k**2)
+    return e[0] * g[0], e[1] * g[0] + e[0] * g[1], e[2] * g[0] + 2 * e[1] * g[1] + e[0] * g[2]
+
+
+def test_disturbance_bank_grid_equals_pointwise_evaluation() -> None:
+    """The batched phasor rotations (``DisturbanceBank.grid``) against each disturbance's own ``d(t)`` (one
+    ``sin``/``cos`` per sine and time), across envelope edges, padding and a custom ``__call__``."""
+    rng = np.random.default_rng(3)
+    dists = [
+        NoDisturbance(),
+        Harmonic(0.2, 0.08, 0.4),
+        Gust(rng.uniform(0, 0.2, 12), rng.uniform(0.05, 0.1, 12), rng.uniform(0, 6, 12), start=3.0, duration=40.0),
+        Gust(np.array([0.1, 0.05]), np.array([0.07, 0.09]), np.array([0.3, 1.0]), start=0.05, duration=0.5),
+        NaNAfter(1e9),  # custom __call__ (zero here)
+    ]
+    bank = DisturbanceBank(len(dists))
+    for i, d in enumerate(dists):
+        bank.set(i, d)
+    sub = np.array([0.0021, 0.0079])
+    for t0 in (np.zeros(5), np.array([0.0, 10.0, 2.95, 0.31, 7.0]), np.full(5, 190.0)):
+        f = bank.grid(t0, 10, 0.01, sub)
+        t = t0[:, None] + (np.arange(10)[:, None] * 0.01 + sub).reshape(-1)
+        expected = np.array([[direct(d, float(tj)) for tj in ti] for d, ti in zip(dists, t, strict=True)])
+        np.testing.assert_allclose(f, expected, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(bank(t), expected, rtol=1e-11, atol=1e-13)

@@ -23,15 +23,16 @@ default:
 RopeSway-v0:
   # The benchmark's environment as it is (noise, filter, delay, sampling, action mapping); training episodes
   # from the "random" scenario. One sway period is ~128 decisions: gamma 0.995 looks ~200 decisions ahead.
-  # The native vector env steps 256 episodes in one call (short rollouts of 32 decisions each, bootstrapped
-  # by the value function); the learning rate decays linearly to 0 (a constant 3e-4 with 8 envs x 256 steps
-  # peaked at 0.5M steps and then fell back, in a first 1M-step run).
+  # The native vector env steps 512 episodes in one call (short rollouts of 16 decisions each, bootstrapped
+  # by the value function; 8192 samples per update as with 256 x 32, which reached -303.0 against -289.7 for
+  # this one, and whose env took 5.1% of the wall time against the 5% target); the learning rate decays
+  # linearly to 0 (a constant 3e-4 with 8 envs x 256 steps peaked at 0.5M steps and then fell back).
   env_kwargs:
     scenario: random
   vec_env: native
   n_timesteps: 5000000
-  n_envs: 256
-  n_steps: 32
+  n_envs: 512
+  n_steps: 16
   batch_size: 512
   eval_freq: 250000
   learning_rate: lin_3e-4

@@ -1,7 +1,8 @@
 """ropesway_gym: semi-active damping of elevator rope sway as a Gymnasium environment.
 
 ``import ropesway_gym`` registers ``RopeSway-v0`` (with its native vector env for ``gym.make_vec``). The
-physics (``params``, ``model``, ``integrator``, ``plant``) imports numpy only; ``envs`` wraps it for
+physics (``params``, ``model``, ``integrator``, ``plant``) imports numpy, and numba for the three inner loops
+(integrator, actuator lag, sums of sines); ``envs`` wraps it for
 Gymnasium; ``policies`` holds the paper's Lyapunov controllers and passive baselines behind
 Stable-Baselines3's ``predict``.
 """

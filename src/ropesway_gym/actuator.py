@@ -89,7 +89,8 @@ class BatchActuator:
         (n_envs, n): ``n`` calls of :meth:`step` in one."""
         cmd = np.broadcast_to(np.asarray(U_cmd, dtype=float)[:, None], (self.n_envs, n))
         if self.delay_steps:  # the line's samples, oldest first, then the new commands
-            queue = np.concatenate([np.roll(self._line, -self._head, axis=1), cmd], axis=1)
+            line = self._line if self._head == 0 else np.roll(self._line, -self._head, axis=1)
+            queue = np.concatenate([line, cmd], axis=1)
             delayed, self._line, self._head = queue[:, :n], queue[:, n:], 0
         else:
             delayed = cmd

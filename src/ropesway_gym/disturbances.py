@@ -39,50 +39,73 @@ def sum_of_sines(
 
     ``a, nu, phi`` are (B, K) (pad with zero amplitudes), ``start, duration, enveloped`` are (B,).
     """
-    w = 2 * np.pi * nu
-    f = _sines(a, w, phi, np.zeros(len(t)), np.exp(1j * w[:, None, :] * t[:, :, None]), t, start, duration, enveloped)
+    B, S = t.shape
+    a_, w_, phi_, start_, duration_ = (np.repeat(x, S, axis=0) for x in (a, 2 * np.pi * nu, phi, start, duration))
+    one = np.ones((B * S, 1, a.shape[1]), np.complex128)
+    f = _sines(
+        a_, w_, phi_, t.reshape(-1), 1, 0.0, np.zeros(1), one[:, 0], one, start_, duration_,
+        np.repeat(enveloped, S, axis=0),
+    ).reshape(B, S, 3)  # fmt: skip
     return f[..., 0], f[..., 1], f[..., 2]
 
 
 @njit(cache=True)
 def _sines(
-    a: Array, w: Array, phi: Array, t0: Array, rot: NDArray[np.complex128], t: Array, start: Array,
-    duration: Array, enveloped: NDArray[np.bool_],
+    a: Array, w: Array, phi: Array, t0: Array, n: int, dt: float, sub: Array, rot: NDArray[np.complex128],
+    R: NDArray[np.complex128], start: Array, duration: Array, enveloped: NDArray[np.bool_],
 ) -> Array:  # fmt: skip
-    """``e(t) g(t)`` and its first two time derivatives, stacked last (B, S, 3), with ``g = sum_k a_k sin(theta_k)``
-    summed from the phasors ``exp(i theta_k) = exp(i (w_k t0 + phi_k)) rot_k`` (``a, w, phi`` (B, K), ``t0`` (B,),
-    ``rot`` (B, S, K); ``theta_k' = w_k``) and the :class:`Sines` envelope ``e`` (product rule) where
-    ``enveloped``, else ``e = 1``."""
-    B, S, K = rot.shape
-    out = np.zeros((B, S, 3))
-    Z0 = np.empty(K, np.complex128)
+    """``e(t) g(t)`` and its first two time derivatives at ``t = t0 + k dt + sub[s]`` (``k < n``), stacked last
+    (B, n len(sub), 3), with ``g = sum_k a_k sin(theta_k)``, ``theta_k = w_k t + phi_k`` (``a, w, phi`` (B, K),
+    ``t0`` (B,)), and the :class:`Sines` envelope ``e`` (product rule) where ``enveloped``, else ``e = 1``.
+
+    Each sine is a phasor ``exp(i theta_k)``: one ``sin``/``cos`` at ``t0``, then the rotations
+    ``rot = exp(i w dt)`` (B, K) and ``R = exp(i w sub[s])`` (B, S, K) (tabulated by the caller), so a sine costs a
+    complex product per time, not a ``sin`` and a ``cos``."""
+    B, K = a.shape
+    S = sub.size
+    out = np.zeros((B, n * S, 3))
+    Z = np.empty(K, np.complex128)  # the env's sines with a nonzero amplitude: phasor at t0 + k dt,
+    ix = np.empty(K, np.intp)  # their index,
+    c0, c1, c2 = np.empty(K), np.empty(K), np.empty(K)  # and the factors of f1, f1', f1''
     for i in range(B):
-        for k in range(K):
-            if a[i, k] != 0.0:
-                theta = w[i, k] * t0[i] + phi[i, k]
-                Z0[k] = complex(np.cos(theta), np.sin(theta))
-        for j in range(S):
-            g = g1 = g2 = 0.0
-            for k in range(K):
-                if a[i, k] == 0.0:
-                    continue
-                Z = Z0[k] * rot[i, j, k]
-                aw = a[i, k] * w[i, k]
-                g += a[i, k] * Z.imag
-                g1 += aw * Z.real
-                g2 -= aw * w[i, k] * Z.imag
-            if enveloped[i]:
-                x = (t[i, j] - start[i]) / duration[i]
+        p = 0
+        for m in range(K):
+            if a[i, m] == 0.0:
+                continue
+            wm = w[i, m]
+            theta = wm * t0[i] + phi[i, m]
+            Z[p] = complex(np.cos(theta), np.sin(theta))
+            ix[p] = m
+            c0[p], c1[p], c2[p] = a[i, m], a[i, m] * wm, -a[i, m] * wm * wm
+            p += 1
+        for k in range(n):
+            for j in range(S):
+                g = g1 = g2 = 0.0
+                for q in range(p):
+                    Zj = Z[q] * R[i, j, ix[q]]
+                    g += c0[q] * Zj.imag
+                    g1 += c1[q] * Zj.real
+                    g2 += c2[q] * Zj.imag
+                out[i, k * S + j, 0], out[i, k * S + j, 1], out[i, k * S + j, 2] = g, g1, g2
+            for q in range(p):
+                Z[q] *= rot[i, ix[q]]
+        if not enveloped[i]:
+            continue
+        kk = np.pi / duration[i]
+        for k in range(n):
+            for j in range(S):
+                x = (t0[i] + k * dt + sub[j] - start[i]) / duration[i]
+                r = k * S + j
                 if not (0.0 < x < 1.0):  # e, e', e'' vanish outside the window
+                    out[i, r, 0] = out[i, r, 1] = out[i, r, 2] = 0.0
                     continue
-                kk = np.pi / duration[i]
                 sn, cs = np.sin(np.pi * x), np.cos(np.pi * x)
                 sn2 = sn * sn
                 e = sn2 * sn2
                 e1 = 4.0 * sn2 * sn * cs * kk
                 e2 = (12.0 * sn2 * cs * cs - 4.0 * e) * kk * kk
-                g, g1, g2 = e * g, e1 * g + e * g1, e2 * g + 2.0 * e1 * g1 + e * g2
-            out[i, j, 0], out[i, j, 1], out[i, j, 2] = g, g1, g2
+                g, g1, g2 = out[i, r, 0], out[i, r, 1], out[i, r, 2]
+                out[i, r, 0], out[i, r, 1], out[i, r, 2] = e * g, e1 * g + e * g1, e2 * g + 2.0 * e1 * g1 + e * g2
     return out
 
 
@@ -164,7 +187,8 @@ class DisturbanceBank:
         self.duration = np.ones(self.n_envs)
         self.enveloped = np.zeros(self.n_envs, bool)
         self._custom: dict[int, Disturbance] = {}  # environments whose disturbance is not a Sines
-        self._rotation: dict[bytes, NDArray[np.complex128]] = {}  # exp(i w offsets) by offsets, see at()
+        #: ``exp(i w dt)``, ``exp(i w sub)`` of :meth:`grid`, by ``(dt, sub)``, for the current disturbances.
+        self._rotations: dict[tuple[float, bytes], tuple[NDArray[np.complex128], NDArray[np.complex128]]] = {}
 
     def set(self, i: int, disturbance: Disturbance) -> None:
         """Give environment ``i`` a new disturbance."""
@@ -182,22 +206,23 @@ class DisturbanceBank:
             arr[i] = 0.0
             arr[i, :k] = v
         self.start[i], self.duration[i], self.enveloped[i] = s.start, s.duration, s.enveloped
-        self._rotation = {}
+        self._rotations = {}
 
-    def at(self, t0: Array, offsets: Array) -> Array:
-        """``(f1, f1', f1'')`` at the times ``t0[:, None] + offsets`` (``t0`` (n_envs,), ``offsets`` (S,)),
-        stacked last: (n_envs, S, 3). Same values as ``self(t)`` to round-off, but each sine costs a complex
-        product, not a ``sin`` and a ``cos``: ``exp(i (w (t0 + o) + phi)) = exp(i (w t0 + phi)) exp(i w o)``,
-        with the second factor cached for each ``offsets`` while the disturbances stay the same."""
+    def grid(self, t0: Array, n: int, dt: float, sub: Array) -> Array:
+        """``(f1, f1', f1'')`` at the times ``t0 + k dt + sub[s]`` for ``k < n`` (``t0`` (n_envs,), ``sub`` (S,)),
+        stacked last: (n_envs, n S, 3). Same values as ``self(t)`` to round-off (one ``sin``/``cos`` per sine and
+        call, then complex rotations)."""
+        t0 = np.asarray(t0, dtype=float)
+        sub = np.asarray(sub, dtype=float)
         w = 2 * np.pi * self.nu
-        key = offsets.tobytes()
-        if key not in self._rotation:
-            self._rotation[key] = np.exp(1j * w[:, None, :] * offsets[None, :, None])
-        t = t0[:, None] + offsets
-        f = _sines(
-            self.a, w, self.phi, t0, self._rotation[key], t, self.start, self.duration, self.enveloped
-        )  # fmt: skip
-        return self._with_custom(f, t)
+        key = (float(dt), sub.tobytes())
+        if key not in self._rotations:  # until the next set()
+            self._rotations[key] = (np.exp(1j * w * dt), np.exp(1j * w[:, None, :] * sub[None, :, None]))
+        rot, R = self._rotations[key]
+        f = _sines(self.a, w, self.phi, t0, n, dt, sub, rot, R, self.start, self.duration, self.enveloped)
+        if self._custom:
+            self._with_custom(f, t0[:, None] + (np.arange(n)[:, None] * dt + sub).reshape(-1))
+        return f
 
     def __call__(self, t: ArrayLike) -> Array:
         t = np.asarray(t, dtype=float)

@@ -1,4 +1,4 @@
-"""The rope as a sampled-data plant: model (ODE_model) + disturbance + integrator. numpy only."""
+"""The rope as a sampled-data plant: model (ODE_model) + disturbance + integrator."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ class BatchPlant:
     """``n_envs`` ropes of one :class:`RopeModel`, each with its own state, time and disturbance, advanced together
     with their dampers held over each step.
 
+    :meth:`run` advances all ropes over the samples of one decision in one compiled call.
     The integrator (:class:`ModalGaussLegendre`) works in the eigen-coordinates ``eta = V' q`` of ``K``,
     where the rope is N independent oscillators coupled by the rank-one damper, so a step costs O(N);
     ``q, q_dot`` are converted on access. For the static car the forcing is linear in ``f(t) = (f1, f1', f1'')``
@@ -61,6 +62,8 @@ class BatchPlant:
             self.from_q, self.to_q = self.V, self.V.T
         self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, beta, G0, G1, self.dt / self.substeps)
         self.disturbances = DisturbanceBank(self.n_envs)
+        h = self.integrator.h  # collocation times of the substeps, from the start of a sample:
+        self._sub = (np.arange(self.substeps)[:, None] * h + GL2_C * h).reshape(-1)
         #: Time of each rope (s), shape (n_envs,).
         self.t = np.zeros(self.n_envs)
         #: Modal states ``(eta, eta_dot)``, shape ``(n_envs, 2, N)``; each step replaces the array (never mutates it).
@@ -98,9 +101,7 @@ class BatchPlant:
     def forcing(self, n_samples: int) -> Array:
         """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,
         shape ``(n_envs, n_samples, substeps, 2, 3)``: one batched evaluation instead of one per sample."""
-        h = self.integrator.h
-        offsets = (np.arange(n_samples)[:, None, None] * self.dt + np.arange(self.substeps)[:, None] * h) + GL2_C * h
-        f = self.disturbances.at(self.t, offsets.reshape(-1))
+        f = self.disturbances.grid(self.t, n_samples, self.dt, self._sub)
         return f.reshape(self.n_envs, n_samples, self.substeps, 2, 3)
 
     def run(self, U: Array, f: Array | None = None) -> NDArray[np.intp]:

@@ -88,6 +88,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self._U_cmd = np.zeros(n)
         self._last_U = np.zeros(n)
         self._steps = np.zeros(n, np.int64)
+        self._all = np.arange(n)
         self.prev_done = np.zeros(n, bool)
 
     # ------------------------------------------------------------------ Gymnasium API
@@ -136,11 +137,10 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         bad = plant.run(U_k)  # a blown-up sub-environment stops after the period where it became non-finite
         blown = bad >= 0
         U_sum = U_k.sum(axis=1)
-        self._last_U = U_k[np.arange(n), bad]  # the last period's, or that one's
+        self._last_U = U_k[self._all, bad]  # the last period's, or that one's
         if blown.any():  # keep the last finite state, as the single env does
             plant.z = np.where(blown[:, None, None], z_before, plant.z)
-        with np.errstate(all="ignore"):
-            energy = plant.energy()
+        energy = plant.energy()
         blown |= energy > BLOWUP_ENERGY * self.model.energy_ref
         reward = np.where(
             blown,
@@ -182,23 +182,28 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         if idx.size == 0:
             return
         u = self._noise.take(idx)
+        sel = slice(None) if idx.size == self.num_envs else idx  # views, not copies, in the common case
         n_s = self.sensors.n_sensors
-        z = self.plant.z[idx]
+        z = self.plant.z[sel]
         q = z[:, 0] @ self.plant.to_q
         w = self.sensors.measure_batch(q if self._paper else z[:, 0], u[:, :n_s])
+        h = self._history
         if fill:
-            self._history[idx] = w[:, None, :]
+            h[sel] = w[:, None, :]
+        elif isinstance(sel, slice):
+            h[:, :-1] = h[:, 1:]  # numpy handles the overlap
+            h[:, -1] = w
         else:
-            self._history[idx, :-1] = self._history[idx, 1:]
-            self._history[idx, -1] = w
+            h[sel, :-1] = h[sel, 1:]
+            h[sel, -1] = w
         e = self.single
         if e.observation_mode == "sway":
-            body = np.clip(self._history[idx].reshape(idx.size, -1), -e.max_sway, e.max_sway)
+            body = np.clip(h[sel].reshape(idx.size, -1), -e.max_sway, e.max_sway)
         else:
             x = self.state_noise.measure_batch(np.concatenate([q, z[:, 1] @ self.plant.to_q], axis=1), u[:, n_s:])
             body = np.clip(x, -e._state_bound, e._state_bound)
-        self._obs[idx, :-1] = body
-        self._obs[idx, -1] = self._prev_action[idx]
+        self._obs[sel, :-1] = body
+        self._obs[sel, -1] = self._prev_action[sel]
 
     def _info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
         plant = self.plant
@@ -212,7 +217,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
             "damping": self._last_U.copy(),
             "damping_cmd": self._U_cmd.copy(),
             "energy": plant.energy() if energy is None else energy,
-            "f1": plant.disturbances.at(plant.t, _NOW)[:, 0, 0],
+            "f1": plant.disturbances.grid(plant.t, 1, 0.0, _NOW)[:, 0, 0],
             "numerical_blowup": blowup,
         }
         mask = np.ones(self.num_envs, bool)
