@@ -7,9 +7,9 @@ n_timesteps: 5000000
 hyperparams:
   policy: MlpPolicy
   n_timesteps: 5000000
-  n_envs: 256
+  n_envs: 512
   normalize: true
-  n_steps: 32
+  n_steps: 16
   batch_size: 512
   n_epochs: 10
   gamma: 0.995
