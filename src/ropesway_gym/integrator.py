@@ -145,6 +145,9 @@ def _run(
     out = z.copy()
     bad = np.full(B, -1, np.intp)
     X = np.empty(nx)
+    QeT, QedT = np.ascontiguousarray(Qe.T), np.ascontiguousarray(Qed.T)  # (2, N): inner loops run along modes
+    e1 = np.empty(N)
+    e2 = np.empty(N)
     a0, b0, c0, d0 = QDinvP[0, 0], QDinvP[0, 1], QDinvP[1, 0], QDinvP[1, 1]
     for i in range(B):
         eta = out[i, 0]
@@ -156,30 +159,44 @@ def _run(
             det = a * d - b * c
             for j in range(S):
                 v = 0.0
+                q0, q1 = 0.0, 0.0
                 for n in range(N):
                     v += eta_dot[n] * beta[n]
+                    q0 += eta[n] * QeT[0, n] + eta_dot[n] * QedT[0, n]
+                    q1 += eta[n] * QeT[1, n] + eta_dot[n] * QedT[1, n]
                 X[0] = u * v / m
                 for r in range(2):
                     for g in range(n_f):
                         X[1 + r * n_f + g] = f[i, k, j, r, g]
                         X[1 + (2 + r) * n_f + g] = u * f[i, k, j, r, g]
-                q0, q1 = 0.0, 0.0
-                for n in range(N):
-                    q0 += eta[n] * Qe[n, 0] + eta_dot[n] * Qed[n, 0]
-                    q1 += eta[n] * Qe[n, 1] + eta_dot[n] * Qed[n, 1]
                 for r in range(nx - 2):
                     q0 += X[r] * Wq[r, 0]
                     q1 += X[r] * Wq[r, 1]
                 X[nx - 2] = s * (d * q0 - b * q1) / det
                 X[nx - 1] = s * (a * q1 - c * q0) / det
-                for n in range(N):
-                    e1 = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
-                    e2 = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
+                # (eta, eta_dot) <- Ae eta + Aed eta_dot + X W, mode by mode (each reads only its own state); the
+                # same sums in the same order either way: in registers for few modes, along W's rows for many.
+                if N <= 8:
+                    for n in range(N):
+                        y1 = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
+                        y2 = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
+                        for r in range(nx):
+                            y1 += X[r] * W[r, n]
+                            y2 += X[r] * W[r, N + n]
+                        eta[n] = y1
+                        eta_dot[n] = y2
+                else:
+                    for n in range(N):
+                        e1[n] = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
+                        e2[n] = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
                     for r in range(nx):
-                        e1 += X[r] * W[r, n]
-                        e2 += X[r] * W[r, N + n]
-                    eta[n] = e1  # mode n's update reads only mode n's state
-                    eta_dot[n] = e2
+                        x = X[r]
+                        for n in range(N):
+                            e1[n] += x * W[r, n]
+                            e2[n] += x * W[r, N + n]
+                    for n in range(N):
+                        eta[n] = e1[n]
+                        eta_dot[n] = e2[n]
             finite = True
             for n in range(N):
                 if not (np.isfinite(eta[n]) and np.isfinite(eta_dot[n])):
