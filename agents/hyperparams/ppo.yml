@@ -34,7 +34,9 @@ RopeSway-v0:
   n_envs: 512
   n_steps: 16
   batch_size: 512
-  eval_freq: 250000
+  # Validation every 500k steps (10 points per run): each is 10 episodes x 2000 decisions in a 10-env batch, where
+  # a step costs ~0.2 ms of Python whatever the batch; every 250k it was 38% of the env's share of wall time.
+  eval_freq: 500000
   learning_rate: lin_3e-4
   gamma: 0.995
   gae_lambda: 0.95
