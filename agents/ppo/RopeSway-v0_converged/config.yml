@@ -8,9 +8,9 @@ n_timesteps: 5000000
 hyperparams:
   policy: MlpPolicy
   n_timesteps: 5000000
-  n_envs: 256
+  n_envs: 512
   normalize: true
-  n_steps: 32
+  n_steps: 16
   batch_size: 512
   n_epochs: 10
   gamma: 0.995
@@ -18,7 +18,7 @@ hyperparams:
   learning_rate: lin_3e-4
   clip_range: 0.2
   ent_coef: 0.0
-  eval_freq: 250000
+  eval_freq: 500000
   n_eval_episodes: 10
   checkpoint_freq: 100000
   env_kwargs:
