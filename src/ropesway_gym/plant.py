@@ -135,7 +135,6 @@ class RopePlant:
         self.integrator = self.batch.integrator
         if not isinstance(model, ConvergedRopeModel):
             self.V = self.batch.V
-        self._planned: list[Array] = []  # forcing of the next samples, from plan()
 
     @property
     def disturbance(self) -> Disturbance:
@@ -165,12 +164,6 @@ class RopePlant:
 
     def reset(self, q: Array, q_dot: Array, disturbance: Disturbance, t: float = 0.0) -> None:
         self.batch.reset(0, q, q_dot, disturbance, t)
-        self._planned = []
-
-    def plan(self, n_samples: int) -> None:
-        """Evaluate the forcing of the next ``n_samples`` steps at once (:meth:`BatchPlant.forcing`)."""
-        f = self.batch.forcing(n_samples) if n_samples > 0 else np.zeros((1, 0))
-        self._planned = [f[:, k] for k in range(n_samples - 1, -1, -1)]
 
     @property
     def q(self) -> Array:
@@ -189,7 +182,7 @@ class RopePlant:
 
     def step(self, U: float) -> None:
         """Advance one sampling period with damper coefficient ``U`` (N s/m) held."""
-        self.batch.step(np.array([float(U)]), self._planned.pop() if self._planned else None)
+        self.batch.step(np.array([float(U)]))
 
     def rhs(self, t: float, x: Array, U: float) -> Array:
         """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the Galerkin model, for reference solvers."""

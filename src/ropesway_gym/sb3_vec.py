@@ -5,7 +5,7 @@ semantics: a finished sub-environment is reset inside ``step`` (its final observ
 ``infos[i]["terminal_observation"]``, ``infos[i]["TimeLimit.truncated"]`` for a time-limit end), seeds set by
 ``seed()`` apply at the next ``reset()``. ``info_keys`` chooses which of the env's info entries are copied into
 the per-env info dicts (all by default); ``info_keys=()`` passes only SB3's own keys, which is what training needs
-and saves ~1 us per env-step (one dict entry per key and env).
+and saves one dict entry per key and env on every step.
 
 >>> from stable_baselines3 import PPO
 >>> from ropesway_gym import RopeSwayVectorEnv

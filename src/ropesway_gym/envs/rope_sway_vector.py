@@ -190,11 +190,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         h = self._history
         if fill:
             h[sel] = w[:, None, :]
-        elif isinstance(sel, slice):
-            h[:, :-1] = h[:, 1:]  # numpy handles the overlap
-            h[:, -1] = w
         else:
-            h[sel, :-1] = h[sel, 1:]
+            h[sel, :-1] = h[sel, 1:]  # numpy handles the overlap of the views
             h[sel, -1] = w
         e = self.single
         if e.observation_mode == "sway":
