@@ -9,21 +9,30 @@ string to evaluate). ``--env-kwargs`` and ``--hyperparams`` values are parsed as
 (``n_steps=256``, ``net_arch=[64,64]``), never evaluated.
 
 A run directory ``<log-dir>/<algo>/<env>_s<seed>/`` receives ``config.yml`` (the resolved configuration),
-``command.txt``, TensorBoard logs (``tb/``), checkpoints (``checkpoints/``: model, normalisation statistics and,
-for off-policy algorithms, the replay buffer), the evaluation history (``evaluations.npz``, ``learning_curve.csv``,
-on a fixed-seed validation set), ``best_model.zip`` + ``best_vecnormalize.pkl`` (best validation score) and, at
-the end, ``model.zip`` + ``vecnormalize.pkl`` and ``train_time.txt``. ``--resume`` continues from the newest
-checkpoint, so an interrupted run loses at most one checkpoint interval.
+``command.txt``, TensorBoard logs (``tb/``), checkpoint sets (``checkpoints/step_<N>/``: model, normalisation
+statistics and, for off-policy algorithms, the replay buffer, with a ``manifest.json``), the evaluation history
+(``evaluations.npz``, ``learning_curve.csv``, on a fixed-seed validation set, one printed line per validation),
+``best_model.zip`` + ``best_vecnormalize.pkl`` (best validation score) and, at the end, ``model.zip`` +
+``vecnormalize.pkl`` and ``train_time.txt``.
+
+Every file is written under a temporary name and renamed into place, and a checkpoint set is a directory renamed
+into place when all of its files are written, so a kill at any moment leaves only complete sets. ``--resume``
+continues from the newest complete set that loads (it says which, and why it skipped any newer one); a finished
+run resumes from its final set, so ``--resume`` with a larger ``--timesteps`` extends it and without one does
+nothing. An interrupted run loses at most one checkpoint interval (none on Ctrl-C, which saves a set first).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import inspect
 import json
+import math
 import os
 import re
 import shlex
+import shutil
 import sys
 import time
 import warnings
@@ -35,8 +44,10 @@ import gymnasium as gym
 import numpy as np
 import torch
 import yaml
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import ropesway_gym
@@ -62,24 +73,121 @@ RUN_KEYS = (
 )
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads ``1e6``, ``1e-2``, ``3E+4`` as floats: YAML 1.1 (PyYAML) wants a dot
+    in the mantissa and a sign in the exponent, and reads those as strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\d[\d_]*)?\.?\d*[eE][-+]?\d+$"), list("-+0123456789.")
+)
+
+
+def read_yaml(text: str) -> Any:
+    """YAML with :class:`_Loader` (safe: no tags that construct objects)."""
+    return yaml.load(text, Loader=_Loader)
+
+
 def parse_kv(items: list[str], name: str) -> dict[str, Any]:
+    """``key=value`` pairs; values are YAML scalars or flow collections (``1e6`` a float), never evaluated."""
     out: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not re.fullmatch(r"[A-Za-z_]\w*", key):
             raise SystemExit(f"{name}={item!r} is not allowed: {name} entries must look like key=value")
-        out[key] = yaml.safe_load(value)
+        try:
+            out[key] = read_yaml(value)
+        except yaml.YAMLError as e:
+            raise SystemExit(f"{name} {key}={value!r} is not allowed: not a YAML value ({e})") from None
     return out
+
+
+def _refuse(key: str, value: Any, allowed: str) -> SystemExit:
+    return SystemExit(f"{key}={value!r} is not allowed: {key} must be {allowed}")
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _integer(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+#: Ranges of common algorithm parameters: key -> (test, what is allowed).
+RANGES: dict[str, tuple[Any, str]] = {
+    "gamma": (lambda x: 0 < x <= 1, "in (0, 1]"),
+    "gae_lambda": (lambda x: 0 <= x <= 1, "in [0, 1]"),
+    "tau": (lambda x: 0 < x <= 1, "in (0, 1]"),
+    "learning_rate": (lambda x: x > 0, "> 0 (or lin_<value>)"),
+    "clip_range": (lambda x: x > 0, "> 0 (or lin_<value>)"),
+    "ent_coef": (lambda x: x >= 0, ">= 0"),
+    "vf_coef": (lambda x: x >= 0, ">= 0"),
+    "max_grad_norm": (lambda x: x > 0, "> 0"),
+    "n_steps": (lambda x: x >= 1, "an integer >= 1"),
+    "batch_size": (lambda x: x >= 1, "an integer >= 1"),
+    "n_epochs": (lambda x: x >= 1, "an integer >= 1"),
+    "buffer_size": (lambda x: x >= 1, "an integer >= 1"),
+    "learning_starts": (lambda x: x >= 0, "an integer >= 0"),
+    "gradient_steps": (lambda x: x >= 1 or x == -1, "an integer >= 1, or -1"),
+}
+#: Parameters that take zoo's ``lin_<value>`` schedule.
+SCHEDULES = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def check_run_keys(hp: dict[str, Any]) -> None:
+    """The run keys of a hyperparameter entry (see ``RUN_KEYS``), before anything is built."""
+    for key in ("n_timesteps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
+        if key in hp and not (_integer(hp[key]) and hp[key] >= 1):
+            raise _refuse(key, hp[key], "an integer >= 1")
+    if "normalize" in hp and not isinstance(hp["normalize"], (bool, dict)):
+        raise _refuse("normalize", hp["normalize"], "true, false or a mapping of VecNormalize arguments")
+    if not isinstance(hp.get("env_kwargs") or {}, dict):
+        raise _refuse("env_kwargs", hp["env_kwargs"], "a mapping")
+
+
+def check_algo_kwargs(algo: type[BaseAlgorithm], kw: dict[str, Any]) -> None:
+    """Refuse, naming the key, every constructor argument the algorithm does not have or cannot take: the type
+    of its default (a number where the default is a number), finite numbers, and the ``RANGES``."""
+    params = inspect.signature(algo.__init__).parameters
+    for key, value in kw.items():
+        if key not in params or key in ("self", "policy", "env"):
+            raise SystemExit(f"{key}={value!r} is not allowed: {algo.__name__} has no parameter {key!r}")
+        default = params[key].default
+        if callable(value) and key in SCHEDULES:
+            continue
+        if isinstance(value, float) and not math.isfinite(value):
+            raise _refuse(key, value, "a finite number")
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise _refuse(key, value, "true or false")
+        elif _integer(default) and key != "train_freq":
+            if not _integer(value):
+                raise _refuse(key, value, "an integer")
+        elif isinstance(default, float) and not _number(value):
+            raise _refuse(key, value, "a finite number" + (" or lin_<value>" if key in SCHEDULES else ""))
+        elif isinstance(default, str) and not (_number(value) or isinstance(value, str)):
+            raise _refuse(key, value, f"a number or a string like {default!r}")
+        if key == "ent_coef" and isinstance(value, str) and not value.startswith("auto"):
+            raise _refuse(key, value, "a number >= 0, 'auto' or 'auto_<initial value>'")
+        if key in RANGES and _number(value) and not RANGES[key][0](value):
+            raise _refuse(key, value, RANGES[key][1])
 
 
 def load_hyperparams(algo: str, env_id: str, overrides: dict[str, Any]) -> dict[str, Any]:
     file = HYPERPARAMS / f"{algo}.yml"
-    table = yaml.safe_load(file.read_text())
+    table = read_yaml(file.read_text())
     if "default" not in table:
         raise SystemExit(f"{file} has no 'default' entry")
     hp = dict(table["default"])
     hp.update(table.get(env_id) or {})
-    for key, value in overrides.items():  # net_arch=... and activation_fn=... go into policy_kwargs
+    return with_overrides(hp, overrides)
+
+
+def with_overrides(hp: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``hp`` updated by ``overrides``; ``net_arch=...`` and ``log_std_init=...`` go into ``policy_kwargs``."""
+    hp = dict(hp)
+    for key, value in overrides.items():
         if key in ("net_arch", "log_std_init"):
             hp["policy_kwargs"] = {**(hp.get("policy_kwargs") or {}), key: value}
         else:
@@ -98,9 +206,15 @@ def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
         pk["activation_fn"] = allowed[name]
     if pk:
         kw["policy_kwargs"] = pk
-    for key in ("learning_rate", "clip_range"):  # zoo's "lin_<value>": linear decay from value to 0
+    for key in SCHEDULES:  # zoo's "lin_<value>": linear decay from value to 0
         if isinstance(kw.get(key), str) and kw[key].startswith("lin_"):
-            kw[key] = linear_schedule(float(kw[key][4:]))
+            try:
+                initial = float(kw[key][4:])
+            except ValueError:
+                raise _refuse(key, kw[key], "a number or lin_<number>") from None
+            if not (math.isfinite(initial) and initial > 0):
+                raise _refuse(key, kw[key], "lin_<number > 0>")
+            kw[key] = linear_schedule(initial)
     return kw
 
 
@@ -146,12 +260,13 @@ def wrap_normalize(env: VecEnv, normalize: Any, gamma: float, stats: Path | None
 
 class ValidationCallback(EvalCallback):
     """``EvalCallback`` on a fixed-seed validation set: the eval env is reseeded before every evaluation, so
-    every evaluation sees the same episodes. Saves the normalisation statistics with the best model, keeps
-    ``learning_curve.csv`` and, on resume, continues the evaluation history instead of starting it anew."""
+    every evaluation sees the same episodes. Prints one line per validation, saves the normalisation statistics
+    with the best model, keeps ``learning_curve.csv`` and, on resume, continues the evaluation history instead of
+    starting it anew. SB3 writes into ``.partial/``; each file is then renamed into the run directory."""
 
     def __init__(self, eval_env: VecEnv, run_dir: Path, seed: int, resume_step: int | None, **kwargs: Any) -> None:
-        super().__init__(eval_env, best_model_save_path=str(run_dir), log_path=str(run_dir), **kwargs)
-        self.run_dir, self.val_seed = run_dir, seed
+        self.run_dir, self.val_seed, self.partial = run_dir, seed, run_dir / ".partial"
+        super().__init__(eval_env, best_model_save_path=str(self.partial), log_path=str(self.partial), **kwargs)
         history = run_dir / "evaluations.npz"
         if resume_step is not None and history.exists():  # keep the evaluations up to the checkpoint
             data = np.load(history)
@@ -173,47 +288,147 @@ class ValidationCallback(EvalCallback):
             best_before = self.best_mean_reward
             t0 = time.perf_counter()
             ok = super()._on_step()
-            self.logger.record("eval/wall_time_s", time.perf_counter() - t0)
-            if self.best_mean_reward > best_before and isinstance(self.model.get_vec_normalize_env(), VecNormalize):
-                self.model.get_vec_normalize_env().save(str(self.run_dir / "best_vecnormalize.pkl"))  # type: ignore[union-attr]
+            wall = time.perf_counter() - t0
+            self.logger.record("eval/wall_time_s", wall)
+            if self.best_mean_reward > best_before:
+                vn = self.model.get_vec_normalize_env()
+                if vn is not None:
+                    vn.save(str(self.partial / "best_vecnormalize.pkl"))
+                    os.replace(self.partial / "best_vecnormalize.pkl", self.run_dir / "best_vecnormalize.pkl")
+                os.replace(self.partial / "best_model.zip", self.run_dir / "best_model.zip")
+            os.replace(self.partial / "evaluations.npz", self.run_dir / "evaluations.npz")
             self._write_curve()
+            r = self.evaluations_results[-1]
+            new = ", new best" if self.best_mean_reward > best_before else ""
+            print(
+                f"validation at {self.num_timesteps} steps: return {np.mean(r):.1f} +- {np.std(r):.1f} over"
+                f" {len(r)} episodes (best {self.best_mean_reward:.1f}{new}; {wall:.1f} s)",
+                flush=True,
+            )
             return ok
         return super()._on_step()
 
     def _write_curve(self) -> None:
-        with (self.run_dir / "learning_curve.csv").open("w", newline="") as f:
+        tmp = self.partial / "learning_curve.csv"
+        with tmp.open("w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["timesteps", "mean_return", "std_return"])
             for t, r in zip(self.evaluations_timesteps, self.evaluations_results, strict=True):
                 w.writerow([int(t), f"{np.mean(r):.6g}", f"{np.std(r):.6g}"])
+        os.replace(tmp, self.run_dir / "learning_curve.csv")
 
 
-class PrunedCheckpoints(CheckpointCallback):
-    """``CheckpointCallback`` that keeps only the newest ``keep`` checkpoints (a replay buffer is large)."""
+# ---------------------------------------------------------------------- checkpoint sets
+CHECKPOINT = re.compile(r"step_(\d+)")
 
-    def __init__(self, save_freq: int, save_path: Path, keep: int = 2) -> None:
-        super().__init__(save_freq, str(save_path), "model", save_replay_buffer=True, save_vecnormalize=True)
-        self.keep, self.dir = keep, save_path
+
+class CheckpointError(Exception):
+    """A checkpoint set that is incomplete or does not load."""
+
+
+def save_checkpoint(model: BaseAlgorithm, ckpt_dir: Path) -> Path:
+    """Write the model, its normalisation statistics and (off-policy) its replay buffer as one set
+    ``ckpt_dir/step_<N>/``: into a temporary directory first, with ``manifest.json`` last, then renamed."""
+    n = int(model.num_timesteps)
+    tmp = ckpt_dir / f".partial_step_{n}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / "model.zip")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(tmp / "vecnormalize.pkl"))
+    if isinstance(model, OffPolicyAlgorithm):
+        model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    files = {p.name: p.stat().st_size for p in sorted(tmp.iterdir())}
+    (tmp / "manifest.json").write_text(json.dumps({"num_timesteps": n, "files": files}))
+    dest = ckpt_dir / f"step_{n:012d}"
+    if dest.exists():  # the final set at a step where a periodic one was already saved
+        shutil.rmtree(dest)
+    os.replace(tmp, dest)
+    return dest
+
+
+def checkpoint_sets(ckpt_dir: Path) -> list[tuple[int, Path]]:
+    """Checkpoint sets, newest first (complete or not: :func:`check_checkpoint` tells)."""
+    if not ckpt_dir.is_dir():
+        return []
+    found = [(int(m.group(1)), p) for p in ckpt_dir.iterdir() if p.is_dir() and (m := CHECKPOINT.fullmatch(p.name))]
+    return sorted(found, reverse=True)
+
+
+def check_checkpoint(path: Path, needs: tuple[str, ...]) -> int:
+    """The number of steps of a complete set: its manifest, every file it lists at its recorded size, and the
+    files this run needs (``needs``); else :class:`CheckpointError` naming what is wrong."""
+    try:
+        manifest = json.loads((path / "manifest.json").read_text())
+    except (OSError, ValueError) as e:
+        raise CheckpointError(f"{path / 'manifest.json'}: {e}") from None
+    for name in needs:
+        if name not in manifest["files"]:
+            raise CheckpointError(f"{path} has no {name}, which this run needs")
+    for name, size in manifest["files"].items():
+        f = path / name
+        if not f.exists() or f.stat().st_size != size:
+            raise CheckpointError(f"{f}: missing or not of its recorded size ({size} bytes)")
+    return int(manifest["num_timesteps"])
+
+
+class CheckpointSets(BaseCallback):
+    """Save a checkpoint set every ``save_freq`` calls and keep the newest ``keep`` (a replay buffer is large)."""
+
+    def __init__(self, save_freq: int, ckpt_dir: Path, keep: int = 2) -> None:
+        super().__init__()
+        self.save_freq, self.dir, self.keep = save_freq, ckpt_dir, keep
 
     def _on_step(self) -> bool:
-        ok = super()._on_step()
         if self.n_calls % self.save_freq == 0:
-            steps = sorted({int(m.group(1)) for p in self.dir.iterdir() if (m := re.search(r"_(\d+)_steps", p.name))})
-            for old in steps[: -self.keep]:
-                for p in self.dir.glob(f"model_*{old}_steps.*"):
-                    if re.search(rf"_{old}_steps\.", p.name):
-                        p.unlink()
-        return ok
+            save_checkpoint(self.model, self.dir)
+            prune_checkpoints(self.dir, self.keep)
+        return True
 
 
-def latest_checkpoint(ckpt_dir: Path) -> tuple[int, Path] | None:
-    found = [
-        (int(m.group(1)), p) for p in ckpt_dir.glob("model_*_steps.zip") if (m := re.search(r"_(\d+)_steps", p.name))
-    ]
-    return max(found) if found else None
+def prune_checkpoints(ckpt_dir: Path, keep: int = 2) -> None:
+    for _, old in checkpoint_sets(ckpt_dir)[keep:]:
+        shutil.rmtree(old)
 
 
-def main(argv: list[str] | None = None) -> Path:
+def load_checkpoint(
+    algo: type[BaseAlgorithm], path: Path, env: VecEnv, hp: dict[str, Any], run_dir: Path
+) -> tuple[BaseAlgorithm, VecEnv]:
+    """The model of a set, on ``env`` wrapped with the set's normalisation statistics; :class:`CheckpointError`
+    if any of its files does not load."""
+    try:
+        venv = wrap_normalize(env, True, 0.0, path / "vecnormalize.pkl", True) if hp.get("normalize") else env
+        model = algo.load(path / "model.zip", env=venv, device="cpu", tensorboard_log=str(run_dir / "tb"))
+        if isinstance(model, OffPolicyAlgorithm):
+            model.load_replay_buffer(path / "replay_buffer.pkl")
+    except Exception as e:  # a truncated zip or pickle fails in many ways: any of them disqualifies the set
+        raise CheckpointError(f"{path}: {type(e).__name__}: {e}") from e
+    return model, venv
+
+
+def needed_files(algo: type[BaseAlgorithm], hp: dict[str, Any]) -> tuple[str, ...]:
+    return (
+        "model.zip",
+        *(("vecnormalize.pkl",) if hp.get("normalize") else ()),
+        *(("replay_buffer.pkl",) if issubclass(algo, OffPolicyAlgorithm) else ()),
+    )
+
+
+def save_final(model: BaseAlgorithm, run_dir: Path) -> None:
+    """``model.zip`` and ``vecnormalize.pkl`` in the run directory, each renamed into place."""
+    partial = run_dir / ".partial"
+    partial.mkdir(exist_ok=True)
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(partial / "vecnormalize.pkl"))
+        os.replace(partial / "vecnormalize.pkl", run_dir / "vecnormalize.pkl")
+    model.save(partial / "model.zip")
+    os.replace(partial / "model.zip", run_dir / "model.zip")
+
+
+# ---------------------------------------------------------------------- entry point
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--algo", required=True, choices=sorted(ALGOS))
     ap.add_argument("--env", default="RopeSway-v0")
@@ -223,35 +438,167 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="override entries of the yml")
     ap.add_argument("--log-dir", type=Path, default=ROOT / "runs")
     ap.add_argument("--run-name", default=None, help="default: <env>_s<seed>")
-    ap.add_argument("--resume", action="store_true", help="continue from the newest checkpoint of the run")
+    ap.add_argument("--resume", action="store_true", help="continue from the newest complete checkpoint set")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--verbose", type=int, default=0)
     args = ap.parse_args(argv)
     if args.timesteps is not None and args.timesteps < 1:
         raise SystemExit(f"--timesteps={args.timesteps} is not allowed: --timesteps must be >= 1")
+    if args.threads < 1:
+        raise SystemExit(f"--threads={args.threads} is not allowed: --threads must be >= 1")
+    return args
 
-    run_dir = args.log_dir / args.algo / (args.run_name or f"{args.env}_s{args.seed}")
+
+def resolve(args: argparse.Namespace, run_dir: Path) -> tuple[dict[str, Any], dict[str, Any], int]:
+    """Hyperparameters, env kwargs and total steps: the yml's (or, on resume, the run's own config.yml), then the
+    command line's overrides; every value checked before anything is built."""
     overrides = parse_kv(args.hyperparams, "--hyperparams")
+    env_overrides = parse_kv(args.env_kwargs, "--env-kwargs")
     if args.resume and (run_dir / "config.yml").exists():  # the run's own configuration, then any overrides
-        saved = yaml.safe_load((run_dir / "config.yml").read_text())
-        hp = {**saved["hyperparams"], **overrides}
-        env_kwargs = {**saved["env_kwargs"], **parse_kv(args.env_kwargs, "--env-kwargs")}
+        saved = read_yaml((run_dir / "config.yml").read_text())
+        hp = with_overrides(saved["hyperparams"], overrides)
+        env_kwargs = {**saved["env_kwargs"], **env_overrides}
         total = int(args.timesteps if args.timesteps is not None else saved["n_timesteps"])
     else:
         hp = load_hyperparams(args.algo, args.env, overrides)
-        env_kwargs = {**(hp.get("env_kwargs") or {}), **parse_kv(args.env_kwargs, "--env-kwargs")}
+        env_kwargs = {**(hp.get("env_kwargs") or {}), **env_overrides}
         total = int(args.timesteps if args.timesteps is not None else hp["n_timesteps"])
-    n_envs = int(hp.get("n_envs", 1))
-    ckpt_dir = run_dir / "checkpoints"
-    resume_from = latest_checkpoint(ckpt_dir) if args.resume else None
-    if args.resume and resume_from is None:
-        raise SystemExit(f"--resume: no checkpoint in {ckpt_dir}")
-    if not args.resume and ckpt_dir.exists() and any(ckpt_dir.iterdir()):
-        raise SystemExit(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(args.threads)
+    check_run_keys(hp)
+    check_algo_kwargs(ALGOS[args.algo], algo_kwargs(hp))
+    return hp, env_kwargs, total
 
+
+def build_env(args: argparse.Namespace, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str) -> VecEnv:
+    """``make_env``, with the env's own refusal of a keyword argument reported as the command line's."""
+    try:
+        return make_env(args.env, env_kwargs, n_envs, seed, vec_env)
+    except (ValueError, TypeError) as e:
+        raise SystemExit(f"--env-kwargs {env_kwargs}: {e}") from None
+
+
+def resume_model(
+    args: argparse.Namespace, hp: dict[str, Any], env_kwargs: dict[str, Any], ckpt_dir: Path, run_dir: Path
+) -> tuple[BaseAlgorithm, VecEnv, int]:
+    """The newest checkpoint set that is complete and loads, with its training env; says which, and why it
+    skipped any newer one."""
+    algo, n_envs, vec_env = ALGOS[args.algo], int(hp.get("n_envs", 1)), str(hp.get("vec_env", "dummy"))
+    sets = checkpoint_sets(ckpt_dir)
+    if not sets:
+        raise SystemExit(f"--resume: no checkpoint set (step_<N>/) in {ckpt_dir}")
+    skipped = []
+    for _, path in sets:
+        try:
+            done = check_checkpoint(path, needed_files(algo, hp))
+            # A resumed run's envs start new random streams (seed shifted by the steps done), not the same episodes.
+            env = build_env(args, env_kwargs, n_envs, args.seed + done, vec_env)
+            try:
+                model, venv = load_checkpoint(algo, path, env, hp, run_dir)
+            except CheckpointError:
+                env.close()
+                raise
+        except CheckpointError as e:
+            print(f"--resume: skipping {path.name}: {e}", file=sys.stderr, flush=True)
+            skipped.append(str(e))
+            continue
+        print(f"resuming {run_dir} from checkpoint {path.name} ({done} steps)", flush=True)
+        return model, venv, done
+    raise SystemExit(f"--resume: no checkpoint set in {ckpt_dir} is complete and loads:\n  " + "\n  ".join(skipped))
+
+
+def main(argv: list[str] | None = None) -> Path:
+    args = parse_args(argv)
+    run_dir = args.log_dir / args.algo / (args.run_name or f"{args.env}_s{args.seed}")
+    ckpt_dir = run_dir / "checkpoints"
+    if not args.resume and checkpoint_sets(ckpt_dir):
+        raise SystemExit(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")
+    hp, env_kwargs, total = resolve(args, run_dir)
+    n_envs, vec_env, gamma = int(hp.get("n_envs", 1)), str(hp.get("vec_env", "dummy")), float(hp.get("gamma", 0.99))
+    torch.set_num_threads(args.threads)
+    Algo = ALGOS[args.algo]
+    done = 0
+    if args.resume:
+        for stale in ckpt_dir.glob(".partial_step_*"):  # what a kill during a save left
+            shutil.rmtree(stale)
+        model, env, done = resume_model(args, hp, env_kwargs, ckpt_dir, run_dir)
+        if done >= total:
+            env.close()
+            print(f"{run_dir} is finished ({done} steps of {total}): nothing to do; --timesteps N > {done} extends it")
+            return run_dir
+    else:
+        env = wrap_normalize(
+            build_env(args, env_kwargs, n_envs, args.seed, vec_env), hp.get("normalize"), gamma, None, True
+        )
+        try:
+            model = Algo(
+                hp.get("policy", "MlpPolicy"),
+                env,
+                seed=args.seed,
+                device="cpu",
+                verbose=args.verbose,
+                tensorboard_log=str(run_dir / "tb"),
+                **algo_kwargs(hp),
+            )
+        except (ValueError, TypeError, AssertionError) as e:
+            raise SystemExit(f"{Algo.__name__} refused the hyperparameters {algo_kwargs(hp)}: {e}") from None
+    # Validation set: one episode per env, seeds VALIDATION_SEED + i, stepped together in RopeSway's native
+    # vector env (wrapped at least as deeply as the training env: SB3 syncs VecNormalize wrapper by wrapper).
+    n_eval = int(hp.get("n_eval_episodes", 10))
+    eval_vec = "native" if args.env.rpartition(":")[2] == "RopeSway-v0" else "dummy"
+    eval_env = wrap_normalize(
+        build_env(args, env_kwargs, n_eval, VALIDATION_SEED, eval_vec), hp.get("normalize"), gamma, None, False
+    )
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_config(args, argv, run_dir, hp, env_kwargs, total)
+    eval_freq = max(1, int(hp.get("eval_freq", 20_000)) // n_envs)
+    ckpt_freq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
+    callbacks = [
+        CheckpointSets(ckpt_freq, ckpt_dir),
+        ValidationCallback(
+            eval_env,
+            run_dir,
+            VALIDATION_SEED,
+            done if args.resume else None,
+            eval_freq=eval_freq,
+            n_eval_episodes=n_eval,
+            deterministic=True,
+            verbose=0,
+        ),
+    ]
+    t0 = time.perf_counter()
+    try:
+        model.learn(
+            total - model.num_timesteps,
+            callback=callbacks,
+            progress_bar=not args.no_progress,
+            reset_num_timesteps=not args.resume,
+            tb_log_name="run",
+        )
+    except KeyboardInterrupt:
+        path = save_checkpoint(model, ckpt_dir)
+        print(f"interrupted: saved {path}; continue with --resume", file=sys.stderr)
+        raise
+    wall = time.perf_counter() - t0
+    save_checkpoint(model, ckpt_dir)  # the final set: --resume on a finished run starts here
+    prune_checkpoints(ckpt_dir)
+    save_final(model, run_dir)
+    with (run_dir / "train_time.txt").open("a") as f:
+        f.write(json.dumps({"from": done, "to": int(model.num_timesteps), "wall_s": round(wall, 1)}) + "\n")
+    env.close()
+    eval_env.close()
+    print(f"{args.algo} on {args.env}: {model.num_timesteps} steps, {wall:.0f} s this session -> {run_dir}")
+    return run_dir
+
+
+def write_config(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    run_dir: Path,
+    hp: dict[str, Any],
+    env_kwargs: dict[str, Any],
+    total: int,
+) -> None:
     config = {
         "algo": args.algo,
         "env": args.env,
@@ -267,79 +614,13 @@ def main(argv: list[str] | None = None) -> Path:
             "gymnasium": gym.__version__,
         },
     }
-    (run_dir / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    (run_dir / ".partial").mkdir(exist_ok=True)
+    (run_dir / ".partial" / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    os.replace(run_dir / ".partial" / "config.yml", run_dir / "config.yml")
     with (run_dir / "command.txt").open("a") as f:
         f.write(
             shlex.join([Path(sys.executable).name, *sys.argv[:1], *(argv if argv is not None else sys.argv[1:])]) + "\n"
         )
-
-    gamma = float(hp.get("gamma", 0.99))
-    vec_env = str(hp.get("vec_env", "dummy"))
-    done = resume_from[0] if resume_from else 0
-    # A resumed run's envs start new random streams (seed shifted by the steps done), not the same episodes again.
-    env = make_env(args.env, env_kwargs, n_envs, args.seed + done, vec_env)
-    stats = ckpt_dir / f"model_vecnormalize_{done}_steps.pkl" if resume_from else None
-    env = wrap_normalize(env, hp.get("normalize", False), gamma, stats if stats and stats.exists() else None, True)
-    # Validation set: one episode per env, seeds VALIDATION_SEED + i, stepped together in RopeSway's native
-    # vector env (wrapped at least as deeply as the training env: SB3 syncs VecNormalize wrapper by wrapper).
-    n_eval = int(hp.get("n_eval_episodes", 10))
-    eval_vec = "native" if args.env.rpartition(":")[2] == "RopeSway-v0" else "dummy"
-    eval_env = make_env(args.env, env_kwargs, n_eval, VALIDATION_SEED, eval_vec)
-    eval_env = wrap_normalize(eval_env, hp.get("normalize", False), gamma, None, False)
-
-    Algo = ALGOS[args.algo]
-    if resume_from:
-        model = Algo.load(resume_from[1], env=env, device="cpu", tensorboard_log=str(run_dir / "tb"))
-        buffer = ckpt_dir / f"model_replay_buffer_{done}_steps.pkl"
-        if hasattr(model, "replay_buffer") and buffer.exists():
-            model.load_replay_buffer(buffer)  # type: ignore[attr-defined]
-        print(f"resuming {run_dir} from {done} steps")
-    else:
-        model = Algo(
-            hp.get("policy", "MlpPolicy"),
-            env,
-            seed=args.seed,
-            device="cpu",
-            verbose=args.verbose,
-            tensorboard_log=str(run_dir / "tb"),
-            **algo_kwargs(hp),
-        )
-
-    eval_freq = max(1, int(hp.get("eval_freq", 20_000)) // n_envs)
-    ckpt_freq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
-    callbacks = [
-        PrunedCheckpoints(ckpt_freq, ckpt_dir),
-        ValidationCallback(
-            eval_env,
-            run_dir,
-            VALIDATION_SEED,
-            done if resume_from else None,
-            eval_freq=eval_freq,
-            n_eval_episodes=n_eval,
-            deterministic=True,
-            verbose=0,
-        ),
-    ]
-    t0 = time.perf_counter()
-    remaining = total - model.num_timesteps
-    if remaining > 0:
-        model.learn(
-            remaining,
-            callback=callbacks,
-            progress_bar=not args.no_progress,
-            reset_num_timesteps=not resume_from,
-            tb_log_name="run",
-        )
-    wall = time.perf_counter() - t0
-    model.save(run_dir / "model.zip")
-    if isinstance(env, VecNormalize):
-        env.save(str(run_dir / "vecnormalize.pkl"))
-    with (run_dir / "train_time.txt").open("a") as f:
-        f.write(json.dumps({"from": done, "to": int(model.num_timesteps), "wall_s": round(wall, 1)}) + "\n")
-    env.close()
-    eval_env.close()
-    print(f"{args.algo} on {args.env}: {model.num_timesteps} steps, {wall:.0f} s this session -> {run_dir}")
-    return run_dir
 
 
 if __name__ == "__main__":

@@ -63,6 +63,40 @@ def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dic
     return {"env": config["env"], "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
 
 
+def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None) -> dict[str, list[float]]:
+    """Relative change of the return and of the RMS mid-rope sway of the episode from ``seed`` when every
+    observation is moved by one float32 ulp, in a random direction per entry and step (``n`` draws, stepped
+    together with an unperturbed copy in the native vector env).
+
+    This is the size of a last-bit difference in the closed loop: another CPU's torch kernels or host-compiled
+    numba change results by a few ulps per step, and the 2000-step closed loop amplifies that as it amplifies
+    these perturbations. ``tests/test_agents.py`` takes its tolerance from it."""
+    config = yaml.safe_load((agent_dir / "config.yml").read_text())
+    agent = load_agent(agent_dir)
+    kwargs = dict(config["env_kwargs"])
+    if steps is not None:
+        kwargs["max_episode_steps"] = steps
+    env = gym.make_vec(config["env"], num_envs=n + 1, vectorization_mode="vector_entry_point", **kwargs)
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=[seed] * (n + 1))  # type: ignore[arg-type]  # the native env takes a list
+    total, sq, count, done = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1, bool)
+    while not done.all():
+        up = rng.random(obs[1:].shape) < 0.5
+        obs[1:] = np.nextafter(obs[1:], np.where(up, np.float32(np.inf), np.float32(-np.inf)))
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, r, terminated, truncated, info = env.step(action)
+        total += np.where(done, 0.0, r)
+        sq += np.where(done, 0.0, info["sway_mid"] ** 2)
+        count += ~done
+        done |= terminated | truncated
+    env.close()
+    rms = np.sqrt(sq / count)
+    return {
+        "returns": [float(x) for x in (total[1:] - total[0]) / abs(total[0])],
+        "rms_sway": [float(x) for x in (rms[1:] - rms[0]) / rms[0]],
+    }
+
+
 def validation_references(agent_dir: Path, env_id: str, env_kwargs: dict[str, Any], n: int = 10) -> dict[str, float]:
     """Mean return of the shipped agent and the reference policies on train.py's validation set (seeds
     10000 + i, one episode each, in the native vector env)."""
@@ -133,6 +167,8 @@ def main(argv: list[str] | None = None) -> None:
     plot_curve(args.dest, references)
     result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))
     result["validation_returns"] = references
+    spread = [sensitivity(args.dest, seed) for seed in result["seeds"]]
+    result["sensitivity_1ulp"] = {k: [max(map(abs, d[k])) for d in spread] for k in ("returns", "rms_sway")}
     (args.dest / "evaluation.json").write_text(json.dumps(result, indent=1))
     print(f"shipped {args.run_dir} -> {args.dest}: mean return {np.mean(result['returns']):.2f}")
 

@@ -1,4 +1,15 @@
-"""The shipped agents in agents/ load and, deterministically on fixed seeds, reproduce their recorded evaluation."""
+"""The shipped agents in agents/ load and, deterministically on fixed seeds, reproduce their recorded evaluation.
+
+The recorded numbers were measured on one machine. Another CPU computes the same closed loop with other
+floating-point orders (torch's float32 kernels, numba compiled for the host CPU), and a 2000-step closed loop
+through a network amplifies last-bit differences. So the tolerance is not a fixed number: the test measures, on
+the machine it runs on, how far the return and the RMS sway move when every observation is perturbed by one
+float32 ulp (``ship.sensitivity``; 3 random perturbation draws per seed), and allows ``SAFETY`` times that. Measured
+on the development machine (AMD EPYC): relative spread up to 1.0e-6 (SAC, seed 20000), 2.9e-8 (PPO), 1.2e-9 (PPO
+on the converged plant); a 2-core Intel Xeon differed from the recorded returns by 3.0e-7 (SAC) and 6.6e-9 (PPO),
+within one such spread. A perturbation this small moves nothing a policy change would not move by far more, and
+``MAX_RTOL`` keeps the test from ever becoming vacuous.
+"""
 
 from __future__ import annotations
 
@@ -14,6 +25,10 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
 ship = load_script("ship", "agents/ship.py")
+#: Allowed deviation, in units of the largest measured 1-ulp spread.
+SAFETY = 10.0
+#: A closed loop whose 1-ulp spread exceeds this cannot be checked against a recording: the test fails instead.
+MAX_RTOL = 1e-4
 
 
 def test_both_algorithms_are_shipped() -> None:
@@ -27,5 +42,17 @@ def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> No
         assert (agent_dir / f).exists(), f
     seeds = recorded["seeds"][:2]
     again = ship.evaluate(agent_dir, seeds)
-    np.testing.assert_allclose(again["returns"], recorded["returns"][:2], rtol=1e-9)
-    np.testing.assert_allclose(again["rms_sway"], recorded["rms_sway"][:2], rtol=1e-9)
+    for k, seed in enumerate(seeds):
+        spread = ship.sensitivity(agent_dir, seed, n=3)
+        for key in ("returns", "rms_sway"):
+            rtol = SAFETY * max(max(map(abs, spread[key])), 1e-13)
+            assert rtol < MAX_RTOL, f"{key} of seed {seed}: 1-ulp spread {rtol / SAFETY:.2g} is too large to check"
+            np.testing.assert_allclose(again[key][k], recorded[key][k], rtol=rtol, err_msg=f"{key}, seed {seed}")
+
+
+def test_sensitivity_measures_a_perturbation(tmp_path: Path) -> None:
+    """The tolerance's measurement is not zero by construction: perturbed episodes move, the unperturbed
+    copy in the batch does not."""
+    agent_dir = ROOT / "agents" / "ppo" / "RopeSway-v0"
+    spread = ship.sensitivity(agent_dir, 20_000, n=2, steps=300)
+    assert all(0 < abs(d) < MAX_RTOL for d in spread["returns"])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -67,46 +69,108 @@ def test_hyperparams_default_updated_by_env_entry() -> None:
 
 
 def test_key_value_parsing_never_evaluates() -> None:
-    assert train.parse_kv(["a=1", "b=[64, 64]", "c=random", "d=1e-3"], "x") == {
+    assert train.parse_kv(["a=1", "b=[64, 64]", "c=random", "d=1e-3", "e=true"], "x") == {
         "a": 1,
         "b": [64, 64],
         "c": "random",
-        "d": "1e-3",
+        "d": 1e-3,
+        "e": True,
     }
     assert train.parse_kv(["e=__import__('os')"], "x") == {"e": "__import__('os')"}
     with pytest.raises(SystemExit, match="key=value"):
         train.parse_kv(["novalue"], "--env-kwargs")
 
 
+def test_python_tags_are_refused() -> None:
+    with pytest.raises(SystemExit, match="not a YAML value"):
+        train.parse_kv(["e=!!python/object/apply:os.system ['true']"], "--hyperparams")
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [("1e6", 1e6), ("1e-2", 1e-2), ("3E+4", 3e4), ("-2.5e3", -2.5e3), ("1.0e-06", 1e-6), ("[1e3, 64]", [1e3, 64])],
+)
+def test_numbers_on_the_command_line_are_numbers(text: str, value: object) -> None:
+    """YAML 1.1 reads 1e6 as a string; the command line and the yml files read it as a float."""
+    got = train.parse_kv([f"k={text}"], "--env-kwargs")["k"]
+    assert got == value and type(got) is type(value)
+
+
+def _no_training(monkeypatch: pytest.MonkeyPatch) -> None:
+    def fail(*args: object, **kwargs: object) -> None:
+        raise AssertionError("training started before the configuration was refused")
+
+    for algo in train.ALGOS.values():
+        monkeypatch.setattr(algo, "learn", fail)
+
+
+@pytest.mark.parametrize(
+    ("algo", "extra", "key"),
+    [
+        ("ppo", ["--hyperparams", "ent_coef=abc"], "ent_coef"),
+        ("ppo", ["--hyperparams", "ent_coef=-0.1"], "ent_coef"),
+        ("ppo", ["--hyperparams", "gamma=1.5"], "gamma"),
+        ("ppo", ["--hyperparams", "n_epochs=2.5"], "n_epochs"),
+        ("ppo", ["--hyperparams", "learning_rate=lin_x"], "learning_rate"),
+        ("ppo", ["--hyperparams", "learning_rate=.nan"], "learning_rate"),
+        ("ppo", ["--hyperparams", "no_such_key=1"], "no_such_key"),
+        ("ppo", ["--hyperparams", "n_envs=0"], "n_envs"),
+        ("sac", ["--hyperparams", "ent_coef=often"], "ent_coef"),
+        ("sac", ["--hyperparams", "tau=0"], "tau"),
+        ("ppo", ["--env-kwargs", "c_max=abc"], "c_max"),
+        ("ppo", ["--env-kwargs", "no_such_arg=1"], "no_such_arg"),
+    ],
+)
+def test_bad_values_are_refused_before_training(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, algo: str, extra: list[str], key: str
+) -> None:
+    _no_training(monkeypatch)
+    with pytest.raises(SystemExit, match=key):
+        train.main(["--algo", algo, "--log-dir", str(tmp_path), "--no-progress", "--timesteps", "64", *extra])
+    assert not list(tmp_path.rglob("config.yml"))  # nothing written
+
+
+def test_numbers_reach_env_and_algorithm(tmp_path: Path) -> None:
+    run_dir = run(tmp_path, "ppo", 128, "ent_coef=1e-2", "--env-kwargs", "c_max=1e5")
+    config = yaml.safe_load((run_dir / "config.yml").read_text())
+    assert config["hyperparams"]["ent_coef"] == 0.01 and config["env_kwargs"]["c_max"] == 1e5
+    assert train.ALGOS["ppo"].load(run_dir / "model.zip").ent_coef == 0.01
+
+
+def _sets(run_dir: Path) -> list[tuple[int, Path]]:
+    return train.checkpoint_sets(run_dir / "checkpoints")
+
+
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_train_writes_run_and_resumes(tmp_path: Path, algo: str) -> None:
+def test_train_writes_run_and_resumes(tmp_path: Path, algo: str, capsys: pytest.CaptureFixture[str]) -> None:
     run_dir = run(tmp_path, algo, 256)
     for f in ("model.zip", "config.yml", "command.txt", "learning_curve.csv", "evaluations.npz", "best_model.zip"):
         assert (run_dir / f).exists(), f
     assert any((run_dir / "tb").rglob("events.out.tfevents*"))
+    assert "validation at" in capsys.readouterr().out  # one line per validation
     config = yaml.safe_load((run_dir / "config.yml").read_text())
     assert config["algo"] == algo and config["env_kwargs"] == {"scenario": "random", "max_episode_steps": 50}
-    ckpts = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"))
-    assert 1 <= len(ckpts) <= 2  # older checkpoints pruned
-    if algo == "sac":
-        assert list((run_dir / "checkpoints").glob("model_replay_buffer_*_steps.pkl"))
-    else:
-        assert list((run_dir / "checkpoints").glob("model_vecnormalize_*_steps.pkl"))
+    sets = _sets(run_dir)
+    assert len(sets) == 2 and sets[0][0] == 256  # older sets pruned; the newest is the final one
+    files = {p.name for p in sets[0][1].iterdir()}
+    assert {"model.zip", "manifest.json"} <= files
+    assert ("replay_buffer.pkl" in files) == (algo == "sac") and ("vecnormalize.pkl" in files) == (algo == "ppo")
 
     with pytest.raises(SystemExit, match="--resume"):
         run(tmp_path, algo, 256)
 
-    # Simulate an interruption: drop the final model; resume continues from the newest checkpoint.
+    # Simulate an interruption: the final set gone, the newest one left is a periodic checkpoint.
+    shutil.rmtree(sets[0][1])
     (run_dir / "model.zip").unlink()
-    last = train.latest_checkpoint(run_dir / "checkpoints")
-    assert last is not None
+    last = _sets(run_dir)[0][0]
     run(tmp_path, algo, 512, "--resume")
+    assert f"from checkpoint step_{last:012d}" in capsys.readouterr().out
     resumed = train.ALGOS[algo].load(run_dir / "model.zip")
     assert resumed.num_timesteps >= 512
     lines = (run_dir / "train_time.txt").read_text().splitlines()
-    assert len(lines) == 2 and f'"from": {last[0]}' in lines[1]
+    assert len(lines) == 2 and f'"from": {last}' in lines[1]
     timesteps = np.load(run_dir / "evaluations.npz")["timesteps"]
-    assert np.all(np.diff(timesteps) > 0) and timesteps[-1] > last[0]  # history continued, not restarted
+    assert np.all(np.diff(timesteps) > 0) and timesteps[-1] > last  # history continued, not restarted
 
     agent = load_agent(run_dir)
     assert isinstance(agent, SB3Agent) and agent.model.num_timesteps == resumed.num_timesteps
@@ -117,9 +181,79 @@ def test_train_writes_run_and_resumes(tmp_path: Path, algo: str) -> None:
     assert a1.shape == (1,) and np.array_equal(a1, a2)
 
 
+def test_resume_skips_a_truncated_checkpoint(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Today's fault: a truncated newest zip failed with 'No data found in the saved file', naming no file."""
+    run_dir = run(tmp_path, "ppo", 256)
+    (newest, path), (older, _) = _sets(run_dir)
+    data = (path / "model.zip").read_bytes()
+    (path / "model.zip").write_bytes(data[: len(data) // 2])
+    capsys.readouterr()
+    run(tmp_path, "ppo", 384, "--resume")
+    out = capsys.readouterr()
+    assert f"skipping step_{newest:012d}" in out.err and "model.zip" in out.err
+    assert f"from checkpoint step_{older:012d}" in out.out
+
+
+def test_resume_skips_a_truncated_checkpoint_even_at_its_recorded_size(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A set whose files are complete in size but do not load (corrupted) is skipped too."""
+    run_dir = run(tmp_path, "ppo", 256)
+    (newest, path), (older, _) = _sets(run_dir)
+    size = (path / "model.zip").stat().st_size
+    (path / "model.zip").write_bytes(b"\0" * size)
+    capsys.readouterr()
+    run(tmp_path, "ppo", 384, "--resume")
+    out = capsys.readouterr()
+    assert f"skipping step_{newest:012d}" in out.err and f"from checkpoint step_{older:012d}" in out.out
+
+
+def test_resume_never_uses_an_incomplete_set(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Today's fault: with the newest normalisation file missing, resume went on with fresh statistics."""
+    run_dir = run(tmp_path, "ppo", 256)
+    (newest, path), (older, older_path) = _sets(run_dir)
+    (path / "vecnormalize.pkl").unlink()
+    (run_dir / "checkpoints" / ".partial_step_999").mkdir()  # what a kill during a save leaves
+    with (older_path / "vecnormalize.pkl").open("rb") as f:
+        count = pickle.load(f).obs_rms.count
+    capsys.readouterr()
+    # Resume to the older set's own step count: nothing trains, the loaded statistics are the set's.
+    run(tmp_path, "ppo", older, "--resume")
+    out = capsys.readouterr()
+    assert f"skipping step_{newest:012d}" in out.err and "vecnormalize.pkl" in out.err
+    assert f"from checkpoint step_{older:012d}" in out.out and "finished" in out.out
+    assert not (run_dir / "checkpoints" / ".partial_step_999").exists()
+    args = train.parse_args(["--algo", "ppo", "--log-dir", str(tmp_path), "--resume"])
+    hp, env_kwargs, _ = train.resolve(args, run_dir)
+    _, venv, done = train.resume_model(args, hp, env_kwargs, run_dir / "checkpoints", run_dir)
+    assert done == older and venv.obs_rms.count == count  # type: ignore[attr-defined]
+
+
+def test_resume_of_a_finished_run_changes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Today's fault: --resume on a finished run restarted from the last checkpoint and overwrote model.zip."""
+    run_dir = run(tmp_path, "sac", 200)
+    before = (run_dir / "model.zip").read_bytes()
+    capsys.readouterr()
+    run(tmp_path, "sac", 200, "--resume")
+    assert "finished (200 steps of 200)" in capsys.readouterr().out
+    assert (run_dir / "model.zip").read_bytes() == before
+    assert len((run_dir / "train_time.txt").read_text().splitlines()) == 1
+    run(tmp_path, "sac", 300, "--resume")  # extending it starts from its final set
+    assert f"from checkpoint step_{200:012d}" in capsys.readouterr().out
+    assert train.ALGOS["sac"].load(run_dir / "model.zip").num_timesteps == 300
+
+
 def test_resume_without_checkpoint_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="no checkpoint"):
         run(tmp_path, "ppo", 64, "--resume")
+
+
+def test_resume_with_only_broken_sets_is_an_error(tmp_path: Path) -> None:
+    run_dir = run(tmp_path, "ppo", 256)
+    for _, path in _sets(run_dir):
+        (path / "manifest.json").unlink()
+    with pytest.raises(SystemExit, match="complete and loads"):
+        run(tmp_path, "ppo", 384, "--resume")
 
 
 def test_agent_applies_saved_normalisation(tmp_path: Path) -> None:
