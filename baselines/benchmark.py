@@ -9,6 +9,9 @@ only the scenario changes. Writes ``benchmark.md``, ``benchmark.json`` and figur
 
     python baselines/benchmark.py              # full suite, 20 episodes per scenario
     python baselines/benchmark.py --quick      # smoke run: 2 episodes of 100 decisions per scenario
+
+Every ``--agent`` is checked (and loaded once) before any episode runs. A progress bar (stderr; ``--no-progress``
+turns it off) and a line per finished batch of episodes (stdout) show how it goes.
 """
 
 from __future__ import annotations
@@ -21,8 +24,9 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +39,7 @@ import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy import stats
+from tqdm import tqdm
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.envs.rope_sway import RopeSwayEnv
@@ -56,6 +61,7 @@ VALIDATION = ("random", 10_000)
 #: Shipped agents, trained on the paper plant; and a PPO trained on the converged plant.
 SHIPPED = {"PPO": ROOT / "agents" / "ppo" / ENV_ID, "SAC": ROOT / "agents" / "sac" / ENV_ID}
 SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / f"{ENV_ID}_converged"
+SHIPPED_CONVERGED_NAME = "PPO (trained on converged)"
 #: Constant coefficients swept (N s/m): 0.1 decade steps from 1 kN s/m to c_max.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 METRICS = {
@@ -71,7 +77,23 @@ METRICS = {
 SCALE = {"mean_damping": 1e-3, "peak_damping": 1e-3, "damper_energy": 1e-3}
 
 
+#: The reference policies every run includes, by the names of its rows.
+BUILT_IN = {
+    "zero": ("zero", None),
+    "lyapunov (control_1_t)": ("lyapunov", None),
+    "lyapunov reconstruction (control_2_t)": ("lyapunov_reconstruction", None),
+}
+
+
 # ----------------------------------------------------------------------------- running episodes
+def load_learned(path: str) -> Any:
+    """A learned agent from a run directory of ``train.py`` or ``algo:model.zip``."""
+    from ropesway_gym.learned import load_agent
+
+    algo, sep, rest = path.partition(":")
+    return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
+
+
 def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
     kind, arg = spec
     if kind == "zero":
@@ -83,11 +105,7 @@ def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
     if kind == "lyapunov_reconstruction":
         return LyapunovReconstructionPolicy(env)
     if kind == "agent":
-        from ropesway_gym.learned import load_agent
-
-        path = str(arg)
-        algo, sep, rest = path.partition(":")
-        return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
+        return load_learned(str(arg))
     raise ValueError(f"policy kind={kind!r} is not allowed")
 
 
@@ -160,16 +178,39 @@ def summarise(values: Sequence[float]) -> dict[str, float]:
 Task = tuple[str, tuple[str, Any], str, int, int, int, str]
 
 
-def _task(args: Task) -> tuple[str, str, dict[str, Any]]:
+TaskResult = tuple[str, str, dict[str, Any]]
+
+
+def _task(args: Task) -> TaskResult:
     name, spec, scenario, seed, n, steps, plant = args
     return name, scenario, run_episodes(spec, scenario, seed, n, steps, plant)
 
 
-def run_all(tasks: list[Task], jobs: int) -> list[Any]:
+def _indexed(item: tuple[int, Task]) -> tuple[int, TaskResult]:
+    return item[0], _task(item[1])
+
+
+def _finished(tasks: list[Task], jobs: int) -> Iterator[tuple[int, TaskResult]]:
+    """(index, result) of each task as it finishes, in a pool of ``jobs`` processes if ``jobs`` > 1."""
     if jobs <= 1:
-        return [_task(t) for t in tasks]
+        yield from map(_indexed, enumerate(tasks))
+        return
     with mp.get_context("spawn").Pool(jobs) as pool:
-        return pool.map(_task, tasks, chunksize=1)
+        yield from pool.imap_unordered(_indexed, enumerate(tasks))
+
+
+def run_all(tasks: list[Task], jobs: int, progress: bool = True, desc: str = "benchmark") -> list[TaskResult]:
+    """The results of ``tasks`` in their order. As each task finishes, a progress bar (stderr, unless not
+    ``progress``) advances and a line (stdout) says what it found."""
+    results: list[Any] = [None] * len(tasks)
+    for i, (name, scen, res) in tqdm(_finished(tasks, jobs), desc=desc, total=len(tasks), disable=not progress):
+        results[i] = name, scen, res
+        ep = res["episodes"]
+        tqdm.write(
+            f"{tasks[i][6]} plant, {name} / {scen}: RMS sway {np.mean(ep['rms_sway']):.3f} m, "
+            f"mean damping {np.mean(ep['mean_damping']) / 1e3:.1f} kN s/m"
+        )
+    return results
 
 
 # ----------------------------------------------------------------------------- analysis
@@ -329,18 +370,57 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
         default="both",
         help="plant fidelity: the paper's 2-mode plant, the converged one, or both (default)",
     )
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (the per-task lines remain)")
     args = ap.parse_args(argv)
     if args.quick:
         args.episodes, args.steps = 2, 100
     for name, v in (("--episodes", args.episodes), ("--steps", args.steps), ("--jobs", args.jobs)):
         if v < 1:
             raise SystemExit(f"{name}={v} is not allowed: {name} must be >= 1")
+    if args.sweep_episodes is not None and args.sweep_episodes < 1:
+        raise SystemExit(f"--sweep-episodes={args.sweep_episodes} is not allowed: --sweep-episodes must be >= 1")
+    args.agents = check_agents(args.agent, [] if args.no_shipped else [*SHIPPED, SHIPPED_CONVERGED_NAME])
     out = args.out or ROOT / "baselines" / ("results_quick" if args.quick else "results")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as e:
+        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
     results = {}
     for plant in ("paper", "converged") if args.plant == "both" else (args.plant,):
         results[plant] = run_benchmark(args, plant, out)
     return results
+
+
+def check_agents(items: list[str], reserved: list[str]) -> dict[str, str]:
+    """Name -> path of every ``--agent NAME=PATH``, all checked before any episode runs: NAME is not empty, not
+    given twice, not a built-in policy's nor one of ``reserved`` (the shipped agents); PATH exists and loads."""
+    agents: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        name = name.strip()
+        algo, colon, rest = path.partition(":")
+        why = ""
+        if not sep or not name or not path:
+            why = "--agent must be NAME=PATH with a non-empty NAME and PATH"
+        elif name in agents:
+            why = f"NAME {name!r} is given by an earlier --agent too; every agent needs its own NAME"
+        elif name in BUILT_IN or name.startswith(("constant ", "best constant")):
+            why = f"NAME {name!r} is the name of a built-in policy; pick another"
+        elif name in reserved:
+            why = f"NAME {name!r} is the name of a shipped agent; pick another (or leave them out: --no-shipped)"
+        elif not Path(rest if colon and rest.endswith(".zip") else path).exists():
+            why = f"PATH {path!r} does not exist"
+        else:
+            try:
+                load_learned(path)
+            except Exception as e:  # whatever stops it loading: say so now, not after the sweep
+                why = f"PATH {path!r} does not load with ropesway_gym.learned.load_agent: {e}"
+        if why:
+            raise SystemExit(f"--agent={item!r} is not allowed: {why}")
+        agents[name] = path
+    return agents
 
 
 def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, Any]:
@@ -364,25 +444,16 @@ def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, 
     if not args.no_shipped:
         agents.update({k: str(p) for k, p in SHIPPED.items() if (p / "model.zip").exists()})
         if plant == "converged" and (SHIPPED_CONVERGED / "model.zip").exists():
-            agents["PPO (trained on converged)"] = str(SHIPPED_CONVERGED)
-    for item in args.agent:
-        name, sep, path = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--agent={item!r} is not allowed: --agent must be NAME=PATH")
-        agents[name] = path
-    policies: dict[str, tuple[str, Any]] = {
-        "zero": ("zero", None),
-        "lyapunov (control_1_t)": ("lyapunov", None),
-        "lyapunov reconstruction (control_2_t)": ("lyapunov_reconstruction", None),
-        **{name: ("agent", path) for name, path in agents.items()},
-    }
+            agents[SHIPPED_CONVERGED_NAME] = str(SHIPPED_CONVERGED)
+    agents.update(args.agents)
+    policies: dict[str, tuple[str, Any]] = {**BUILT_IN, **{name: ("agent", path) for name, path in agents.items()}}
     tasks += [
         (name, spec, s, seed, args.episodes, args.steps, plant)
         for name, spec in policies.items()
         for s, (_, seed) in SUITE.items()
     ]
     raw: dict[str, dict[str, Any]] = {}
-    for name, scen, res in run_all(tasks, args.jobs):
+    for name, scen, res in run_all(tasks, args.jobs, not args.no_progress, f"benchmark, {plant} plant"):
         raw.setdefault(name, {})[scen] = res
 
     validation = {c: summarise(raw[f"constant {c:g}"][VALIDATION[0]]["episodes"]["rms_sway"])["mean"] for c in sweep_cs}

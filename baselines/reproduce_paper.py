@@ -10,6 +10,8 @@ amplitude. Writes PNG figures, ``reproduction.md`` and ``results.json`` to ``--o
 
     python baselines/reproduce_paper.py                # full run, ~5-10 min on 2 cores
     python baselines/reproduce_paper.py --quick        # smoke run, ~10 s, to baselines/results_quick
+
+A progress bar (stderr; ``--no-progress`` turns it off) and a line per finished run (stdout) show how it goes.
 """
 
 from __future__ import annotations
@@ -22,9 +24,10 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Iterable
-from dataclasses import asdict, dataclass, replace
+from collections.abc import Iterable, Iterator
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +39,7 @@ import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy.optimize import brentq
+from tqdm import tqdm
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.disturbances import Harmonic
@@ -169,12 +173,42 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
     }
 
 
-def run_all(specs: Iterable[RunSpec], jobs: int) -> dict[RunSpec, dict[str, Any]]:
-    todo = sorted(set(specs), key=lambda s: -s.cost)  # longest first, for load balance
+def describe(spec: RunSpec) -> str:
+    """``scenario / policy`` and every setting that differs from its default (duration aside)."""
+    label = f"{spec.scenario} / {POLICY_LABEL[spec.policy]}"
+    for f in fields(spec)[3:]:  # after scenario, policy, duration
+        v = getattr(spec, f.name)
+        if v != f.default:
+            text = kn(v) if f.name == "damping" else f"{v:.4g}" if isinstance(v, float) else v
+            label += f", {f.name}={text}"
+    return label
+
+
+def _finished(todo: list[RunSpec], jobs: int) -> Iterator[dict[str, Any]]:
+    """The result of each run as it finishes, in a pool of ``jobs`` processes if ``jobs`` > 1."""
     if jobs <= 1:
-        return {s: simulate(s) for s in todo}
+        yield from map(simulate, todo)
+        return
     with mp.get_context("fork").Pool(jobs) as pool:
-        return {r["spec"]: r for r in pool.imap_unordered(simulate, todo)}
+        yield from pool.imap_unordered(simulate, todo)
+
+
+def run_all(
+    specs: Iterable[RunSpec], jobs: int, progress: bool = True, desc: str = "runs"
+) -> dict[RunSpec, dict[str, Any]]:
+    """Simulate every spec. As each run finishes, a progress bar (stderr, unless not ``progress``) advances and
+    a line (stdout) says what it found."""
+    todo = sorted(set(specs), key=lambda s: -s.cost)  # longest first, for load balance
+    res: dict[RunSpec, dict[str, Any]] = {}
+    for r in tqdm(_finished(todo, jobs), desc=desc, total=len(todo), disable=not progress):
+        res[r["spec"]] = r
+        t, sway, U = r["t"], np.abs(r["sway"]), r["U"]
+        tqdm.write(
+            f"{describe(r['spec'])}: max sway {sway.max():.3g} m, final amplitude "
+            f"{sway[t > t[-1] - 1.0 / r['f_n']].max():.3g} m, peak damping {kn(U.max())}, mean {kn(U[1:].mean())}"
+            + (" (numerical blow-up)" if r["blowup"] else "")
+        )
+    return res
 
 
 # ----------------------------------------------------------------------------- metrics
@@ -460,10 +494,19 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--quick", action="store_true", help="short smoke run (~10 s): short episodes, one seed")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes (default 2)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (the per-run lines remain)")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        raise SystemExit(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
     here = Path(__file__).resolve().parent
     out: Path = args.out or (here / ("results_quick" if args.quick else "results"))
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as e:
+        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
+    progress = not args.no_progress
     t_start = time.perf_counter()
 
     if args.quick:
@@ -507,7 +550,7 @@ def main(argv: list[str] | None = None) -> int:
             sweep_specs["dt"] += [S(scen, ctrl[scen], observation=o, dt=v) for v in dts]
             sweep_specs["decision"] += [S(scen, ctrl[scen], observation=o, decision=v) for v in decisions]
     phase1 = main_specs + natural + hyp + rel2 + [s for v in sweep_specs.values() for s in v]
-    res = run_all(phase1, args.jobs)
+    res = run_all(phase1, args.jobs, progress, "reproduction, phase 1")
 
     # ---- phase 2: passive dampers at the controllers' mean (and test 1's peak) damping
     m1 = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
@@ -518,7 +561,7 @@ def main(argv: list[str] | None = None) -> int:
         S("free_vibration", "constant", damping=round(m1[lyap1]["peak_U"], -1)),
         S("resonant", "constant", damping=round(m1[rec2]["mean_U"], -1)),
     ]
-    res.update(run_all(passive, args.jobs))
+    res.update(run_all(passive, args.jobs, progress, "reproduction, phase 2 (passive dampers)"))
     M = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
     an = analysis_test2()
 

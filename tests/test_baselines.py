@@ -2,27 +2,72 @@
 
 from __future__ import annotations
 
+import json
+import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
+from script_loader import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 pytest.importorskip("matplotlib")
+repro = load_script("reproduce_paper", "baselines/reproduce_paper.py")
+#: A line per finished run of the reproduction (reproduce_paper.run_all).
+RUN_LINE = re.compile(r"^(free_vibration|resonant) / .+: max sway .+ m, final amplitude .+ m, peak damping .+", re.M)
+
+
+def run_capture(*args: str) -> tuple[str, str]:
+    out = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300, check=True)
+    return out.stdout, out.stderr
 
 
 def run(*args: str) -> str:
-    out = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300, check=True)
-    return out.stdout
+    return run_capture(*args)[0]
 
 
 def test_reproduce_paper_quick(tmp_path: Path) -> None:
-    run("baselines/reproduce_paper.py", "--quick", "--out", str(tmp_path), "--jobs", "1")
+    out, err = run_capture(
+        "baselines/reproduce_paper.py", "--quick", "--out", str(tmp_path), "--jobs", "1", "--no-progress"
+    )
     md = (tmp_path / "reproduction.md").read_text()
     assert "## Paper vs ours" in md
     assert "T1: peak damping" in md and "T2: steady max sway, no control" in md
     assert len(list(tmp_path.glob("*.png"))) >= 8
+    runs = json.loads((tmp_path / "results.json").read_text())["runs"]
+    assert len(RUN_LINE.findall(out)) == len(runs)  # one line per run, as it finishes
+    assert "free_vibration / no control: max sway 1.6 m" in out
+    assert "%|" not in err  # --no-progress: no bar
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_reproduction_reports_each_run(jobs: int, capsys: pytest.CaptureFixture[str]) -> None:
+    specs = [
+        repro.RunSpec("free_vibration", "lyapunov", 2.0),
+        repro.RunSpec("resonant", "constant", 2.0, observation="state", damping=5e4),
+    ]
+    res = repro.run_all(specs, jobs, progress=True, desc="tiny")
+    assert set(res) == set(specs)
+    out, err = capsys.readouterr()
+    assert len(RUN_LINE.findall(out)) == 2
+    assert "free_vibration / controller (control_1_t): max sway 1.6 m, final amplitude" in out
+    assert "resonant / passive damper, observation=state, damping=50 kN s/m: max sway" in out
+    assert "tiny: 100%" in err and "2/2" in err  # the bar, on stderr
+
+
+def no_runs(*args: Any, **kwargs: Any) -> Any:
+    raise AssertionError("a run started before the arguments were checked")
+
+
+def test_reproduction_checks_arguments_first(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(repro, "simulate", no_runs)
+    with pytest.raises(SystemExit, match=re.escape("--jobs=0 is not allowed: --jobs must be >= 1")):
+        repro.main(["--quick", "--jobs", "0", "--out", str(tmp_path)])
+    (tmp_path / "file").write_text("")
+    with pytest.raises(SystemExit, match=re.escape(f"--out={str(tmp_path / 'file')!r} is not allowed")):
+        repro.main(["--quick", "--jobs", "1", "--out", str(tmp_path / "file")])
 
 
 def test_damping_convergence_small(tmp_path: Path) -> None:
