@@ -17,6 +17,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym._checks import is_finite, is_int
+
 Array = NDArray[np.float64]
 
 
@@ -33,9 +35,9 @@ class DampingMapping:
     decades: float = 4.0
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.c_max) and self.c_max > 0):
+        if not (is_finite(self.c_max) and self.c_max > 0):
             raise ValueError(f"c_max={self.c_max!r} is not allowed: c_max must be a finite number > 0 N s/m")
-        if not (np.isfinite(self.decades) and self.decades > 0):
+        if not (is_finite(self.decades) and self.decades > 0):
             raise ValueError(f"decades={self.decades!r} is not allowed: decades must be a finite number > 0")
 
     def to_damping(self, action: ArrayLike) -> Array:
@@ -61,10 +63,12 @@ class BatchActuator:
     def __init__(
         self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0, n_envs: int = 1
     ) -> None:
-        if not (isinstance(delay_steps, (int, np.integer)) and delay_steps >= 0):
+        if not is_int(delay_steps, 0):
             raise ValueError(f"delay_steps={delay_steps!r} is not allowed: delay_steps must be an integer >= 0")
-        if cutoff_hz is not None and not (np.isfinite(cutoff_hz) and cutoff_hz > 0):
-            raise ValueError(f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be > 0 Hz or None (no filter)")
+        if cutoff_hz is not None and not (is_finite(cutoff_hz) and cutoff_hz > 0):
+            raise ValueError(
+                f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be a finite number > 0 Hz or None (no filter)"
+            )
         self.c_max = float(c_max)
         self.delay_steps = int(delay_steps)
         self.cutoff_hz = cutoff_hz

@@ -16,13 +16,18 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym._checks import is_finite, real_array, require
+
 Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
 class Sines:
     """``f1(t) = e(t) sum_k a_k sin(2 pi nu_k t + phi_k)``, with ``e = sin^4(pi (t - start) / duration)`` on
-    ``[start, start + duration]`` and 0 elsewhere if ``enveloped``, else ``e = 1``."""
+    ``[start, start + duration]`` and 0 elsewhere if ``enveloped``, else ``e = 1``.
+
+    Checked when made: ``amplitudes``, ``frequencies``, ``phases`` finite real 1-D arrays of one length (stored as
+    float arrays), ``start`` finite, ``duration`` finite and > 0 (stored as floats)."""
 
     amplitudes: Array
     frequencies: Array
@@ -30,6 +35,22 @@ class Sines:
     start: float = 0.0
     duration: float = 1.0
     enveloped: bool = False
+
+    def __post_init__(self) -> None:
+        a = real_array("amplitudes", self.amplitudes)
+        require(a.ndim == 1, "amplitudes", self.amplitudes, "a 1-D array")
+        object.__setattr__(self, "amplitudes", a)
+        for name in ("frequencies", "phases"):  # as many as amplitudes
+            object.__setattr__(self, name, real_array(name, getattr(self, name), a.shape))
+        require(is_finite(self.start), "start", self.start, "a finite number (s)")
+        require(is_finite(self.duration) and self.duration > 0, "duration", self.duration, "a finite number > 0 s")
+        require(isinstance(self.enveloped, (bool, np.bool_)), "enveloped", self.enveloped, "a bool")
+        object.__setattr__(self, "start", float(self.start))
+        object.__setattr__(self, "duration", float(self.duration))
+        object.__setattr__(self, "enveloped", bool(self.enveloped))
+
+
+_NO_SINES = Sines(np.zeros(0), np.zeros(0), np.zeros(0))
 
 
 def sum_of_sines(
@@ -118,7 +139,7 @@ class Disturbance:
 
     def sines(self) -> Sines | None:
         """The sum-of-sines form, or None if ``__call__`` is the definition."""
-        return None if type(self).__call__ is not Disturbance.__call__ else Sines(np.zeros(0), np.zeros(0), np.zeros(0))
+        return None if type(self).__call__ is not Disturbance.__call__ else _NO_SINES
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         s = self.sines()
@@ -139,16 +160,23 @@ class NoDisturbance(Disturbance):
 
 @dataclass(frozen=True)
 class Harmonic(Disturbance):
-    """``f1 = amplitude sin(2 pi frequency t + phase)``; the paper's test 2 is 0.2 m at 0.08 Hz."""
+    """``f1 = amplitude sin(2 pi frequency t + phase)``; the paper's test 2 is 0.2 m at 0.08 Hz.
+
+    Each of the three must be a finite number (checked when made)."""
 
     amplitude: float
     frequency: float
     phase: float = 0.0
+    _sines: Sines = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:  # checked and converted once: sines() is called every step
+        for name in ("amplitude", "frequency", "phase"):
+            require(is_finite(getattr(self, name)), name, getattr(self, name), "a finite number")
+        a, nu, phi = (np.array([x], float) for x in (self.amplitude, self.frequency, self.phase))
+        object.__setattr__(self, "_sines", Sines(a, nu, phi))
 
     def sines(self) -> Sines:
-        return Sines(
-            np.array([self.amplitude], float), np.array([self.frequency], float), np.array([self.phase], float)
-        )
+        return self._sines
 
 
 @dataclass(frozen=True)
@@ -157,7 +185,7 @@ class Gust(Disturbance):
 
     ``f1(t) = e(t) sum_k a_k sin(2 pi nu_k t + phi_k)`` with ``e = sin^4(pi (t - start) / duration)``
     on ``[start, start + duration]`` and 0 elsewhere; ``e``, ``e'`` and ``e''`` are continuous, so
-    ``f1`` and the forcing are too.
+    ``f1`` and the forcing are too. Checked when made, as :class:`Sines`.
     """
 
     amplitudes: Array = field(default_factory=lambda: np.zeros(1))
@@ -165,10 +193,14 @@ class Gust(Disturbance):
     phases: Array = field(default_factory=lambda: np.zeros(1))
     start: float = 0.0
     duration: float = 1.0
+    _sines: Sines = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:  # checked (as Sines) once: sines() is called every step
+        s = Sines(self.amplitudes, self.frequencies, self.phases, self.start, self.duration, True)
+        object.__setattr__(self, "_sines", s)
 
     def sines(self) -> Sines:
-        a, nu, phi = (np.atleast_1d(np.asarray(x, float)) for x in (self.amplitudes, self.frequencies, self.phases))
-        return Sines(a, nu, phi, float(self.start), float(self.duration), True)
+        return self._sines
 
 
 class DisturbanceBank:
@@ -197,7 +229,7 @@ class DisturbanceBank:
         self._custom.pop(i, None)
         if s is None:
             self._custom[i] = disturbance
-            s = Sines(np.zeros(0), np.zeros(0), np.zeros(0))
+            s = _NO_SINES
         k = s.amplitudes.size
         if k > self.a.shape[1]:
             pad = ((0, 0), (0, k - self.a.shape[1]))

@@ -8,8 +8,9 @@ where they are defined. This module imports the standard library only.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
-from typing import Literal
+from typing import Any, Literal
 
 DamperVelocity = Literal["absolute", "relative"]
 
@@ -19,8 +20,11 @@ def _check(name: str, value: object, ok: bool, allowed: str) -> None:
         raise ValueError(f"{name}={value!r} is not allowed: {name} must be {allowed}")
 
 
-def _finite(name: str, value: object) -> None:
-    _check(name, value, isinstance(value, (int, float)) and math.isfinite(value), "a finite number")
+def _finite(name: str, value: Any) -> float:
+    """``value`` as a plain float if it is a finite real number (numpy ones too; not a bool or a string)."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    _check(name, value, ok, "a finite number")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -61,29 +65,31 @@ class RopeParams:
     damper_velocity: DamperVelocity = "absolute"
 
     def __post_init__(self) -> None:
+        # Stored as plain floats and ints (picklable, YAML-friendly), whatever real numbers were given.
         for f in fields(self):
             if f.name not in ("n_ropes", "damper_velocity", "f2_over_f1"):
-                _finite(f.name, getattr(self, f.name))
+                object.__setattr__(self, f.name, _finite(f.name, getattr(self, f.name)))
         _check("rho", self.rho, self.rho > 0, "> 0 kg/m")
         _check("l", self.l, self.l > 0, "> 0 m")
         _check("m_e", self.m_e, self.m_e >= 0, ">= 0 kg")
         _check(
             "n_ropes",
             self.n_ropes,
-            isinstance(self.n_ropes, int) and not isinstance(self.n_ropes, bool) and self.n_ropes >= 1,
+            isinstance(self.n_ropes, numbers.Integral) and not isinstance(self.n_ropes, bool) and self.n_ropes >= 1,
             "an integer >= 1",
         )
+        object.__setattr__(self, "n_ropes", int(self.n_ropes))
         _check("H", self.H, self.H >= self.l, f">= l = {self.l} m (the rope hangs inside the building)")
         _check("c_p", self.c_p, self.c_p >= 0, ">= 0 N s/m^2")
         _check("l_dp", self.l_dp, 0 < self.l_dp < self.l, f"in (0, l) = (0, {self.l}) m")
         _check("M_cs", self.M_cs, self.M_cs >= 0, ">= 0 kg")
         _check("g", self.g, self.g > 0, "> 0 m/s^2")
         if self.f2_over_f1 is not None:
-            _finite("f2_over_f1", self.f2_over_f1)
+            object.__setattr__(self, "f2_over_f1", _finite("f2_over_f1", self.f2_over_f1))
         _check(
             "damper_velocity",
             self.damper_velocity,
-            self.damper_velocity in ("absolute", "relative"),
+            isinstance(self.damper_velocity, str) and self.damper_velocity in ("absolute", "relative"),
             "'absolute' or 'relative'",
         )
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym._checks import is_finite, is_int
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.disturbances import Disturbance, DisturbanceBank
 from ropesway_gym.integrator import GL2_C, ModalGaussLegendre
@@ -37,9 +38,9 @@ class BatchPlant:
     """
 
     def __init__(self, model: RopeModel | ConvergedRopeModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
-        if not (np.isfinite(dt) and dt > 0):
+        if not (is_finite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} is not allowed: dt must be a finite number > 0 s")
-        if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
+        if not is_int(substeps, 1):
             raise ValueError(f"substeps={substeps!r} is not allowed: substeps must be an integer >= 1")
         p = model.params
         n = model.n_modes

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ropesway_gym._checks import real_array, require
 from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
 from ropesway_gym.model import RopeModel
 
@@ -43,6 +44,16 @@ class Scenario:
     c_p: float
     sample: Callable[[RopeModel, np.random.Generator], Episode]
     description: str
+
+    def draw(self, model: RopeModel, rng: np.random.Generator) -> Episode:
+        """:attr:`sample`'s episode, checked: ``q0``, ``q_dot0`` finite real arrays of shape ``(n_modes,)``, and a
+        :class:`Disturbance` (the envs reset from this, so a bad scenario raises instead of giving NaN)."""
+        ep = self.sample(model, rng)
+        who = f"scenario {self.name!r} sampled "
+        require(isinstance(ep, Episode), "episode", ep, "an Episode", who)
+        q0, q_dot0 = (real_array(k, getattr(ep, k), (model.n_modes,), who) for k in ("q0", "q_dot0"))
+        require(isinstance(ep.disturbance, Disturbance), "disturbance", ep.disturbance, "a Disturbance", who)
+        return Episode(q0, q_dot0, ep.disturbance)
 
 
 def _unit(n: int, value: float) -> Array:
@@ -154,6 +165,6 @@ SCENARIOS: dict[str, Scenario] = {
 
 
 def get_scenario(name: str) -> Scenario:
-    if name not in SCENARIOS:
+    if not (isinstance(name, str) and name in SCENARIOS):
         raise ValueError(f"scenario={name!r} is not allowed: scenario must be one of {sorted(SCENARIOS)}")
     return SCENARIOS[name]

@@ -11,6 +11,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ropesway_gym._checks import is_finite, is_name, real_array
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.model import RopeModel
 
@@ -38,9 +39,9 @@ def scale_noise(u: Array, kind: NoiseKind, level: float) -> Array:
 
 
 def _check_noise(kind: str, level: float) -> None:
-    if kind not in ("uniform", "gaussian", "none"):
+    if not is_name(kind, ("uniform", "gaussian", "none")):
         raise ValueError(f"noise={kind!r} is not allowed: noise must be 'uniform', 'gaussian' or 'none'")
-    if not (np.isfinite(level) and level >= 0):
+    if not (is_finite(level) and level >= 0):
         raise ValueError(f"noise_level={level!r} is not allowed: noise_level must be a finite number >= 0 m")
 
 
@@ -60,11 +61,12 @@ class SwaySensors:
         noise: NoiseKind = "uniform",
         noise_level: float = 0.01,
     ) -> None:
-        y = np.atleast_1d(np.asarray(y, dtype=float))
         l = model.params.l
+        y = real_array("sensor_y", y)
         if y.ndim != 1 or y.size == 0 or not np.all((y > 0) & (y < l)):
             raise ValueError(
-                f"sensor_y={y.tolist()!r} is not allowed: sensor positions must lie in (0, l) = (0, {l}) m"
+                f"sensor_y={y.tolist()!r} is not allowed: sensor_y must be a non-empty sequence of positions in"
+                f" (0, l) = (0, {l}) m"
             )
         _check_noise(noise, noise_level)
         self.y = y

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 from numpy.typing import NDArray
 
+from ropesway_gym._checks import is_finite, is_int, is_name, real_array
+from ropesway_gym._checks import require as _require
 from ropesway_gym.actuator import Actuator, DampingMapping
 from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
 from ropesway_gym.model import RopeModel
@@ -49,8 +53,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``U = c_max (10^(D s) - 1) / (10^D - 1)``, ``s = (a + 1) / 2``, ``D = 4`` decades: ``a = -1`` is the
     damper off, ``a = 1`` is ``c_max`` = 1e6 N s/m, and a, -0.5, 0, 0.5 give about 0.9, 9.9 and
     99 kN s/m. ``env.unwrapped.mapping`` converts both ways. With ``action_space="physical"`` the
-    action is ``U`` itself, ``Box(0, c_max, (1,))``. Out-of-range actions are clipped; NaN, inf or a
-    shape other than ``(1,)`` raise ``ValueError``.
+    action is ``U`` itself, ``Box(0, c_max, (1,))``. Out-of-range actions are clipped; NaN, inf, a
+    shape other than ``(1,)`` or anything but real numbers (complex, strings, bools) raise ``ValueError``.
 
     ## Observation Space
 
@@ -88,7 +92,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     Truncation after ``max_episode_steps`` = 2000 decisions (200 s at the default periods). The
     episode terminates only on a numerical blow-up (non-finite state or energy above
     ``BLOWUP_ENERGY * V_ref``), with ``info["numerical_blowup"] = True``; the observation returned
-    then is the last finite one, never NaN.
+    then is the last finite one, never NaN, and ``step`` raises ``gymnasium.error.ResetNeeded`` until ``reset``
+    (as it does before the first ``reset``).
 
     ## Arguments
 
@@ -103,7 +108,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
     ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``max_sway`` (20 m),
-    ``render_mode`` ("rgb_array" or "human").
+    ``render_mode`` ("rgb_array" or "human"). Each is checked when the env is made: a bad value (a string for
+    a number, a bool for an integer, a bare number for ``sensor_y``) raises a ``ValueError`` that names it.
 
     >>> import gymnasium as gym
     >>> import ropesway_gym
@@ -154,22 +160,32 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.params = params if params is not None else replace(RopeParams(), c_p=self.scenario.c_p)
         if not isinstance(self.params, RopeParams):
             raise ValueError(f"params={params!r} is not allowed: params must be a RopeParams or None")
+        # Checked here; dt, substeps (RopePlant), n_modes (RopeModel), n_elements (fe_grid), c_max (DampingMapping),
+        # delay_steps, cutoff_hz (Actuator), sensor_y's positions, noise and noise_level (SwaySensors) where used.
+        _require(is_int(frame_skip, 1), "frame_skip", frame_skip, "an integer >= 1")
+        _require(is_int(n_history, 1), "n_history", n_history, "an integer >= 1")
+        decades = action_decades
+        _require(is_finite(decades) and decades > 0, "action_decades", decades, "a finite number > 0")
+        modes = ("normalized", "physical")
+        _require(is_name(action_space, modes), "action_space", action_space, "'normalized' or 'physical'")
+        _require(is_name(observation, ("sway", "state")), "observation", observation, "'sway' or 'state'")
+        w = ctrl_cost_weight
+        _require(is_finite(w) and w >= 0, "ctrl_cost_weight", w, "a finite number >= 0")
+        _require(is_finite(max_sway) and max_sway > 0, "max_sway", max_sway, "a finite number > 0 m")
         _require(
-            isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1, "frame_skip", frame_skip, "an integer >= 1"
-        )
-        _require(isinstance(n_history, (int, np.integer)) and n_history >= 1, "n_history", n_history, "an integer >= 1")
-        _require(action_space in ("normalized", "physical"), "action_space", action_space, "'normalized' or 'physical'")
-        _require(observation in ("sway", "state"), "observation", observation, "'sway' or 'state'")
-        _require(np.isfinite(ctrl_cost_weight) and ctrl_cost_weight >= 0, "ctrl_cost_weight", ctrl_cost_weight, ">= 0")
-        _require(np.isfinite(max_sway) and max_sway > 0, "max_sway", max_sway, "> 0 m")
-        _require(
-            render_mode is None or render_mode in self.metadata["render_modes"],
+            render_mode is None or is_name(render_mode, tuple(self.metadata["render_modes"])),
             "render_mode",
             render_mode,
             f"None or one of {self.metadata['render_modes']}",
         )
+        _require(
+            sensor_y is None or (isinstance(sensor_y, (Sequence, np.ndarray)) and not isinstance(sensor_y, str)),
+            "sensor_y",
+            sensor_y,
+            "None or a sequence of positions (m), e.g. (195.0,)",
+        )
 
-        _require(plant in ("paper", "converged"), "plant", plant, "'paper' or 'converged'")
+        _require(is_name(plant, ("paper", "converged")), "plant", plant, "'paper' or 'converged'")
         _require(n_elements is None or plant == "converged", "n_elements", n_elements, "None unless plant='converged'")
         #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
         #: ``info``'s; for ``plant="paper"`` also the plant.
@@ -185,8 +201,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.mapping = DampingMapping(c_max, action_decades)
         self.actuator = Actuator(c_max, dt, delay_steps, cutoff_hz)
         l = self.params.l
-        self.sensor_y = tuple(float(y) for y in (sensor_y if sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)))
-        self.sensors = SwaySensors(self.plant_model, self.sensor_y, noise, noise_level)
+        positions = (0.25 * l, 0.5 * l, 0.75 * l) if sensor_y is None else sensor_y
+        self.sensors = SwaySensors(self.plant_model, positions, noise, noise_level)
+        self.sensor_y = tuple(float(y) for y in self.sensors.y)
         self._phi_mid = self.plant_model.mode_shapes(0.5 * l)
         self._phi_d = self.plant_model.mode_shapes(self.params.y_d)
         self.state_noise = StateNoise(self.model, noise, noise_level)
@@ -226,13 +243,16 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._obs = np.zeros(self.observation_space.shape, np.float32)
         self._last_U = 0.0
         self._renderer: Any = None
+        #: Why ``step`` needs a ``reset`` first (None: it does not).
+        self._reset_needed: str | None = "step() was called before reset(): call reset() first"
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        _check_options(options, ())
         super().reset(seed=seed)
-        episode = self.scenario.sample(self.model, self.np_random)
+        episode = self.scenario.draw(self.model, self.np_random)
         self.plant.reset(episode.q0, episode.q_dot0, episode.disturbance)
         self.actuator.reset()
         self.sensors.reset(self.np_random)
@@ -241,6 +261,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._prev_action = -1.0
         self._last_U = 0.0
         self._history.clear()
+        self._reset_needed = None
         q, q_dot = self.plant.q, self.plant.q_dot
         self._read(q, q_dot, fill=True)
         if self.render_mode == "human":
@@ -248,7 +269,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return self._obs.copy(), self._info(q, q_dot, self.plant.energy(), U_cmd=0.0, blowup=False)
 
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        a = self._validate_action(action)
+        if self._reset_needed is not None:
+            raise ResetNeeded(self._reset_needed)
+        a = real_array("action", action, (1,))
         a = np.clip(a, self._action_low, self._action_high)
         if self.action_mode == "normalized":
             U_cmd = float(self.mapping.to_damping(a[0]))
@@ -270,6 +293,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             blowup = True
         if blowup:  # the observation stays the last finite one
             reward = -BLOWUP_ENERGY - self.ctrl_cost_weight
+            self._reset_needed = (
+                f"the episode ended in a numerical blow-up at t = {self.plant.t:g} s: call reset() before step()"
+            )
         else:
             self._read(q, q_dot)
             U_mean = U_sum / self.frame_skip
@@ -296,14 +322,6 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self._renderer = None
 
     # ------------------------------------------------------------------ helpers
-    def _validate_action(self, action: Any) -> Array:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (1,):
-            raise ValueError(f"action={action!r} is not allowed: action must have shape (1,), got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action={action!r} is not allowed: action must be finite (no NaN or inf)")
-        return a
-
     def _read(self, q: Array, q_dot: Array, fill: bool = False) -> None:
         """Read the sensors (into the history; ``fill``: all of it) and form the observation."""
         u = self._noise.take(_FIRST)
@@ -340,6 +358,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         }
 
 
-def _require(ok: bool, name: str, value: Any, allowed: str) -> None:
-    if not ok:
-        raise ValueError(f"{name}={value!r} is not allowed: {name} must be {allowed}")
+def _check_options(options: Any, known: tuple[str, ...]) -> None:
+    """``reset``'s ``options`` must be None or a dict with keys in ``known``."""
+    allowed = f"None or a dict with keys in {list(known)}" if known else "None or {} (this reset takes no options)"
+    _require(options is None or isinstance(options, dict), "options", options, allowed)
+    for key in options or ():
+        _require(key in known, "options", options, f"{allowed}; unknown key {key!r}")

@@ -5,13 +5,16 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from ropesway_gym._checks import is_int, real_array
+from ropesway_gym._checks import require as _require
 from ropesway_gym.actuator import BatchActuator
-from ropesway_gym.envs.rope_sway import BLOWUP_ENERGY, RopeSwayEnv, _require
+from ropesway_gym.envs.rope_sway import BLOWUP_ENERGY, RopeSwayEnv, _check_options
 from ropesway_gym.plant import BatchPlant
 from ropesway_gym.sensors import NoiseBuffer
 
@@ -37,9 +40,10 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
 
     Autoreset is Gymnasium's next-step mode: the step after a sub-environment terminates or truncates
     resets it (its action is ignored, its reward is 0). ``reset(options={"reset_mask": mask})`` resets only
-    the masked sub-environments now. ``info`` holds arrays (``q``, ``q_dot`` of shape ``(num_envs, N)``;
-    ``sway_mid``, ``damper_velocity``, ``damping``, ``damping_cmd``, ``energy``, ``f1``, ``t``,
-    ``numerical_blowup`` of shape ``(num_envs,)``), each with its ``_key`` mask.
+    the masked sub-environments now (``reset_mask`` is the only option); ``step`` raises
+    ``gymnasium.error.ResetNeeded`` until each sub-environment has been reset once. ``info`` holds arrays
+    (``q``, ``q_dot`` of shape ``(num_envs, N)``; ``sway_mid``, ``damper_velocity``, ``damping``, ``damping_cmd``,
+    ``energy``, ``f1``, ``t``, ``numerical_blowup`` of shape ``(num_envs,)``), each with its ``_key`` mask.
 
     >>> import gymnasium as gym
     >>> import ropesway_gym
@@ -55,13 +59,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int = 2000, **kwargs: Any) -> None:
-        _require(isinstance(num_envs, (int, np.integer)) and num_envs >= 1, "num_envs", num_envs, "an integer >= 1")
-        _require(
-            isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1,
-            "max_episode_steps",
-            max_episode_steps,
-            "an integer >= 1",
-        )
+        _require(is_int(num_envs, 1), "num_envs", num_envs, "an integer >= 1")
+        _require(is_int(max_episode_steps, 1), "max_episode_steps", max_episode_steps, "an integer >= 1")
         _require(kwargs.get("render_mode") is None, "render_mode", kwargs.get("render_mode"), "None (no rendering)")
         #: One RopeSwayEnv, for the validated arguments, the model, the spaces and the sensors.
         self.single = e = RopeSwayEnv(**kwargs)
@@ -90,12 +89,14 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self._steps = np.zeros(n, np.int64)
         self._all = np.arange(n)
         self.prev_done = np.zeros(n, bool)
+        self._never_reset = np.ones(n, bool)  # step needs every sub-environment reset once
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         n = self.num_envs
+        _check_options(options, ("reset_mask",))
         mask = np.ones(n, bool) if options is None or "reset_mask" not in options else options["reset_mask"]
         mask = np.asarray(mask)
         _require(mask.shape == (n,) and mask.dtype == bool, "reset_mask", mask, f"a boolean array of shape ({n},)")
@@ -111,17 +112,17 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
             self._reset_env(int(i), seeds[i])
         self._read(idx, fill=True)
         self.prev_done[idx] = False
+        self._never_reset[idx] = False
         return self._obs.copy(), self._info(np.zeros(n, bool))
 
     def step(
         self, actions: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], Array, NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         n, e = self.num_envs, self.single
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (n, 1):
-            raise ValueError(f"actions={actions!r} is not allowed: actions must have shape ({n}, 1), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"actions={actions!r} is not allowed: actions must be finite (no NaN or inf)")
+        if self._never_reset.any():
+            never = np.flatnonzero(self._never_reset).tolist()
+            raise ResetNeeded(f"step() was called before reset() of sub-environments {never}: call reset() first")
+        a = real_array("actions", actions, (n, 1))
         a = np.clip(a, e._action_low, e._action_high)[:, 0]
         done = self.prev_done
         active = ~done
@@ -169,7 +170,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         if seed is not None or rng is None:
             rng, _ = seeding.np_random(seed)
             self._rngs[i] = rng
-        episode = self.single.scenario.sample(self.model, rng)
+        episode = self.single.scenario.draw(self.model, rng)
         self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance)
         self.actuator.reset(i)
         self._noise.attach(i, rng)
