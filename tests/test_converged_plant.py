@@ -189,7 +189,7 @@ def test_env_api_and_same_episodes_as_the_paper_plant() -> None:
     np.testing.assert_allclose(i_c["q"], i_p["q"], rtol=1e-3, atol=1e-6)  # interpolated, then projected
     np.testing.assert_allclose(o_c, o_p, atol=2e-3)  # same noise draws; sine shape read on the FE rope
     assert i_c["f1"] == i_p["f1"]
-    assert paper.unwrapped.plant_kind == "paper" and paper.unwrapped.plant_model is paper.unwrapped.model  # type: ignore[attr-defined]
+    assert paper.unwrapped.config.plant == "paper" and paper.unwrapped.plant_model is paper.unwrapped.model  # type: ignore[attr-defined]
     state = gym.make("RopeSway-v0", plant="converged", observation="state")
     assert state.observation_space.shape == (5,)
 

@@ -90,9 +90,9 @@ def test_damper_drawing_shows_the_applied_damping():
     run(env, 0.0, 5)
     u = env.unwrapped
     c_max = u.mapping.c_max
-    u._last_U = 0.0
+    u.core.last_U[0] = 0.0
     off = _damper_band(env)
-    u._last_U = c_max
+    u.core.last_U[0] = c_max
     full = _damper_band(env)
     assert not np.array_equal(off, full)
     assert _count(off, damper_colour(1.0)) == 0
@@ -109,7 +109,7 @@ def test_damper_responds_to_commanded_damping_through_delay_and_filter(damping):
     for _ in range(3):  # 30 samples: past the 5-sample delay and the 10 Hz filter
         obs, *_ = env.step(policy.predict(obs)[0])
     u = env.unwrapped
-    assert u._last_U == pytest.approx(damping, rel=1e-3, abs=1e-6)
+    assert u.core.last_U[0] == pytest.approx(damping, rel=1e-3, abs=1e-6)
     level = (u.mapping.to_action(damping) + 1) / 2 if damping > 0 else 0.0
     assert _count(_damper_band(env), damper_colour(float(level))) > 100
     env.close()
@@ -119,7 +119,7 @@ def test_render_survives_a_non_finite_state():
     env = make()
     u = env.unwrapped
     u.plant.x = np.full(2 * u.model.n_modes, np.nan)
-    u._last_U = np.inf
+    u.core.last_U[0] = np.inf
     frame = env.render()
     assert frame.shape == (H, W, 3)
     u.plant.x = np.full(2 * u.model.n_modes, 1.0e300)

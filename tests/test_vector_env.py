@@ -57,7 +57,7 @@ def run_side_by_side(n: int, steps: int, max_episode_steps: int, seed: int = 0, 
             assert (term[i], trunc[i]) == (te, tr), where
             for k in (*KEYS, "q", "q_dot"):
                 rope = env.unwrapped
-                terms = float(np.abs(np.ravel(rope.plant.z)[rope.plant.z.size // 2 :] * rope._phi_d).sum())
+                terms = float(np.abs(np.ravel(rope.plant.z)[rope.plant.z.size // 2 :] * rope.core.phi_d).sum())
                 # the damper velocity sums 199 modal velocities that nearly cancel near the rope's end: 1e-10 of
                 # the sum of |terms| (measured 1.4e-12), not of the result
                 _close(info[k][i], inf[k], f"{k}, {where}", 100 * terms if k == "damper_velocity" else 0.0)

@@ -66,7 +66,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
-from ropesway_gym.model import BoundaryMotion, RopeModel
+from ropesway_gym.model import BoundaryMotion, RopeModel, unit_forcing
 from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
@@ -179,6 +179,15 @@ class ConvergedRopeModel:
         b = boundary
         bv = np.array([b.f1, b.f1_dot, b.f1_ddot, b.f2, b.f2_dot, b.f2_ddot])
         return self._F_basis @ bv, self._F_tilde_basis @ bv
+
+    def forcing_basis(self) -> tuple[Array, Array]:
+        """``G0, G1`` (N, 3): :meth:`forcing`, already modal, per unit of ``(f1, f1', f1'')`` (the plant-model
+        protocol, :class:`ropesway_gym.plant.PlantModel`)."""
+        return unit_forcing(self)
+
+    def own(self, eta: Array) -> Array:
+        """The coordinates :meth:`mode_shapes` acts on: the modal ``eta`` itself."""
+        return eta
 
     def mode_shapes(self, y: ArrayLike) -> Array:
         """Deflection of each mode at ``y`` (linear between nodes): ``w(y) = mode_shapes(y) @ eta``; shape ``(N,)``

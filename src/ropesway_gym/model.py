@@ -55,6 +55,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -238,6 +239,13 @@ def forcing(
     return F, F_tilde
 
 
+def unit_forcing(model: Any) -> tuple[Array, Array]:
+    """A model's ``forcing`` (``F``, ``F~`` in its own coordinates) per unit of ``(f1, f1', f1'')``, the car end
+    following eq. (BC_relation): two (N, 3) matrices, since the static car's forcing is linear in them."""
+    units = [model.forcing(BoundaryMotion.from_f1(model.params, *e)) for e in np.eye(3)]
+    return np.stack([u[0] for u in units], axis=1), np.stack([u[1] for u in units], axis=1)
+
+
 def _check_n_modes(n_modes: int) -> None:
     if not (isinstance(n_modes, (int, np.integer)) and not isinstance(n_modes, bool) and n_modes >= 1):
         raise ValueError(f"n_modes={n_modes!r} is not allowed: n_modes must be an integer >= 1")
@@ -299,6 +307,50 @@ class RopeModel:
         """``F(t), F~(t)`` for the static car (same values as :func:`forcing`, tabulated)."""
         bv = np.array([boundary.f1, boundary.f1_dot, boundary.f1_ddot, boundary.f2, boundary.f2_dot, boundary.f2_ddot])
         return self._F_basis @ bv, self._F_tilde_basis @ bv
+
+    # ------------------------------------------------------------------ the plant-model protocol
+    # (ropesway_gym.plant.PlantModel): the modal form the integrator runs, in the eigen-coordinates of K.
+    @cached_property
+    def _eig(self) -> tuple[Array, Array]:
+        n = self.n_modes
+        if not (np.allclose(self.M, self.params.rho * np.eye(n)) and np.allclose(self.C, self.params.c_p * np.eye(n))):
+            raise ValueError("the modal form needs M = rho I and C = c_p I (the static car)")
+        lam, V = np.linalg.eigh(self.K)
+        return lam, V
+
+    @property
+    def lam(self) -> Array:
+        """Modal stiffnesses, the eigenvalues of ``K`` (N,), ascending; ``eta = V' q``."""
+        return self._eig[0]
+
+    @property
+    def V(self) -> Array:
+        """Eigenvectors of ``K`` (N, N): ``q = V eta``."""
+        return self._eig[1]
+
+    @property
+    def beta(self) -> Array:
+        """The damper's row in modal coordinates, ``V' phi(y_d)`` (N,)."""
+        return self.V.T @ self.phi_d
+
+    @property
+    def from_q(self) -> Array:
+        """``eta = q @ from_q`` (N, N)."""
+        return self.V
+
+    @property
+    def to_q(self) -> Array:
+        """``q = eta @ to_q`` (N, N)."""
+        return self.V.T
+
+    def forcing_basis(self) -> tuple[Array, Array]:
+        """``G0, G1`` (N, 3): the modal forcing ``V' F``, ``V' F~`` per unit of ``(f1, f1', f1'')``."""
+        F0, F1 = unit_forcing(self)
+        return self.V.T @ F0, self.V.T @ F1
+
+    def own(self, eta: Array) -> Array:
+        """The coordinates :meth:`mode_shapes` acts on, ``q = eta V'``, from modal ones (..., N)."""
+        return eta @ self.V.T
 
     @cached_property
     def natural_frequencies(self) -> Array:

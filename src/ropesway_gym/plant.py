@@ -2,16 +2,47 @@
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_int
-from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.disturbances import Disturbance, DisturbanceBank
 from ropesway_gym.integrator import GL2_C, ModalGaussLegendre
 from ropesway_gym.model import BoundaryMotion, RopeModel
+from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
+
+
+class PlantModel(Protocol):
+    """What a plant model gives :class:`BatchPlant` and the env: the rope in the modal form
+
+        rho eta'' + c_p eta' + diag(lam) eta + U beta (beta' eta') = G0 f(t) + U G1 f(t),
+
+    its outputs as rows acting on its own coordinates (``own(eta)``: ``q`` for the Galerkin model, ``eta``
+    for the finite-element one) and the maps to and from the paper's sine coordinates ``q`` of the scenarios,
+    the state observation and ``info``. :class:`RopeModel` and :class:`ConvergedRopeModel` implement it."""
+
+    params: RopeParams
+    n_modes: int
+
+    @property
+    def lam(self) -> Array: ...
+    @property
+    def beta(self) -> Array: ...
+    @property
+    def from_q(self) -> Array: ...
+    @property
+    def to_q(self) -> Array: ...
+    @property
+    def energy_ref(self) -> float: ...
+    @property
+    def natural_frequencies(self) -> Array: ...
+    def forcing_basis(self) -> tuple[Array, Array]: ...
+    def mode_shapes(self, y: Any) -> Array: ...
+    def own(self, eta: Array) -> Array: ...
 
 
 class BatchPlant:
@@ -37,7 +68,7 @@ class BatchPlant:
         n_envs: number of ropes.
     """
 
-    def __init__(self, model: RopeModel | ConvergedRopeModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
+    def __init__(self, model: PlantModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
         if not (is_finite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} is not allowed: dt must be a finite number > 0 s")
         if not is_int(substeps, 1):
@@ -48,20 +79,11 @@ class BatchPlant:
         self.dt = float(dt)
         self.substeps = int(substeps)
         self.n_envs = int(n_envs)
-        units = [model.forcing(BoundaryMotion.from_f1(p, *e)) for e in np.eye(3)]
-        F0 = np.stack([u[0] for u in units], axis=1)
-        F1 = np.stack([u[1] for u in units], axis=1)
-        if isinstance(model, ConvergedRopeModel):  # already modal; q are the paper's coordinates of its first modes
-            self.lam, beta, G0, G1 = model.lam, model.beta, F0, F1
-            #: ``eta = q @ from_q`` and ``q = eta @ to_q``: (n_q, N) and (N, n_q).
-            self.from_q, self.to_q = model.from_q, model.to_q
-        else:
-            if not (np.allclose(model.M, p.rho * np.eye(n)) and np.allclose(model.C, p.c_p * np.eye(n))):
-                raise ValueError("RopePlant needs M = rho I and C = c_p I (the static car)")
-            self.lam, self.V = np.linalg.eigh(model.K)
-            beta, G0, G1 = self.V.T @ model.phi_d, self.V.T @ F0, self.V.T @ F1
-            self.from_q, self.to_q = self.V, self.V.T
-        self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, beta, G0, G1, self.dt / self.substeps)
+        G0, G1 = model.forcing_basis()
+        self.lam = model.lam
+        #: ``eta = q @ from_q`` and ``q = eta @ to_q``: (n_q, N) and (N, n_q).
+        self.from_q, self.to_q = model.from_q, model.to_q
+        self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, model.beta, G0, G1, self.dt / self.substeps)
         self.disturbances = DisturbanceBank(self.n_envs)
         h = self.integrator.h  # collocation times of the substeps, from the start of a sample:
         self._sub = (np.arange(self.substeps)[:, None] * h + GL2_C * h).reshape(-1)
@@ -130,12 +152,11 @@ class RopePlant:
         substeps: Gauss-Legendre steps per sampling period.
     """
 
-    def __init__(self, model: RopeModel | ConvergedRopeModel, dt: float, substeps: int = 1) -> None:
-        self.batch = BatchPlant(model, dt, substeps, 1)
+    def __init__(self, model: PlantModel, dt: float, substeps: int = 1, batch: BatchPlant | None = None) -> None:
+        #: The batch of one this wraps (``batch``, if given: e.g. the env core's).
+        self.batch = BatchPlant(model, dt, substeps, 1) if batch is None else batch
         self.model, self.dt, self.substeps = model, self.batch.dt, self.batch.substeps
         self.integrator = self.batch.integrator
-        if not isinstance(model, ConvergedRopeModel):
-            self.V = self.batch.V
 
     @property
     def disturbance(self) -> Disturbance:
@@ -187,6 +208,6 @@ class RopePlant:
 
     def rhs(self, t: float, x: Array, U: float) -> Array:
         """Continuous right-hand side ``A(U) x + b(t, U)`` straight from the Galerkin model, for reference solvers."""
-        if isinstance(self.model, ConvergedRopeModel):
+        if not isinstance(self.model, RopeModel):
             raise ValueError("rhs is only for the Galerkin model (plant='paper')")
         return self.model.A(U) @ x + self.model.b(self.boundary(t), U)

@@ -163,7 +163,7 @@ class RopeRenderer:
         t = float(env.plant.t)
         f1 = float(np.nan_to_num(env.plant.disturbance(t)[0]))
         f2 = f1 * p.f2_ratio
-        U = float(np.nan_to_num(env._last_U))
+        U = float(np.nan_to_num(env.core.last_U[0]))
         level = float((env.mapping.to_action(U) + 1.0) / 2.0) if U > 0 else 0.0
 
         s = self.surf

@@ -2,32 +2,24 @@
 
 from __future__ import annotations
 
-from collections import deque
-from collections.abc import Sequence
-from dataclasses import replace
-from typing import Any, Literal
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from numpy.typing import NDArray
 
-from ropesway_gym._checks import is_finite, is_int, is_name, real_array
-from ropesway_gym._checks import require as _require
-from ropesway_gym.actuator import Actuator, DampingMapping
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
-from ropesway_gym.model import RopeModel
-from ropesway_gym.params import RopeParams
+from ropesway_gym._checks import real_array, require
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.core import BLOWUP_ENERGY, RopeSwayCore, spaces
 from ropesway_gym.plant import RopePlant
-from ropesway_gym.scenarios import Scenario, get_scenario
-from ropesway_gym.sensors import NoiseBuffer, NoiseKind, StateNoise, SwaySensors
 
 Array = NDArray[np.float64]
 _FIRST = np.zeros(1, np.intp)
+_ACTIVE = np.ones(1, bool)
+_SCALARS = ("t", "sway_mid", "damper_velocity", "damping", "damping_cmd", "energy", "f1")
 
-#: A state whose energy exceeds this many reward units (about 1 km of sway) is a numerical blow-up.
-BLOWUP_ENERGY = 1.0e6
+__all__ = ["BLOWUP_ENERGY", "RopeSwayEnv"]
 
 
 class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -108,8 +100,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
     ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``max_sway`` (20 m),
-    ``render_mode`` ("rgb_array" or "human"). Each is checked when the env is made: a bad value (a string for
-    a number, a bool for an integer, a bare number for ``sensor_y``) raises a ``ValueError`` that names it.
+    ``render_mode`` ("rgb_array" or "human"). All but ``render_mode`` are the fields of
+    :class:`ropesway_gym.config.EnvConfig`, which may be given whole as ``config=`` (keyword arguments then
+    replace its fields). Each is checked when the env is made: a bad value (a string for a number, a bool for an
+    integer, a bare number for ``sensor_y``) raises a ``ValueError`` that names it.
 
     >>> import gymnasium as gym
     >>> import ropesway_gym
@@ -132,177 +126,97 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
-    def __init__(
-        self,
-        scenario: str | Scenario = "resonant",
-        params: RopeParams | None = None,
-        plant: Literal["paper", "converged"] = "paper",
-        n_elements: int | None = None,
-        n_modes: int = 2,
-        dt: float = 0.01,
-        frame_skip: int = 10,
-        substeps: int = 1,
-        c_max: float = 1.0e6,
-        action_decades: float = 4.0,
-        action_space: Literal["normalized", "physical"] = "normalized",
-        delay_steps: int = 5,
-        cutoff_hz: float | None = 10.0,
-        sensor_y: tuple[float, ...] | None = None,
-        noise: NoiseKind = "uniform",
-        noise_level: float = 0.01,
-        observation: Literal["sway", "state"] = "sway",
-        n_history: int = 8,
-        ctrl_cost_weight: float = 0.1,
-        max_sway: float = 20.0,
-        render_mode: str | None = None,
-    ) -> None:
-        self.scenario = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
-        self.params = params if params is not None else replace(RopeParams(), c_p=self.scenario.c_p)
-        if not isinstance(self.params, RopeParams):
-            raise ValueError(f"params={params!r} is not allowed: params must be a RopeParams or None")
-        # Checked here; dt, substeps (RopePlant), n_modes (RopeModel), n_elements (fe_grid), c_max (DampingMapping),
-        # delay_steps, cutoff_hz (Actuator), sensor_y's positions, noise and noise_level (SwaySensors) where used.
-        _require(is_int(frame_skip, 1), "frame_skip", frame_skip, "an integer >= 1")
-        _require(is_int(n_history, 1), "n_history", n_history, "an integer >= 1")
-        decades = action_decades
-        _require(is_finite(decades) and decades > 0, "action_decades", decades, "a finite number > 0")
-        modes = ("normalized", "physical")
-        _require(is_name(action_space, modes), "action_space", action_space, "'normalized' or 'physical'")
-        _require(is_name(observation, ("sway", "state")), "observation", observation, "'sway' or 'state'")
-        w = ctrl_cost_weight
-        _require(is_finite(w) and w >= 0, "ctrl_cost_weight", w, "a finite number >= 0")
-        _require(is_finite(max_sway) and max_sway > 0, "max_sway", max_sway, "a finite number > 0 m")
-        _require(
-            render_mode is None or is_name(render_mode, tuple(self.metadata["render_modes"])),
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
+        require(config is None or isinstance(config, EnvConfig), "config", config, "an EnvConfig or None")
+        #: The validated configuration (``config`` with ``kwargs`` applied).
+        self.config = c = (config or EnvConfig()).replace(**kwargs) if kwargs else (config or EnvConfig())
+        require(
+            render_mode is None or render_mode in self.metadata["render_modes"],
             "render_mode",
             render_mode,
             f"None or one of {self.metadata['render_modes']}",
         )
-        _require(
-            sensor_y is None or (isinstance(sensor_y, (Sequence, np.ndarray)) and not isinstance(sensor_y, str)),
-            "sensor_y",
-            sensor_y,
-            "None or a sequence of positions (m), e.g. (195.0,)",
-        )
-
-        _require(is_name(plant, ("paper", "converged")), "plant", plant, "'paper' or 'converged'")
-        _require(n_elements is None or plant == "converged", "n_elements", n_elements, "None unless plant='converged'")
-        #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
-        #: ``info``'s; for ``plant="paper"`` also the plant.
-        self.model = RopeModel(self.params, n_modes)
-        self.plant_kind = plant
-        #: The model the plant integrates and the sensors read (its ``mode_shapes`` act on the plant's coordinates).
-        self.plant_model: RopeModel | ConvergedRopeModel = (
-            self.model
-            if plant == "paper"
-            else ConvergedRopeModel(self.params, DEFAULT_ELEMENTS if n_elements is None else n_elements, n_modes)
-        )
-        self.plant = RopePlant(self.plant_model, dt, substeps)
-        self.mapping = DampingMapping(c_max, action_decades)
-        self.actuator = Actuator(c_max, dt, delay_steps, cutoff_hz)
-        l = self.params.l
-        positions = (0.25 * l, 0.5 * l, 0.75 * l) if sensor_y is None else sensor_y
-        self.sensors = SwaySensors(self.plant_model, positions, noise, noise_level)
-        self.sensor_y = tuple(float(y) for y in self.sensors.y)
-        self._phi_mid = self.plant_model.mode_shapes(0.5 * l)
-        self._phi_d = self.plant_model.mode_shapes(self.params.y_d)
-        self.state_noise = StateNoise(self.model, noise, noise_level)
-        self.frame_skip = int(frame_skip)
-        self.n_history = int(n_history)
-        self.observation_mode = observation
-        self.action_mode = action_space
-        self.ctrl_cost_weight = float(ctrl_cost_weight)
-        self.max_sway = float(max_sway)
+        #: The batched core with one rope: physics, reward, observation and info.
+        self.core = core = RopeSwayCore(c, 1)
+        self.plant = RopePlant(core.plant_model, c.dt, c.substeps, batch=core.plant)
+        self.action_space, self.observation_space = spaces(core)
         self.render_mode = render_mode
-        self.decision_period = self.plant.dt * self.frame_skip
-        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.decision_period))}
-
-        if action_space == "normalized":
-            self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        else:
-            self.action_space = spaces.Box(0.0, np.float32(c_max), (1,), np.float32)
-        self._action_low, self._action_high = self.action_space.low, self.action_space.high
-        if observation == "sway":
-            n = self.n_history * self.sensors.n_sensors
-            low = np.concatenate([np.full(n, -self.max_sway), [-1.0]]).astype(np.float32)
-            self.observation_space = spaces.Box(low, -low, dtype=np.float32)
-        else:
-            # q bounded by max_sway of the first mode at mid-rope, q_dot by that at the highest frequency.
-            n = self.model.n_modes
-            q_max = self.max_sway / float(self.model.mode_shapes(0.5 * l)[0])
-            w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
-            self._state_bound = np.concatenate([np.full(n, q_max), np.full(n, q_max * w_max)])
-            low = np.concatenate([-self._state_bound, [-1.0]]).astype(np.float32)
-            self.observation_space = spaces.Box(low, -low, dtype=np.float32)
-
-        # Sensor noise, then the state noise of observation="state": drawn per decision, one generator call.
-        n_draws = self.sensors.n_sensors + (2 * self.model.n_modes if observation == "state" else 0)
-        self._noise = NoiseBuffer(noise, n_draws, 1)
-        self._history: deque[Array] = deque(maxlen=self.n_history)
-        self._prev_action = -1.0
-        self._obs = np.zeros(self.observation_space.shape, np.float32)
-        self._last_U = 0.0
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / c.decision_period))}
         self._renderer: Any = None
         #: Why ``step`` needs a ``reset`` first (None: it does not).
         self._reset_needed: str | None = "step() was called before reset(): call reset() first"
+
+    # ------------------------------------------------------------------ what policies and renderers read
+    @property
+    def params(self) -> Any:
+        return self.core.params
+
+    @property
+    def model(self) -> Any:
+        return self.core.model
+
+    @property
+    def plant_model(self) -> Any:
+        return self.core.plant_model
+
+    @property
+    def mapping(self) -> Any:
+        return self.core.mapping
+
+    @property
+    def sensors(self) -> Any:
+        return self.core.sensors
+
+    @property
+    def sensor_y(self) -> tuple[float, ...]:
+        return self.config.positions
+
+    @property
+    def n_history(self) -> int:
+        return self.config.n_history
+
+    @property
+    def frame_skip(self) -> int:
+        return self.config.frame_skip
+
+    @property
+    def decision_period(self) -> float:
+        return self.config.decision_period
+
+    @property
+    def observation_mode(self) -> str:
+        return self.config.observation
+
+    @property
+    def action_mode(self) -> str:
+        return self.config.action_space
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        _check_options(options, ())
+        check_options(options, ())
         super().reset(seed=seed)
-        episode = self.scenario.draw(self.model, self.np_random)
-        self.plant.reset(episode.q0, episode.q_dot0, episode.disturbance)
-        self.actuator.reset()
-        self.sensors.reset(self.np_random)
-        self.state_noise.reset(self.np_random)
-        self._noise.attach(0, self.np_random)
-        self._prev_action = -1.0
-        self._last_U = 0.0
-        self._history.clear()
+        self.core.reset_env(0, self.np_random)
+        self.core.read(_FIRST, fill=True)
         self._reset_needed = None
-        q, q_dot = self.plant.q, self.plant.q_dot
-        self._read(q, q_dot, fill=True)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self._info(q, q_dot, self.plant.energy(), U_cmd=0.0, blowup=False)
+        return self.core.obs[0].copy(), self._info(np.zeros(1, bool))
 
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if self._reset_needed is not None:
             raise ResetNeeded(self._reset_needed)
         a = real_array("action", action, (1,))
-        a = np.clip(a, self._action_low, self._action_high)
-        if self.action_mode == "normalized":
-            U_cmd = float(self.mapping.to_damping(a[0]))
-            self._prev_action = float(a[0])
-        else:
-            U_cmd = float(a[0])
-            self._prev_action = float(self.mapping.to_action(U_cmd))
-        z_before = self.plant.z  # plant steps replace the array, so no copy is needed
-        U_k = self.actuator.batch.run(np.array([U_cmd]), self.frame_skip)[0]
-        bad = int(self.plant.batch.run(U_k[None])[0])
-        blowup = bad >= 0
+        reward, blown, energy = self.core.step(a, _ACTIVE)
+        blowup = bool(blown[0])
         if blowup:
-            self.plant.z = z_before  # keep the last finite state for info
-        self._last_U = float(U_k[bad])  # the last sample's, or the one after which the state was not finite
-        U_sum = float(U_k.sum())
-        q, q_dot = self.plant.q, self.plant.q_dot
-        energy = self.plant.energy()
-        if energy > BLOWUP_ENERGY * self.model.energy_ref:
-            blowup = True
-        if blowup:  # the observation stays the last finite one
-            reward = -BLOWUP_ENERGY - self.ctrl_cost_weight
             self._reset_needed = (
                 f"the episode ended in a numerical blow-up at t = {self.plant.t:g} s: call reset() before step()"
             )
-        else:
-            self._read(q, q_dot)
-            U_mean = U_sum / self.frame_skip
-            reward = -energy / self.model.energy_ref - self.ctrl_cost_weight * U_mean / self.mapping.c_max
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), float(reward), blowup, False, self._info(q, q_dot, energy, U_cmd, blowup)
+        return self.core.obs[0].copy(), float(reward[0]), blowup, False, self._info(blown, energy)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -321,46 +235,17 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self._renderer.close()
             self._renderer = None
 
-    # ------------------------------------------------------------------ helpers
-    def _read(self, q: Array, q_dot: Array, fill: bool = False) -> None:
-        """Read the sensors (into the history; ``fill``: all of it) and form the observation."""
-        u = self._noise.take(_FIRST)
-        n_s = self.sensors.n_sensors
-        w = self.sensors.measure_batch(self._sensed(q)[None], u[:, :n_s])[0]
-        for _ in range(self.n_history if fill else 1):
-            self._history.append(w)
-        if self.observation_mode == "sway":
-            body = np.clip(np.concatenate(list(self._history)), -self.max_sway, self.max_sway)
-        else:
-            x = self.state_noise.measure_batch(np.concatenate([q, q_dot])[None], u[:, n_s:])[0]
-            body = np.clip(x, -self._state_bound, self._state_bound)
-        self._obs = np.concatenate([body, [self._prev_action]]).astype(np.float32)
-
-    def _sensed(self, q: Array) -> Array:
-        """The coordinates the sensors' rows act on: ``q`` for the paper plant, the modal ``eta`` for the converged."""
-        return q if self.plant_kind == "paper" else self.plant.z[0]
-
-    def _info(self, q: Array, q_dot: Array, energy: float, U_cmd: float, blowup: bool) -> dict[str, Any]:
-        f1 = self.plant.disturbance(self.plant.t)[0]
+    def _info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
+        """The core's info of the one rope, as Python scalars (``q``, ``q_dot`` as arrays)."""
+        info = self.core.info(blowup, energy)
         return {
-            "t": self.plant.t,
-            "q": q,
-            "q_dot": q_dot,
-            "sway_mid": float(self.model.sway(q, 0.5 * self.params.l))
-            if self.plant_kind == "paper"
-            else float(self.plant.z[0] @ self._phi_mid),
-            "damper_velocity": float((q_dot if self.plant_kind == "paper" else self.plant.z[1]) @ self._phi_d),
-            "damping": self._last_U,
-            "damping_cmd": U_cmd,
-            "energy": energy,
-            "f1": float(f1),
-            "numerical_blowup": blowup,
+            k: float(v[0]) if k in _SCALARS else v[0] if k in ("q", "q_dot") else bool(v[0]) for k, v in info.items()
         }
 
 
-def _check_options(options: Any, known: tuple[str, ...]) -> None:
+def check_options(options: Any, known: tuple[str, ...]) -> None:
     """``reset``'s ``options`` must be None or a dict with keys in ``known``."""
     allowed = f"None or a dict with keys in {list(known)}" if known else "None or {} (this reset takes no options)"
-    _require(options is None or isinstance(options, dict), "options", options, allowed)
+    require(options is None or isinstance(options, dict), "options", options, allowed)
     for key in options or ():
-        _require(key in known, "options", options, f"{allowed}; unknown key {key!r}")
+        require(key in known, "options", options, f"{allowed}; unknown key {key!r}")

@@ -1,0 +1,181 @@
+"""The environment's configuration: every argument of ``RopeSway-v0`` as one frozen, validated dataclass.
+
+:class:`EnvConfig` is to the environment what :class:`~ropesway_gym.params.RopeParams` is to the rope. It is
+checked when made (each bad value raises a ``ValueError`` naming it), picklable, and converts to and from a
+plain dict of YAML scalars (:meth:`EnvConfig.to_dict`, :meth:`EnvConfig.from_dict`). ``RopeSwayEnv(**kwargs)``,
+``RopeSwayVectorEnv(num_envs, **kwargs)`` and the reference policies are all built from one.
+Rendering and the episode length are not part of it: they belong to the Gymnasium wrappers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields, replace
+from functools import cached_property
+from typing import Any, Literal
+
+import numpy as np
+
+from ropesway_gym._checks import is_finite, is_int, is_name, require
+from ropesway_gym.params import RopeParams
+from ropesway_gym.scenarios import Scenario, get_scenario
+from ropesway_gym.sensors import NoiseKind
+
+PlantKind = Literal["paper", "converged"]
+ActionMode = Literal["normalized", "physical"]
+ObservationMode = Literal["sway", "state"]
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Arguments of ``RopeSway-v0`` (the ``RopeSwayEnv`` docstring says what each does).
+
+    Attributes:
+        scenario: a name of :data:`ropesway_gym.scenarios.SCENARIOS` or a :class:`Scenario`.
+        params: the rope; None is Table 1 with the scenario's ``c_p`` (:attr:`rope`).
+        plant: ``"paper"`` (the ``n_modes``-mode Galerkin plant) or ``"converged"`` (finite elements).
+        n_elements: elements of the converged plant (None: its default); only with ``plant="converged"``.
+        n_modes: Galerkin modes of the paper plant; the sine coordinates ``q`` of ``info`` and of the state
+            observation for both.
+        dt: sampling time, s.
+        frame_skip: samples per decision.
+        substeps: Gauss-Legendre steps per sample.
+        c_max: the damper's largest coefficient, N s/m.
+        action_decades: decades of the logarithmic action mapping.
+        action_space: ``"normalized"`` (``Box(-1, 1)``) or ``"physical"`` (``Box(0, c_max)``, N s/m).
+        delay_steps: actuator transport delay, samples.
+        cutoff_hz: actuator first-order filter cut-off, Hz (None: no filter).
+        sensor_y: laser sensor positions, m from the machine room (None: a quarter, half and three quarters down).
+        noise: sensor noise, ``"uniform"``, ``"gaussian"`` or ``"none"``.
+        noise_level: its half-width (uniform) or standard deviation (Gaussian), m.
+        observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
+        n_history: sensor readings in the sway observation.
+        ctrl_cost_weight: weight of the effort term of the reward.
+        max_sway: bound of the observation space, m.
+    """
+
+    scenario: str | Scenario = "resonant"
+    params: RopeParams | None = None
+    plant: PlantKind = "paper"
+    n_elements: int | None = None
+    n_modes: int = 2
+    dt: float = 0.01
+    frame_skip: int = 10
+    substeps: int = 1
+    c_max: float = 1.0e6
+    action_decades: float = 4.0
+    action_space: ActionMode = "normalized"
+    delay_steps: int = 5
+    cutoff_hz: float | None = 10.0
+    sensor_y: tuple[float, ...] | None = None
+    noise: NoiseKind = "uniform"
+    noise_level: float = 0.01
+    observation: ObservationMode = "sway"
+    n_history: int = 8
+    ctrl_cost_weight: float = 0.1
+    max_sway: float = 20.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenario, Scenario):
+            require(isinstance(self.scenario, str), "scenario", self.scenario, "a scenario name or a Scenario")
+            get_scenario(self.scenario)  # refuses an unknown name, listing the known ones
+        require(
+            self.params is None or isinstance(self.params, RopeParams), "params", self.params, "a RopeParams or None"
+        )
+        require(is_name(self.plant, ("paper", "converged")), "plant", self.plant, "'paper' or 'converged'")
+        require(
+            self.n_elements is None or (self.plant == "converged" and is_int(self.n_elements, 2)),
+            "n_elements",
+            self.n_elements,
+            "None, or an integer >= 2 with plant='converged'",
+        )
+        for name, low in (("n_modes", 1), ("frame_skip", 1), ("substeps", 1), ("delay_steps", 0), ("n_history", 1)):
+            require(is_int(getattr(self, name), low), name, getattr(self, name), f"an integer >= {low}")
+        for name, unit in (("dt", "s"), ("c_max", "N s/m"), ("action_decades", ""), ("max_sway", "m")):
+            value = getattr(self, name)
+            require(is_finite(value) and value > 0, name, value, f"a finite number > 0 {unit}".rstrip())
+        for name, unit in (("noise_level", "m"), ("ctrl_cost_weight", "")):
+            value = getattr(self, name)
+            require(is_finite(value) and value >= 0, name, value, f"a finite number >= 0 {unit}".rstrip())
+        require(
+            self.cutoff_hz is None or (is_finite(self.cutoff_hz) and self.cutoff_hz > 0),
+            "cutoff_hz",
+            self.cutoff_hz,
+            "a finite number > 0 Hz or None (no filter)",
+        )
+        modes = ("normalized", "physical")
+        require(is_name(self.action_space, modes), "action_space", self.action_space, "'normalized' or 'physical'")
+        require(is_name(self.observation, ("sway", "state")), "observation", self.observation, "'sway' or 'state'")
+        require(
+            is_name(self.noise, ("uniform", "gaussian", "none")), "noise", self.noise, "'uniform', 'gaussian' or 'none'"
+        )
+        y = self.sensor_y
+        if y is not None:
+            require(
+                isinstance(y, (Sequence, np.ndarray)) and not isinstance(y, str) and len(y) > 0,
+                "sensor_y",
+                y,
+                "None or a non-empty sequence of positions (m), e.g. (195.0,)",
+            )
+            l = self.rope.l
+            require(
+                all(is_finite(v) and 0 < v < l for v in y),
+                "sensor_y",
+                y,
+                f"None or a sequence of finite positions in (0, l) = (0, {l}) m",
+            )
+        # Plain Python numbers and tuples: picklable, hashable and YAML-friendly.
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "sensor_y" and v is not None:
+                object.__setattr__(self, f.name, tuple(float(x) for x in v))
+            elif is_int(v, -(2**62)):
+                object.__setattr__(self, f.name, int(v))
+            elif is_finite(v):
+                object.__setattr__(self, f.name, float(v))
+
+    # ------------------------------------------------------------------ derived
+    @cached_property
+    def scenario_spec(self) -> Scenario:
+        """The :class:`Scenario` (looked up by name)."""
+        return self.scenario if isinstance(self.scenario, Scenario) else get_scenario(self.scenario)
+
+    @cached_property
+    def rope(self) -> RopeParams:
+        """The rope used: ``params``, or Table 1 with the scenario's ``c_p``."""
+        return self.params if self.params is not None else replace(RopeParams(), c_p=self.scenario_spec.c_p)
+
+    @property
+    def positions(self) -> tuple[float, ...]:
+        """The sensor positions used (m)."""
+        l = self.rope.l
+        return self.sensor_y if self.sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)
+
+    @property
+    def decision_period(self) -> float:
+        """Seconds between decisions, ``dt * frame_skip``."""
+        return self.dt * self.frame_skip
+
+    # ------------------------------------------------------------------ conversion
+    def replace(self, **changes: Any) -> EnvConfig:
+        """A copy with ``changes`` (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The arguments as plain YAML scalars, lists and dicts (``params`` as a dict); a custom :class:`Scenario`
+        has no such form and raises ``ValueError``."""
+        require(isinstance(self.scenario, str), "scenario", self.scenario, "a name to be written as a dict")
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["params"] = None if self.params is None else asdict(self.params)
+        out["sensor_y"] = None if self.sensor_y is None else list(self.sensor_y)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
+        """The inverse of :meth:`to_dict` (``params`` may be a dict or a :class:`RopeParams`)."""
+        data = dict(data)
+        unknown = sorted(set(data) - {f.name for f in fields(cls)})
+        require(not unknown, "config", data, f"a dict of EnvConfig's fields; unknown {unknown}")
+        if isinstance(data.get("params"), dict):
+            data["params"] = RopeParams(**data["params"])
+        return cls(**data)

@@ -1,0 +1,182 @@
+"""The environment's batched core: ``n_envs`` ropes under one :class:`~ropesway_gym.config.EnvConfig`.
+
+Plant, actuator, sensors and noise, and the reward, the observation, the info and the blow-up handling, each
+written once here. ``RopeSwayEnv`` is this core with one rope behind Gymnasium's ``Env``, ``RopeSwayVectorEnv``
+the same with ``n_envs`` ropes, per-rope generators and autoreset behind ``VectorEnv``. Nothing here imports
+gymnasium except :func:`spaces` (the spaces the two wrappers declare).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ropesway_gym.actuator import BatchActuator, DampingMapping
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+from ropesway_gym.model import RopeModel
+from ropesway_gym.plant import BatchPlant, PlantModel
+from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors
+
+Array = NDArray[np.float64]
+Index = NDArray[np.intp]
+
+#: A state whose energy exceeds this many reward units (about 1 km of sway) is a numerical blow-up.
+BLOWUP_ENERGY = 1.0e6
+_NOW = np.zeros(1)  # time offset of info["f1"]
+
+
+class RopeSwayCore:
+    """``n_envs`` ropes of one configuration, stepped together.
+
+    Args:
+        config: the environment's configuration.
+        n_envs: number of ropes.
+        noise_buffer: noise values buffered per rope (:class:`NoiseBuffer`: as many decisions' draws as fit,
+            at least one, per generator call); the values drawn do not depend on it.
+
+    Each rope draws its episode and its noise from the generator given to :meth:`reset_env`. Arrays are
+    per rope (first axis ``n_envs``): :attr:`obs` the observations, and :meth:`info` the info.
+    """
+
+    def __init__(self, config: EnvConfig, n_envs: int = 1, noise_buffer: int = 0) -> None:
+        c = self.config = config
+        self.n_envs = n = int(n_envs)
+        self.params = c.rope
+        #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
+        #: ``info``'s; for ``plant="paper"`` also the plant.
+        self.model = RopeModel(self.params, c.n_modes)
+        #: The model the plant integrates and the sensors read (:class:`ropesway_gym.plant.PlantModel`).
+        self.plant_model: PlantModel = (
+            self.model
+            if c.plant == "paper"
+            else ConvergedRopeModel(self.params, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
+        )
+        self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n)
+        self.mapping = DampingMapping(c.c_max, c.action_decades)
+        self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n)
+        self.sensors = SwaySensors(self.plant_model, c.positions, c.noise, c.noise_level)
+        self.state_noise = StateNoise(self.model, c.noise, c.noise_level)
+        l = self.params.l
+        self.phi_mid = self.plant_model.mode_shapes(0.5 * l)  # rows in the plant model's own coordinates
+        self.phi_d = self.plant_model.mode_shapes(self.params.y_d)
+        if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
+            q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
+            w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
+            m = self.model.n_modes
+            self.state_bound = np.concatenate([np.full(m, q_max), np.full(m, q_max * w_max)])
+            self.obs_high = np.concatenate([self.state_bound, [1.0]]).astype(np.float32)
+        else:
+            self.obs_high = np.concatenate([np.full(c.n_history * self.sensors.n_sensors, c.max_sway), [1.0]]).astype(
+                np.float32
+            )
+        if c.action_space == "normalized":
+            self.action_low, self.action_high = np.float32(-1.0), np.float32(1.0)
+        else:
+            self.action_low, self.action_high = np.float32(0.0), np.float32(c.c_max)
+        # Sensor noise, then the state noise of observation="state": drawn per decision, one generator call.
+        size = self.sensors.n_sensors + (2 * self.model.n_modes if c.observation == "state" else 0)
+        self.noise = NoiseBuffer(c.noise, size, n, noise_buffer // max(size, 1))
+        self.history = np.zeros((n, c.n_history, self.sensors.n_sensors))
+        self.obs = np.zeros((n, self.obs_high.size), np.float32)
+        self.prev_action = np.full(n, -1.0)
+        self.U_cmd = np.zeros(n)
+        self.last_U = np.zeros(n)
+
+    # ------------------------------------------------------------------ episodes
+    def reset_env(self, i: int, rng: np.random.Generator) -> None:
+        """Rope ``i``'s next episode from ``rng`` (the scenario's draw, then its noise), observation included."""
+        self.noise.sync(i)
+        episode = self.config.scenario_spec.draw(self.model, rng)
+        self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance)
+        self.actuator.reset(i)
+        self.noise.attach(i, rng)
+        self.prev_action[i] = -1.0
+        self.U_cmd[i] = self.last_U[i] = 0.0
+
+    def step(self, actions: Array, active: NDArray[np.bool_]) -> tuple[Array, NDArray[np.bool_], Array]:
+        """One decision of every rope with ``actions`` (n_envs,) (real, finite; clipped to the action space here);
+        ropes not ``active`` get no command. Returns the reward, the blow-up flags and the energy (n_envs,).
+
+        A rope that blows up (non-finite state, or energy above ``BLOWUP_ENERGY`` reward units) keeps its last
+        finite state and observation and gets the reward ``-BLOWUP_ENERGY - ctrl_cost_weight``."""
+        c = self.config
+        a = np.clip(actions, self.action_low, self.action_high)
+        if c.action_space == "normalized":
+            U_cmd, prev_action = self.mapping.to_damping(a), a
+        else:
+            U_cmd, prev_action = a, self.mapping.to_action(a)
+        self.U_cmd = np.where(active, U_cmd, 0.0)
+        self.prev_action = np.where(active, prev_action, self.prev_action)
+        plant, z_before = self.plant, self.plant.z
+        U_k = self.actuator.run(self.U_cmd, c.frame_skip)
+        bad = plant.run(U_k)  # a blown-up rope stops after the period where it became non-finite
+        blown = bad >= 0
+        self.last_U = U_k[np.arange(self.n_envs), bad]  # the last period's, or that one's
+        if blown.any():  # keep the last finite state
+            plant.z = np.where(blown[:, None, None], z_before, plant.z)
+        energy = plant.energy()
+        ref = self.model.energy_ref
+        blown |= energy > BLOWUP_ENERGY * ref
+        U_mean = U_k.sum(axis=1) / c.frame_skip
+        reward = np.where(
+            blown, -BLOWUP_ENERGY - c.ctrl_cost_weight, -energy / ref - c.ctrl_cost_weight * U_mean / c.c_max
+        )
+        self.read(np.flatnonzero(active & ~blown))
+        return reward, blown, energy
+
+    # ------------------------------------------------------------------ observation and info
+    def read(self, idx: Index, fill: bool = False) -> None:
+        """Read the sensors of ropes ``idx`` into their histories (``fill``: all of it) and form their
+        observations: the sensor history or the noisy state, clipped to the observation space, then the
+        previous action."""
+        if idx.size == 0:
+            return
+        c = self.config
+        u = self.noise.take(idx)
+        sel = slice(None) if idx.size == self.n_envs else idx  # views, not copies, in the common case
+        n_s = self.sensors.n_sensors
+        z = self.plant.z[sel]
+        w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s])
+        h = self.history
+        if fill:
+            h[sel] = w[:, None, :]
+        else:
+            h[sel, :-1] = h[sel, 1:]  # numpy handles the overlap of the views
+            h[sel, -1] = w
+        if c.observation == "sway":
+            body = np.clip(h[sel].reshape(idx.size, -1), -c.max_sway, c.max_sway)
+        else:
+            x = np.concatenate([z[:, 0] @ self.plant.to_q, z[:, 1] @ self.plant.to_q], axis=1)
+            body = np.clip(self.state_noise.measure_batch(x, u[:, n_s:]), -self.state_bound, self.state_bound)
+        self.obs[sel, :-1] = body
+        self.obs[sel, -1] = self.prev_action[sel]
+
+    def info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
+        """Per-rope arrays: ``t``, ``q``, ``q_dot`` (the paper's coordinates), ``sway_mid`` (m), ``damper_velocity``
+        (m/s), ``damping`` (applied over the last sample), ``damping_cmd`` (N s/m), ``energy`` (J), ``f1`` (m),
+        ``numerical_blowup``."""
+        plant, own = self.plant, self.plant_model.own
+        z = plant.z
+        return {
+            "t": plant.t.copy(),
+            "q": plant.q,
+            "q_dot": plant.q_dot,
+            "sway_mid": own(z[:, 0]) @ self.phi_mid,
+            "damper_velocity": own(z[:, 1]) @ self.phi_d,
+            "damping": self.last_U.copy(),
+            "damping_cmd": self.U_cmd.copy(),
+            "energy": plant.energy() if energy is None else energy,
+            "f1": plant.disturbances.grid(plant.t, 1, 0.0, _NOW)[:, 0, 0],
+            "numerical_blowup": blowup,
+        }
+
+
+def spaces(core: RopeSwayCore) -> tuple[Any, Any]:
+    """The single rope's action and observation spaces (``gymnasium.spaces.Box``)."""
+    from gymnasium import spaces as sp
+
+    action = sp.Box(core.action_low, core.action_high, (1,), np.float32)
+    return action, sp.Box(-core.obs_high, core.obs_high, dtype=np.float32)
