@@ -180,10 +180,11 @@ class ConvergedRopeModel:
         bv = np.array([b.f1, b.f1_dot, b.f1_ddot, b.f2, b.f2_dot, b.f2_ddot])
         return self._F_basis @ bv, self._F_tilde_basis @ bv
 
-    def forcing_basis(self) -> tuple[Array, Array]:
-        """``G0, G1`` (N, 3): :meth:`forcing`, already modal, per unit of ``(f1, f1', f1'')`` (the plant-model
-        protocol, :class:`ropesway_gym.plant.PlantModel`)."""
-        return unit_forcing(self)
+    def forcing_basis(self, channels: int = 3) -> tuple[Array, Array]:
+        """``G0, G1`` (N, channels): :meth:`forcing`, already modal, per unit of ``(f1, f1', f1'')`` (the car by eq.
+        BC_relation), or of ``(f1, f1', f1'', f2, f2', f2'')`` for 6 channels (the plant-model protocol,
+        :class:`ropesway_gym.plant.PlantModel`; :func:`ropesway_gym.model.unit_forcing`)."""
+        return unit_forcing(self, channels)
 
     def own(self, eta: Array) -> Array:
         """The coordinates :meth:`mode_shapes` acts on: the modal ``eta`` itself."""

@@ -239,10 +239,26 @@ def forcing(
     return F, F_tilde
 
 
-def unit_forcing(model: Any) -> tuple[Array, Array]:
-    """A model's ``forcing`` (``F``, ``F~`` in its own coordinates) per unit of ``(f1, f1', f1'')``, the car end
-    following eq. (BC_relation): two (N, 3) matrices, since the static car's forcing is linear in them."""
-    units = [model.forcing(BoundaryMotion.from_f1(model.params, *e)) for e in np.eye(3)]
+def boundary_mixing(channels: int, f2_ratio: float) -> Array:
+    """The fixed mixing ``E`` (6 x channels) of a disturbance's channels ``c`` into the boundary values
+    ``b = (f1, f1', f1'', f2, f2', f2'') = E c``: ``[[I3], [f2_ratio I3]]`` for 3 channels ``(f1, f1', f1'')``
+    (eq. BC_relation), ``I6`` for 6 (both ends given)."""
+    if channels == 3:
+        return np.vstack([np.eye(3), f2_ratio * np.eye(3)])
+    if channels == 6:
+        return np.eye(6)
+    raise ValueError(f"channels={channels!r} is not allowed: channels must be 3 or 6")
+
+
+def unit_forcing(model: Any, channels: int = 3) -> tuple[Array, Array]:
+    """A model's ``forcing`` (``F``, ``F~`` in its own coordinates) per unit of each channel: two (N, channels)
+    matrices, since the static car's forcing is linear in the boundary values. 3 channels ``(f1, f1', f1'')``, the
+    car end following eq. (BC_relation); 6, ``(f1, f1', f1'', f2, f2', f2'')`` (:func:`boundary_mixing`)."""
+    if channels == 3:
+        units = [model.forcing(BoundaryMotion.from_f1(model.params, *e)) for e in np.eye(3)]
+    else:
+        E = boundary_mixing(channels, model.params.f2_ratio)
+        units = [model.forcing(BoundaryMotion(*e)) for e in E.T]
     return np.stack([u[0] for u in units], axis=1), np.stack([u[1] for u in units], axis=1)
 
 
@@ -343,9 +359,10 @@ class RopeModel:
         """``q = eta @ to_q`` (N, N)."""
         return self.V.T
 
-    def forcing_basis(self) -> tuple[Array, Array]:
-        """``G0, G1`` (N, 3): the modal forcing ``V' F``, ``V' F~`` per unit of ``(f1, f1', f1'')``."""
-        F0, F1 = unit_forcing(self)
+    def forcing_basis(self, channels: int = 3) -> tuple[Array, Array]:
+        """``G0, G1`` (N, channels): the modal forcing ``V' F``, ``V' F~`` per unit of ``(f1, f1', f1'')`` (the car
+        by eq. BC_relation), or of ``(f1, f1', f1'', f2, f2', f2'')`` for 6 channels (:func:`unit_forcing`)."""
+        F0, F1 = unit_forcing(self, channels)
         return self.V.T @ F0, self.V.T @ F1
 
     def own(self, eta: Array) -> Array:

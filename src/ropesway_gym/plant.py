@@ -40,7 +40,7 @@ class PlantModel(Protocol):
     def energy_ref(self) -> float: ...
     @property
     def natural_frequencies(self) -> Array: ...
-    def forcing_basis(self) -> tuple[Array, Array]: ...
+    def forcing_basis(self, channels: int = 3) -> tuple[Array, Array]: ...
     def mode_shapes(self, y: Any) -> Array: ...
     def own(self, eta: Array) -> Array: ...
 
@@ -52,9 +52,11 @@ class BatchPlant:
     :meth:`run` advances all ropes over the samples of one decision in one compiled call.
     The integrator (:class:`ModalGaussLegendre`) works in the eigen-coordinates ``eta = V' q`` of ``K``,
     where the rope is N independent oscillators coupled by the rank-one damper, so a step costs O(N);
-    ``q, q_dot`` are converted on access. For the static car the forcing is linear in ``f(t) = (f1, f1', f1'')``
-    (``f2`` follows from eq. (BC_relation)), so ``F + F~ U = (F0 + U F1) f(t)`` with ``F0, F1`` tabulated
-    once from :meth:`RopeModel.forcing`.
+    ``q, q_dot`` are converted on access. For the static car the forcing is linear in the disturbances' channels
+    ``f(t)``, so ``F + F~ U = (F0 + U F1) f(t)`` with ``F0, F1`` tabulated once from :meth:`RopeModel.forcing`
+    (``forcing_basis``): ``f = (f1, f1', f1'')`` (3 channels, ``f2`` by eq. BC_relation) while every rope's
+    disturbance is of the machine room alone, ``(f1, f1', f1'', f2, f2', f2'')`` (6) when one moves both ends
+    (:attr:`DisturbanceBank.n_channels`; a second integrator, made on first use).
 
     With a :class:`ConvergedRopeModel` (``plant="converged"``) the model is already modal (``V' M0 V = I``):
     the state is its ``(eta, eta_dot)``, and ``q, q_dot`` are the paper's sine-mode coordinates of the deflection,
@@ -83,8 +85,10 @@ class BatchPlant:
         self.lam = model.lam
         #: ``eta = q @ from_q`` and ``q = eta @ to_q``: (n_q, N) and (N, n_q).
         self.from_q, self.to_q = model.from_q, model.to_q
+        #: The 3-channel integrator ``(f1, f1', f1'')``; :meth:`integrator_for` gives the 6-channel one.
         self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, model.beta, G0, G1, self.dt / self.substeps)
-        self.disturbances = DisturbanceBank(self.n_envs)
+        self._integrators = {3: self.integrator}
+        self.disturbances = DisturbanceBank(self.n_envs, p.f2_ratio)
         h = self.integrator.h  # collocation times of the substeps, from the start of a sample:
         self._sub = (np.arange(self.substeps)[:, None] * h + GL2_C * h).reshape(-1)
         #: Time of each rope (s), shape (n_envs,).
@@ -121,11 +125,19 @@ class BatchPlant:
             self.lam * eta * eta, axis=1
         )
 
+    def integrator_for(self, channels: int) -> ModalGaussLegendre:
+        """The integrator whose input is ``channels`` (3 or 6) boundary channels (made on first use)."""
+        if channels not in self._integrators:
+            G0, G1 = self.model.forcing_basis(channels)
+            p, beta = self.model.params, self.model.beta
+            self._integrators[channels] = ModalGaussLegendre(self.lam, p.rho, p.c_p, beta, G0, G1, self.integrator.h)
+        return self._integrators[channels]
+
     def forcing(self, n_samples: int) -> Array:
         """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,
-        shape ``(n_envs, n_samples, substeps, 2, 3)``: one batched evaluation instead of one per sample."""
+        shape ``(n_envs, n_samples, substeps, 2, n_channels)``: one batched evaluation instead of one per sample."""
         f = self.disturbances.grid(self.t, n_samples, self.dt, self._sub)
-        return f.reshape(self.n_envs, n_samples, self.substeps, 2, 3)
+        return f.reshape(self.n_envs, n_samples, self.substeps, 2, f.shape[-1])
 
     def run(self, U: Array, f: Array | None = None) -> NDArray[np.intp]:
         """Advance ``K = U.shape[1]`` sampling periods, damper ``U[:, k]`` held over period k; ``f`` is their
@@ -133,7 +145,7 @@ class BatchPlant:
         finite (-1 if none): that rope stops there, with that state and the time at the end of that period."""
         K = U.shape[1]
         f = self.forcing(K) if f is None else f
-        self.z, bad = self.integrator.run(U, f, self.z)
+        self.z, bad = self.integrator_for(f.shape[-1]).run(U, f, self.z)
         self.t = self.t + self.dt * np.where(bad < 0, K, bad + 1)
         return bad
 
@@ -200,7 +212,8 @@ class RopePlant:
         return float(self.batch.energy()[0])
 
     def boundary(self, t: float) -> BoundaryMotion:
-        return BoundaryMotion.from_f1(self.model.params, *self.disturbance(t))
+        """The six boundary values at ``t`` (``E c``: :meth:`Disturbance.boundary`)."""
+        return BoundaryMotion(*(float(x) for x in self.disturbance.boundary(t, self.model.params.f2_ratio)))
 
     def step(self, U: float) -> None:
         """Advance one sampling period with damper coefficient ``U`` (N s/m) held."""
