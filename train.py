@@ -35,7 +35,7 @@ import shlex
 import shutil
 import sys
 import time
-import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -45,14 +45,23 @@ import numpy as np
 import torch
 import yaml
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecEnv,
+    VecMonitor,
+    VecNormalize,
+    sync_envs_normalization,
+)
 
 import ropesway_gym
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.learned import ALGOS
+from ropesway_gym.evaluation import config_and_steps, rollout
+from ropesway_gym.learned import ALGOS, SB3Agent
 from ropesway_gym.sb3_vec import SB3VecEnvAdapter
 
 ROOT = Path(__file__).resolve().parent
@@ -258,15 +267,54 @@ def wrap_normalize(env: VecEnv, normalize: Any, gamma: float, stats: Path | None
     return vn
 
 
-class ValidationCallback(EvalCallback):
-    """``EvalCallback`` on a fixed-seed validation set: the eval env is reseeded before every evaluation, so
-    every evaluation sees the same episodes. Prints one line per validation, saves the normalisation statistics
-    with the best model, keeps ``learning_curve.csv`` and, on resume, continues the evaluation history instead of
-    starting it anew. SB3 writes into ``.partial/``; each file is then renamed into the run directory."""
+#: A validation: the model -> each episode's return and length.
+Validate = Callable[[BaseAlgorithm], tuple[list[Any], list[Any]]]
 
-    def __init__(self, eval_env: VecEnv, run_dir: Path, seed: int, resume_step: int | None, **kwargs: Any) -> None:
-        self.run_dir, self.val_seed, self.partial = run_dir, seed, run_dir / ".partial"
-        super().__init__(eval_env, best_model_save_path=str(self.partial), log_path=str(self.partial), **kwargs)
+
+def rope_validation(env_kwargs: dict[str, Any], n_episodes: int, seed: int) -> Validate:
+    """Validation on RopeSway-v0: ``n_episodes`` episodes from seeds ``seed + i``, stepped together in the native
+    vector env by :func:`ropesway_gym.evaluation.rollout`, deterministic, the observations normalised with the
+    training env's statistics of the moment. Returns are summed in float32, as SB3's ``VecMonitor`` sums them for
+    ``evaluate_policy``, which gave these numbers before (``tests/test_train.py`` checks they are the same)."""
+    config, steps = config_and_steps(env_kwargs)
+    seeds = [seed + i for i in range(n_episodes)]
+
+    def validate(model: BaseAlgorithm) -> tuple[list[Any], list[Any]]:
+        r = rollout(SB3Agent(model, model.get_vec_normalize_env()), config, seeds, steps)
+        return list(r.total("reward", dtype=np.float32)), list(r.lengths.astype(np.int32))
+
+    return validate
+
+
+def sb3_validation(eval_env: VecEnv, n_episodes: int, seed: int) -> Validate:
+    """Validation on another env: SB3's ``evaluate_policy`` on ``eval_env`` reseeded with ``seed``, its
+    normalisation statistics those of the training env."""
+
+    def validate(model: BaseAlgorithm) -> tuple[list[Any], list[Any]]:
+        training_env = model.get_env()
+        assert training_env is not None
+        eval_env.seed(seed)
+        sync_envs_normalization(training_env, eval_env)
+        rewards, lengths = evaluate_policy(model, eval_env, n_episodes, deterministic=True, return_episode_rewards=True)
+        return list(rewards), list(lengths)  # type: ignore[arg-type]
+
+    return validate
+
+
+class ValidationCallback(BaseCallback):
+    """A validation every ``eval_freq`` calls on a fixed-seed set (``validate``: the same episodes every time).
+    Prints one line per validation, keeps the evaluation history (``evaluations.npz``, ``learning_curve.csv``; on
+    resume it continues the history up to ``resume_step`` instead of starting it anew), and saves the best model
+    with the normalisation statistics of that moment (``best_model.zip``, ``best_vecnormalize.pkl``). Files are
+    written into ``.partial/`` and then renamed into the run directory."""
+
+    def __init__(self, validate: Validate, run_dir: Path, eval_freq: int, resume_step: int | None) -> None:
+        super().__init__()
+        self.validate, self.run_dir, self.eval_freq, self.partial = validate, run_dir, eval_freq, run_dir / ".partial"
+        self.evaluations_timesteps: list[int] = []
+        self.evaluations_results: list[list[Any]] = []
+        self.evaluations_length: list[list[Any]] = []
+        self.best_mean_reward, self.last_mean_reward = -np.inf, -np.inf
         history = run_dir / "evaluations.npz"
         if resume_step is not None and history.exists():  # keep the evaluations up to the checkpoint
             data = np.load(history)
@@ -277,36 +325,44 @@ class ValidationCallback(EvalCallback):
             if keep.any():
                 self.best_mean_reward = float(np.max(np.mean(data["results"][keep], axis=1)))
 
-    def _init_callback(self) -> None:
-        with warnings.catch_warnings():  # validation runs in the native vector env whatever the training env is
-            warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
-            super()._init_callback()
-
     def _on_step(self) -> bool:
-        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-            self.eval_env.seed(self.val_seed)
-            best_before = self.best_mean_reward
-            t0 = time.perf_counter()
-            ok = super()._on_step()
-            wall = time.perf_counter() - t0
-            self.logger.record("eval/wall_time_s", wall)
-            if self.best_mean_reward > best_before:
-                vn = self.model.get_vec_normalize_env()
-                if vn is not None:
-                    vn.save(str(self.partial / "best_vecnormalize.pkl"))
-                    os.replace(self.partial / "best_vecnormalize.pkl", self.run_dir / "best_vecnormalize.pkl")
-                os.replace(self.partial / "best_model.zip", self.run_dir / "best_model.zip")
-            os.replace(self.partial / "evaluations.npz", self.run_dir / "evaluations.npz")
-            self._write_curve()
-            r = self.evaluations_results[-1]
-            new = ", new best" if self.best_mean_reward > best_before else ""
-            print(
-                f"validation at {self.num_timesteps} steps: return {np.mean(r):.1f} +- {np.std(r):.1f} over"
-                f" {len(r)} episodes (best {self.best_mean_reward:.1f}{new}; {wall:.1f} s)",
-                flush=True,
-            )
-            return ok
-        return super()._on_step()
+        if self.n_calls % self.eval_freq:
+            return True
+        t0 = time.perf_counter()
+        returns, lengths = self.validate(self.model)
+        wall = time.perf_counter() - t0
+        self.evaluations_timesteps.append(self.num_timesteps)
+        self.evaluations_results.append(returns)
+        self.evaluations_length.append(lengths)
+        self.partial.mkdir(parents=True, exist_ok=True)
+        np.savez(
+            self.partial / "evaluations.npz",
+            timesteps=self.evaluations_timesteps,
+            results=self.evaluations_results,
+            ep_lengths=self.evaluations_length,
+        )
+        self.last_mean_reward = mean = float(np.mean(returns))
+        for key, value in (("mean_reward", mean), ("mean_ep_length", float(np.mean(lengths))), ("wall_time_s", wall)):
+            self.logger.record(f"eval/{key}", value)
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(self.num_timesteps)
+        new = mean > self.best_mean_reward
+        if new:
+            self.best_mean_reward = mean
+            vn = self.model.get_vec_normalize_env()
+            if vn is not None:
+                vn.save(str(self.partial / "best_vecnormalize.pkl"))
+                os.replace(self.partial / "best_vecnormalize.pkl", self.run_dir / "best_vecnormalize.pkl")
+            self.model.save(self.partial / "best_model.zip")
+            os.replace(self.partial / "best_model.zip", self.run_dir / "best_model.zip")
+        os.replace(self.partial / "evaluations.npz", self.run_dir / "evaluations.npz")
+        self._write_curve()
+        print(
+            f"validation at {self.num_timesteps} steps: return {np.mean(returns):.1f} +- {np.std(returns):.1f} over"
+            f" {len(returns)} episodes (best {self.best_mean_reward:.1f}{', new best' if new else ''}; {wall:.1f} s)",
+            flush=True,
+        )
+        return True
 
     def _write_curve(self) -> None:
         tmp = self.partial / "learning_curve.csv"
@@ -541,13 +597,18 @@ def main(argv: list[str] | None = None) -> Path:
             )
         except (ValueError, TypeError, AssertionError) as e:
             raise SystemExit(f"{Algo.__name__} refused the hyperparameters {algo_kwargs(hp)}: {e}") from None
-    # Validation set: one episode per env, seeds VALIDATION_SEED + i, stepped together in RopeSway's native
-    # vector env (wrapped at least as deeply as the training env: SB3 syncs VecNormalize wrapper by wrapper).
+    # Validation set: one episode per seed VALIDATION_SEED + i; on RopeSway-v0 stepped together in its native vector
+    # env, on another env by SB3's evaluate_policy (its eval env wrapped as the training env: SB3 syncs VecNormalize
+    # wrapper by wrapper).
     n_eval = int(hp.get("n_eval_episodes", 10))
-    eval_vec = "native" if args.env.rpartition(":")[2] == "RopeSway-v0" else "dummy"
-    eval_env = wrap_normalize(
-        build_env(args, env_kwargs, n_eval, VALIDATION_SEED, eval_vec), hp.get("normalize"), gamma, None, False
-    )
+    eval_env = None
+    if args.env.rpartition(":")[2] == "RopeSway-v0":
+        validate = rope_validation(env_kwargs, n_eval, VALIDATION_SEED)
+    else:
+        eval_env = wrap_normalize(
+            build_env(args, env_kwargs, n_eval, VALIDATION_SEED, "dummy"), hp.get("normalize"), gamma, None, False
+        )
+        validate = sb3_validation(eval_env, n_eval, VALIDATION_SEED)
 
     run_dir.mkdir(parents=True, exist_ok=True)
     write_config(args, argv, run_dir, hp, env_kwargs, total)
@@ -555,16 +616,7 @@ def main(argv: list[str] | None = None) -> Path:
     ckpt_freq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
     callbacks = [
         CheckpointSets(ckpt_freq, ckpt_dir),
-        ValidationCallback(
-            eval_env,
-            run_dir,
-            VALIDATION_SEED,
-            done if args.resume else None,
-            eval_freq=eval_freq,
-            n_eval_episodes=n_eval,
-            deterministic=True,
-            verbose=0,
-        ),
+        ValidationCallback(validate, run_dir, eval_freq, done if args.resume else None),
     ]
     t0 = time.perf_counter()
     try:
@@ -586,7 +638,8 @@ def main(argv: list[str] | None = None) -> Path:
     with (run_dir / "train_time.txt").open("a") as f:
         f.write(json.dumps({"from": done, "to": int(model.num_timesteps), "wall_s": round(wall, 1)}) + "\n")
     env.close()
-    eval_env.close()
+    if eval_env is not None:
+        eval_env.close()
     print(f"{args.algo} on {args.env}: {model.num_timesteps} steps, {wall:.0f} s this session -> {run_dir}")
     return run_dir
 

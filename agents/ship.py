@@ -20,12 +20,14 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import yaml
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.evaluation import config_and_steps, rollout
 from ropesway_gym.learned import load_agent
+from ropesway_gym.policies import make_reference
 
 RECORD_SEED = 20_000
 VALIDATION_SEED = 10_000  # train.py's validation set
@@ -39,28 +41,47 @@ FILES = (
 )
 
 
-def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dict[str, Any]:
-    """Deterministic episodes of the agent's training env, one fresh env reset per seed."""
+def setting(agent_dir: Path, steps: int | None = None) -> tuple[str, dict[str, Any], EnvConfig, int | None]:
+    """The agent's training env: its id, its keyword arguments (``max_episode_steps=steps`` if given), and these
+    as the configuration and episode length :func:`ropesway_gym.evaluation.rollout` takes."""
     config = yaml.safe_load((agent_dir / "config.yml").read_text())
-    agent = load_agent(agent_dir)
-    kwargs = dict(config["env_kwargs"])
+    env_id, kwargs = str(config["env"]), dict(config["env_kwargs"])
+    if env_id.rpartition(":")[2] != "RopeSway-v0":
+        raise ValueError(f"env={env_id!r} is not allowed: env must be RopeSway-v0 (the agent's {agent_dir})")
     if steps is not None:
         kwargs["max_episode_steps"] = steps
-    env = gym.make(config["env"], **kwargs)
+    return (env_id, kwargs, *config_and_steps(kwargs))
+
+
+def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dict[str, Any]:
+    """Deterministic episodes of the agent's training env, one per seed.
+
+    One episode at a time: a network's forward pass on a batch of observations differs in the last bits from
+    the same rows one by one, and the recorded evaluations were made one by one."""
+    env_id, kwargs, config, n_steps = setting(agent_dir, steps)
+    agent = load_agent(agent_dir)
     returns, rms = [], []
     for seed in seeds:
-        obs, _ = env.reset(seed=seed)
-        total, sq, n, done = 0.0, 0.0, 0, False
-        while not done:
-            action, _ = agent.predict(obs, deterministic=True)
-            obs, r, terminated, truncated, info = env.step(action)
-            total += float(r)
-            sq += info["sway_mid"] ** 2
-            n += 1
-            done = terminated or truncated
-        returns.append(total)
-        rms.append(float(np.sqrt(sq / n)))
-    return {"env": config["env"], "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
+        r = rollout(agent, config, [seed], n_steps, ("sway_mid",))
+        returns.append(float(r.total("reward")[0]))
+        rms.append(float(np.sqrt(r.total("sway_mid", power=2)[0] / r.lengths[0])))
+    return {"env": env_id, "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
+
+
+class Nudged:
+    """``agent`` seeing each observation but the first of a batch moved by one float32 ulp, in a random direction
+    (from ``rng``) per entry and step."""
+
+    def __init__(self, agent: Any, rng: np.random.Generator) -> None:
+        self.agent, self.rng = agent, rng
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[Any, Any]:
+        obs = np.array(observation)
+        up = self.rng.random(obs[1:].shape) < 0.5
+        obs[1:] = np.nextafter(obs[1:], np.where(up, np.float32(np.inf), np.float32(-np.inf)))
+        return self.agent.predict(obs, state, episode_start, deterministic)
 
 
 def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None) -> dict[str, list[float]]:
@@ -71,57 +92,31 @@ def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None
     This is the size of a last-bit difference in the closed loop: another CPU's torch kernels or host-compiled
     numba change results by a few ulps per step, and the 2000-step closed loop amplifies that as it amplifies
     these perturbations. ``tests/test_agents.py`` takes its tolerance from it."""
-    config = yaml.safe_load((agent_dir / "config.yml").read_text())
-    agent = load_agent(agent_dir)
-    kwargs = dict(config["env_kwargs"])
-    if steps is not None:
-        kwargs["max_episode_steps"] = steps
-    env = gym.make_vec(config["env"], num_envs=n + 1, vectorization_mode="vector_entry_point", **kwargs)
-    rng = np.random.default_rng(seed)
-    obs, _ = env.reset(seed=[seed] * (n + 1))  # type: ignore[arg-type]  # the native env takes a list
-    total, sq, count, done = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1, bool)
-    while not done.all():
-        up = rng.random(obs[1:].shape) < 0.5
-        obs[1:] = np.nextafter(obs[1:], np.where(up, np.float32(np.inf), np.float32(-np.inf)))
-        action, _ = agent.predict(obs, deterministic=True)
-        obs, r, terminated, truncated, info = env.step(action)
-        total += np.where(done, 0.0, r)
-        sq += np.where(done, 0.0, info["sway_mid"] ** 2)
-        count += ~done
-        done |= terminated | truncated
-    env.close()
-    rms = np.sqrt(sq / count)
+    _, _, config, n_steps = setting(agent_dir, steps)
+    r = rollout(
+        Nudged(load_agent(agent_dir), np.random.default_rng(seed)), config, [seed] * (n + 1), n_steps, ("sway_mid",)
+    )
+    total = r.total("reward")
+    rms = np.sqrt(r.total("sway_mid", power=2) / r.lengths)
     return {
         "returns": [float(x) for x in (total[1:] - total[0]) / abs(total[0])],
         "rms_sway": [float(x) for x in (rms[1:] - rms[0]) / rms[0]],
     }
 
 
-def validation_references(agent_dir: Path, env_id: str, env_kwargs: dict[str, Any], n: int = 10) -> dict[str, float]:
+def validation_references(agent_dir: Path, n: int = 10) -> dict[str, float]:
     """Mean return of the shipped agent and the reference policies on train.py's validation set (seeds
     10000 + i, one episode each, in the native vector env)."""
-    from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
-
-    single = gym.make(env_id, **env_kwargs)
+    _, _, config, steps = setting(agent_dir)
     policies: dict[str, Any] = {
         "this agent": load_agent(agent_dir),
-        "zero": ZeroPolicy(single),
-        "lyapunov (control_1_t)": LyapunovPolicy(single),
-        "lyapunov reconstruction (control_2_t)": LyapunovReconstructionPolicy(single),
-        **{f"constant {c:g} N s/m": ConstantDampingPolicy(single, c) for c in (1e5, 3e5, 5e5, 1e6)},
+        "zero": make_reference("zero", config),
+        "lyapunov (control_1_t)": make_reference("lyapunov", config),
+        "lyapunov reconstruction (control_2_t)": make_reference("reconstruction", config),
+        **{f"constant {c:g} N s/m": make_reference("constant", config, damping=c) for c in (1e5, 3e5, 5e5, 1e6)},
     }
-    out = {}
-    for name, policy in policies.items():
-        env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **env_kwargs)
-        obs, _ = env.reset(seed=VALIDATION_SEED)
-        total, done = np.zeros(n), np.zeros(n, bool)
-        while not done.all():
-            action, _ = policy.predict(obs)
-            obs, r, terminated, truncated, _ = env.step(action)
-            total += np.where(done, 0.0, r)
-            done |= terminated | truncated
-        out[name] = float(total.mean())
-    return out
+    seeds = [VALIDATION_SEED + i for i in range(n)]
+    return {name: float(rollout(p, config, seeds, steps).total("reward").mean()) for name, p in policies.items()}
 
 
 def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> None:
@@ -162,8 +157,7 @@ def main(argv: list[str] | None = None) -> None:
     for src, name in FILES:
         if (args.run_dir / src).exists():
             shutil.copy(args.run_dir / src, args.dest / name)
-    config = yaml.safe_load((args.dest / "config.yml").read_text())
-    references = validation_references(args.dest, config["env"], dict(config["env_kwargs"]))
+    references = validation_references(args.dest)
     plot_curve(args.dest, references)
     result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))
     result["validation_returns"] = references

@@ -28,22 +28,22 @@ import tempfile
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # numpy's small products: no BLAS threads
 import matplotlib
 
 matplotlib.use("Agg")
 
-import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy import stats
 from tqdm import tqdm
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
-from ropesway_gym.envs.rope_sway import RopeSwayEnv
-from ropesway_gym.policies import ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy, ZeroPolicy
+from ropesway_gym.config import EnvConfig, PlantKind
+from ropesway_gym.evaluation import rollout
+from ropesway_gym.policies import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "RopeSway-v0"
@@ -75,13 +75,16 @@ METRICS = {
     "return": ("return", "sum of rewards"),
 }
 SCALE = {"mean_damping": 1e-3, "peak_damping": 1e-3, "damper_energy": 1e-3}
+#: A policy of a task: ``("agent", {"path": PATH})``, or a name of ``REFERENCES`` and its keyword arguments.
+Spec = tuple[str, dict[str, Any]]
 
 
-#: The reference policies every run includes, by the names of its rows.
-BUILT_IN = {
-    "zero": ("zero", None),
-    "lyapunov (control_1_t)": ("lyapunov", None),
-    "lyapunov reconstruction (control_2_t)": ("lyapunov_reconstruction", None),
+#: The reference policies every run includes, by the names of its rows: a name of
+#: ``ropesway_gym.policies.REFERENCES`` and its keyword arguments.
+BUILT_IN: dict[str, Spec] = {
+    "zero": ("zero", {}),
+    "lyapunov (control_1_t)": ("lyapunov", {}),
+    "lyapunov reconstruction (control_2_t)": ("reconstruction", {}),
 }
 
 
@@ -94,71 +97,30 @@ def load_learned(path: str) -> Any:
     return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
 
 
-def make_policy(spec: tuple[str, Any], env: gym.Env) -> Any:
-    kind, arg = spec
-    if kind == "zero":
-        return ZeroPolicy(env)
-    if kind == "constant":
-        return ConstantDampingPolicy(env, float(arg))
-    if kind == "lyapunov":
-        return LyapunovPolicy(env)
-    if kind == "lyapunov_reconstruction":
-        return LyapunovReconstructionPolicy(env)
-    if kind == "agent":
-        return load_learned(str(arg))
-    raise ValueError(f"policy kind={kind!r} is not allowed")
-
-
-def run_episodes(
-    spec: tuple[str, Any], scenario: str, seed: int, n: int, steps: int, plant: str = "paper"
-) -> dict[str, Any]:
-    """``n`` episodes of ``scenario`` on ``plant`` from seeds ``seed .. seed + n - 1``, in one batch of envs."""
-    env = gym.make_vec(
-        ENV_ID,
-        num_envs=n,
-        vectorization_mode="vector_entry_point",
-        scenario=scenario,
-        max_episode_steps=steps,
-        plant=plant,
-    )
-    single = gym.make(ENV_ID, scenario=scenario, plant=plant)
-    policy = make_policy(spec, single)
-    rope: RopeSwayEnv = single.unwrapped  # type: ignore[assignment]
-    dt = rope.decision_period
-    obs, info = env.reset(seed=seed)
-    T = steps
-    rec = {k: np.zeros((T, n)) for k in ("sway", "damping", "energy", "reward", "v_d")}
-    alive = np.ones(n, bool)
-    alive_t = np.zeros((T, n), bool)
-    v_prev = np.abs(info["damper_velocity"])
-    for t in range(T):
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        alive_t[t] = alive
-        rec["sway"][t] = info["sway_mid"]
-        rec["damping"][t] = info["damping"]
-        rec["energy"][t] = info["energy"]
-        rec["reward"][t] = reward
-        rec["v_d"][t] = info["damper_velocity"]
-        alive &= ~(terminated | truncated)
-        if not alive.any():
-            break
-    env.close()
+def run_episodes(spec: Spec, scenario: str, seed: int, n: int, steps: int, plant: str = "paper") -> dict[str, Any]:
+    """``n`` episodes of ``scenario`` on ``plant`` from seeds ``seed .. seed + n - 1``, in one batch of envs.
+    ``spec``: ``("agent", {"path": ...})`` or a reference policy's name and keyword arguments."""
+    config = EnvConfig(scenario=scenario, plant=cast(PlantKind, plant))
+    kind, kwargs = spec
+    policy = load_learned(kwargs["path"]) if kind == "agent" else make_reference(kind, config, **kwargs)
+    keys = {"sway": "sway_mid", "damping": "damping", "energy": "energy", "v_d": "damper_velocity"}
+    r = rollout(policy, config, range(seed, seed + n), steps, tuple(keys.values()))
+    rec = {name: r.traces[key] for name, key in keys.items()} | {"reward": r.traces["reward"]}  # NaN after the end
+    alive_t, T = r.alive, steps
     # Damper work: U v_d^2 by the trapezoidal rule over decisions (U is the applied damping at decision end).
     p = rec["damping"] * rec["v_d"] ** 2
-    p_prev = np.vstack([(rec["damping"][:1] * v_prev**2), p[:-1]])
-    w = np.where(alive_t, 0.5 * (p + p_prev) * dt, 0.0)
+    p_prev = np.vstack([(rec["damping"][:1] * r.initial["damper_velocity"] ** 2), p[:-1]])
+    w = np.where(alive_t, 0.5 * (p + p_prev) * config.decision_period, 0.0)
     q = T - T // 4
-    masked = {k: np.where(alive_t, v, np.nan) for k, v in rec.items()}
     per_episode = {
-        "rms_sway": np.sqrt(np.nanmean(masked["sway"] ** 2, axis=0)),
-        "peak_sway": np.nanmax(np.abs(masked["sway"]), axis=0),
-        "steady_sway": np.nanmax(np.abs(masked["sway"][q:]), axis=0),
-        "mean_energy": np.nanmean(masked["energy"], axis=0),
-        "mean_damping": np.nanmean(masked["damping"], axis=0),
-        "peak_damping": np.nanmax(masked["damping"], axis=0),
+        "rms_sway": np.sqrt(np.nanmean(rec["sway"] ** 2, axis=0)),
+        "peak_sway": np.nanmax(np.abs(rec["sway"]), axis=0),
+        "steady_sway": np.nanmax(np.abs(rec["sway"][q:]), axis=0),
+        "mean_energy": np.nanmean(rec["energy"], axis=0),
+        "mean_damping": np.nanmean(rec["damping"], axis=0),
+        "peak_damping": np.nanmax(rec["damping"], axis=0),
         "damper_energy": w.sum(axis=0),
-        "return": np.nansum(masked["reward"], axis=0),
+        "return": np.nansum(rec["reward"], axis=0),
     }
     return {
         "episodes": {k: v.tolist() for k, v in per_episode.items()},
@@ -175,7 +137,7 @@ def summarise(values: Sequence[float]) -> dict[str, float]:
     return {"mean": float(x.mean()), "ci95": half}
 
 
-Task = tuple[str, tuple[str, Any], str, int, int, int, str]
+Task = tuple[str, Spec, str, int, int, int, str]
 
 
 TaskResult = tuple[str, str, dict[str, Any]]
@@ -432,10 +394,11 @@ def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, 
 
     # 1. Constant-damper sweep, on the validation set and on every scenario (the passive trade-off curve).
     tasks: list[Task] = [
-        (f"constant {c:g}", ("constant", c), VALIDATION[0], VALIDATION[1], n_sweep, args.steps, plant) for c in sweep_cs
+        (f"constant {c:g}", ("constant", {"damping": c}), VALIDATION[0], VALIDATION[1], n_sweep, args.steps, plant)
+        for c in sweep_cs
     ]
     tasks += [
-        (f"constant {c:g}", ("constant", c), s, seed, n_sweep, args.steps, plant)
+        (f"constant {c:g}", ("constant", {"damping": c}), s, seed, n_sweep, args.steps, plant)
         for c in sweep_cs
         for s, (_, seed) in SUITE.items()
     ]
@@ -446,7 +409,7 @@ def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, 
         if plant == "converged" and (SHIPPED_CONVERGED / "model.zip").exists():
             agents[SHIPPED_CONVERGED_NAME] = str(SHIPPED_CONVERGED)
     agents.update(args.agents)
-    policies: dict[str, tuple[str, Any]] = {**BUILT_IN, **{name: ("agent", path) for name, path in agents.items()}}
+    policies: dict[str, Spec] = {**BUILT_IN, **{name: ("agent", {"path": path}) for name, path in agents.items()}}
     tasks += [
         (name, spec, s, seed, args.episodes, args.steps, plant)
         for name, spec in policies.items()
@@ -483,7 +446,7 @@ def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, 
             )
 
     wall = time.perf_counter() - t0
-    plot_traces(raw, shown, RopeSwayEnv().decision_period, out / f"{stem}_traces.png", plant)
+    plot_traces(raw, shown, EnvConfig().decision_period, out / f"{stem}_traces.png", plant)
     plot_tradeoff(table, sweep, shown, out / f"{stem}_tradeoff.png", plant)
     result = {
         "how": {

@@ -27,7 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterable, Iterator
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,16 +41,12 @@ import numpy as np
 from scipy.optimize import brentq
 from tqdm import tqdm
 
-import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.config import EnvConfig
 from ropesway_gym.disturbances import Harmonic
+from ropesway_gym.evaluation import rollout
 from ropesway_gym.model import BoundaryMotion, RopeModel
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import (
-    ConstantDampingPolicy,
-    LyapunovPolicy,
-    LyapunovReconstructionPolicy,
-    ZeroPolicy,
-)
+from ropesway_gym.policies import make_reference
 from ropesway_gym.scenarios import Episode, Scenario
 
 # ----------------------------------------------------------------------------- the paper's numbers
@@ -79,7 +75,7 @@ class RunSpec:
     """One episode. ``frequency`` replaces the resonant scenario's 0.08 Hz when given."""
 
     scenario: str
-    policy: str  # zero | constant | lyapunov | reconstruction
+    policy: str  # a name of ropesway_gym.policies.REFERENCES: zero | constant | lyapunov | reconstruction
     duration: float  # s
     seed: int = 0
     observation: str = "sway"
@@ -99,12 +95,24 @@ class RunSpec:
         return k
 
     @property
+    def policy_kwargs(self) -> dict[str, float]:
+        """The policy's arguments for ``ropesway_gym.policies.make_reference``, whose defaults are the paper's gains
+        (test 1: u_max = 1e9 N s/m; test 2: u_max_p = 1e9, v_1max = v_2max = 1e5 N s/m, F_max = F~_max = 1)."""
+        return {"damping": self.damping} if self.policy == "constant" else {}
+
+    @property
+    def steps(self) -> int:
+        """Decisions in the episode."""
+        return round(self.duration / self.decision)
+
+    @property
     def cost(self) -> float:
         """Rough CPU cost: plant steps plus per-decision overhead."""
         return self.duration / self.dt + 3.0 * self.duration / self.decision
 
 
-def make_env(spec: RunSpec) -> gym.Env:
+def make_config(spec: RunSpec) -> EnvConfig:
+    """The env of one run: ``RopeSway-v0``'s defaults but for what the spec sets."""
     # params override the scenario's c_p: pass it
     params = RopeParams(
         l_dp=spec.l_dp, c_p=C_P[spec.scenario], damper_velocity=spec.damper_velocity, f2_over_f1=spec.f2_ratio
@@ -118,57 +126,26 @@ def make_env(spec: RunSpec) -> gym.Env:
             lambda model, rng: Episode(np.zeros(model.n_modes), np.zeros(model.n_modes), dist),
             "paper test 2 at another frequency",
         )
-    return gym.make(
-        "RopeSway-v0",
-        scenario=scenario,
-        params=params,
-        dt=spec.dt,
-        frame_skip=spec.frame_skip,
-        observation=spec.observation,
-        max_episode_steps=round(spec.duration / spec.decision),
+    return EnvConfig(
+        scenario=scenario, params=params, dt=spec.dt, frame_skip=spec.frame_skip, observation=spec.observation
     )
-
-
-def make_policy(spec: RunSpec, env: gym.Env) -> Any:
-    if spec.policy == "zero":
-        return ZeroPolicy(env)
-    if spec.policy == "constant":
-        return ConstantDampingPolicy(env, damping=spec.damping)
-    if spec.policy == "lyapunov":
-        return LyapunovPolicy(env, u_max=1.0e9)  # test 1: u_max = 1e9 N s/m
-    if spec.policy == "reconstruction":  # test 2 gains
-        return LyapunovReconstructionPolicy(env, u_max_p=1.0e9, v1_max=1.0e5, v2_max=1.0e5, F_max=1.0, F_tilde_max=1.0)
-    raise ValueError(spec.policy)
 
 
 def simulate(spec: RunSpec) -> dict[str, Any]:
     """Run one episode; return the time series at the decision instants (t = 0 included)."""
     t0 = time.perf_counter()
-    env = make_env(spec)
-    policy = make_policy(spec, env)
-    obs, info = env.reset(seed=spec.seed)
-    t, sway, U, U_cmd = [info["t"]], [info["sway_mid"]], [info["damping"]], [info["damping_cmd"]]
-    blowup = False
-    while True:
-        a, _ = policy.predict(obs, deterministic=True)
-        obs, _, term, trunc, info = env.step(a)
-        t.append(info["t"])
-        sway.append(info["sway_mid"])
-        U.append(info["damping"])
-        U_cmd.append(info["damping_cmd"])
-        blowup |= bool(info["numerical_blowup"])
-        if term or trunc:
-            break
-    f_n = float(env.unwrapped.model.natural_frequencies[0])
-    env.close()
+    config = make_config(spec)
+    keys = ("t", "sway_mid", "damping", "damping_cmd")
+    r = rollout(make_reference(spec.policy, config, **spec.policy_kwargs), config, [spec.seed], spec.steps, keys)
+    series = {k: np.concatenate([r.initial[k], r.traces[k][r.alive[:, 0], 0]]) for k in keys}
     return {
         "spec": spec,
-        "t": np.asarray(t),
-        "sway": np.asarray(sway),
-        "U": np.asarray(U),
-        "U_cmd": np.asarray(U_cmd),
-        "f_n": f_n,
-        "blowup": blowup,
+        "t": series["t"],
+        "sway": series["sway_mid"],
+        "U": series["damping"],
+        "U_cmd": series["damping_cmd"],
+        "f_n": float(model_for(config.rope, config.n_modes).natural_frequencies[0]),
+        "blowup": bool(r.terminated[0]),
         "wall": time.perf_counter() - t0,
     }
 
@@ -483,56 +460,65 @@ def cpu_name() -> str:
     return platform.processor() or "unknown CPU"
 
 
-# ----------------------------------------------------------------------------- main
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        help="output folder (default baselines/results, --quick: baselines/results_quick)",
-    )
-    ap.add_argument("--quick", action="store_true", help="short smoke run (~10 s): short episodes, one seed")
-    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes (default 2)")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bars (the per-run lines remain)")
-    args = ap.parse_args(argv)
-    if args.jobs < 1:
-        raise SystemExit(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
-    here = Path(__file__).resolve().parent
-    out: Path = args.out or (here / ("results_quick" if args.quick else "results"))
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as e:
-        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
-    progress = not args.no_progress
-    t_start = time.perf_counter()
+# ----------------------------------------------------------------------------- stage 1: the runs to make
+OBS_MODES = ("sway", "state")
+CTRL = {"free_vibration": "lyapunov", "resonant": "reconstruction"}  # each test's controller
 
-    if args.quick:
-        T1, T2, W2, seeds = 20.0, 30.0, 8.0, (0,)
-        ldps, dts, decisions = (0.5, 1.0), (0.01, 0.02), (0.1, 0.2)
-    else:
-        T1, T2, W2, seeds = 600.0, 1200.0, 200.0, (0, 1, 2)
-        ldps, dts, decisions = (0.5, 1.0, 2.0), (0.005, 0.01, 0.02), (0.01, 0.05, 0.1, 0.2)
-    obs_modes = ("sway", "state")
-    dur = {"free_vibration": T1, "resonant": T2}
-    W = {"free_vibration": min(100.0, T1 / 4), "resonant": W2}  # final stretch for the steady-state maximum
-    ctrl = {"free_vibration": "lyapunov", "resonant": "reconstruction"}
 
-    def S(scen: str, pol: str, **kw: Any) -> RunSpec:
-        return RunSpec(scen, pol, dur[scen], **kw)
+@dataclass(frozen=True)
+class Plan:
+    """Durations (s), seeds and swept values: the full run, or a seconds-long smoke run (``quick``)."""
 
-    # ---- phase 1: everything that does not depend on another run
+    quick: bool
+    T1: float  # test 1
+    T2: float  # test 2
+    W2: float  # test 2's final stretch, for its steady-state maximum
+    seeds: tuple[int, ...]
+    ldps: tuple[float, ...]
+    dts: tuple[float, ...]
+    decisions: tuple[float, ...]
+
+    @classmethod
+    def make(cls, quick: bool) -> Plan:
+        if quick:
+            return cls(True, 20.0, 30.0, 8.0, (0,), (0.5, 1.0), (0.01, 0.02), (0.1, 0.2))
+        return cls(False, 600.0, 1200.0, 200.0, (0, 1, 2), (0.5, 1.0, 2.0), (0.005, 0.01, 0.02), (0.01, 0.05, 0.1, 0.2))
+
+    def window(self, scenario: str) -> float:
+        """The final stretch over which a run's steady-state maximum is taken."""
+        return min(100.0, self.T1 / 4) if scenario == "free_vibration" else self.W2
+
+    def S(self, scen: str, pol: str, **kw: Any) -> RunSpec:
+        """A run of the plan: ``scen``'s duration."""
+        return RunSpec(scen, pol, self.T1 if scen == "free_vibration" else self.T2, **kw)
+
+
+@dataclass(frozen=True)
+class Specs:
+    """The runs that depend on no other run (phase 1), by what they are for."""
+
+    main: list[RunSpec]  # the two tests: no control, and the controllers on every seed and observation
+    natural: list[RunSpec]  # no control and control_2_t with the disturbance on the plant's resonance peak
+    hyp: list[RunSpec]  # f2 ~ f1 at its resonance: no control, then control_2_t, control_1_t for each damper velocity
+    rel2: list[RunSpec]  # control_2_t, control_1_t with a relative-velocity damper at the stated conditions
+    sweeps: dict[str, list[RunSpec]]  # l_dp, dt and decision period
+    f_peak: float  # Hz, the 2-mode plant's resonance peak
+    f_sw: float  # Hz, the peak with f2 ~ f1
+
+    def all(self) -> list[RunSpec]:
+        return self.main + self.natural + self.hyp + self.rel2 + [s for v in self.sweeps.values() for s in v]
+
+
+def phase1_specs(plan: Plan) -> Specs:
+    S, seeds = plan.S, plan.seeds
     main_specs: list[RunSpec] = [S("free_vibration", "zero"), S("resonant", "zero")]
-    for o in obs_modes:
+    for o in OBS_MODES:
         for sd in seeds:
             main_specs += [
                 S("free_vibration", "lyapunov", observation=o, seed=sd),
                 S("resonant", "reconstruction", observation=o, seed=sd),
             ]
         main_specs.append(S("resonant", "lyapunov", observation=o, seed=seeds[0]))  # comparison only: one seed
-    f_n = float(RopeModel(RopeParams(c_p=C_P["resonant"]), 2).natural_frequencies[0])
     f_peak = resonance_peak(RopeParams(c_p=C_P["resonant"]))[0]
     natural = [S("resonant", p, frequency=f_peak) for p in ("zero", "reconstruction")]
     r_sw = swapped_ratio(RopeParams())
@@ -543,68 +529,94 @@ def main(argv: list[str] | None = None) -> int:
         for p in ("reconstruction", "lyapunov")
     ]
     rel2 = [S("resonant", p, damper_velocity="relative") for p in ("reconstruction", "lyapunov")]
-    sweep_specs: dict[str, list[RunSpec]] = {"l_dp": [], "dt": [], "decision": []}
+    sweeps: dict[str, list[RunSpec]] = {"l_dp": [], "dt": [], "decision": []}
     for scen in ("free_vibration", "resonant"):
-        for o in obs_modes:
-            sweep_specs["l_dp"] += [S(scen, ctrl[scen], observation=o, l_dp=v) for v in ldps]
-            sweep_specs["dt"] += [S(scen, ctrl[scen], observation=o, dt=v) for v in dts]
-            sweep_specs["decision"] += [S(scen, ctrl[scen], observation=o, decision=v) for v in decisions]
-    phase1 = main_specs + natural + hyp + rel2 + [s for v in sweep_specs.values() for s in v]
-    res = run_all(phase1, args.jobs, progress, "reproduction, phase 1")
+        for o in OBS_MODES:
+            sweeps["l_dp"] += [S(scen, CTRL[scen], observation=o, l_dp=v) for v in plan.ldps]
+            sweeps["dt"] += [S(scen, CTRL[scen], observation=o, dt=v) for v in plan.dts]
+            sweeps["decision"] += [S(scen, CTRL[scen], observation=o, decision=v) for v in plan.decisions]
+    return Specs(main_specs, natural, hyp, rel2, sweeps, f_peak, f_sw)
 
-    # ---- phase 2: passive dampers at the controllers' mean (and test 1's peak) damping
-    m1 = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
-    lyap1 = S("free_vibration", "lyapunov", observation="sway", seed=seeds[0])
-    rec2 = S("resonant", "reconstruction", observation="sway", seed=seeds[0])
-    passive = [
+
+def passive_specs(plan: Plan, m1: dict[RunSpec, dict[str, Any]]) -> list[RunSpec]:
+    """Phase 2: passive dampers at the controllers' mean damping (and at test 1's peak), from phase 1's metrics."""
+    S, sd0 = plan.S, plan.seeds[0]
+    lyap1 = S("free_vibration", "lyapunov", observation="sway", seed=sd0)
+    rec2 = S("resonant", "reconstruction", observation="sway", seed=sd0)
+    return [
         S("free_vibration", "constant", damping=round(m1[lyap1]["mean_U"], -1)),
         S("free_vibration", "constant", damping=round(m1[lyap1]["peak_U"], -1)),
         S("resonant", "constant", damping=round(m1[rec2]["mean_U"], -1)),
     ]
-    res.update(run_all(passive, args.jobs, progress, "reproduction, phase 2 (passive dampers)"))
-    M = {s: metrics(r, W[s.scenario]) for s, r in res.items()}
-    an = analysis_test2()
 
-    # ---- metrics of the two tests
-    z1, z2 = S("free_vibration", "zero"), S("resonant", "zero")
-    unc1 = M[z1]["max_sway"]
-    unc1_env = M[z1]["env"][~np.isnan(M[z1]["env"])]
 
-    def t_half(spec: RunSpec) -> float:
-        return time_to_ratio(res[spec]["t"], M[spec]["env"], unc1)
+# ----------------------------------------------------------------------------- stage 3: metrics
+@dataclass
+class Study:
+    """Everything the figures and the report read: the plan and its runs, each run's metrics, the analysis."""
 
-    def over_seeds(scen: str, pol: str, o: str, key: str | None = None, fn=None) -> list[float]:
+    plan: Plan
+    specs: Specs
+    passive: list[RunSpec]
+    res: dict[RunSpec, dict[str, Any]]
+    M: dict[RunSpec, dict[str, Any]] = field(init=False)
+    an: dict[str, Any] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.M = {s: metrics(r, self.plan.window(s.scenario)) for s, r in self.res.items()}
+        self.an = analysis_test2()
+        S, sd0 = self.plan.S, self.plan.seeds[0]
+        self.z1, self.z2 = S("free_vibration", "zero"), S("resonant", "zero")
+        self.unc1 = self.M[self.z1]["max_sway"]  # test 1's uncontrolled maximum
+        self.f_n = float(RopeModel(RopeParams(c_p=C_P["resonant"]), 2).natural_frequencies[0])
+        self.c1s = S("free_vibration", "lyapunov", seed=sd0)  # test 1, control_1_t, sensor obs., first seed
+        self.c1x = S("free_vibration", "lyapunov", observation="state", seed=sd0)
+        self.c2s = S("resonant", "reconstruction", seed=sd0)  # test 2, control_2_t, sensor obs., first seed
+        self.c2x = S("resonant", "reconstruction", observation="state", seed=sd0)
+        self.l2 = S("resonant", "lyapunov", seed=sd0)
+        #: The settings used, read back from the configuration of a run at the defaults.
+        self.env = make_config(S("resonant", "zero"))
+
+    def t_half(self, spec: RunSpec) -> float:
+        return time_to_ratio(self.res[spec]["t"], self.M[spec]["env"], self.unc1)
+
+    def over_seeds(self, scen: str, pol: str, o: str, key: str | None = None, fn: Any = None) -> list[float]:
         vals = []
-        for sd in seeds:
-            sp = S(scen, pol, observation=o, seed=sd)
-            if sp in M:  # some comparison runs use the first seed only
-                vals.append(fn(sp) if fn is not None else M[sp][key])
+        for sd in self.plan.seeds:
+            sp = self.plan.S(scen, pol, observation=o, seed=sd)
+            if sp in self.M:  # some comparison runs use the first seed only
+                vals.append(fn(sp) if fn is not None else self.M[sp][key])
         return vals
 
-    p0 = RopeParams(c_p=0.0)
-    m_free = RopeModel(p0, 2)
-    w1 = 2 * np.pi * float(m_free.natural_frequencies[0])
-    phi_mid = float(m_free.mode_shapes(0.5 * p0.l)[0])
-    a0_formula = np.hypot(20.0, 5.0 / w1) * phi_mid
-    C11 = {v: float(RopeModel(RopeParams(l_dp=v, c_p=0.0), 1).C_tilde[0, 0]) for v in (0.5, 1.0, 2.0)}
+    def seedrow(
+        self, q: str, paper: str, scen: str, pol: str, key: str, reason: str, unit: str = " m", scale: float = 1.0
+    ) -> list[list[str]]:
+        return [
+            [
+                f"{q}, {OBS_LABEL[o]}",
+                paper,
+                stats(self.over_seeds(scen, pol, o, key), unit, scale),
+                reason if o == "sway" else "",
+            ]
+            for o in OBS_MODES
+        ]
 
-    # ---- figures
+
+# ----------------------------------------------------------------------------- stage 4: figures
+def figures(st: Study, out: Path) -> list[str]:
+    """The PNG figures of both tests and the frequency response; their names."""
+    res, T1, T2 = st.res, st.plan.T1, st.plan.T2
     thin = {"color": "0.55", "lw": 0.7}
     bold = {"color": "C0", "lw": 1.8}
     alt = {"color": "C1", "lw": 0.9, "ls": "--"}
     pas = {"color": "C2", "lw": 0.9, "ls": ":"}
-    sd0 = seeds[0]
-    c1s, c1x = S("free_vibration", "lyapunov", seed=sd0), S("free_vibration", "lyapunov", observation="state", seed=sd0)
-    c2s, c2x = S("resonant", "reconstruction", seed=sd0), S("resonant", "reconstruction", observation="state", seed=sd0)
-    l2 = S("resonant", "lyapunov", seed=sd0)
     zoom1 = (0.0, min(T1, 60.0))
     zoom1b = (max(0.0, T1 - 60.0), T1)
     zoom2 = (max(0.0, T2 - 60.0), T2)
-    figs = []
     runs1 = [
-        ("no control", res[z1], thin),
-        ("control_1_t, sensor obs.", res[c1s], bold),
-        ("control_1_t, state obs.", res[c1x], alt),
+        ("no control", res[st.z1], thin),
+        ("control_1_t, sensor obs.", res[st.c1s], bold),
+        ("control_1_t, state obs.", res[st.c1x], alt),
     ]
     t1title = "Test 1: free vibration, q(0)=20, q_dot(0)=5, c_p=0, u_max=1e9, l_dp=1 m"
     plot_sway(out / "test1_sway.png", t1title, runs1)
@@ -612,77 +624,71 @@ def main(argv: list[str] | None = None) -> int:
     plot_damping(out / "test1_damping.png", "Test 1: output of controller (control_1_t)", runs1[1:])
     plot_damping(out / "test1_damping_zoom.png", "Test 1: output of controller (control_1_t), zoom", runs1[1:], zoom1)
     runs2 = [
-        ("no control", res[z2], thin),
-        ("control_2_t, sensor obs.", res[c2s], bold),
-        ("control_2_t, state obs.", res[c2x], alt),
-        ("control_1_t, sensor obs.", res[l2], pas),
+        ("no control", res[st.z2], thin),
+        ("control_2_t, sensor obs.", res[st.c2s], bold),
+        ("control_2_t, state obs.", res[st.c2x], alt),
+        ("control_1_t, sensor obs.", res[st.l2], pas),
     ]
     t2title = "Test 2: f1 = 0.2 sin(2 pi 0.08 t), c_p = 0.0315, l_dp = 1 m"
     plot_sway(out / "test2_sway.png", t2title, runs2)
     plot_sway(out / "test2_sway_zoom.png", t2title + " (zoom, steady state)", runs2, zoom2)
     plot_damping(out / "test2_damping.png", "Test 2: output of controller (control_2_t)", runs2[1:])
     plot_damping(out / "test2_damping_zoom.png", "Test 2: output of controllers, zoom (steady state)", runs2[1:], zoom2)
+    natural = st.specs.natural
     nat = [("no control", res[natural[0]], thin), ("control_2_t, sensor obs.", res[natural[1]], bold)]
-    plot_sway(out / "test2_natural_freq_sway.png", f"Test 2 at the plant's resonance, {f_peak:.4f} Hz", nat)
-    plot_frequency_response(out / "test2_frequency_response.png", an)
-    figs = sorted(p.name for p in out.glob("*.png"))
+    plot_sway(out / "test2_natural_freq_sway.png", f"Test 2 at the plant's resonance, {st.specs.f_peak:.4f} Hz", nat)
+    plot_frequency_response(out / "test2_frequency_response.png", st.an)
+    return sorted(p.name for p in out.glob("*.png"))
 
-    # ---- markdown
-    wall = time.perf_counter() - t_start
-    E = make_env(S("resonant", "zero")).unwrapped  # the defaults used, read back from the env
-    P2 = E.params
-    cutoff = -np.log(E.actuator.alpha) / (2 * np.pi * E.plant.dt) if E.actuator.alpha > 0 else float("inf")
-    rec_pol = make_policy(S("resonant", "reconstruction"), E)
-    v_sum = rec_pol.v1_max + rec_pol.v2_max
-    md: list[str] = []
-    cmd = "python baselines/reproduce_paper.py" + (
-        " " + " ".join(sys.argv[1:]) if argv is None and sys.argv[1:] else ""
-    )
-    md += [
+
+# ----------------------------------------------------------------------------- stage 5: report
+def header_section(st: Study, cmd: str, jobs: int, wall: float) -> list[str]:
+    E, plan = st.env, st.plan
+    P2 = E.rope
+    cutoff = E.cutoff_hz if E.cutoff_hz is not None else float("inf")
+    return [
         "# Reproduction of Benosman (arXiv 1501.04317), section 4, with RopeSway-v0",
         "",
         "Generated by `baselines/reproduce_paper.py`; every number below is computed by that script.",
         "",
         f"- Command: `{cmd}`"
-        + (" (**quick smoke run: short episodes, numbers not meaningful**)" if args.quick else ""),
-        f"- Seeds: {', '.join(map(str, seeds))} (the seed drives the measurement noise only; the uncontrolled and "
-        "passive runs do not depend on it). Several seeds: mean (min-max).",
-        f"- Durations: test 1 {T1:g} s, test 2 {T2:g} s; test 2 steady state = maximum |sway| over the final {W2:g} s "
-        f"(the rope's damping time constant 2 rho / c_p is {2 * P2.rho / P2.c_p:.0f} s).",
-        f"- Plant: {E.model.n_modes} modes, per-rope car mass (f_1 = {f_n:.4f} Hz), dt = {E.plant.dt:g} s, decision "
-        f"period {E.decision_period:g} s (frame_skip {E.frame_skip}), delay {E.actuator.delay_steps} samples, "
-        f"{cutoff:.3g} Hz actuator filter, +-{100 * E.sensors.noise_level:g} cm {E.sensors.noise} noise, "
-        f"l_dp = {E.params.l_dp:g} m (unless swept), controllers designed on 1 mode as in the paper.",
-        f"- Observations: *sensor* = env default ({E.sensors.n_sensors} laser sensors at "
-        f"{'/'.join(f'{y:g}' for y in E.sensor_y)} m, q by least squares, q_dot by a quadratic fit over the last "
+        + (" (**quick smoke run: short episodes, numbers not meaningful**)" if plan.quick else ""),
+        f"- Seeds: {', '.join(map(str, plan.seeds))} (the seed drives the measurement noise only; the uncontrolled "
+        "and passive runs do not depend on it). Several seeds: mean (min-max).",
+        f"- Durations: test 1 {plan.T1:g} s, test 2 {plan.T2:g} s; test 2 steady state = maximum |sway| over the "
+        f"final {plan.W2:g} s (the rope's damping time constant 2 rho / c_p is {2 * P2.rho / P2.c_p:.0f} s).",
+        f"- Plant: {E.n_modes} modes, per-rope car mass (f_1 = {st.f_n:.4f} Hz), dt = {E.dt:g} s, decision "
+        f"period {E.decision_period:g} s (frame_skip {E.frame_skip}), delay {E.delay_steps} samples, "
+        f"{cutoff:.3g} Hz actuator filter, +-{100 * E.noise_level:g} cm {E.noise} noise, "
+        f"l_dp = {P2.l_dp:g} m (unless swept), controllers designed on 1 mode as in the paper.",
+        f"- Observations: *sensor* = env default ({len(E.positions)} laser sensors at "
+        f"{'/'.join(f'{y:g}' for y in E.positions)} m, q by least squares, q_dot by a quadratic fit over the last "
         f"{E.n_history} decisions); *state* = the paper's variant (noise on the fed-back q, q_dot).",
         f"- Machine: {os.cpu_count()}-core CPU ({cpu_name()}), Python {platform.python_version()}, "
-        f"numpy {np.__version__}, gymnasium {gym.__version__}; {args.jobs} worker processes; "
+        f"numpy {np.__version__}, gymnasium {gym.__version__}; {jobs} worker processes; "
         f"src at git {git_state()}.",
-        f"- Wall time: {wall:.0f} s for {len(res)} episodes "
-        f"({sum(r['wall'] for r in res.values()):.0f} s of CPU in the workers).",
+        f"- Wall time: {wall:.0f} s for {len(st.res)} episodes "
+        f"({sum(r['wall'] for r in st.res.values()):.0f} s of CPU in the workers).",
         "",
         "## Paper vs ours",
         "",
     ]
 
-    def seedrow(q: str, paper: str, scen: str, pol: str, key: str, reason: str, unit=" m", scale=1.0):
-        return [
-            [
-                f"{q}, {OBS_LABEL[o]}",
-                paper,
-                stats(over_seeds(scen, pol, o, key), unit, scale),
-                reason if o == "sway" else "",
-            ]
-            for o in obs_modes
-        ]
 
+def test1_rows(st: Study) -> list[list[str]]:
+    M, T1, unc1, seeds = st.M, st.plan.T1, st.unc1, st.plan.seeds
+    p0 = RopeParams(c_p=0.0)
+    m_free = RopeModel(p0, 2)
+    w1 = 2 * np.pi * float(m_free.natural_frequencies[0])
+    phi_mid = float(m_free.mode_shapes(0.5 * p0.l)[0])
+    a0_formula = np.hypot(20.0, 5.0 / w1) * phi_mid
+    C11 = {v: float(RopeModel(RopeParams(l_dp=v, c_p=0.0), 1).C_tilde[0, 0]) for v in (0.5, 1.0, 2.0)}
+    unc1_env = M[st.z1]["env"][~np.isnan(M[st.z1]["env"])]
     ratio1 = {
-        o: [M[S("free_vibration", "lyapunov", observation=o, seed=sd)]["final_amp"] / unc1 for sd in seeds]
-        for o in obs_modes
+        o: [M[st.plan.S("free_vibration", "lyapunov", observation=o, seed=sd)]["final_amp"] / unc1 for sd in seeds]
+        for o in OBS_MODES
     }
-    th = {o: over_seeds("free_vibration", "lyapunov", o, fn=t_half) for o in obs_modes}
-    pasv1m, pasv1p, pasv2 = passive
+    th = {o: st.over_seeds("free_vibration", "lyapunov", o, fn=st.t_half) for o in OBS_MODES}
     rows: list[list[str]] = [
         [
             "T1: max sway at 195 m, no control",
@@ -693,26 +699,26 @@ def main(argv: list[str] | None = None) -> int:
             f"{unc1_env.min():.4g}-{unc1_env.max():.4g} m (c_p = 0, energy-conserving integrator).",
         ],
     ]
-    for o in obs_modes:
-        rows.append(
-            [
-                f"T1: amplitude ratio controlled / uncontrolled after {T1:g} s, {OBS_LABEL[o]}",
-                f"{PAPER['t1_ratio']} ('by half')",
-                stats(ratio1[o]),
-                "The paper gives no time axis; see the next row for when half is reached." if o == "sway" else "",
-            ]
-        )
-    for o in obs_modes:
-        rows.append(
-            [
-                f"T1: time when the amplitude stays below half the uncontrolled one, {OBS_LABEL[o]}",
-                "not given",
-                stats(th[o], " s"),
-                "One-period running maximum of abs(sway) vs 0.5 x the uncontrolled maximum." if o == "sway" else "",
-            ]
-        )
-    T1_LYAP = ("free_vibration", "lyapunov", "sway")
-    rows += seedrow(
+    rows += [
+        [
+            f"T1: amplitude ratio controlled / uncontrolled after {T1:g} s, {OBS_LABEL[o]}",
+            f"{PAPER['t1_ratio']} ('by half')",
+            stats(ratio1[o]),
+            "The paper gives no time axis; see the next row for when half is reached." if o == "sway" else "",
+        ]
+        for o in OBS_MODES
+    ]
+    rows += [
+        [
+            f"T1: time when the amplitude stays below half the uncontrolled one, {OBS_LABEL[o]}",
+            "not given",
+            stats(th[o], " s"),
+            "One-period running maximum of abs(sway) vs 0.5 x the uncontrolled maximum." if o == "sway" else "",
+        ]
+        for o in OBS_MODES
+    ]
+    peak_off = abs(np.mean(st.over_seeds("free_vibration", "lyapunov", "sway", "peak_U")) / PAPER["t1_peak_U"] - 1)
+    rows += st.seedrow(
         "T1: peak damping, control_1_t",
         f"{PAPER['t1_peak_U'] / 1e3:g} kN s/m",
         "free_vibration",
@@ -720,14 +726,14 @@ def main(argv: list[str] | None = None) -> int:
         "peak_U",
         f"l_dp is not in the paper; U scales with C~_11 = phi_1(l - l_dp)^2 ~ l_dp^2 (C~_11 = {C11[0.5]:.3g}, "
         f"{C11[1.0]:.3g}, {C11[2.0]:.3g} 1/m for l_dp = 0.5, 1, 2 m). l_dp = 1 m is within "
-        f"{100 * abs(np.mean(over_seeds(*T1_LYAP, 'peak_U')) / PAPER['t1_peak_U'] - 1):.0f}%"
-        " of the paper; see the l_dp sweep.",
+        f"{100 * peak_off:.0f}% of the paper; see the l_dp sweep.",
         " kN s/m",
         1e3,
     )
-    rows += seedrow(
+    rows += st.seedrow(
         "T1: mean damping, control_1_t", "not given", "free_vibration", "lyapunov", "mean_U", "", " kN s/m", 1e3
     )
+    pasv1m, pasv1p, _ = st.passive
     rows += [
         [
             f"T1: amplitude ratio after {T1:g} s, passive damper U = {kn(pasv1m.damping)} (control_1_t's mean)",
@@ -741,6 +747,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{M[pasv1p]['final_amp'] / unc1:.3g}",
             "On the 2-mode plant more damping always helps up to ~1e6 N s/m (physics notes, section 2).",
         ],
+    ]
+    return rows
+
+
+def test2_rows(st: Study) -> list[list[str]]:
+    M, an, z2, f_n, natural = st.M, st.an, st.z2, st.f_n, st.specs.natural
+    rec_pol = make_reference("reconstruction", st.env)
+    pasv2 = st.passive[2]
+    rows = [
         [
             "T2: steady max sway, no control",
             f"{PAPER['t2_unc']} m",
@@ -749,9 +764,9 @@ def main(argv: list[str] | None = None) -> int:
             f"{100 * (F_DIST / f_n - 1):.1f}% above f_1 = {f_n:.4f} Hz; detuning caps the response "
             f"(even with c_p = 0: {an['undamped']:.3g} m). At the resonance peak ({an['modes2']['peak'][0]:.4f} Hz) "
             f"{an['modes2']['peak'][1]:.3g} m. See 'Why not 8.4 m'.",
-        ],
+        ]
     ]
-    rows += seedrow(
+    rows += st.seedrow(
         "T2: steady max sway, control_2_t",
         f"{PAPER['t2_ctrl']} m",
         "resonant",
@@ -759,14 +774,17 @@ def main(argv: list[str] | None = None) -> int:
         "ss_max",
         "Starts from a smaller uncontrolled response (previous row); the relative reduction is the comparable figure.",
     )
-    for o in obs_modes:
-        v = [M[S("resonant", "reconstruction", observation=o, seed=sd)]["ss_max"] / M[z2]["ss_max"] for sd in seeds]
+    for o in OBS_MODES:
+        v = [
+            M[st.plan.S("resonant", "reconstruction", observation=o, seed=sd)]["ss_max"] / M[z2]["ss_max"]
+            for sd in st.plan.seeds
+        ]
         rows.append(
             [
                 f"T2: ratio controlled / uncontrolled, control_2_t, {OBS_LABEL[o]}",
                 f"{PAPER['t2_ctrl'] / PAPER['t2_unc']:.3g}",
                 stats(v),
-                f"control_2_t acts like a constant ~{kn(M[rec2]['mean_U'])} damper here (see Checks); from a "
+                f"control_2_t acts like a constant ~{kn(M[st.c2s]['mean_U'])} damper here (see Checks); from a "
                 "resonant uncontrolled response the ratio is smaller (next row)."
                 if o == "sway"
                 else "",
@@ -774,7 +792,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     rows += [
         [
-            f"T2 at the plant's resonance peak ({f_peak:.4f} Hz): no control / control_2_t, sensor obs.",
+            f"T2 at the plant's resonance peak ({st.specs.f_peak:.4f} Hz): no control / control_2_t, sensor obs.",
             f"{PAPER['t2_unc']} m / {PAPER['t2_ctrl']} m",
             f"{M[natural[0]]['ss_max']:.3g} m / {M[natural[1]]['ss_max']:.3g} m "
             f"(ratio {M[natural[1]]['ss_max'] / M[natural[0]]['ss_max']:.3g})",
@@ -782,7 +800,7 @@ def main(argv: list[str] | None = None) -> int:
             "resonance frequency').",
         ],
     ]
-    rows += seedrow(
+    rows += st.seedrow(
         "T2: peak damping, control_2_t",
         "not given",
         "resonant",
@@ -793,11 +811,11 @@ def main(argv: list[str] | None = None) -> int:
         " kN s/m",
         1e3,
     )
-    rows += seedrow(
+    rows += st.seedrow(
         "T2: mean damping, control_2_t", "not given", "resonant", "reconstruction", "mean_U", "", " kN s/m", 1e3
     )
-    rows += seedrow("T2: steady max sway, control_1_t (for comparison)", "-", "resonant", "lyapunov", "ss_max", "")
-    rows += seedrow("T2: peak damping, control_1_t", "-", "resonant", "lyapunov", "peak_U", "", " kN s/m", 1e3)
+    rows += st.seedrow("T2: steady max sway, control_1_t (for comparison)", "-", "resonant", "lyapunov", "ss_max", "")
+    rows += st.seedrow("T2: peak damping, control_1_t", "-", "resonant", "lyapunov", "peak_U", "", " kN s/m", 1e3)
     rows.append(
         [
             f"T2: steady max sway, passive damper U = {kn(pasv2.damping)} (control_2_t's mean)",
@@ -807,22 +825,11 @@ def main(argv: list[str] | None = None) -> int:
             "(constant coefficients, dissipative), it only changes the forced response.",
         ]
     )
-    md += [table(["quantity", "paper", "ours", "reason for any difference"], rows), ""]
+    return rows
 
-    # ---- why not 8.4 m
-    a = an
-    sw = a["swapped"]
-    m2 = RopeModel(RopeParams(), 2)
-    phi_ratio_d = float(m2.mode_shapes(m2.params.y_d)[0] / m2.mode_shapes(0.5 * m2.params.l)[0])
-    md += [
-        "## Why not 8.4 m (test 2, uncontrolled)",
-        "",
-        "Analytic steady-state amplitude at mid-rope, damper off, f1 = 0.2 sin(2 pi f t) (frequency response of "
-        "the Galerkin model; see `test2_frequency_response.png`). The time-domain run confirms the 2-mode value: "
-        f"{M[z2]['ss_max']:.4g} m simulated vs {a['modes2']['amp']:.4g} m analytic; drift between the last two "
-        f"{W2:g} s stretches {abs(M[z2]['ss_max'] - M[z2]['ss_prev']):.1e} m.",
-        "",
-    ]
+
+def model_rows(a: dict[str, Any]) -> list[list[str]]:
+    """Frequency and amplitude of the uncontrolled test 2 by number of modes."""
     hrows = []
     for n in (1, 2, 4, 10, 50):
         d = a[f"modes{n}"]
@@ -835,67 +842,83 @@ def main(argv: list[str] | None = None) -> int:
                 f"{d['peak'][1]:.3g} at {d['peak'][0]:.4f} Hz",
             ]
         )
-    md += [table(["model", "f_1 (Hz)", "amplitude at 0.08 Hz (m)", "resonance peak (m)"], hrows), ""]
-    md += [
+    return hrows
+
+
+def hypothesis_rows(a: dict[str, Any]) -> list[list[str]]:
+    """Hypotheses for the paper's 8.4 m, each with its amplitude and verdict."""
+    sw = a["swapped"]
+    return [
+        ["as stated (0.08 Hz, c_p = 0.0315)", f"{a['modes2']['amp']:.3g}", "our number"],
+        [
+            "no rope damping at all (c_p = 0), 0.08 Hz",
+            f"{a['undamped']:.3g}",
+            "0.08 Hz is off resonance: no damping value reaches 8.4 m",
+        ],
+        [
+            "absolute displacement u instead of w",
+            f"{a['absolute']:.3g}",
+            f"the quasi-static line changes it by {a['absolute'] - a['modes2']['amp']:+.2g} m",
+        ],
+        [
+            f"all the car on one rope (f_1 = {a['one_rope']['f_n']:.3f} Hz)",
+            f"{a['one_rope']['amp']:.2g}",
+            "far from resonance",
+        ],
+        [
+            f"1-mode model as plant (f_1 = {a['modes1']['f_n']:.4f} Hz)",
+            f"{a['modes1']['amp']:.3g}",
+            f"closer to resonance, still {PAPER['t2_unc'] / a['modes1']['amp']:.2g}x short",
+        ],
+        [
+            f"exact tuning: M_cs = {a['tuned']['M_cs']:.0f} kg puts f_1 at 0.08 Hz",
+            f"{a['tuned']['amp']:.3g}",
+            "the best the stated c_p allows",
+        ],
+        [
+            f"f2 = sin(pi l / 2H) f1 = {sw['ratio']:.3f} f1 (BC_relation with l and H - l swapped) instead "
+            f"of {a['f2_ratio']:.3f} f1, 0.08 Hz",
+            f"{sw['amp2']:.3g}",
+            "both rope ends move together: about twice the forcing; still detuned",
+        ],
+        [
+            "same f2, at the resonance peak: 1 / 2 / 50 modes",
+            f"{sw['peak1'][1]:.3g} / {sw['peak2'][1]:.3g} / {sw['peak50'][1]:.3g}",
+            near(PAPER["t2_unc"], [sw["peak1"][1], sw["peak2"][1], sw["peak50"][1]]),
+        ],
+        ["same f2, 1-mode model as plant, 0.08 Hz", f"{sw['amp1']:.3g}", near(PAPER["t2_unc"], [sw["amp1"]])],
+        [
+            "peak-to-peak of the tuned response",
+            f"{2 * a['tuned']['amp']:.3g}",
+            "same order, but test 1's 1.5 m is an amplitude, not peak-to-peak",
+        ],
+        [
+            "tuned, and c_p lowered until 8.4 m",
+            f"{PAPER['t2_unc']:g}",
+            f"needs c_p = {a['cp_needed']:.3g} N s/m^2 ({a['cp_needed'] / 0.0315:.2f} x Table 1)",
+        ],
+    ]
+
+
+def why_not_section(st: Study) -> list[str]:
+    """Why test 2's uncontrolled sway is not the paper's 8.4 m: the analytic response, hypotheses, simulations."""
+    a, M, z2, W2, sd0 = st.an, st.M, st.z2, st.plan.W2, st.plan.seeds[0]
+    hyp, rel2 = st.specs.hyp, st.specs.rel2
+    m2 = RopeModel(RopeParams(), 2)
+    phi_ratio_d = float(m2.mode_shapes(m2.params.y_d)[0] / m2.mode_shapes(0.5 * m2.params.l)[0])
+    return [
+        "## Why not 8.4 m (test 2, uncontrolled)",
+        "",
+        "Analytic steady-state amplitude at mid-rope, damper off, f1 = 0.2 sin(2 pi f t) (frequency response of "
+        "the Galerkin model; see `test2_frequency_response.png`). The time-domain run confirms the 2-mode value: "
+        f"{M[z2]['ss_max']:.4g} m simulated vs {a['modes2']['amp']:.4g} m analytic; drift between the last two "
+        f"{W2:g} s stretches {abs(M[z2]['ss_max'] - M[z2]['ss_prev']):.1e} m.",
+        "",
+        table(["model", "f_1 (Hz)", "amplitude at 0.08 Hz (m)", "resonance peak (m)"], model_rows(a)),
+        "",
         "Hypotheses for the paper's 8.4 m (2-mode plant unless stated):",
         "",
-        table(
-            ["hypothesis", "amplitude (m)", "verdict"],
-            [
-                ["as stated (0.08 Hz, c_p = 0.0315)", f"{a['modes2']['amp']:.3g}", "our number"],
-                [
-                    "no rope damping at all (c_p = 0), 0.08 Hz",
-                    f"{a['undamped']:.3g}",
-                    "0.08 Hz is off resonance: no damping value reaches 8.4 m",
-                ],
-                [
-                    "absolute displacement u instead of w",
-                    f"{a['absolute']:.3g}",
-                    f"the quasi-static line changes it by {a['absolute'] - a['modes2']['amp']:+.2g} m",
-                ],
-                [
-                    f"all the car on one rope (f_1 = {a['one_rope']['f_n']:.3f} Hz)",
-                    f"{a['one_rope']['amp']:.2g}",
-                    "far from resonance",
-                ],
-                [
-                    f"1-mode model as plant (f_1 = {a['modes1']['f_n']:.4f} Hz)",
-                    f"{a['modes1']['amp']:.3g}",
-                    f"closer to resonance, still {PAPER['t2_unc'] / a['modes1']['amp']:.2g}x short",
-                ],
-                [
-                    f"exact tuning: M_cs = {a['tuned']['M_cs']:.0f} kg puts f_1 at 0.08 Hz",
-                    f"{a['tuned']['amp']:.3g}",
-                    "the best the stated c_p allows",
-                ],
-                [
-                    f"f2 = sin(pi l / 2H) f1 = {sw['ratio']:.3f} f1 (BC_relation with l and H - l swapped) instead "
-                    f"of {a['f2_ratio']:.3f} f1, 0.08 Hz",
-                    f"{sw['amp2']:.3g}",
-                    "both rope ends move together: about twice the forcing; still detuned",
-                ],
-                [
-                    "same f2, at the resonance peak: 1 / 2 / 50 modes",
-                    f"{sw['peak1'][1]:.3g} / {sw['peak2'][1]:.3g} / {sw['peak50'][1]:.3g}",
-                    near(PAPER["t2_unc"], [sw["peak1"][1], sw["peak2"][1], sw["peak50"][1]]),
-                ],
-                [
-                    "same f2, 1-mode model as plant, 0.08 Hz",
-                    f"{sw['amp1']:.3g}",
-                    near(PAPER["t2_unc"], [sw["amp1"]]),
-                ],
-                [
-                    "peak-to-peak of the tuned response",
-                    f"{2 * a['tuned']['amp']:.3g}",
-                    "same order, but test 1's 1.5 m is an amplitude, not peak-to-peak",
-                ],
-                [
-                    "tuned, and c_p lowered until 8.4 m",
-                    f"{PAPER['t2_unc']:g}",
-                    f"needs c_p = {a['cp_needed']:.3g} N s/m^2 ({a['cp_needed'] / 0.0315:.2f} x Table 1)",
-                ],
-            ],
-        ),
+        table(["hypothesis", "amplitude (m)", "verdict"], hypothesis_rows(a)),
         "",
         "Conclusion: with Table 1's parameters and 0.08 Hz, a consistent 2-mode model gives "
         f"{a['modes2']['amp']:.2g} m (converged model {a['modes50']['amp']:.2g} m). The paper's 8.4 m needs the "
@@ -908,7 +931,7 @@ def main(argv: list[str] | None = None) -> int:
         "The one single change found that lands on 8.4 m is f2 ~ f1 (both ends of the rope moving with the "
         "building's top) with the disturbance on the resonance. It is only a hypothesis: the paper's text defines "
         "f2 = f1 sin(pi (H - l) / 2H), i.e. f2 = f1 for a rope of length 0. Simulated in the env (boundary motion "
-        f"overridden, 2 modes, {f_sw:.4f} Hz, sensor obs., seed {seeds[0]}, steady max over the final {W2:g} s):",
+        f"overridden, 2 modes, {st.specs.f_sw:.4f} Hz, sensor obs., seed {sd0}, steady max over the final {W2:g} s):",
         "",
         table(
             ["damper", "no control", "control_2_t", "control_1_t", "control_2_t: mean / peak damping"],
@@ -935,65 +958,70 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "At the stated conditions (0.08 Hz, f2 = "
         f"{a['f2_ratio']:.3f} f1), for comparison: relative-velocity damper, sensor obs., seed "
-        f"{seeds[0]}: control_2_t {M[rel2[0]]['ss_max']:.3g} m, control_1_t {M[rel2[1]]['ss_max']:.3g} m "
-        f"(absolute: {M[S('resonant', 'reconstruction', seed=seeds[0])]['ss_max']:.3g} m and "
-        f"{M[S('resonant', 'lyapunov', seed=seeds[0])]['ss_max']:.3g} m).",
+        f"{sd0}: control_2_t {M[rel2[0]]['ss_max']:.3g} m, control_1_t {M[rel2[1]]['ss_max']:.3g} m "
+        f"(absolute: {M[st.plan.S('resonant', 'reconstruction', seed=sd0)]['ss_max']:.3g} m and "
+        f"{M[st.plan.S('resonant', 'lyapunov', seed=sd0)]['ss_max']:.3g} m).",
         "",
     ]
 
-    # ---- sweeps
-    def sweep_rows(key: str, values: tuple, label, extra=None) -> list[list[str]]:
-        rws = []
-        for v in values:
-            row = [label(v)]
-            for scen in ("free_vibration", "resonant"):
-                for o in obs_modes:
-                    sp = next(
-                        s
-                        for s in sweep_specs[key]
-                        if s.scenario == scen and s.observation == o and getattr(s, key) == v
-                    )
-                    mm = M[sp]
-                    if scen == "free_vibration":
-                        row.append(
-                            f"{kn(mm['peak_U'])}, ratio {mm['final_amp'] / unc1:.3g}, t_half {fmt(t_half(sp), 3, ' s')}"
-                        )
-                    else:
-                        row.append(f"{mm['ss_max']:.3g} m, peak {kn(mm['peak_U'])}")
-            rws.append(row + (extra(v) if extra else []))
-        return rws
 
+def sweep_rows(st: Study, key: str, values: tuple[float, ...], label: Any, extra: Any = None) -> list[list[str]]:
+    """One row per swept value: each test's controller, on each observation."""
+    rws = []
+    for v in values:
+        row = [label(v)]
+        for scen in ("free_vibration", "resonant"):
+            for o in OBS_MODES:
+                sp = next(
+                    s
+                    for s in st.specs.sweeps[key]
+                    if s.scenario == scen and s.observation == o and getattr(s, key) == v
+                )
+                mm = st.M[sp]
+                if scen == "free_vibration":
+                    row.append(
+                        f"{kn(mm['peak_U'])}, ratio {mm['final_amp'] / st.unc1:.3g}, "
+                        f"t_half {fmt(st.t_half(sp), 3, ' s')}"
+                    )
+                else:
+                    row.append(f"{mm['ss_max']:.3g} m, peak {kn(mm['peak_U'])}")
+        rws.append(row + (extra(v) if extra else []))
+    return rws
+
+
+def sweeps_section(st: Study) -> list[str]:
+    E, plan = st.env, st.plan
     hdr = ["value"] + [
         f"{'T1 control_1_t' if s == 'free_vibration' else 'T2 control_2_t'}, {OBS_LABEL[o]}"
         for s in ("free_vibration", "resonant")
-        for o in obs_modes
+        for o in OBS_MODES
     ]
-    md += [
+    return [
         "## Sweeps of what the paper does not give",
         "",
-        f"Seed {sd0}. T1 cells: peak damping, amplitude ratio (last period / uncontrolled) after {T1:g} s, time from "
-        f"which the amplitude stays below half. T2 cells: steady max sway over the final {W2:g} s (uncontrolled: "
-        f"{M[z2]['ss_max']:.3g} m), peak damping. Other settings at their defaults (l_dp = 1 m, dt = 0.01 s, "
-        "decision period 0.1 s).",
+        f"Seed {plan.seeds[0]}. T1 cells: peak damping, amplitude ratio (last period / uncontrolled) after "
+        f"{plan.T1:g} s, time from which the amplitude stays below half. T2 cells: steady max sway over the final "
+        f"{plan.W2:g} s (uncontrolled: {st.M[st.z2]['ss_max']:.3g} m), peak damping. Other settings at their "
+        "defaults (l_dp = 1 m, dt = 0.01 s, decision period 0.1 s).",
         "",
         "### Damper position l_dp",
         "",
         table(
             [*hdr, "C~_11 (1/m)"],
             sweep_rows(
+                st,
                 "l_dp",
-                ldps,
+                plan.ldps,
                 lambda v: f"l_dp = {v:g} m",
                 lambda v: [f"{RopeModel(RopeParams(l_dp=v), 1).C_tilde[0, 0]:.3g}"],
             ),
         ),
         "",
-        f"### Sampling time dt (decision period kept at 0.1 s; the {E.actuator.delay_steps}-sample delay is "
-        f"{E.actuator.delay_steps} dt)",
+        f"### Sampling time dt (decision period kept at 0.1 s; the {E.delay_steps}-sample delay is {E.delay_steps} dt)",
         "",
         table(
             [*hdr, "delay (s)"],
-            sweep_rows("dt", dts, lambda v: f"dt = {v:g} s", lambda v: [f"{E.actuator.delay_steps * v:.3g}"]),
+            sweep_rows(st, "dt", plan.dts, lambda v: f"dt = {v:g} s", lambda v: [f"{E.delay_steps * v:.3g}"]),
         ),
         "",
         "### Decision period (dt = 0.01 s; frame_skip = period / dt; the sensor history is "
@@ -1002,8 +1030,9 @@ def main(argv: list[str] | None = None) -> int:
         table(
             [*hdr, "q_dot fit window (s)"],
             sweep_rows(
+                st,
                 "decision",
-                decisions,
+                plan.decisions,
                 lambda v: f"{v:g} s (frame_skip {round(v / 0.01)})",
                 lambda v: [f"{E.n_history * v:.3g}"],
             ),
@@ -1011,22 +1040,27 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
 
-    # ---- noise and checks
+
+def checks_section(st: Study, figs: list[str]) -> list[str]:
+    M, W2, sd0, c2s, c1s = st.M, st.plan.W2, st.plan.seeds[0], st.c2s, st.c1s
+    rec_pol = make_reference("reconstruction", st.env)
+    v_sum = rec_pol.v1_max + rec_pol.v2_max
     p2, m1d = RopeParams(c_p=C_P["resonant"]), RopeModel(RopeParams(c_p=C_P["resonant"]), 1)
     w_d = 2 * np.pi * F_DIST
     Fs, Fts = m1d.forcing(BoundaryMotion.from_f1(p2, A_DIST, 0.0, -A_DIST * w_d * w_d))
     Fc, Ftc = m1d.forcing(BoundaryMotion.from_f1(p2, 0.0, A_DIST * w_d, 0.0))
-    tt, UU = res[c2s]["t"], res[c2s]["U"]
+    tt, UU = st.res[c2s]["t"], st.res[c2s]["U"]
     frac180 = float(np.mean(UU[tt > tt[-1] - W2] >= 0.9 * v_sum))
     F_amp, Ft_amp = float(np.abs(Fs + 1j * Fc)[0]), float(np.abs(Fts + 1j * Ftc)[0])
     blow = [s for s, m in M.items() if m["blowup"]]
-    md += [
+    drift = max(abs(m["ss_max"] - m["ss_prev"]) for s, m in M.items() if s.scenario == "resonant")
+    pasv2 = st.passive[2]
+    return [
         "## Checks",
         "",
         f"- Numerical blow-ups: {len(blow)}.",
         f"- Test 2 steady state reached: |max over final {W2:g} s - max over the {W2:g} s before| <= "
-        f"{max(abs(m['ss_max'] - m['ss_prev']) for s, m in M.items() if s.scenario == 'resonant'):.2g} m over all "
-        "test-2 runs.",
+        f"{drift:.2g} m over all test-2 runs.",
         f"- Theorem 2's disturbance bounds for test 2 on the 1-mode design model: max |F| = {F_amp:.3g}, max |F~| = "
         f"{Ft_amp:.2g} (paper: F_max = F~_max = 1). With F~_max = 1 the gains T_1, T_2 are so large that v_1 + v_2 "
         f"saturates near v_1max + v_2max = {kn(v_sum)}: U >= {kn(0.9 * v_sum)} for {frac180:.0%} of the final {W2:g} s "
@@ -1037,22 +1071,70 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "## Figures",
         "",
+        *[f"- `{f}`" for f in figs],
+        "",
     ]
-    md += [f"- `{f}`" for f in figs] + [""]
-    (out / "reproduction.md").write_text("\n".join(md))
 
-    # ---- raw numbers
+
+def report(st: Study, cmd: str, jobs: int, wall: float, figs: list[str]) -> str:
+    """``reproduction.md``."""
+    paper_vs_ours = table(["quantity", "paper", "ours", "reason for any difference"], test1_rows(st) + test2_rows(st))
+    md = [*header_section(st, cmd, jobs, wall), paper_vs_ours, ""]
+    md += why_not_section(st) + sweeps_section(st) + checks_section(st, figs)
+    return "\n".join(md)
+
+
+def raw_results(st: Study, wall: float) -> dict[str, Any]:
+    """``results.json``: every run's spec and metrics, and the analysis of test 2 (its curve aside)."""
     raw = []
-    for s, m in sorted(M.items(), key=lambda kv: (kv[0].scenario, kv[0].policy, kv[0].observation, kv[0].seed)):
+    for s, m in sorted(st.M.items(), key=lambda kv: (kv[0].scenario, kv[0].policy, kv[0].observation, kv[0].seed)):
         d = asdict(s)
         d.update({k: v for k, v in m.items() if k != "env"})
         if s.scenario == "free_vibration" and s.policy != "zero":
-            d["t_half"] = t_half(s)
+            d["t_half"] = st.t_half(s)
         raw.append(d)
-    an_json = {k: v for k, v in an.items() if k != "curve"}
-    (out / "results.json").write_text(
-        json.dumps({"runs": raw, "analysis_test2": an_json, "wall_s": wall}, indent=1, default=float)
+    an_json = {k: v for k, v in st.an.items() if k != "curve"}
+    return {"runs": raw, "analysis_test2": an_json, "wall_s": wall}
+
+
+# ----------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default baselines/results, --quick: baselines/results_quick)",
     )
+    ap.add_argument("--quick", action="store_true", help="short smoke run (~10 s): short episodes, one seed")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes (default 2)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars (the per-run lines remain)")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        raise SystemExit(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
+    here = Path(__file__).resolve().parent
+    out: Path = args.out or (here / ("results_quick" if args.quick else "results"))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as e:
+        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
+    progress = not args.no_progress
+    t_start = time.perf_counter()
+
+    plan = Plan.make(args.quick)  # 1. specs
+    specs = phase1_specs(plan)
+    res = run_all(specs.all(), args.jobs, progress, "reproduction, phase 1")  # 2. runs
+    passive = passive_specs(plan, {s: metrics(r, plan.window(s.scenario)) for s, r in res.items()})
+    res.update(run_all(passive, args.jobs, progress, "reproduction, phase 2 (passive dampers)"))
+    st = Study(plan, specs, passive, res)  # 3. metrics
+    figs = figures(st, out)  # 4. figures
+    wall = time.perf_counter() - t_start  # 5. report
+    given = " ".join(sys.argv[1:]) if argv is None else ""
+    cmd = "python baselines/reproduce_paper.py" + (" " + given if given else "")
+    (out / "reproduction.md").write_text(report(st, cmd, args.jobs, wall, figs))
+    (out / "results.json").write_text(json.dumps(raw_results(st, wall), indent=1, default=float))
     print(f"wrote {out}/reproduction.md, results.json and {len(figs)} figures in {wall:.0f} s")
     return 0
 

@@ -56,3 +56,23 @@ def test_sensitivity_measures_a_perturbation(tmp_path: Path) -> None:
     agent_dir = ROOT / "agents" / "ppo" / "RopeSway-v0"
     spread = ship.sensitivity(agent_dir, 20_000, n=2, steps=300)
     assert all(0 < abs(d) < MAX_RTOL for d in spread["returns"])
+
+
+def test_evaluate_is_the_single_env_episode_loop() -> None:
+    """``ship.evaluate`` (one rollout per seed in the native vector env) gives, bit for bit, what the single-env
+    episode loop that recorded the evaluations gives (here 300 decisions of the SAC agent)."""
+    import gymnasium as gym
+
+    from ropesway_gym.learned import load_agent
+
+    agent_dir = ROOT / "agents" / "sac" / "RopeSway-v0"
+    got = ship.evaluate(agent_dir, [20_000], steps=300)
+    agent = load_agent(agent_dir)
+    env = gym.make("RopeSway-v0", scenario="random", max_episode_steps=300)
+    obs, _ = env.reset(seed=20_000)
+    total, sq, n, done = 0.0, 0.0, 0, False
+    while not done:
+        obs, r, terminated, truncated, info = env.step(agent.predict(obs, deterministic=True)[0])
+        total, sq, n, done = total + float(r), sq + info["sway_mid"] ** 2, n + 1, terminated or truncated
+    assert got["returns"] == [total] and got["rms_sway"] == [float(np.sqrt(sq / n))]
+    assert got["env_kwargs"] == {"scenario": "random", "max_episode_steps": 300}

@@ -89,3 +89,25 @@ def test_bench_vector_quick_prints_tables() -> None:
 def test_profile_training_prints_shares() -> None:
     out = run("baselines/profile_training.py", "--algo", "ppo", "--timesteps", "8192")
     assert out.count("%") >= 3
+
+
+def test_simulate_is_the_single_env_episode_loop() -> None:
+    """A reproduction run (``ropesway_gym.evaluation.rollout`` on one seed) is, bit for bit, the single-env loop it
+    replaced: the series at the decision instants, t = 0 included."""
+    import gymnasium as gym
+
+    spec = repro.RunSpec("resonant", "reconstruction", 3.0, seed=2, observation="state", dt=0.02)
+    got = repro.simulate(spec)
+    config = repro.make_config(spec)
+    env = gym.make("RopeSway-v0", config=config, max_episode_steps=spec.steps)
+    policy = repro.make_reference("reconstruction", config)
+    obs, info = env.reset(seed=2)
+    series = [info]
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        series.append(info)
+        if terminated or truncated:
+            break
+    assert len(got["t"]) == spec.steps + 1 == len(series) and not got["blowup"]
+    for key, name in (("t", "t"), ("sway", "sway_mid"), ("U", "damping"), ("U_cmd", "damping_cmd")):
+        assert got[key].tolist() == [i[name] for i in series], key

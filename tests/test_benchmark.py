@@ -84,7 +84,7 @@ def test_unwritable_out_fails_before_any_episode(tmp_path: Path, monkeypatch: py
 def tiny_tasks() -> list[Any]:
     return [
         (name, spec, scen, seed, 1, 5, "paper")
-        for name, spec in (("zero", ("zero", None)), ("constant 1e+06", ("constant", 1e6)))
+        for name, spec in (("zero", ("zero", {})), ("constant 1e+06", ("constant", {"damping": 1e6})))
         for scen, seed in (("free_vibration", 1_000_000), ("resonant", 1_100_000))
     ]
 

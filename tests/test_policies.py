@@ -9,12 +9,16 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import ropesway_gym  # noqa: F401
-from ropesway_gym import RopeParams
+from ropesway_gym import RopeParams, RopeSwayEnv
+from ropesway_gym.config import EnvConfig
 from ropesway_gym.policies import (
+    REFERENCES,
     ConstantDampingPolicy,
     LyapunovPolicy,
     LyapunovReconstructionPolicy,
+    ReferencePolicy,
     ZeroPolicy,
+    make_reference,
 )
 
 ALL = [ZeroPolicy, ConstantDampingPolicy, LyapunovPolicy, LyapunovReconstructionPolicy]
@@ -139,9 +143,66 @@ def test_policies_need_enough_sensors() -> None:
     LyapunovPolicy(gym.make("RopeSway-v0", n_modes=4, params=RopeParams()), design_modes=2)
 
 
-def test_policies_need_a_rope_sway_env() -> None:
-    with pytest.raises(ValueError, match=r"env=.* is not allowed: env must be a RopeSwayEnv"):
+def test_policies_need_a_configuration() -> None:
+    with pytest.raises(ValueError, match=r"config=.* is not allowed: config must be an EnvConfig, or an env"):
         LyapunovPolicy(gym.make("Pendulum-v1"))
+    with pytest.raises(ValueError, match=r"config=\{'scenario': 'random'\} is not allowed"):
+        make_reference("zero", {"scenario": "random"})
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCES))
+@pytest.mark.parametrize("kwargs", [{}, {"observation": "state", "sensor_y": (100.0, 200.0, 300.0)}])
+def test_a_policy_from_the_config_is_the_policy_from_the_env(name: str, kwargs: dict) -> None:
+    """From an EnvConfig, the single env, the vector env or a wrapper: the same actions."""
+    config = EnvConfig(scenario="random", action_space="physical", c_max=5e5, **kwargs)
+    vec = gym.make_vec("RopeSway-v0", num_envs=3, vectorization_mode="vector_entry_point", config=config)
+    obs, _ = vec.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = vec.step(np.full((3, 1), 2e4, np.float32))
+    sources = [config, gym.make("RopeSway-v0", config=config), RopeSwayEnv(config), vec]
+    actions = [make_reference(name, src).predict(obs)[0] for src in sources]
+    for a in actions[1:]:
+        np.testing.assert_array_equal(a, actions[0])
+    assert make_reference(name, vec).config is vec.unwrapped.config
+
+
+def test_registry_names_its_policies_and_refuses_unknown_ones() -> None:
+    assert REFERENCES == {
+        "zero": ZeroPolicy,
+        "constant": ConstantDampingPolicy,
+        "lyapunov": LyapunovPolicy,
+        "reconstruction": LyapunovReconstructionPolicy,
+    }
+    config = EnvConfig()
+    assert isinstance(make_reference("constant", config, damping=3e4), ConstantDampingPolicy)
+    assert make_reference("reconstruction", config, v1_max=2e5).v1_max == 2e5
+    with pytest.raises(ValueError, match=r"name='pid' is not allowed: name must be one of \['constant', 'lyapunov'"):
+        make_reference("pid", config)
+    with pytest.raises(ValueError, match=r"u_max=1\.0 is not allowed: 'zero' \(ZeroPolicy\) takes no arguments"):
+        make_reference("zero", config, u_max=1.0)
+    with pytest.raises(ValueError, match=r"gain=2 is not allowed: 'lyapunov' \(LyapunovPolicy\) takes only u_max"):
+        make_reference("lyapunov", config, gain=2)
+
+
+class Hold(ReferencePolicy):
+    """A law with memory, through the documented hook: the first damping of each episode, held."""
+
+    def control(self, obs, state, episode_start):
+        held = np.where(episode_start | (state is None), 1e3 * np.abs(obs[:, -2]), state)
+        return held, held
+
+
+def test_a_policy_with_memory_keeps_its_state_per_episode() -> None:
+    policy = Hold(EnvConfig(action_space="physical"))
+    obs = np.zeros((2, 25))
+    obs[:, -2] = [1.0, 2.0]
+    a, state = policy.predict(obs, episode_start=np.array([True, True]))
+    np.testing.assert_array_equal(a[:, 0], [1e3, 2e3])
+    obs[:, -2] = [5.0, 6.0]
+    a, state = policy.predict(obs, state=state, episode_start=np.array([False, True]))
+    np.testing.assert_array_equal(a[:, 0], [1e3, 6e3])
+    single, _ = policy.predict(obs[0], state=state[:1], episode_start=np.array([False]))
+    assert single.shape == (1,) and single[0] == 1e3
 
 
 @pytest.mark.parametrize("observation", ["sway", "state"])

@@ -276,3 +276,41 @@ def test_load_agent_errors_name_the_parameter(tmp_path: Path) -> None:
     (tmp_path / "m.zip").write_bytes(b"")
     with pytest.raises(ValueError, match="algo=None"):
         load_agent(tmp_path / "m.zip")
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_validation_gives_the_returns_evaluate_policy_gave(algo: str) -> None:
+    """The validation by ``ropesway_gym.evaluation.rollout`` gives exactly what SB3's EvalCallback gave before: the
+    float32 returns of ``evaluate_policy`` on the native vector env behind the SB3 adapter and ``VecMonitor``,
+    reseeded, normalised with the training env's statistics; every time the same episodes."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    kwargs = {"scenario": "random", "max_episode_steps": 80}
+    normalize = algo == "ppo"
+    hp = {"n_steps": 64, "batch_size": 64, "n_epochs": 1} if normalize else {"learning_starts": 32, "batch_size": 32}
+    env = train.wrap_normalize(train.make_env("RopeSway-v0", kwargs, 2, 0, "native"), normalize, 0.99, None, True)
+    model = train.ALGOS[algo]("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [32, 32]}, **hp)
+    seed = train.VALIDATION_SEED
+    old_env = train.wrap_normalize(
+        train.make_env("RopeSway-v0", kwargs, 3, seed, "native"), normalize, 0.99, None, False
+    )
+    validate = train.rope_validation(kwargs, 3, seed)
+    for _ in range(2):
+        model.learn(128, reset_num_timesteps=False)
+        old_env.seed(seed)
+        sync_envs_normalization(model.get_env(), old_env)
+        expected = evaluate_policy(model, old_env, 3, deterministic=True, return_episode_rewards=True)
+        returns, lengths = validate(model)
+        assert returns == expected[0] and lengths == expected[1] == [80] * 3
+        assert type(returns[0]) is type(expected[0][0]) is np.float32
+
+
+def test_another_env_is_validated_by_evaluate_policy(tmp_path: Path) -> None:
+    """An env other than RopeSway-v0 trains and validates as before (SB3's evaluate_policy on its eval env)."""
+    argv = ["--algo", "ppo", "--env", "Pendulum-v1", "--timesteps", "128", "--log-dir", str(tmp_path), "--no-progress"]
+    hp = ["n_envs=2", "n_steps=64", "batch_size=64", "n_epochs=1", "eval_freq=128", "n_eval_episodes=2"]
+    run_dir = train.main([*argv, "--hyperparams", *hp, "checkpoint_freq=128"])
+    data = np.load(run_dir / "evaluations.npz")
+    assert list(data["timesteps"]) == [128] and data["ep_lengths"].tolist() == [[200, 200]]
+    assert (run_dir / "best_model.zip").exists() and (run_dir / "best_vecnormalize.pkl").exists()

@@ -1,8 +1,11 @@
 """Reference policies behind Stable-Baselines3's ``predict``: the paper's two Lyapunov controllers and
-passive baselines.
+passive baselines, and :data:`REFERENCES`, the one registry the scripts build them from.
 
-Every policy is built from an env (``RopeSwayEnv`` or a wrapper of it) and works on what the agent
-gets, the observation, through the same action mapping, noise, delay and filter. Each ``predict``
+Every policy is built from the environment's configuration, an :class:`~ropesway_gym.config.EnvConfig` (or, for
+convenience, any env, vector env or wrapper whose ``.unwrapped`` has ``.config``), and works on what the agent
+gets, the observation, through the same action mapping, noise, delay and filter. It reads only the
+configuration: the rope (``config.rope``), the action mapping (``c_max``, ``action_decades``, ``action_space``),
+the sensor positions, ``n_history``, the decision period, the observation mode and ``n_modes``. Each ``predict``
 takes one observation or a batch of them (as a ``VecEnv`` gives), so
 ``stable_baselines3.common.evaluation.evaluate_policy(policy, env)`` works for all of them.
 
@@ -11,31 +14,57 @@ observation they estimate ``q`` by least-squares inversion of ``w(y_s) = sum_j q
 sensors and ``q_dot`` by differentiating a quadratic fitted to the last ``fit_window`` estimates, taken
 one decision period apart (the paper's Remark 2: algebraic inversion and numerical differentiation).
 With ``observation="state"`` they read the noisy ``q, q_dot`` directly.
+
+>>> from ropesway_gym.config import EnvConfig
+>>> policy = make_reference("constant", EnvConfig(), damping=2e4)
+>>> round(float(policy.mapping.to_damping(policy.predict(np.zeros(25))[0][0])))
+20000
 """
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from ropesway_gym.envs.rope_sway import RopeSwayEnv
+from ropesway_gym.actuator import DampingMapping
+from ropesway_gym.config import EnvConfig
 from ropesway_gym.model import RopeModel
 
 Array = NDArray[np.float64]
+#: SB3's recurrent state: whatever a policy with memory keeps between calls (None for the laws here).
+State = Any
+
+
+def as_config(source: Any) -> EnvConfig:
+    """``source`` if it is an :class:`EnvConfig`, else ``source.unwrapped.config`` (an env, a vector env or a
+    wrapper of one); anything else raises ``ValueError``."""
+    if isinstance(source, EnvConfig):
+        return source
+    config = getattr(getattr(source, "unwrapped", None), "config", None)
+    if not isinstance(config, EnvConfig):
+        raise ValueError(
+            f"config={source!r} is not allowed: config must be an EnvConfig, or an env (RopeSwayEnv, "
+            "RopeSwayVectorEnv or a wrapper of one) whose .unwrapped has .config"
+        )
+    return config
 
 
 class ReferencePolicy:
-    """Base class: SB3-style ``predict`` over the control law :meth:`damping`, in N s/m."""
+    """Base class: SB3-style ``predict`` over the control law :meth:`damping_batch`, in N s/m.
 
-    def __init__(self, env: gym.Env) -> None:
-        if not isinstance(env.unwrapped, RopeSwayEnv):
-            raise ValueError(f"env={env!r} is not allowed: env must be a RopeSwayEnv or a wrapper of one")
-        self.env: RopeSwayEnv = env.unwrapped
-        self.mapping = self.env.mapping
-        self.physical = self.env.action_mode == "physical"
+    A law with memory overrides :meth:`control` instead: it receives SB3's ``state`` and ``episode_start`` with
+    each batch and returns the next state, which ``predict`` hands back (``evaluate_policy`` and
+    :func:`ropesway_gym.evaluation.rollout` pass it in again on the next step).
+    """
+
+    def __init__(self, config: Any) -> None:
+        #: The environment's configuration, all a policy reads.
+        self.config: EnvConfig = as_config(config)
+        self.mapping = DampingMapping(self.config.c_max, self.config.action_decades)
+        self.physical = self.config.action_space == "physical"
 
     def damping(self, obs: Array) -> Any:
         """Damping coefficient (N s/m) commanded for one observation (a float), or for each row of a batch of
@@ -48,16 +77,27 @@ class ReferencePolicy:
         """The control law on a batch of observations (B, obs_dim) -> (B,), in N s/m."""
         raise NotImplementedError
 
+    def control(self, obs: Array, state: State, episode_start: NDArray[np.bool_]) -> tuple[Array, State]:
+        """The hook for a law with memory: damping (B,) in N s/m for a batch of observations (B, obs_dim), and the
+        state to keep. ``episode_start`` (B,) is True where the observation is the first of an episode (forget
+        what was kept for that row); ``state`` is what the previous call returned (None on the first call).
+
+        The default is the memoryless :meth:`damping_batch`, with ``state`` passed through unchanged."""
+        return self.damping_batch(obs), state
+
     def predict(
         self,
         observation: NDArray[Any],
-        state: tuple[NDArray[Any], ...] | None = None,
+        state: State = None,
         episode_start: NDArray[Any] | None = None,
         deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], tuple[NDArray[Any], ...] | None]:
+    ) -> tuple[NDArray[np.float32], State]:
+        """SB3's ``predict``: the action for one observation (obs_dim,) or a batch (B, obs_dim), and the state.
+        ``episode_start`` None means no row starts an episode."""
         obs = np.asarray(observation, dtype=np.float64)
         batch = obs.reshape(-1, obs.shape[-1])
-        U = self.damping_batch(batch)
+        starts = np.zeros(len(batch), bool) if episode_start is None else np.asarray(episode_start, bool)
+        U, state = self.control(batch, state, starts.reshape(len(batch)))
         a64 = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
         a = a64.astype(np.float32).reshape(-1, 1)
         return (a if obs.ndim > 1 else a[0]), state
@@ -73,8 +113,8 @@ class ZeroPolicy(ReferencePolicy):
 class ConstantDampingPolicy(ReferencePolicy):
     """A passive damper, ``U = damping`` (N s/m) at all times."""
 
-    def __init__(self, env: gym.Env, damping: float = 1.0e4) -> None:
-        super().__init__(env)
+    def __init__(self, config: Any, damping: float = 1.0e4) -> None:
+        super().__init__(config)
         if not (np.isfinite(damping) and 0 <= damping <= self.mapping.c_max):
             raise ValueError(
                 f"damping={damping!r} is not allowed: damping must be in [0, c_max] = [0, {self.mapping.c_max}] N s/m"
@@ -88,26 +128,26 @@ class ConstantDampingPolicy(ReferencePolicy):
 class _ModalEstimator(ReferencePolicy):
     """Estimates the design modes' ``q, q_dot`` from an observation (module docstring)."""
 
-    def __init__(self, env: gym.Env, design_modes: int = 1, fit_window: int | None = None) -> None:
-        super().__init__(env)
-        e = self.env
-        self.design = RopeModel(e.params, design_modes)
+    def __init__(self, config: Any, design_modes: int = 1, fit_window: int | None = None) -> None:
+        super().__init__(config)
+        c = self.config
+        self.design = RopeModel(c.rope, design_modes)
         self.C_tilde = self.design.C_tilde
         self.n_d = design_modes
-        if e.observation_mode == "sway":
-            n_s = e.sensors.n_sensors
+        if c.observation == "sway":
+            n_s = len(c.positions)
             if n_s < design_modes:
                 raise ValueError(
                     f"design_modes={design_modes} is not allowed: it needs at least as many sensors ({n_s} here)"
                 )
             self.n_s = n_s
-            self.inv = np.linalg.pinv(self.design.mode_shapes(np.asarray(e.sensor_y, dtype=float)))  # (n_d, n_s)
-            n = e.n_history if fit_window is None else fit_window
-            if not (isinstance(n, int) and 3 <= n <= e.n_history):
+            self.inv = np.linalg.pinv(self.design.mode_shapes(np.asarray(c.positions, dtype=float)))  # (n_d, n_s)
+            n = c.n_history if fit_window is None else fit_window
+            if not (isinstance(n, int) and 3 <= n <= c.n_history):
                 raise ValueError(
-                    f"fit_window={n!r} is not allowed: fit_window must be an integer in [3, n_history = {e.n_history}]"
+                    f"fit_window={n!r} is not allowed: fit_window must be an integer in [3, n_history = {c.n_history}]"
                 )
-            tau = (np.arange(n) - (n - 1)) * e.decision_period  # newest sample at tau = 0
+            tau = (np.arange(n) - (n - 1)) * c.decision_period  # newest sample at tau = 0
             V = np.vander(tau, 3, increasing=True)
             self.d_weights = np.linalg.pinv(V)[1]  # slope at tau = 0 of the least-squares quadratic
             self.fit_window = n
@@ -115,11 +155,12 @@ class _ModalEstimator(ReferencePolicy):
     def estimate(self, obs: Array) -> tuple[Array, Array]:
         """``(q, q_dot)`` of the design modes from one observation (each (n_d,)) or a batch (each (B, n_d))."""
         o = np.atleast_2d(obs)
-        if self.env.observation_mode == "state":
-            n = self.env.model.n_modes
+        c = self.config
+        if c.observation == "state":
+            n = c.n_modes
             q, q_dot = o[:, : self.n_d], o[:, n : n + self.n_d]
         else:
-            w = o[:, :-1].reshape(len(o), self.env.n_history, self.n_s)
+            w = o[:, :-1].reshape(len(o), c.n_history, self.n_s)
             q_hist = w @ self.inv.T  # (B, n_history, n_d)
             q = q_hist[:, -1]
             q_dot = np.einsum("k,bkd->bd", self.d_weights, q_hist[:, -self.fit_window :])
@@ -137,13 +178,11 @@ def _saturate(u_max: float, s: Array) -> Array:
 class LyapunovPolicy(_ModalEstimator):
     """Theorem 1, eq. (control_1_t): ``U = u_max s / sqrt(1 + s^2)``, ``s = q_dot' C~ q_dot``.
 
-    ``u_max`` is a gain of the law (the paper's 1e9 N s/m), not the damper's limit ``c_max``.
+    ``u_max`` is a gain of the law (the paper's 1e9 N s/m, test 1), not the damper's limit ``c_max``.
     """
 
-    def __init__(
-        self, env: gym.Env, u_max: float = 1.0e9, design_modes: int = 1, fit_window: int | None = None
-    ) -> None:
-        super().__init__(env, design_modes, fit_window)
+    def __init__(self, config: Any, u_max: float = 1.0e9, design_modes: int = 1, fit_window: int | None = None) -> None:
+        super().__init__(config, design_modes, fit_window)
         self.u_max = float(u_max)
 
     def damping_batch(self, obs: Array) -> Array:
@@ -161,7 +200,7 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
 
     def __init__(
         self,
-        env: gym.Env,
+        config: Any,
         u_max_p: float = 1.0e9,
         v1_max: float = 1.0e5,
         v2_max: float = 1.0e5,
@@ -170,7 +209,7 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         design_modes: int = 1,
         fit_window: int | None = None,
     ) -> None:
-        super().__init__(env, design_modes, fit_window)
+        super().__init__(config, design_modes, fit_window)
         self.u_max_p, self.v1_max, self.v2_max = float(u_max_p), float(v1_max), float(v2_max)
         self.F_max, self.F_tilde_max = float(F_max), float(F_tilde_max)
 
@@ -181,3 +220,29 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         T1 = speed * self.F_tilde_max * (self.u_max_p + self.v1_max)
         T2 = speed * (self.F_max + self.v2_max * self.F_tilde_max)
         return _saturate(self.u_max_p, s) + self.v1_max * _saturate(1.0, T1 * s) + self.v2_max * _saturate(1.0, T2 * s)
+
+
+#: The reference policies by name: ``zero`` (damper off), ``constant`` (a passive damper, ``damping=`` N s/m),
+#: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2). The defaults of their
+#: keyword arguments are the paper's gains.
+REFERENCES: dict[str, type[ReferencePolicy]] = {
+    "zero": ZeroPolicy,
+    "constant": ConstantDampingPolicy,
+    "lyapunov": LyapunovPolicy,
+    "reconstruction": LyapunovReconstructionPolicy,
+}
+
+
+def make_reference(name: str, config: Any, **kwargs: Any) -> ReferencePolicy:
+    """The reference policy ``name`` of :data:`REFERENCES` for ``config`` (an :class:`EnvConfig`, or an env whose
+    ``.unwrapped`` has ``.config``), with ``kwargs`` for its constructor (e.g. ``damping=`` for ``constant``).
+    An unknown name or keyword raises ``ValueError`` naming it and what is allowed."""
+    if not (isinstance(name, str) and name in REFERENCES):
+        raise ValueError(f"name={name!r} is not allowed: name must be one of {sorted(REFERENCES)}")
+    cls = REFERENCES[name]
+    allowed = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "config")]
+    for key, value in kwargs.items():
+        if key not in allowed:
+            takes = f"only {', '.join(allowed)}" if allowed else "no arguments"
+            raise ValueError(f"{key}={value!r} is not allowed: {name!r} ({cls.__name__}) takes {takes}")
+    return cls(config, **kwargs)

@@ -1,0 +1,119 @@
+"""Episodes of a policy on the native vector env, recorded step by step: the one rollout every script uses.
+
+:func:`rollout` runs one episode per seed, all stepped together in a
+:class:`~ropesway_gym.envs.rope_sway_vector.RopeSwayVectorEnv` (sub-env ``i`` reset with ``seeds[i]``, so episode
+``i`` is the one ``RopeSwayEnv`` gives after ``reset(seed=seeds[i])``), with deterministic actions. It records
+chosen ``info`` entries and the reward at every decision, and which decisions belong to each episode: an episode
+ends at its termination (a numerical blow-up) or truncation, and what the vector env's autoreset starts after it
+never reaches the traces. The policy is anything with Stable-Baselines3's ``predict``: its ``state`` goes back
+in at the next step and ``episode_start`` is True on the first one (:class:`ropesway_gym.policies.ReferencePolicy`
+documents the hook for a policy with memory). No Stable-Baselines3 here.
+
+>>> from ropesway_gym.config import EnvConfig
+>>> from ropesway_gym.policies import make_reference
+>>> config = EnvConfig(scenario="free_vibration")
+>>> r = rollout(make_reference("zero", config), config, seeds=[0, 1], steps=5, keys=("sway_mid",))
+>>> r.traces["sway_mid"].shape, bool(r.alive.all()), r.lengths.tolist()
+((5, 2), True, [5, 5])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ropesway_gym._checks import is_int, require
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """What :func:`rollout` recorded; arrays are per decision (first axis, ``steps`` long) and per episode.
+
+    Attributes:
+        seeds: the episodes' seeds, one per episode (second axis).
+        traces: ``"reward"`` and each chosen info key, as ``(steps, n_episodes, ...)`` arrays: the value after
+            each decision, NaN (False for flags) where the decision is not part of the episode.
+        initial: each chosen info key at the reset, ``(n_episodes, ...)``.
+        alive: ``(steps, n_episodes)``, True for the decisions of each episode (the last one included).
+        terminated: ``(n_episodes,)``, True for an episode that ended in a termination (a numerical blow-up).
+    """
+
+    seeds: tuple[int, ...]
+    traces: dict[str, NDArray[Any]]
+    initial: dict[str, NDArray[Any]]
+    alive: NDArray[np.bool_]
+    terminated: NDArray[np.bool_]
+
+    @property
+    def lengths(self) -> NDArray[np.int64]:
+        """Decisions in each episode."""
+        return self.alive.sum(axis=0)
+
+    def total(self, key: str, power: int = 1, dtype: Any = np.float64) -> NDArray[Any]:
+        """Sum of ``traces[key] ** power`` over each episode's decisions, added in order (one after the other,
+        in ``dtype``) as an episode loop adds them: the return for ``key="reward"``."""
+        v = self.traces[key] ** power if power != 1 else self.traces[key]
+        x = np.where(self.alive.reshape(self.alive.shape + (1,) * (v.ndim - 2)), v, 0).astype(dtype)
+        return np.add.accumulate(x, axis=0, dtype=dtype)[-1] if len(x) else np.zeros(x.shape[1:], dtype)
+
+
+def config_and_steps(env_kwargs: dict[str, Any]) -> tuple[EnvConfig, int | None]:
+    """A run's env keyword arguments (``EnvConfig``'s fields, and ``max_episode_steps`` of the vector env) as the
+    configuration and the episode length (None if not given) that :func:`rollout` takes."""
+    kwargs = dict(env_kwargs)
+    steps = kwargs.pop("max_episode_steps", None)
+    return EnvConfig(**kwargs), steps
+
+
+def rollout(
+    policy: Any, config: EnvConfig, seeds: Sequence[int], steps: int | None = None, keys: Sequence[str] = ()
+) -> Rollout:
+    """One deterministic episode of ``policy`` per seed on ``config``, ``steps`` decisions long (None: the vector
+    env's default episode, 2000), all stepped together; records the reward and the info entries ``keys``
+    (those of ``RopeSwayVectorEnv``: ``sway_mid``, ``damping``, ``q``, ...) after every decision."""
+    require(isinstance(config, EnvConfig), "config", config, "an EnvConfig")
+    require(
+        len(seeds) > 0 and all(is_int(s, 0) for s in seeds), "seeds", seeds, "a non-empty sequence of integers >= 0"
+    )
+    require(steps is None or is_int(steps, 1), "steps", steps, "None or an integer >= 1")
+    n = len(seeds)
+    env = RopeSwayVectorEnv(n, config=config) if steps is None else RopeSwayVectorEnv(n, steps, config=config)
+    T = env.max_episode_steps
+    obs, info = env.reset(seed=[int(s) for s in seeds])
+    unknown = [k for k in keys if k not in info or k.startswith("_")]
+    require(not unknown, "keys", keys, f"info keys of RopeSwayVectorEnv, {sorted(k for k in info if k[0] != '_')}")
+    initial = {k: np.array(info[k]) for k in keys}
+    traces = {
+        k: np.zeros((T, *np.shape(v)), bool if np.asarray(v).dtype == bool else np.float64)
+        for k, v in [("reward", np.zeros(n)), *initial.items()]
+    }
+    alive = np.zeros((T, n), bool)
+    running = np.ones(n, bool)
+    ended = np.zeros(n, bool)  # the envs whose episode ended at the last step: autoreset by the next one
+    episode_start = np.ones(n, bool)
+    terminated_any = np.zeros(n, bool)
+    state = None
+    for t in range(T):
+        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        episode_start, ended = ended, terminated | truncated  # an autoreset env now shows a first observation
+        alive[t] = running
+        traces["reward"][t] = reward
+        for k in keys:
+            traces[k][t] = info[k]
+        terminated_any |= terminated & running
+        running &= ~ended
+        if not running.any():
+            break
+    env.close()
+    for v in traces.values():  # nothing of an autoreset episode, nor of steps never taken
+        v[~alive] = False if v.dtype == bool else np.nan
+    return Rollout(tuple(int(s) for s in seeds), traces, initial, alive, terminated_any)
