@@ -60,8 +60,10 @@ class RopeSwayCore:
         self.sensors = SwaySensors(self.plant_model, c.positions, c.noise, c.noise_level)
         self.state_noise = StateNoise(self.model, c.noise, c.noise_level)
         l = self.params.l
-        self.phi_mid = self.plant_model.mode_shapes(0.5 * l)  # rows in the plant model's own coordinates
-        self.phi_d = self.plant_model.mode_shapes(self.params.y_d)
+        # Mid-rope sway and damper velocity as rows on the modal state: w = own(eta) @ phi = eta @ (own(I) @ phi).
+        to_own = self.plant_model.own(np.eye(self.plant_model.n_modes))
+        self.phi_mid = to_own @ self.plant_model.mode_shapes(0.5 * l)
+        self.phi_d = to_own @ self.plant_model.mode_shapes(self.params.y_d)
         if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
             q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
             w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
@@ -84,6 +86,7 @@ class RopeSwayCore:
         self.prev_action = np.full(n, -1.0)
         self.U_cmd = np.zeros(n)
         self.last_U = np.zeros(n)
+        self._all = np.arange(n)
 
     # ------------------------------------------------------------------ episodes
     def reset_env(self, i: int, rng: np.random.Generator) -> None:
@@ -114,7 +117,7 @@ class RopeSwayCore:
         U_k = self.actuator.run(self.U_cmd, c.frame_skip)
         bad = plant.run(U_k)  # a blown-up rope stops after the period where it became non-finite
         blown = bad >= 0
-        self.last_U = U_k[np.arange(self.n_envs), bad]  # the last period's, or that one's
+        self.last_U = U_k[self._all, bad]  # the last period's, or that one's
         if blown.any():  # keep the last finite state
             plant.z = np.where(blown[:, None, None], z_before, plant.z)
         energy = plant.energy()
@@ -158,14 +161,14 @@ class RopeSwayCore:
         """Per-rope arrays: ``t``, ``q``, ``q_dot`` (the paper's coordinates), ``sway_mid`` (m), ``damper_velocity``
         (m/s), ``damping`` (applied over the last sample), ``damping_cmd`` (N s/m), ``energy`` (J), ``f1`` (m),
         ``numerical_blowup``."""
-        plant, own = self.plant, self.plant_model.own
+        plant = self.plant
         z = plant.z
         return {
             "t": plant.t.copy(),
             "q": plant.q,
             "q_dot": plant.q_dot,
-            "sway_mid": own(z[:, 0]) @ self.phi_mid,
-            "damper_velocity": own(z[:, 1]) @ self.phi_d,
+            "sway_mid": z[:, 0] @ self.phi_mid,
+            "damper_velocity": z[:, 1] @ self.phi_d,
             "damping": self.last_U.copy(),
             "damping_cmd": self.U_cmd.copy(),
             "energy": plant.energy() if energy is None else energy,

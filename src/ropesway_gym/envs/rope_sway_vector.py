@@ -75,6 +75,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._rngs: list[np.random.Generator | None] = [None] * n
+        self._unreset = True  # until every sub-environment has been reset once
         self._steps = np.zeros(n, np.int64)
         self.prev_done = np.zeros(n, bool)
 
@@ -99,6 +100,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
             self._reset_env(int(i), seeds[i])
         self.core.read(idx, fill=True)
         self.prev_done[idx] = False
+        self._unreset = any(rng is None for rng in self._rngs)
         return self.core.obs.copy(), self._info(np.zeros(n, bool))
 
     def step(
@@ -106,8 +108,8 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
     ) -> tuple[NDArray[np.float32], Array, NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         n = self.num_envs
         a = real_array("actions", actions, (n, 1))[:, 0]
-        never = [i for i, rng in enumerate(self._rngs) if rng is None]
-        if never:
+        if self._unreset:
+            never = [i for i, rng in enumerate(self._rngs) if rng is None]
             raise ResetNeeded(f"step() was called before reset() of sub-environments {never}: call reset() first")
         done = self.prev_done
         active = ~done
