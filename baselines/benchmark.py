@@ -24,7 +24,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -41,6 +40,7 @@ from scipy import stats
 from tqdm import tqdm
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig, PlantKind
 from ropesway_gym.evaluation import rollout
 from ropesway_gym.policies import make_reference
@@ -343,12 +343,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
         raise SystemExit(f"--sweep-episodes={args.sweep_episodes} is not allowed: --sweep-episodes must be >= 1")
     args.agents = check_agents(args.agent, [] if args.no_shipped else [*SHIPPED, SHIPPED_CONVERGED_NAME])
     out = args.out or ROOT / "baselines" / ("results_quick" if args.quick else "results")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as e:
-        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
+    writable_dir("--out", out)
     results = {}
     for plant in ("paper", "converged") if args.plant == "both" else (args.plant,):
         results[plant] = run_benchmark(args, plant, out)

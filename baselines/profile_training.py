@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     for k in range(steps // n_envs):
         venv.step(actions[k % 64])
     env_train = time.perf_counter() - t0
-    eval_env = train.make_env("RopeSway-v0", env_kwargs, n_eval, 0, "native")  # as train.py validates
+    eval_env = train.make_env("RopeSway-v0", env_kwargs, n_eval, 0, "native")  # train.py validates on it
     eval_env.reset()
     eval_actions = rng.uniform(-1, 1, (64, n_eval, 1)).astype(np.float32)
     t0 = time.perf_counter()

@@ -24,7 +24,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -41,6 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 from tqdm import tqdm
 
+from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.disturbances import Harmonic
 from ropesway_gym.evaluation import rollout
@@ -1114,12 +1114,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
     here = Path(__file__).resolve().parent
     out: Path = args.out or (here / ("results_quick" if args.quick else "results"))
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as e:
-        raise SystemExit(f"--out={str(out)!r} is not allowed: it must be a writable directory ({e})") from e
+    writable_dir("--out", out)
     progress = not args.no_progress
     t_start = time.perf_counter()
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,3 +49,15 @@ def real_array(name: str, value: Any, shape: tuple[int, ...] | None = None, pref
     else:
         return a.astype(np.float64, copy=False)
     raise ValueError(f"{prefix}{name}={value!r} is not allowed: {name} must {rule}")
+
+
+def writable_dir(name: str, path: Path) -> Path:
+    """``path``, created if need be, if a file can be written there; else ``SystemExit`` naming ``name``
+    (for scripts' output folders, checked before any work)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as e:
+        raise SystemExit(f"{name}={str(path)!r} is not allowed: it must be a writable directory ({e})") from e
+    return path
