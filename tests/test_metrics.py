@@ -67,3 +67,18 @@ def test_converged_plant_with_the_best_passive_damper_decays_at_the_exact_rate()
     fit = equivalent_damping(t, run.traces["q"][:, 0, 0], 2 * np.pi * model.natural_frequencies[0], (50.0, 550.0))
     assert fit.zeta_eq == pytest.approx(zeta, rel=0.02)
     assert fit.low < fit.high and fit.high - fit.low < 0.1 * zeta  # tight: the metric separates 1.1x from 1x
+
+
+def test_decay_rates_script(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """baselines/decay_rates.py on a short decay: the passive optimum at its exact ratio, zero damping at 0."""
+    from script_loader import load_script
+
+    script = load_script("decay_rates", "baselines/decay_rates.py")
+    found = script.main(
+        ["--seeds", "0", "--seconds", "200", "--window", "20", "190", "--elements", "60", "--out", str(tmp_path)]
+    )
+    passive = next(v for k, v in found.items() if k.startswith("best passive"))
+    assert passive[0] == pytest.approx(0.00175, rel=0.05) and abs(found["zero"][0]) < 1e-4
+    assert (tmp_path / "decay_rates.md").exists()
+    with pytest.raises(SystemExit, match="--window"):
+        script.main(["--window", "500", "700", "--out", str(tmp_path)])
