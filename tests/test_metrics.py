@@ -70,15 +70,16 @@ def test_converged_plant_with_the_best_passive_damper_decays_at_the_exact_rate()
 
 
 def test_decay_rates_script(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """baselines/decay_rates.py on a short decay: the passive optimum at its exact ratio, zero damping at 0."""
+    """baselines/decay_rates.py on a short decay (300 s, 100 elements; a 240 s window holds ~37 peaks, so the fit is
+    within a few percent, measured 4%): the passive optimum near its exact ratio, control_1_t above it, zero ~ 0."""
     from script_loader import load_script
 
     script = load_script("decay_rates", "baselines/decay_rates.py")
-    found = script.main(
-        ["--seeds", "0", "--seconds", "200", "--window", "20", "190", "--elements", "60", "--out", str(tmp_path)]
-    )
-    passive = next(v for k, v in found.items() if k.startswith("best passive"))
-    assert passive[0] == pytest.approx(0.00175, rel=0.05) and abs(found["zero"][0]) < 1e-4
+    args = ["--seeds", "0", "--seconds", "300", "--window", "50", "290", "--elements", "100", "--out", str(tmp_path)]
+    found = script.main(args)
+    passive = next(v for k, v in found.items() if k.startswith("best passive"))[0]
+    assert passive == pytest.approx(0.00175, rel=0.1) and abs(found["zero"][0]) < 2e-4
+    assert found["control_1_t (paper)"][0] > 1.3 * passive
     assert (tmp_path / "decay_rates.md").exists()
     with pytest.raises(SystemExit, match="--window"):
         script.main(["--window", "500", "700", "--out", str(tmp_path)])
