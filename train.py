@@ -585,6 +585,7 @@ def main(argv: list[str] | None = None) -> Path:
         env = wrap_normalize(
             build_env(args, env_kwargs, n_envs, args.seed, vec_env), hp.get("normalize"), gamma, None, True
         )
+        kw = algo_kwargs(hp)
         try:
             model = Algo(
                 hp.get("policy", "MlpPolicy"),
@@ -593,10 +594,10 @@ def main(argv: list[str] | None = None) -> Path:
                 device="cpu",
                 verbose=args.verbose,
                 tensorboard_log=str(run_dir / "tb"),
-                **algo_kwargs(hp),
+                **kw,
             )
         except (ValueError, TypeError, AssertionError) as e:
-            raise SystemExit(f"{Algo.__name__} refused the hyperparameters {algo_kwargs(hp)}: {e}") from None
+            raise SystemExit(f"{Algo.__name__} refused the hyperparameters {kw}: {e}") from None
     # Validation set: one episode per seed VALIDATION_SEED + i; on RopeSway-v0 stepped together in its native vector
     # env, on another env by SB3's evaluate_policy (its eval env wrapped as the training env: SB3 syncs VecNormalize
     # wrapper by wrapper).

@@ -525,14 +525,6 @@ class DisturbanceBank:
         """3 if every environment's car follows eq. (BC_relation), else 6."""
         return END_CHANNELS if self._two_ends else F1_CHANNELS
 
-    # The machine room's sines arrays (as before there were two ends).
-    a = property(lambda self: self._ends[0].a)
-    nu = property(lambda self: self._ends[0].nu)
-    phi = property(lambda self: self._ends[0].phi)
-    start = property(lambda self: self._ends[0].start)
-    duration = property(lambda self: self._ends[0].duration)
-    enveloped = property(lambda self: self._ends[0].enveloped)
-
     def set(self, i: int, disturbance: Disturbance) -> None:
         """Give environment ``i`` a new disturbance."""
         channels = disturbance.channels

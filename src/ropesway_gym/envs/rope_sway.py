@@ -129,7 +129,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
         require(config is None or isinstance(config, EnvConfig), "config", config, "an EnvConfig or None")
         #: The validated configuration (``config`` with ``kwargs`` applied).
-        self.config = c = (config or EnvConfig()).replace(**kwargs) if kwargs else (config or EnvConfig())
+        self.config = c = (config or EnvConfig()).replace(**kwargs)
         require(
             render_mode is None or render_mode in self.metadata["render_modes"],
             "render_mode",

@@ -64,7 +64,7 @@ class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDAr
         )
         require(config is None or isinstance(config, EnvConfig), "config", config, "an EnvConfig or None")
         #: The validated configuration (``config`` with ``kwargs`` applied).
-        self.config = (config or EnvConfig()).replace(**kwargs) if kwargs else (config or EnvConfig())
+        self.config = (config or EnvConfig()).replace(**kwargs)
         self.num_envs = n = int(num_envs)
         self.max_episode_steps = int(max_episode_steps)
         #: The batched core: physics, reward, observation and info of all sub-environments.
