@@ -1,7 +1,10 @@
 """Train a Stable-Baselines3 agent on RopeSway-v0 (or any registered env).
 
-    python train.py --algo sac [--env RopeSway-v0] [--timesteps N] [--seed S] [--env-kwargs k=v ...]
-                    [--hyperparams k=v ...] [--log-dir runs] [--resume]
+    python train.py --algo sac [--env RopeSway-v0] [--task decay_1m] [--timesteps N] [--seed S]
+                    [--env-kwargs k=v ...] [--hyperparams k=v ...] [--log-dir runs] [--resume]
+
+``--task`` trains on a named task of ``ropesway_gym.tasks`` (the converged rope where the damper matters): its
+env kwargs and episode length go over the yml's ``env_kwargs``, and ``--env-kwargs`` over those.
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml``: its ``default`` entry, updated by the entry keyed by
 the env id (rl-baselines3-zoo's format, read with ``yaml.safe_load``; ``policy_kwargs`` is a mapping, not a
@@ -63,6 +66,7 @@ from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation import config_and_steps, rollout
 from ropesway_gym.learned import ALGOS, SB3Agent
 from ropesway_gym.sb3_vec import SB3VecEnvAdapter
+from ropesway_gym.tasks import TASKS, get_task
 
 ROOT = Path(__file__).resolve().parent
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -490,10 +494,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--env", default="RopeSway-v0")
     ap.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the yml)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--task", default=None, help="a task of ropesway_gym.tasks (its env kwargs and episode length)")
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="override entries of the yml")
     ap.add_argument("--log-dir", type=Path, default=ROOT / "runs")
-    ap.add_argument("--run-name", default=None, help="default: <env>_s<seed>")
+    ap.add_argument("--run-name", default=None, help="default: <task or env>_s<seed>")
     ap.add_argument("--resume", action="store_true", help="continue from the newest complete checkpoint set")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -501,6 +506,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.timesteps is not None and args.timesteps < 1:
         raise SystemExit(f"--timesteps={args.timesteps} is not allowed: --timesteps must be >= 1")
+    if args.task is not None and args.task not in TASKS:
+        raise SystemExit(f"--task={args.task!r} is not allowed: --task must be one of {sorted(TASKS)}")
     if args.threads < 1:
         raise SystemExit(f"--threads={args.threads} is not allowed: --threads must be >= 1")
     return args
@@ -518,7 +525,8 @@ def resolve(args: argparse.Namespace, run_dir: Path) -> tuple[dict[str, Any], di
         total = int(args.timesteps if args.timesteps is not None else saved["n_timesteps"])
     else:
         hp = load_hyperparams(args.algo, args.env, overrides)
-        env_kwargs = {**(hp.get("env_kwargs") or {}), **env_overrides}
+        task = {} if args.task is None else get_task(args.task).make_kwargs()
+        env_kwargs = {**(hp.get("env_kwargs") or {}), **task, **env_overrides}
         total = int(args.timesteps if args.timesteps is not None else hp["n_timesteps"])
     check_run_keys(hp)
     check_algo_kwargs(ALGOS[args.algo], algo_kwargs(hp))
@@ -564,7 +572,7 @@ def resume_model(
 
 def main(argv: list[str] | None = None) -> Path:
     args = parse_args(argv)
-    run_dir = args.log_dir / args.algo / (args.run_name or f"{args.env}_s{args.seed}")
+    run_dir = args.log_dir / args.algo / (args.run_name or f"{args.task or args.env}_s{args.seed}")
     ckpt_dir = run_dir / "checkpoints"
     if not args.resume and checkpoint_sets(ckpt_dir):
         raise SystemExit(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")

@@ -15,9 +15,10 @@ from ropesway_gym.envs.rope_sway import RopeSwayEnv
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
+from ropesway_gym.tasks import TASKS, register_tasks
 
 __version__ = "0.1.0"
-__all__ = ["DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "RopeSwayVectorEnv", "policies"]
+__all__ = ["TASKS", "DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "RopeSwayVectorEnv", "policies"]
 
 register(
     id="RopeSway-v0",
@@ -25,3 +26,4 @@ register(
     vector_entry_point="ropesway_gym.envs.rope_sway_vector:RopeSwayVectorEnv",
     max_episode_steps=2000,
 )
+register_tasks()  # RopeSway-Decay1m-v0 and the other named tasks of ropesway_gym.tasks

@@ -32,7 +32,8 @@ class EnvConfig:
 
     Attributes:
         scenario: a name of :data:`ropesway_gym.scenarios.SCENARIOS` or a :class:`Scenario`.
-        params: the rope; None is Table 1 with the scenario's ``c_p`` (:attr:`rope`).
+        params: the rope; None is Table 1 with the scenario's ``c_p`` (:attr:`rope`); a dict of
+            :class:`RopeParams` fields is Table 1 with those changed (``{"c_p": 0.0, "l_dp": 3.0}``).
         plant: ``"paper"`` (the ``n_modes``-mode Galerkin plant) or ``"converged"`` (finite elements).
         n_elements: elements of the converged plant (None: its default); only with ``plant="converged"``.
         n_modes: Galerkin modes of the paper plant; the sine coordinates ``q`` of ``info`` and of the state
@@ -55,7 +56,7 @@ class EnvConfig:
     """
 
     scenario: str | Scenario = "resonant"
-    params: RopeParams | None = None
+    params: RopeParams | dict[str, Any] | None = None
     plant: PlantKind = "paper"
     n_elements: int | None = None
     n_modes: int = 2
@@ -79,8 +80,15 @@ class EnvConfig:
         if not isinstance(self.scenario, Scenario):
             require(isinstance(self.scenario, str), "scenario", self.scenario, "a scenario name or a Scenario")
             get_scenario(self.scenario)  # refuses an unknown name, listing the known ones
+        if isinstance(self.params, dict):  # a YAML-friendly override of Table 1, e.g. {"c_p": 0.0, "l_dp": 3.0}
+            unknown = sorted(set(self.params) - {f.name for f in fields(RopeParams)})
+            require(not unknown, "params", self.params, f"a RopeParams or a dict of its fields; unknown {unknown}")
+            object.__setattr__(self, "params", RopeParams(**self.params))
         require(
-            self.params is None or isinstance(self.params, RopeParams), "params", self.params, "a RopeParams or None"
+            self.params is None or isinstance(self.params, RopeParams),
+            "params",
+            self.params,
+            "a RopeParams, a dict of its fields (the rest Table 1's) or None",
         )
         require(is_name(self.plant, ("paper", "converged")), "plant", self.plant, "'paper' or 'converged'")
         require(
@@ -143,7 +151,9 @@ class EnvConfig:
     @cached_property
     def rope(self) -> RopeParams:
         """The rope used: ``params``, or Table 1 with the scenario's ``c_p``."""
-        return self.params if self.params is not None else replace(RopeParams(), c_p=self.scenario_spec.c_p)
+        if isinstance(self.params, RopeParams):  # a dict was made a RopeParams in __post_init__
+            return self.params
+        return replace(RopeParams(), c_p=self.scenario_spec.c_p)
 
     @property
     def positions(self) -> tuple[float, ...]:
@@ -166,7 +176,7 @@ class EnvConfig:
         has no such form and raises ``ValueError``."""
         require(isinstance(self.scenario, str), "scenario", self.scenario, "a name to be written as a dict")
         out = {f.name: getattr(self, f.name) for f in fields(self)}
-        out["params"] = None if self.params is None else asdict(self.params)
+        out["params"] = asdict(self.params) if isinstance(self.params, RopeParams) else None
         out["sensor_y"] = None if self.sensor_y is None else list(self.sensor_y)
         return out
 

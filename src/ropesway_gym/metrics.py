@@ -3,7 +3,9 @@
 On the converged rope the best passive damper gives the first mode ``zeta_1 = 0.00175``: a decay time
 ``1 / (zeta omega_1)`` of about 1200 s, so the RMS sway of a 200 s episode barely tells policies apart. The rate
 at which the first mode's amplitude decays does: a policy that makes the rope decay like a damped oscillator of
-ratio ``zeta_eq`` has ``A(t) ~ exp(-zeta_eq omega_1 t)``. numpy and scipy only.
+ratio ``zeta_eq`` has ``A(t) ~ exp(-zeta_eq omega_1 t)``. A forced rope is scored by its steady amplitude
+(:func:`steady_amplitude`), which for a damped oscillator driven at resonance is ``1 / (2 zeta)`` times the static
+response. numpy and scipy only.
 """
 
 from __future__ import annotations
@@ -74,3 +76,35 @@ def equivalent_damping(
         float(tp[0]),
         float(tp[-1]),
     )
+
+
+@dataclass(frozen=True)
+class Amplitude:
+    """The envelope's mean ``amplitude`` over ``[t_start, t_end]`` with the least and largest peak (``low``,
+    ``high``), and its ``drift``: the Theil-Sen slope of the peaks times the window, relative to the mean (near 0
+    once steady; ``-0.1`` is still decaying by 10% over the window)."""
+
+    amplitude: float
+    low: float
+    high: float
+    drift: float
+    n_peaks: int
+    t_start: float
+    t_end: float
+
+
+def steady_amplitude(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) -> Amplitude:
+    """The amplitude of the oscillation ``x`` (e.g. ``info["sway_mid"]``) over ``window`` (s): the mean of its
+    envelope peaks (:func:`envelope_peaks`) there, their range, and how much it still drifts."""
+    lo, hi = window
+    require(is_finite(lo) and is_finite(hi) and lo < hi, "window", window, "(t_start, t_end), t_start < t_end")
+    tp, ap = envelope_peaks(t, x)
+    keep = (tp >= lo) & (tp <= hi)
+    tp, ap = tp[keep], ap[keep]
+    require(tp.size >= 4, "x", f"{tp.size} envelope peaks", "an oscillation with >= 4 peaks in the window")
+    mean = float(ap.mean())
+    slope = stats.theilslopes(ap, tp).slope if mean > 0 else 0.0
+    return Amplitude(
+        mean, float(ap.min()), float(ap.max()), float(slope * (hi - lo) / mean) if mean > 0 else 0.0,
+        int(tp.size), float(tp[0]), float(tp[-1]),
+    )  # fmt: skip

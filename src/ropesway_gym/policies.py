@@ -222,14 +222,123 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         return _saturate(self.u_max_p, s) + self.v1_max * _saturate(1.0, T1 * s) + self.v2_max * _saturate(1.0, T2 * s)
 
 
+class ObserverPolicy(ReferencePolicy):
+    """Base of the semi-active laws on the estimated state: a :class:`ropesway_gym.observer.DamperObserver` per
+    batch, kept as SB3's recurrent ``state``, advanced with the commands given and corrected with each new sensor
+    row; the law (:meth:`law`) acts on the state predicted ``lead`` samples ahead (None: the actuator's delay, so
+    the command meets the state it was computed for)."""
+
+    def __init__(self, config: Any, n_retained: int = 3, process_noise: float = 1e-3, lead: int | None = None) -> None:
+        super().__init__(config)
+        from ropesway_gym.observer import damper_point_model
+
+        c = self.config
+        if c.observation != "sway":
+            raise ValueError(f"observation={c.observation!r} is not allowed: this law needs observation='sway'")
+        self.design = damper_point_model(c, n_retained)
+        self.process_noise = float(process_noise)
+        self.lead = c.delay_steps if lead is None else int(lead)
+        self.n_s = len(c.positions)
+
+    def control(self, obs: Array, state: State, episode_start: NDArray[np.bool_]) -> tuple[Array, State]:
+        from ropesway_gym.observer import DamperObserver
+
+        readings = obs[:, -1 - self.n_s : -1]
+        if state is None or not isinstance(state, DamperObserver) or state.n_envs != len(obs):
+            state = DamperObserver(self.config, len(obs), self.design.r, self.process_noise, model=self.design)
+            episode_start = np.ones(len(obs), bool)
+        else:
+            state.advance(state.last_cmd)
+            going = np.flatnonzero(~episode_start)
+            state.correct(readings, going)
+        state.reset(episode_start, readings)
+        ahead = state.predicted(self.lead) if self.lead > 0 else state
+        U = np.clip(self.law(ahead), 0.0, self.mapping.c_max)
+        state.last_cmd = self.applied(U)
+        return U, state
+
+    def applied(self, U: Array) -> Array:
+        """The damping the env applies for the command ``U`` after the action's float32 rounding."""
+        a = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
+        a = a.astype(np.float32).astype(np.float64)
+        return np.clip(a, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_damping(a)
+
+    def law(self, est: Any) -> Array:
+        """The command (B,) in N s/m from the estimate ``est`` (a :class:`DamperObserver`)."""
+        raise NotImplementedError
+
+
+def _clip(F: Array, v: Array, c_max: float, bang_bang: bool = False) -> Array:
+    """The damping that gives the desired force ``F`` on the rope at damper velocity ``v`` (``F = -U v``) where that
+    dissipates (``F v < 0``), else 0; ``bang_bang``: ``c_max`` wherever it dissipates."""
+    dissipates = F * v < 0
+    if bang_bang:
+        return np.where(dissipates, c_max, 0.0)
+    return np.where(dissipates, np.minimum(-F / np.where(dissipates, v, 1.0), c_max), 0.0)
+
+
+class NegativeStiffnessPolicy(ObserverPolicy):
+    """Clipped negative stiffness: the desired force ``F = k w_d - c v_d`` on the estimated damper point, ``k =
+    k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
+    :mod:`ropesway_gym.observer`, about ``T(l) / l_dp``), given where it dissipates."""
+
+    def __init__(
+        self,
+        config: Any,
+        k_ratio: float = 0.9,
+        c: float = 1.0e3,
+        n_retained: int = 3,
+        process_noise: float = 1e-3,
+        lead: int | None = None,
+    ) -> None:
+        super().__init__(config, n_retained, process_noise, lead)
+        self.k = float(k_ratio) / self.design.g
+        self.c = float(c)
+
+    def law(self, est: Any) -> Array:
+        v = est.v_d
+        return _clip(self.k * est.w_d - self.c * v, v, self.mapping.c_max)
+
+
+class ClippedLQRPolicy(ObserverPolicy):
+    """Clipped-optimal control (Dyke et al. 1996): the desired force ``F = -K x`` of a discrete LQR on the design
+    model (S2) at the decision period (cost: the retained modes' energy plus ``effort F^2``), given by the damper
+    where it dissipates; ``clip="bang_bang"``: ``U = c_max`` there, else 0."""
+
+    def __init__(
+        self,
+        config: Any,
+        effort: float = 1e-8,
+        clip: str = "continuous",
+        n_retained: int = 3,
+        process_noise: float = 1e-3,
+        lead: int | None = None,
+    ) -> None:
+        super().__init__(config, n_retained, process_noise, lead)
+        from ropesway_gym.observer import lqr_gain
+
+        if clip not in ("continuous", "bang_bang"):
+            raise ValueError(f"clip={clip!r} is not allowed: clip must be 'continuous' or 'bang_bang'")
+        self.bang_bang = clip == "bang_bang"
+        self.K = lqr_gain(self.design, self.config.decision_period, effort)
+
+    def law(self, est: Any) -> Array:
+        F = -est.x[:, : 2 * self.design.r] @ self.K
+        return _clip(F, est.v_d, self.mapping.c_max, self.bang_bang)
+
+
 #: The reference policies by name: ``zero`` (damper off), ``constant`` (a passive damper, ``damping=`` N s/m),
-#: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2). The defaults of their
-#: keyword arguments are the paper's gains.
+#: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2), whose defaults are the
+#: paper's gains; ``clipped_lqr`` (clipped-optimal LQR, ``clip="bang_bang"`` for the bang-bang clip) and
+#: ``negative_stiffness`` (clipped negative stiffness), the semi-active laws on the Kalman observer of
+#: :mod:`ropesway_gym.observer`, whose defaults are tuned on the converged rope (``baselines/semi_active.py``).
 REFERENCES: dict[str, type[ReferencePolicy]] = {
     "zero": ZeroPolicy,
     "constant": ConstantDampingPolicy,
     "lyapunov": LyapunovPolicy,
     "reconstruction": LyapunovReconstructionPolicy,
+    "clipped_lqr": ClippedLQRPolicy,
+    "negative_stiffness": NegativeStiffnessPolicy,
 }
 
 

@@ -2,13 +2,15 @@
 
 ``free_vibration`` and ``resonant`` are the paper's two tests (section 4); ``random`` is for training;
 ``free_random``, ``disturbed_random`` (the training distribution split by disturbance, evaluated on held-out
-seeds) and ``disturbed_ood`` (disturbances outside the training range) are for the benchmark.
+seeds) and ``disturbed_ood`` (disturbances outside the training range) are for the benchmark; ``resonant_f1``
+drives the rope at its exact first frequency (the tasks of :mod:`ropesway_gym.tasks`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,6 +18,7 @@ from numpy.typing import NDArray
 from ropesway_gym._checks import real_array, require
 from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
 from ropesway_gym.model import RopeModel
+from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
 
@@ -108,6 +111,26 @@ def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(q0, q_dot0, dist)
 
 
+def first_frequency(model: RopeModel) -> float:
+    """The first natural frequency (Hz) of the undamped hanging rope of ``model.params``, exact (Bessel functions,
+    :func:`ropesway_gym.reference.hanging_rope_eigenvalue`): the frequency the converged plant converges to."""
+    return _first_frequency(replace(model.params, c_p=0.0))
+
+
+@lru_cache(maxsize=64)
+def _first_frequency(p: RopeParams) -> float:
+    from ropesway_gym.reference import hanging_rope_eigenvalue
+
+    guess = 2j * np.pi * float(RopeModel(p, 1).natural_frequencies[0])
+    return abs(hanging_rope_eigenvalue(p, 0.0, guess)) / (2 * np.pi)
+
+
+def _resonant_f1(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """At rest, the machine room moving ``0.02 sin(2 pi f_1 t)`` m at the rope's exact first frequency."""
+    n = model.n_modes
+    return Episode(np.zeros(n), np.zeros(n), Harmonic(amplitude=0.02, frequency=first_frequency(model)))
+
+
 def _free_random(model: RopeModel, rng: np.random.Generator) -> Episode:
     """Held-out free vibration: the ``random`` scenario's initial sway, no disturbance."""
     ep = _random(model, rng)
@@ -151,6 +174,12 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _random,
             "training: random initial sway and none / harmonic / gusty disturbance near the first frequency",
+        ),
+        Scenario(
+            "resonant_f1",
+            0.0315,
+            _resonant_f1,
+            "at rest, f1 = 0.02 sin(2 pi f_1 t) m at the rope's exact first frequency f_1 (0.0777 Hz for Table 1)",
         ),
         Scenario("free_random", 0.0315, _free_random, "held out: the random initial sway, no disturbance"),
         Scenario("disturbed_random", 0.0315, _disturbed_random, "held out: random episodes that have a disturbance"),

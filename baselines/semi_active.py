@@ -1,0 +1,321 @@
+"""Semi-active control of the converged rope against the best classical references, on the tasks where the damper
+matters (``ropesway_gym.tasks``), under the env's sensors, noise, 10 Hz filter and 5-sample delay.
+
+For each task it runs, with one episode per seed:
+
+- ``zero`` and the best passive damper: the exact optimum (``ConvergedRopeModel.optimal_damper``) and the best of a
+  sweep of constant dampers around it, measured;
+- the paper's control_1_t and control_2_t;
+- the laws on the Kalman observer of ``ropesway_gym.observer`` (the reduced modal model with the damper's static
+  correction, advanced with the actuator's known delay and lag): clipped-optimal LQR (continuous and bang-bang
+  clip) and clipped negative stiffness, each tuned first on ``decay_1m`` with a tuning seed not among ``--seeds``.
+
+It scores free decays by ``zeta_eq`` (``metrics.equivalent_damping``) and the resonant task by the mid-rope
+amplitude (``metrics.steady_amplitude``), with 95% intervals, the mean damping used and the ratio to the best
+passive damper. On ``decay_1m`` it then measures the ceiling, an active force at the damper point with the same
+sensors, noise, filter and delay (LQG with a prescribed decay rate, unclipped; the plant is the converged model in
+``statespace.plant_statespace`` form, exact to round-off against the env's plant, ``tests/test_statespace.py``),
+and what clipping, the filter, the delay and the noise each cost the best semi-active law.
+
+Writes ``baselines/results/semi_active.md`` and ``.json`` (``--out``) and prints each figure as it is measured.
+
+    python baselines/semi_active.py [--seeds 0 1 2] [--tasks decay_1m ...] [--tune-seed 100] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from ropesway_gym._checks import writable_dir
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.converged import ConvergedRopeModel
+from ropesway_gym.evaluation import rollout
+from ropesway_gym.metrics import envelope_peaks, equivalent_damping, steady_amplitude
+from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance, zoh
+from ropesway_gym.policies import make_reference
+from ropesway_gym.statespace import modal_form, plant_statespace
+from ropesway_gym.tasks import TASKS, Task
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Tuning grids (on decay_1m, the tuning seed).
+NS_GRID = (0.7, 0.8, 0.9, 0.95)
+LQR_GRID = (1e-2, 1e-3, 1e-4, 1e-5)
+ACTIVE_GRID = ((1e-4, 0.0), (1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05), (1e-6, 0.1), (1e-8, 0.2))
+
+
+def exact_passive(task: Task) -> tuple[float, float]:
+    """``(c_opt, zeta_1)``: the best constant damper of the task's converged plant and its exact modal ratio."""
+    c = task.config
+    return ConvergedRopeModel(c.rope, c.n_elements or 200).optimal_damper()
+
+
+def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
+    """Mean and 95% Student-t interval over runs (the mean itself for one run)."""
+    v = np.asarray(values, dtype=float)
+    m = float(v.mean())
+    if v.size < 2:
+        return m, m, m
+    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+    return m, m - half, m + half
+
+
+def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> dict[str, Any]:
+    """Run ``policy`` on ``task`` (or on ``config``, the task's with changes) and score every episode."""
+    cfg = task.config if config is None else config
+    run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
+    t = cfg.decision_period * np.arange(1, task.steps + 1)
+    w1 = 2 * np.pi * float(ConvergedRopeModel(cfg.rope, cfg.n_elements or 200).natural_frequencies[0])
+    per, extra = [], []
+    for i in range(len(seeds)):
+        if task.metric == "zeta_eq":
+            f = equivalent_damping(t, run.traces["q"][:, i, 0], w1, task.window)
+            per.append(f.zeta_eq)
+            extra.append([f.low, f.high])
+        else:
+            a = steady_amplitude(t, run.traces["sway_mid"][:, i], task.window)
+            per.append(a.amplitude)
+            extra.append([a.drift])
+    m, lo, hi = mean_interval(per)
+    return {
+        "per_seed": per, "extra": extra, "mean": m, "low": lo, "high": hi,
+        "mean_damping": float(np.nanmean(run.traces["damping"])), "blowups": int(run.terminated.sum()),
+    }  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------- the ceiling
+def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_retained: int = 3) -> dict[str, Any]:
+    """An active force at the damper point: LQR ``F = -K x_hat`` (``observer.lqr_gain``) on the Kalman estimate of
+    the design model's modes (force known, predicted over the delay), the force through the same delay and 10 Hz
+    filter (not clipped), on the full converged plant sampled exactly; sensor noise as the env's. Returns
+    ``zeta_eq`` per seed, fitted from 5 s until the envelope falls below 2% of its start (or the task's window end)."""
+    cfg = task.config
+    model = ConvergedRopeModel(cfg.rope, cfg.n_elements or 200, cfg.n_modes)
+    modal = modal_form(model)
+    plant = plant_statespace(model, 0.0, sensor_y=cfg.positions, dt=cfg.dt, q_outputs=True, modal=modal)
+    rows = plant.output_index([f"sway_{i}" for i in range(len(cfg.positions))] + ["q_1"])
+    C = plant.C[rows]
+    AT, b_u = plant.A.T, plant.B[:, plant.input_index("u_d")[0]]
+    m = damper_point_model(cfg, n_retained, modal)
+    A_r, b_r = m.continuous()
+    Ad, bd = zoh(A_r, b_r, cfg.dt)
+    K = lqr_gain(m, cfg.decision_period, effort, decay)
+    Qd = _process_covariance(m, cfg.decision_period, 1e-3)[:-1, :-1]
+    Cr = np.hstack([m.sensors, np.zeros_like(m.sensors)])
+    R = noise_variance(cfg) * np.eye(len(cfg.positions))
+    alpha = 0.0 if cfg.cutoff_hz is None else float(np.exp(-2 * np.pi * cfg.cutoff_hz * cfg.dt))
+    d, fs, B = cfg.delay_steps, cfg.frame_skip, len(seeds)
+    ep = cfg.scenario_spec.draw(model.coords, np.random.default_rng(0))
+    x = np.tile(modal.state_from_q(ep.q0, ep.q_dot0), (B, 1))
+    rngs = [np.random.default_rng(s) for s in seeds]
+    level = cfg.noise_level
+
+    def noisy(x: np.ndarray) -> np.ndarray:
+        y = x @ C[:-1].T
+        if cfg.noise == "uniform":
+            y += np.stack([r.uniform(-level, level, y.shape[1]) for r in rngs])
+        elif cfg.noise == "gaussian":
+            y += np.stack([r.normal(0.0, level, y.shape[1]) for r in rngs])
+        return y
+
+    xh = np.zeros((B, 2 * m.r))
+    P = 30.0**2 * np.eye(2 * m.r)
+    line = np.zeros((B, d))  # forces in the delay line, oldest first
+    F_f = np.zeros(B)  # the filter's output
+    q1 = np.empty((task.steps, B))
+    for k in range(task.steps):
+        y = noisy(x)
+        S = Cr @ P @ Cr.T + R
+        L = np.linalg.solve(S, Cr @ P).T
+        xh = xh + (y - xh @ Cr.T) @ L.T
+        P = (np.eye(2 * m.r) - L @ Cr) @ P
+        # predict over the delay with the forces already in the line, then command
+        xp, Fp = xh.copy(), F_f.copy()
+        for j in range(d):
+            Fp = alpha * Fp + (1 - alpha) * line[:, j]
+            xp = xp @ Ad.T + Fp[:, None] * bd
+        cmd = -xp @ K
+        queue = np.concatenate([line, np.repeat(cmd[:, None], fs, axis=1)], axis=1)
+        applied, line = queue[:, :fs], queue[:, fs:]
+        for j in range(fs):
+            F_f = alpha * F_f + (1 - alpha) * applied[:, j]
+            x = x @ AT + F_f[:, None] * b_u
+            xh = xh @ Ad.T + F_f[:, None] * bd
+        P = _advance(P, Ad, fs) + Qd
+        q1[k] = x @ C[-1]
+    t = cfg.decision_period * np.arange(1, task.steps + 1)
+    w1 = 2 * np.pi * float(model.natural_frequencies[0])
+    out = []
+    for i in range(B):
+        tp, ap = envelope_peaks(t, q1[:, i])
+        below = np.flatnonzero((tp > 5.0) & (ap < 0.02 * ap[0]))
+        end = min(task.window[1], float(tp[below[0]]) if below.size else task.window[1])
+        out.append(equivalent_damping(t, q1[:, i], w1, (5.0, end)).zeta_eq)
+    return {"per_seed": out, "mean": float(np.mean(out))}
+
+
+def _advance(P: np.ndarray, Ad: np.ndarray, n: int) -> np.ndarray:
+    A = np.linalg.matrix_power(Ad, n)
+    return A @ P @ A.T
+
+
+# ---------------------------------------------------------------------------------------------- the run
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
+    ap.add_argument("--tune-seed", type=int, default=100)
+    ap.add_argument("--quick", action="store_true", help="60-s episodes, no tuning: a smoke test of the script")
+    ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
+    args = ap.parse_args(argv)
+    if args.tune_seed in args.seeds:
+        raise SystemExit(f"--tune-seed={args.tune_seed} is not allowed: it must not be one of --seeds {args.seeds}")
+    out = writable_dir("--out", args.out)
+    t0 = time.perf_counter()
+    tasks = {n: TASKS[n] for n in args.tasks}
+    if args.quick:
+        short = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0)}
+        tasks = {n: t.with_seconds(60.0, short[t.metric]) for n, t in tasks.items()}
+    found: dict[str, Any] = {"seeds": args.seeds, "tune_seed": args.tune_seed, "tasks": {}}
+
+    def say(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
+
+    # 1. tuning on decay_1m (or the first task), one seed not among the evaluation seeds
+    tune_task = tasks.get("decay_1m", next(iter(tasks.values())))
+    best = {"ns": 0.9, "lqr": 1e-4, "bang": 1e-4}
+    tuning: dict[str, list[tuple[float, float]]] = {"ns": [], "lqr": [], "bang": []}
+    if not args.quick:
+        cfg = tune_task.config
+        for key, grid, make in (
+            ("ns", NS_GRID, lambda v: make_reference("negative_stiffness", cfg, k_ratio=v)),
+            ("lqr", LQR_GRID, lambda v: make_reference("clipped_lqr", cfg, effort=v)),
+            ("bang", LQR_GRID, lambda v: make_reference("clipped_lqr", cfg, effort=v, clip="bang_bang")),
+        ):
+            for v in grid:
+                z = score(tune_task, make(v), [args.tune_seed])["mean"]
+                tuning[key].append((v, z))
+                say(f"tune {key} {v:g}: zeta_eq {z:.5f}")
+            best[key] = max(tuning[key], key=lambda p: p[1])[0]
+    found["tuning"] = {"task": tune_task.name, "grids": tuning, "best": best}
+    say(f"tuned: {best}")
+
+    # 2. every task, every reference
+    for name, task in tasks.items():
+        cfg = task.config
+        c_opt, z_opt = exact_passive(task)
+        rows: dict[str, Any] = {}
+        policies: list[tuple[str, str, dict[str, Any]]] = [
+            ("zero", "zero", {}),
+            (f"passive, exact optimum ({c_opt / 1e3:.2f} kN s/m)", "constant", {"damping": c_opt}),
+        ]
+        for f in (0.5, 0.7, 1.4, 2.0):
+            policies.append((f"passive {c_opt * f / 1e3:.2f} kN s/m (sweep)", "constant", {"damping": c_opt * f}))
+        policies += [
+            ("control_1_t (paper)", "lyapunov", {}),
+            ("control_2_t (paper)", "reconstruction", {}),
+            (f"clipped LQR (effort {best['lqr']:g})", "clipped_lqr", {"effort": best["lqr"]}),
+            (f"bang-bang LQR (effort {best['bang']:g})", "clipped_lqr", {"effort": best["bang"], "clip": "bang_bang"}),
+            (f"clipped negative stiffness (k = {best['ns']:g}/g)", "negative_stiffness", {"k_ratio": best["ns"]}),
+        ]
+        for label, ref, kw in policies:
+            rows[label] = r = score(task, make_reference(ref, cfg, **kw), args.seeds)
+            say(
+                f"{name}: {label}: {task.metric} {r['mean']:.5g} [{r['low']:.5g}, {r['high']:.5g}],"
+                f" mean U {r['mean_damping'] / 1e3:.1f} kN s/m"
+            )
+        passive = {k: v for k, v in rows.items() if k.startswith("passive")}
+        if task.metric == "zeta_eq":
+            ref_label = max(passive, key=lambda k: passive[k]["mean"])
+        else:
+            ref_label = min(passive, key=lambda k: passive[k]["mean"])
+        found["tasks"][name] = {"c_opt": c_opt, "zeta_opt_exact": z_opt, "best_passive": ref_label, "rows": rows,
+                                "metric": task.metric, "seconds": task.seconds, "window": task.window}  # fmt: skip
+
+    # 3. the ceiling and the costs, on the tuning task
+    if "decay_1m" in tasks:
+        task = tasks["decay_1m"]
+        ceiling = {}
+        for effort, decay in ACTIVE_GRID[:2] if args.quick else ACTIVE_GRID:
+            r = active_lqg(task, effort, decay, args.seeds)
+            ceiling[f"effort {effort:g}, decay {decay:g}/s"] = r
+            say(f"active LQG effort {effort:g}, decay {decay:g}/s: zeta_eq {r['mean']:.4f}")
+        # the same LQR gain active and clipped: what clipping costs
+        clip_gain = active_lqg(task, best["lqr"], 0.0, args.seeds)
+        say(f"active LQG at the clipped LQR's gain (effort {best['lqr']:g}): zeta_eq {clip_gain['mean']:.5f}")
+        costs = {}
+        base = task.config
+        for label, changes in (
+            ("none of them (no noise, no filter, no delay)", {"noise": "none", "cutoff_hz": None, "delay_steps": 0}),
+            ("without noise", {"noise": "none"}),
+            ("without the filter", {"cutoff_hz": None}),
+            ("without the delay", {"delay_steps": 0}),
+        ):
+            cfg = base.replace(**changes)
+            r = score(task, make_reference("negative_stiffness", cfg, k_ratio=best["ns"]), args.seeds, cfg)
+            costs[label] = r
+            say(f"negative stiffness {label}: zeta_eq {r['mean']:.5f}")
+        found["ceiling"] = {"grid": ceiling, "clipped_lqr_gain_active": clip_gain, "costs": costs}
+    found["wall_s"] = time.perf_counter() - t0
+    if not args.quick:
+        (out / "semi_active.json").write_text(json.dumps(found, indent=1, default=float))
+        (out / "semi_active.md").write_text(report(found))
+    print(report(found))
+    return found
+
+
+def report(found: dict[str, Any]) -> str:
+    lines = [
+        "# Semi-active control of the converged rope against the best classical references\n",
+        "Converged plant (200 elements), the env's sensors (l/4, l/2, 3l/4, +-1 cm uniform noise), 10 Hz filter,"
+        f" 5-sample delay, decisions every 0.1 s; seeds {found['seeds']} (one episode each), 95% Student-t"
+        " intervals over them. Free decays: zeta_eq of q_1 (Theil-Sen fit of the envelope); the resonant task: the"
+        " mid-rope amplitude (m; drift = relative change over the window, 0 once steady). Laws on the observer"
+        f" tuned on {found['tuning']['task']} with seed {found['tune_seed']}: {found['tuning']['best']}.\n",
+    ]
+    for name, t in found["tasks"].items():
+        ref = t["rows"][t["best_passive"]]["mean"]
+        zeta = t["metric"] == "zeta_eq"
+        lines.append(f"\n## {name} ({t['seconds']:g} s, window {t['window'][0]:g}-{t['window'][1]:g} s)\n")
+        lines.append(
+            f"Best passive damper: exact optimum {t['c_opt'] / 1e3:.2f} kN s/m, zeta_1 = {t['zeta_opt_exact']:.5f}"
+            f" (exact); the reference below is the best measured passive row, {t['best_passive']}.\n"
+        )
+        head = "zeta_eq" if zeta else "amplitude (m)"
+        ratio = "/ best passive" if zeta else "best passive / this (amplitude reduction)"
+        lines.append(f"| policy | {head} [95%] | per seed | {ratio} | mean damping (kN s/m) |\n|---|---|---|---|---|")
+        for label, r in t["rows"].items():
+            per = ", ".join(f"{v:.5f}" if zeta else f"{v:.3f}" for v in r["per_seed"])
+            if not zeta:
+                per += " (drift " + ", ".join(f"{e[0]:+.2f}" for e in r["extra"]) + ")"
+            rat = r["mean"] / ref if zeta else (ref / r["mean"] if r["mean"] > 0 else float("inf"))
+            fmt = ".5f" if zeta else ".3f"
+            lines.append(
+                f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {per} | {rat:.2f} |"
+                f" {r['mean_damping'] / 1e3:.1f} |"
+            )
+    if "ceiling" in found:
+        c = found["ceiling"]
+        ref = found["tasks"]["decay_1m"]["rows"][found["tasks"]["decay_1m"]["best_passive"]]["mean"]
+        lines.append("\n## The ceiling and the costs (decay_1m)\n")
+        lines.append("| law | zeta_eq (mean over seeds) | / best passive |\n|---|---|---|")
+        for label, r in c["grid"].items():
+            lines.append(f"| active LQG, {label} | {r['mean']:.4f} | {r['mean'] / ref:.1f} |")
+        g = c["clipped_lqr_gain_active"]
+        lines.append(f"| active LQG at the clipped LQR's gain | {g['mean']:.5f} | {g['mean'] / ref:.2f} |")
+        for label, r in c["costs"].items():
+            lines.append(f"| clipped negative stiffness, {label} | {r['mean']:.5f} | {r['mean'] / ref:.2f} |")
+    lines.append(f"\nMade by `python baselines/semi_active.py` in {found['wall_s']:.0f} s.\n")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()

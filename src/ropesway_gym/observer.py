@@ -1,0 +1,305 @@
+r"""A Kalman observer of the rope for the semi-active laws: a reduced modal model with the damper's static
+correction, and the actuator's known delay and lag. numpy/scipy.
+
+The design model
+----------------
+The first ``r`` modes of the plant's modal form (:func:`ropesway_gym.statespace.modal_form`, eq. (M)), plus the
+static correction of the modes left out, where the damper acts. A point force ``F`` at ``y_d`` deflects the
+modes ``j > r`` quasi-statically by ``F beta_j / lam_j``, so the damper point sits at
+
+    w_d = beta_r' eta_r + g F,        g = sum_{j > r} beta_j^2 / lam_j            (m/N),           (S1)
+
+the flexibility of the left-out modes at the damper (about ``l_dp / T(l)`` near the car: 2.30e-4 m/N on the
+converged rope, against 2.33e-4 for the string of length ``l_dp``). The retained modes feel the force through
+``beta_r``,
+
+    rho eta_r'' + c_p eta_r' + diag(lam_r) eta_r = beta_r F,                                       (S2)
+
+and the damper gives ``F = -U w_d'`` (the car at rest). Eliminating ``F`` from (S1) makes ``w_d`` a first-order
+lag of the modes' deflection ``s = beta_r' eta_r`` with time constant ``tau = g U``:
+
+    tau w_d' + w_d = s.                                                                              (S3)
+
+A weak damper (``tau`` small) moves with the rope, a strong one locks the point and the segment between it and
+the car acts as a spring ``1 / g``; the optimal passive damper is near ``omega_1 g c = 1`` (``omega_1 g c_opt =
+0.99`` on the converged rope). Without (S1) a reduced modal model overstates the damper
+(:mod:`ropesway_gym.converged`), and a law that needs the damper's displacement or velocity cannot be written.
+
+Each sample ``dt`` the observer advances (S2)-(S3) with the damping ``U`` the actuator applies over that sample
+(the commands it was given, through a copy of the env's delay line and filter, :class:`BatchActuator`): (S3)
+exactly for ``s`` varying linearly over the sample, (S2) by the zero-order hold of the sample's mean force. At each
+decision it corrects the modes with the new sensor readings (the newest row of the sway observation) by a
+Kalman gain: the time-varying gain of the modal model (S2) with white modal accelerations of standard deviation
+``process_noise`` (m^(3/2)/s^2 per sqrt(s)) and the sensor noise's variance (uniform: ``level^2 / 3``), from a
+start that knows nothing of the velocities (a covariance ``initial_std`` on each state). The gain is the same
+for every rope (it does not depend on the data), precomputed until it converges.
+
+The disturbance (the machine-room motion) is not measured: for the observer it is process noise.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from ropesway_gym._checks import is_finite, is_int, require
+from ropesway_gym.actuator import BatchActuator
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.plant import PlantModel
+from ropesway_gym.statespace import ModalForm, modal_form
+
+Array = NDArray[np.float64]
+
+
+def plant_model(config: EnvConfig) -> PlantModel:
+    """The model the env of ``config`` integrates (as :class:`ropesway_gym.core.RopeSwayCore` builds it)."""
+    from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+    from ropesway_gym.model import RopeModel
+
+    c = config
+    if c.plant == "paper":
+        return RopeModel(c.rope, c.n_modes)
+    return ConvergedRopeModel(c.rope, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
+
+
+@dataclass(frozen=True, eq=False)
+class DamperPointModel:
+    """The design model (S1)-(S3) of the module docstring: ``r`` modes and the damper point.
+
+    Attributes:
+        lam, beta: the retained modes' stiffnesses (r,) and damper row (r,); ``rho``, ``c_p`` as in the plant.
+        g: flexibility of the left-out modes at the damper (S1), m/N.
+        sensors: rows (n_s, r) of the retained modes at the sensors, ``w(y_s) = sensors @ eta_r``.
+        mid: row (r,) of the mid-rope sway.
+        omega: the retained modes' undamped natural frequencies (r,), rad/s.
+    """
+
+    lam: Array
+    beta: Array
+    rho: float
+    c_p: float
+    g: float
+    sensors: Array
+    mid: Array
+
+    @property
+    def r(self) -> int:
+        return int(self.lam.size)
+
+    @property
+    def omega(self) -> Array:
+        return np.sqrt(self.lam / self.rho)
+
+    def joint(self, U: Array) -> Array:
+        """``A(U)`` (B, 2r + 1, 2r + 1) of the state ``(eta_r, eta_r', w_d)`` for dampings ``U`` (B,) > 0:
+        (S2) with ``F = (w_d - beta_r' eta_r) / g`` and (S3)."""
+        r, b, g, rho = self.r, self.beta, self.g, self.rho
+        n = 2 * r + 1
+        A0 = np.zeros((n, n))
+        A0[:r, r : 2 * r] = np.eye(r)
+        A0[r : 2 * r, :r] = -(np.diag(self.lam) + np.outer(b, b) / g) / rho
+        A0[r : 2 * r, r : 2 * r] = -self.c_p * np.eye(r) / rho
+        A0[r : 2 * r, -1] = b / (g * rho)
+        A = np.broadcast_to(A0, (np.size(U), n, n)).copy()
+        inv_tau = 1.0 / (g * np.asarray(U, dtype=float).reshape(-1))
+        A[:, -1, :r] = inv_tau[:, None] * b
+        A[:, -1, -1] = -inv_tau
+        return A
+
+    def continuous(self) -> tuple[Array, Array]:
+        """``A`` (2r, 2r), ``b`` (2r,) of (S2) with the force ``F`` as input, state ``x = (eta_r, eta_r')``."""
+        r = self.r
+        A = np.block([[np.zeros((r, r)), np.eye(r)], [-np.diag(self.lam) / self.rho, -self.c_p * np.eye(r) / self.rho]])
+        return A, np.concatenate([np.zeros(r), self.beta / self.rho])
+
+
+def damper_point_model(config: EnvConfig, n_retained: int = 3, modal: ModalForm | None = None) -> DamperPointModel:
+    """The design model of the env of ``config``: its plant's first ``n_retained`` modes and (S1)'s ``g``."""
+    modal = modal_form(plant_model(config)) if modal is None else modal
+    N = modal.n_modes
+    require(is_int(n_retained, 1) and n_retained <= N, "n_retained", n_retained, f"an integer in [1, {N}]")
+    r = int(n_retained)
+    rows = modal.mode_shapes(np.asarray(config.positions, dtype=float)).reshape(len(config.positions), N)
+    return DamperPointModel(
+        lam=modal.lam[:r].copy(), beta=modal.beta[:r].copy(), rho=modal.rho, c_p=modal.c_p,
+        g=float(np.sum(modal.beta[r:] ** 2 / modal.lam[r:])), sensors=rows[:, :r].copy(),
+        mid=modal.mode_shapes(0.5 * config.rope.l)[:r].copy(),
+    )  # fmt: skip
+
+
+def zoh(A: Array, B: Array, h: float) -> tuple[Array, Array]:
+    """Exact zero-order-hold sampling ``(Ad, Bd)`` of ``x' = A x + B u`` at period ``h``."""
+    n = A.shape[0]
+    B2 = B.reshape(n, -1)
+    M = np.zeros((n + B2.shape[1], n + B2.shape[1]))
+    M[:n, :n], M[:n, n:] = A * h, B2 * h
+    E = scipy.linalg.expm(M)
+    return E[:n, :n], E[:n, n:].reshape(B.shape)
+
+
+def noise_variance(config: EnvConfig) -> float:
+    """Variance of one sensor reading's noise (m^2): ``level^2 / 3`` uniform, ``level^2`` Gaussian; a floor of
+    (0.1 mm)^2 for ``noise="none"`` (the observer still weighs its model against the readings)."""
+    level = config.noise_level
+    var = {"uniform": level**2 / 3.0, "gaussian": level**2, "none": 0.0}[config.noise]
+    return max(var, 1e-8)
+
+
+class DamperObserver:
+    """Kalman estimates of the retained modes and the damper point for a batch of ropes (module docstring), from
+    their sway observations and the commands given.
+
+    The state is ``x = (eta_r, eta_r', w_d)`` (2r + 1,), linear for a known damping: ``x' = A(U) x`` with (S1)-(S3)
+    (:meth:`DamperPointModel.joint`). Each sample it is advanced by ``expm(A(U) dt)`` for the damping the actuator
+    applies then; each decision its covariance is advanced likewise and corrected with the new readings.
+
+    Args:
+        config: the env's configuration (sway observation required).
+        n_envs: ropes in the batch.
+        n_retained: modes of the design model.
+        process_noise: standard deviation density of the modal accelerations the filter assumes.
+        initial_std: standard deviation of each modal state at the start (m^(3/2) and m^(3/2)/s).
+        model: the design model, if already made.
+    """
+
+    def __init__(
+        self,
+        config: EnvConfig,
+        n_envs: int,
+        n_retained: int = 3,
+        process_noise: float = 1e-3,
+        initial_std: float = 30.0,
+        model: DamperPointModel | None = None,
+    ) -> None:
+        require(config.observation == "sway", "observation", config.observation, "'sway' for the observer")
+        for name, value in (("process_noise", process_noise), ("initial_std", initial_std)):
+            require(is_finite(value) and value > 0, name, value, "a finite number > 0")
+        self.config = c = config
+        self.m = m = damper_point_model(c, n_retained) if model is None else model
+        self.n_envs = B = int(n_envs)
+        n = 2 * m.r + 1
+        self.Qd = _process_covariance(m, c.decision_period, process_noise)
+        self.C = np.hstack([m.sensors, np.zeros((m.sensors.shape[0], m.r + 1))])
+        self.R = noise_variance(c) * np.eye(self.C.shape[0])
+        self.P0 = np.diag(np.concatenate([np.full(2 * m.r, initial_std**2), [(initial_std * m.beta[0]) ** 2]]))
+        self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, B)
+        self.x = np.zeros((B, n))
+        self.P = np.broadcast_to(self.P0, (B, n, n)).copy()
+        self.U = np.zeros(B)  # damping over the last sample
+        self.last_cmd = np.zeros(B)  # the commands of the decision under way
+
+    # ------------------------------------------------------------------ the estimates
+    @property
+    def s(self) -> Array:
+        """The retained modes' deflection at the damper, ``beta_r' eta_r`` (m)."""
+        return self.x[:, : self.m.r] @ self.m.beta
+
+    @property
+    def w_d(self) -> Array:
+        """The damper point's displacement (m)."""
+        return self.x[:, -1]
+
+    @property
+    def v_d(self) -> Array:
+        """The damper point's velocity (m/s): ``(s - w_d) / (g U)`` by (S3)."""
+        return (self.s - self.w_d) / (self.m.g * np.maximum(self.U, U_FLOOR))
+
+    @property
+    def force(self) -> Array:
+        """The damper's force on the rope, ``F = (w_d - s) / g`` (N; eq. S1)."""
+        return (self.w_d - self.s) / self.m.g
+
+    # ------------------------------------------------------------------ updates
+    def reset(self, rows: NDArray[np.bool_], readings: Array) -> None:
+        """Start ropes ``rows`` (B,) afresh: at rest with covariance ``P0``, corrected by their first readings
+        (B, n_s); the damper off and its delay line empty."""
+        if not rows.any():
+            return
+        idx = np.flatnonzero(rows)
+        for a in (self.x, self.U, self.last_cmd):
+            a[idx] = 0
+        self.P[idx] = self.P0
+        self.actuator.reset(idx)
+        self.correct(readings, idx)
+        self.x[idx, -1] = self.s[idx]  # the damper off: the point moves with the rope
+
+    def advance(self, U_cmd: Array, covariance: bool = True) -> None:
+        """One decision period with the commands ``U_cmd`` (B,) (N s/m) given at its start: the actuator and the
+        state sample by sample (and the covariance, with the period's process noise)."""
+        self.last_cmd = np.asarray(U_cmd, dtype=float).copy()
+        U = self.actuator.run(self.last_cmd, self.config.frame_skip)
+        Phi = None
+        for j in range(U.shape[1]):
+            E = self._sample(U[:, j])
+            Phi = E if Phi is None else E @ Phi
+        if covariance and Phi is not None:
+            self.P = Phi @ self.P @ np.swapaxes(Phi, 1, 2) + self.Qd
+            self.P = 0.5 * (self.P + np.swapaxes(self.P, 1, 2))
+
+    def _sample(self, U: Array) -> Array:
+        self.U = U
+        E = scipy.linalg.expm(self.m.joint(np.maximum(U, U_FLOOR)) * self.config.dt)  # (B, n, n)
+        self.x = np.einsum("bij,bj->bi", E, self.x)
+        return E
+
+    def correct(self, readings: Array, idx: NDArray[np.intp] | None = None) -> None:
+        """The Kalman correction of ropes ``idx`` (all if None) with their newest sensor readings (B, n_s)."""
+        idx = np.arange(self.n_envs) if idx is None else idx
+        P, C = self.P[idx], self.C
+        S = C @ P @ C.T + self.R  # (b, n_s, n_s)
+        L = np.swapaxes(np.linalg.solve(S, C @ P), 1, 2)  # P C' S^-1, (b, n, n_s)
+        innov = readings[idx] - self.x[idx] @ C.T
+        x = self.x.copy()
+        x[idx] += np.einsum("bij,bj->bi", L, innov)
+        self.x = x
+        P = P - L @ C @ P
+        self.P = self.P.copy()
+        self.P[idx] = 0.5 * (P + np.swapaxes(P, 1, 2))
+
+    def predicted(self, samples: int) -> DamperObserver:
+        """A copy advanced ``samples`` samples with the commands already in the delay line (then the decision's
+        command), for a law to act on the state its command will meet; its covariance is not advanced."""
+        ahead = copy.copy(self)
+        ahead.actuator = copy.deepcopy(self.actuator)
+        for _ in range(samples):
+            ahead._sample(ahead.actuator.step(self.last_cmd))
+        return ahead
+
+
+#: The least damping the observer models (N s/m): below it the damper point follows the rope within
+#: ``g U_FLOOR`` (0.2 ms on the converged rope), and (S3) stays finite.
+U_FLOOR = 1.0
+
+
+def _process_covariance(m: DamperPointModel, h: float, q: float) -> Array:
+    """Covariance over one decision period ``h`` of white modal accelerations of density ``q^2`` (Van Loan, on the
+    damper-free modal model), padded with zero for ``w_d`` (driven by the modes through (S3))."""
+    A, _ = m.continuous()
+    r, n = m.r, 2 * m.r
+    G = np.zeros((n, n))
+    G[r:, r:] = q**2 * np.eye(r)
+    E = scipy.linalg.expm(np.block([[-A, G], [np.zeros((n, n)), A.T]]) * h)
+    Q = np.zeros((n + 1, n + 1))
+    Q[:n, :n] = E[n:, n:].T @ E[:n, n:]
+    return 0.5 * (Q + Q.T)
+
+
+def lqr_gain(m: DamperPointModel, h: float, effort: float, decay: float = 0.0) -> Array:
+    """The gain ``K`` (2r,) of the discrete LQR ``F = -K x`` for (S2) sampled at ``h`` with the force held: cost per
+    period the retained modes' energy ``(eta' diag(lam) eta + rho eta'^2) / 2`` plus ``effort F^2``; ``decay``
+    (1/s) > 0 asks every closed-loop pole to decay at least that fast (the model's dynamics scaled by
+    ``exp(decay h)``, Anderson and Moore's prescribed degree of stability)."""
+    require(is_finite(effort) and effort > 0, "effort", effort, "a finite number > 0 (1/N^2 per energy unit)")
+    require(is_finite(decay) and decay >= 0, "decay", decay, "a finite number >= 0 1/s")
+    A, b = m.continuous()
+    Ad, bd = zoh(A, b, h)
+    grow = np.exp(decay * h)
+    Ad, bd = grow * Ad, grow * bd.reshape(-1, 1)
+    Q = 0.5 * np.diag(np.concatenate([m.lam, np.full(m.r, m.rho)]))
+    R = np.array([[effort]])
+    P = scipy.linalg.solve_discrete_are(Ad, bd, Q, R)
+    return np.linalg.solve(R + bd.T @ P @ bd, bd.T @ P @ Ad).ravel()

@@ -1,0 +1,139 @@
+"""Named tasks on the converged rope where the damper's authority dominates, and the metric each is scored by.
+
+With Table 1's rope damping the rope damps its first mode at 1.53% by itself, nine times what the best damper
+1 m above the car adds (0.175%; ``baselines/authority_budget.py``): there every law is a small share of the
+damping and a benchmark measures noise. The tasks here take that share away:
+
+========================  ======================================================================================
+``decay_1m``              the paper's test-1 start (``q(0) = 20, q_dot(0) = 5``), ``c_p = 0``, ``l_dp = 1 m``: 600 s
+``decay_3m``              the same with the damper 3 m above the car
+``decay_lowcp_1m``        the test-1 start with a low rope damping, ``c_p = 0.002`` (``zeta_rope = 0.097%``), 1 m
+``decay_lowcp_3m``        the same, 3 m
+``resonant_lowcp_1m``     at rest, the machine room moving 2 cm at the rope's exact first frequency, ``c_p = 0.002``,
+                          ``l_dp = 1 m``: 1500 s
+========================  ======================================================================================
+
+All keep the env's defaults otherwise: three laser sensors with +-1 cm uniform noise, the 10 Hz actuator filter,
+the 5-sample delay, decisions every 0.1 s, the converged plant of 200 elements. A free decay is scored by the
+equivalent first-mode damping ratio ``zeta_eq`` of ``info["q"][:, 0]`` (:func:`ropesway_gym.metrics.equivalent_damping`)
+over ``window``; the resonant task by the mid-rope sway's amplitude over ``window``
+(:func:`ropesway_gym.metrics.steady_amplitude`), whose drift says how steady it is. The episode length is
+``steps`` (``seconds`` / 0.1 s) and may be changed for any of them (``Task.with_seconds``).
+
+Each task is registered with Gymnasium as ``RopeSway-<Name>-v0`` (``gymnasium.make("RopeSway-Decay1m-v0")``,
+``gymnasium.make_vec("RopeSway-Decay1m-v0", num_envs=8, vectorization_mode="vector_entry_point")``), and
+``train.py --task decay_1m`` trains on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any, Literal
+
+from ropesway_gym._checks import is_finite, require
+from ropesway_gym.config import EnvConfig
+
+Metric = Literal["zeta_eq", "steady_amplitude"]
+
+#: The low rope damping of the ``lowcp`` tasks (N s/m^2): first-mode ratio ``c_p / (2 rho omega_1) = 0.097%``.
+LOW_C_P = 0.002
+
+
+@dataclass(frozen=True)
+class Task:
+    """A named task: the env's arguments, the episode length and how an episode is scored.
+
+    Attributes:
+        name: the task's key in :data:`TASKS`.
+        description: one line.
+        env_kwargs: ``EnvConfig`` arguments (YAML scalars; ``params`` a dict of :class:`RopeParams` fields).
+        seconds: episode length, s.
+        metric: ``"zeta_eq"`` (free decay) or ``"steady_amplitude"`` (forced).
+        window: the part of the episode the metric is fitted over, s.
+    """
+
+    name: str
+    description: str
+    env_kwargs: dict[str, Any] = field(hash=False)
+    seconds: float
+    metric: Metric
+    window: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        ok = is_finite(self.seconds) and self.seconds > 0
+        require(ok, "seconds", self.seconds, "a finite number > 0 s")
+        lo, hi = self.window
+        require(0 <= lo < hi <= self.seconds, "window", self.window, f"(t0, t1) with 0 <= t0 < t1 <= {self.seconds}")
+        ok = self.metric in ("zeta_eq", "steady_amplitude")
+        require(ok, "metric", self.metric, "'zeta_eq' or 'steady_amplitude'")
+
+    @cached_property
+    def config(self) -> EnvConfig:
+        return EnvConfig(**self.env_kwargs)
+
+    @property
+    def steps(self) -> int:
+        """Decisions per episode."""
+        return round(self.seconds / self.config.decision_period)
+
+    @property
+    def gym_id(self) -> str:
+        return "RopeSway-" + "".join(w.capitalize() for w in self.name.split("_")) + "-v0"
+
+    def with_seconds(self, seconds: float, window: tuple[float, float] | None = None) -> Task:
+        """The same task with episodes of ``seconds``. Unless ``window`` is given, a free decay keeps its window's
+        start and its distance from the end; a forced task's window keeps its distances from the end."""
+        S, (w0, w1) = self.seconds, self.window
+        if window is None:
+            window = (w0 if self.metric == "zeta_eq" else seconds - (S - w0), seconds - (S - w1))
+        return replace(self, seconds=float(seconds), window=(float(window[0]), float(window[1])))
+
+    def make_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for ``RopeSwayVectorEnv`` (and train.py's ``env_kwargs``): the env's arguments and
+        ``max_episode_steps``."""
+        return {**self.env_kwargs, "max_episode_steps": self.steps}
+
+
+def _task(name: str, description: str, scenario: str, c_p: float, l_dp: float, seconds: float, window: tuple) -> Task:
+    kwargs = {"scenario": scenario, "plant": "converged", "n_elements": 200, "params": {"c_p": c_p, "l_dp": l_dp}}
+    metric: Metric = "steady_amplitude" if scenario.startswith("resonant") else "zeta_eq"
+    return Task(name, description, kwargs, seconds, metric, window)
+
+
+TASKS: dict[str, Task] = {
+    t.name: t
+    for t in (
+        _task("decay_1m", "free decay, c_p = 0, damper 1 m above the car (test 1's physics)", "free_vibration",
+              0.0, 1.0, 600.0, (50.0, 550.0)),
+        _task("decay_3m", "free decay, c_p = 0, damper 3 m above the car", "free_vibration", 0.0, 3.0, 600.0,
+              (50.0, 550.0)),
+        _task("decay_lowcp_1m", f"free decay, c_p = {LOW_C_P} (zeta_rope 0.097%), damper 1 m above the car",
+              "free_vibration", LOW_C_P, 1.0, 600.0, (50.0, 550.0)),
+        _task("decay_lowcp_3m", f"free decay, c_p = {LOW_C_P}, damper 3 m above the car", "free_vibration",
+              LOW_C_P, 3.0, 600.0, (50.0, 550.0)),
+        _task("resonant_lowcp_1m", f"driven at the first frequency, c_p = {LOW_C_P}, damper 1 m above the car",
+              "resonant_f1", LOW_C_P, 1.0, 1500.0, (1200.0, 1500.0)),
+    )
+}  # fmt: skip
+
+
+def get_task(name: str) -> Task:
+    require(isinstance(name, str) and name in TASKS, "task", name, f"one of {sorted(TASKS)}")
+    return TASKS[name]
+
+
+def register_tasks() -> None:
+    """Register every task with Gymnasium as :attr:`Task.gym_id` (done by ``import ropesway_gym``)."""
+    from gymnasium.envs.registration import register, registry
+
+    for t in TASKS.values():
+        if t.gym_id in registry:
+            continue
+        register(
+            id=t.gym_id,
+            entry_point="ropesway_gym.envs.rope_sway:RopeSwayEnv",
+            vector_entry_point="ropesway_gym.envs.rope_sway_vector:RopeSwayVectorEnv",
+            max_episode_steps=t.steps,
+            kwargs=dict(t.env_kwargs),
+        )
