@@ -55,7 +55,7 @@ def test_numpy_scalars_become_python_numbers() -> None:
         ("cutoff_hz", -1.0),
         ("n_elements", 40),  # only with plant="converged"
         ("scenario", "nowhere"),
-        ("params", {"l": 300.0}),
+        ("params", "Table 1"),  # a dict of RopeParams fields is allowed (test_semi_active.py)
     ],
 )
 def test_bad_values_name_the_field(key: str, value: object) -> None:

@@ -13,9 +13,12 @@ from ropesway_gym import RopeParams, RopeSwayEnv
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.policies import (
     REFERENCES,
+    ClippedLQRPolicy,
     ConstantDampingPolicy,
     LyapunovPolicy,
     LyapunovReconstructionPolicy,
+    NegativeStiffnessPolicy,
+    ObserverPolicy,
     ReferencePolicy,
     ZeroPolicy,
     make_reference,
@@ -155,6 +158,10 @@ def test_policies_need_a_configuration() -> None:
 def test_a_policy_from_the_config_is_the_policy_from_the_env(name: str, kwargs: dict) -> None:
     """From an EnvConfig, the single env, the vector env or a wrapper: the same actions."""
     config = EnvConfig(scenario="random", action_space="physical", c_max=5e5, **kwargs)
+    if issubclass(REFERENCES[name], ObserverPolicy) and config.observation == "state":
+        with pytest.raises(ValueError, match="observation='state' is not allowed"):
+            make_reference(name, config)
+        return
     vec = gym.make_vec("RopeSway-v0", num_envs=3, vectorization_mode="vector_entry_point", config=config)
     obs, _ = vec.reset(seed=0)
     for _ in range(10):
@@ -172,11 +179,13 @@ def test_registry_names_its_policies_and_refuses_unknown_ones() -> None:
         "constant": ConstantDampingPolicy,
         "lyapunov": LyapunovPolicy,
         "reconstruction": LyapunovReconstructionPolicy,
+        "clipped_lqr": ClippedLQRPolicy,
+        "negative_stiffness": NegativeStiffnessPolicy,
     }
     config = EnvConfig()
     assert isinstance(make_reference("constant", config, damping=3e4), ConstantDampingPolicy)
     assert make_reference("reconstruction", config, v1_max=2e5).v1_max == 2e5
-    with pytest.raises(ValueError, match=r"name='pid' is not allowed: name must be one of \['constant', 'lyapunov'"):
+    with pytest.raises(ValueError, match=r"name='pid' is not allowed: name must be one of \['clipped_lqr', 'constant'"):
         make_reference("pid", config)
     with pytest.raises(ValueError, match=r"u_max=1\.0 is not allowed: 'zero' \(ZeroPolicy\) takes no arguments"):
         make_reference("zero", config, u_max=1.0)

@@ -117,11 +117,16 @@ class DamperPointModel:
         return A, np.concatenate([np.zeros(r), self.beta / self.rho])
 
 
-def damper_point_model(config: EnvConfig, n_retained: int = 3, modal: ModalForm | None = None) -> DamperPointModel:
-    """The design model of the env of ``config``: its plant's first ``n_retained`` modes and (S1)'s ``g``."""
+def damper_point_model(
+    config: EnvConfig, n_retained: int | None = None, modal: ModalForm | None = None
+) -> DamperPointModel:
+    """The design model of the env of ``config``: its plant's first ``n_retained`` modes (None: 3, or all but one
+    of a smaller plant) and (S1)'s ``g`` of the others (at least one is left out)."""
     modal = modal_form(plant_model(config)) if modal is None else modal
     N = modal.n_modes
-    require(is_int(n_retained, 1) and n_retained <= N, "n_retained", n_retained, f"an integer in [1, {N}]")
+    require(N >= 2, "n_modes", N, "at least 2 plant modes: one retained, one for the static correction")
+    n_retained = min(3, N - 1) if n_retained is None else n_retained
+    require(is_int(n_retained, 1) and n_retained < N, "n_retained", n_retained, f"None or an integer in [1, {N - 1}]")
     r = int(n_retained)
     rows = modal.mode_shapes(np.asarray(config.positions, dtype=float)).reshape(len(config.positions), N)
     return DamperPointModel(
@@ -170,7 +175,7 @@ class DamperObserver:
         self,
         config: EnvConfig,
         n_envs: int,
-        n_retained: int = 3,
+        n_retained: int | None = None,
         process_noise: float = 1e-3,
         initial_std: float = 30.0,
         model: DamperPointModel | None = None,

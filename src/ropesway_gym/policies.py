@@ -228,7 +228,9 @@ class ObserverPolicy(ReferencePolicy):
     row; the law (:meth:`law`) acts on the state predicted ``lead`` samples ahead (None: the actuator's delay, so
     the command meets the state it was computed for)."""
 
-    def __init__(self, config: Any, n_retained: int = 3, process_noise: float = 1e-3, lead: int | None = None) -> None:
+    def __init__(
+        self, config: Any, n_retained: int | None = None, process_noise: float = 1e-3, lead: int | None = None
+    ) -> None:
         super().__init__(config)
         from ropesway_gym.observer import damper_point_model
 
@@ -280,14 +282,16 @@ def _clip(F: Array, v: Array, c_max: float, bang_bang: bool = False) -> Array:
 class NegativeStiffnessPolicy(ObserverPolicy):
     """Clipped negative stiffness: the desired force ``F = k w_d - c v_d`` on the estimated damper point, ``k =
     k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
-    :mod:`ropesway_gym.observer`, about ``T(l) / l_dp``), given where it dissipates."""
+    :mod:`ropesway_gym.observer`, about ``T(l) / l_dp``), given where it dissipates. The default ``k_ratio`` is the
+    best of ``baselines/semi_active.py``'s tuning on ``decay_1m`` (the edge of its grid 0.7-0.95: at 1 the
+    segment's stiffness is cancelled and the point is unrestrained)."""
 
     def __init__(
         self,
         config: Any,
-        k_ratio: float = 0.9,
+        k_ratio: float = 0.95,
         c: float = 1.0e3,
-        n_retained: int = 3,
+        n_retained: int | None = None,
         process_noise: float = 1e-3,
         lead: int | None = None,
     ) -> None:
@@ -303,14 +307,16 @@ class NegativeStiffnessPolicy(ObserverPolicy):
 class ClippedLQRPolicy(ObserverPolicy):
     """Clipped-optimal control (Dyke et al. 1996): the desired force ``F = -K x`` of a discrete LQR on the design
     model (S2) at the decision period (cost: the retained modes' energy plus ``effort F^2``), given by the damper
-    where it dissipates; ``clip="bang_bang"``: ``U = c_max`` there, else 0."""
+    where it dissipates; ``clip="bang_bang"``: ``U = c_max`` there, else 0. The default ``effort`` is the best of
+    ``baselines/semi_active.py``'s tuning of the continuous clip on ``decay_1m`` (grid 1e-5-1e-2; the bang-bang
+    clip's best there is 1e-5)."""
 
     def __init__(
         self,
         config: Any,
-        effort: float = 1e-8,
+        effort: float = 1e-2,
         clip: str = "continuous",
-        n_retained: int = 3,
+        n_retained: int | None = None,
         process_noise: float = 1e-3,
         lead: int | None = None,
     ) -> None:
