@@ -51,6 +51,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import (
     DummyVecEnv,
@@ -64,7 +65,7 @@ from stable_baselines3.common.vec_env import (
 import ropesway_gym
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import ALGOS, SB3Agent
+from ropesway_gym.learned import ALGO_NAMES, ALGOS, SB3Agent, algo_class
 from ropesway_gym.sb3_vec import SB3VecEnvAdapter
 from ropesway_gym.tasks import TASKS, get_task
 
@@ -83,6 +84,8 @@ RUN_KEYS = (
     "n_eval_episodes",
     "checkpoint_freq",
     "policy",
+    "noise_type",
+    "noise_std",
 )
 
 
@@ -144,6 +147,8 @@ RANGES: dict[str, tuple[Any, str]] = {
     "learning_starts": (lambda x: x >= 0, "an integer >= 0"),
     "gradient_steps": (lambda x: x >= 1 or x == -1, "an integer >= 1, or -1"),
 }
+#: Overrides that belong in ``policy_kwargs`` (the policy's, not the algorithm's).
+POLICY_KEYS = ("net_arch", "log_std_init", "lstm_hidden_size", "n_quantiles")
 #: Parameters that take zoo's ``lin_<value>`` schedule.
 SCHEDULES = ("learning_rate", "clip_range", "clip_range_vf")
 
@@ -157,6 +162,11 @@ def check_run_keys(hp: dict[str, Any]) -> None:
         raise _refuse("normalize", hp["normalize"], "true, false or a mapping of VecNormalize arguments")
     if not isinstance(hp.get("env_kwargs") or {}, dict):
         raise _refuse("env_kwargs", hp["env_kwargs"], "a mapping")
+    if hp.get("noise_type") not in (None, "normal"):
+        raise _refuse("noise_type", hp["noise_type"], "'normal' (or no noise_type)")
+    std = hp.get("noise_std", 0.1)
+    if not (_number(std) and math.isfinite(std) and std > 0):
+        raise _refuse("noise_std", std, "a finite number > 0")
 
 
 def check_algo_kwargs(algo: type[BaseAlgorithm], kw: dict[str, Any]) -> None:
@@ -198,10 +208,11 @@ def load_hyperparams(algo: str, env_id: str, overrides: dict[str, Any]) -> dict[
 
 
 def with_overrides(hp: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """``hp`` updated by ``overrides``; ``net_arch=...`` and ``log_std_init=...`` go into ``policy_kwargs``."""
+    """``hp`` updated by ``overrides``; the ``POLICY_KEYS`` (``net_arch=...``, ``log_std_init=...``, ...) go into
+    ``policy_kwargs``."""
     hp = dict(hp)
     for key, value in overrides.items():
-        if key in ("net_arch", "log_std_init"):
+        if key in POLICY_KEYS:
             hp["policy_kwargs"] = {**(hp.get("policy_kwargs") or {}), key: value}
         else:
             hp[key] = value
@@ -229,6 +240,16 @@ def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
                 raise _refuse(key, kw[key], "lin_<number > 0>")
             kw[key] = linear_schedule(initial)
     return kw
+
+
+def action_noise(hp: dict[str, Any], env: VecEnv) -> dict[str, Any]:
+    """zoo's ``noise_type: normal`` and ``noise_std: s``: Gaussian exploration noise of standard deviation ``s`` on
+    each action (TD3, and SAC or TQC if asked), as ``{"action_noise": ...}``; nothing without a ``noise_type``."""
+    if hp.get("noise_type") is None:  # checked by check_run_keys
+        return {}
+    std = hp.get("noise_std", 0.1)
+    n = int(np.prod(env.action_space.shape or (1,)))
+    return {"action_noise": NormalActionNoise(np.zeros(n), float(std) * np.ones(n))}
 
 
 def linear_schedule(initial: float) -> Any:
@@ -490,7 +511,7 @@ def save_final(model: BaseAlgorithm, run_dir: Path) -> None:
 # ---------------------------------------------------------------------- entry point
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--algo", required=True, choices=sorted(ALGOS))
+    ap.add_argument("--algo", required=True, choices=ALGO_NAMES)
     ap.add_argument("--env", default="RopeSway-v0")
     ap.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the yml)")
     ap.add_argument("--seed", type=int, default=0)
@@ -506,6 +527,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.timesteps is not None and args.timesteps < 1:
         raise SystemExit(f"--timesteps={args.timesteps} is not allowed: --timesteps must be >= 1")
+    try:
+        algo_class(args.algo)
+    except ValueError as e:
+        raise SystemExit(f"--algo: {e}") from None
     if args.task is not None and args.task not in TASKS:
         raise SystemExit(f"--task={args.task!r} is not allowed: --task must be one of {sorted(TASKS)}")
     if args.threads < 1:
@@ -602,6 +627,7 @@ def main(argv: list[str] | None = None) -> Path:
                 device="cpu",
                 verbose=args.verbose,
                 tensorboard_log=str(run_dir / "tb"),
+                **action_noise(hp, env),
                 **kw,
             )
         except (ValueError, TypeError, AssertionError) as e:

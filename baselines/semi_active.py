@@ -19,7 +19,10 @@ and what clipping, the filter, the delay and the noise each cost the best semi-a
 
 Writes ``baselines/results/semi_active.md`` and ``.json`` (``--out``) and prints each figure as it is measured.
 
-    python baselines/semi_active.py [--seeds 0 1 2] [--tasks decay_1m ...] [--tune-seed 100] [--quick]
+    python baselines/semi_active.py [--seeds 0 1 2] [--tasks decay_1m ...] [--tune-seed 100] [--no-tune]
+                                    [--decay-seconds 600] [--forced-seconds 1500] [--quick]
+
+The report is rewritten after each task, so an interrupted run keeps what it measured.
 """
 
 from __future__ import annotations
@@ -173,6 +176,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     ap.add_argument("--tune-seed", type=int, default=100)
+    ap.add_argument("--decay-seconds", type=float, default=None, help="free-decay episodes, s (default: the tasks')")
+    ap.add_argument("--forced-seconds", type=float, default=None, help="forced episodes, s (default: the task's)")
+    ap.add_argument("--no-tune", action="store_true", help="the laws' tuned defaults instead of tuning again")
     ap.add_argument("--quick", action="store_true", help="60-s episodes, no tuning: a smoke test of the script")
     ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
     args = ap.parse_args(argv)
@@ -181,6 +187,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     out = writable_dir("--out", args.out)
     t0 = time.perf_counter()
     tasks = {n: TASKS[n] for n in args.tasks}
+    for n, t in tasks.items():
+        seconds = args.decay_seconds if t.metric == "zeta_eq" else args.forced_seconds
+        if seconds is not None:
+            try:
+                tasks[n] = t.with_seconds(seconds)
+            except ValueError as e:
+                raise SystemExit(f"--{'decay' if t.metric == 'zeta_eq' else 'forced'}-seconds={seconds}: {e}") from None
     if args.quick:
         short = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0)}
         tasks = {n: t.with_seconds(60.0, short[t.metric]) for n, t in tasks.items()}
@@ -191,9 +204,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     # 1. tuning on decay_1m (or the first task), one seed not among the evaluation seeds
     tune_task = tasks.get("decay_1m", next(iter(tasks.values())))
-    best = {"ns": 0.9, "lqr": 1e-4, "bang": 1e-4}
+    best = {"ns": 0.95, "lqr": 1e-2, "bang": 1e-5}  # the tuning's result on decay_1m, seed 100 (the laws' defaults)
     tuning: dict[str, list[tuple[float, float]]] = {"ns": [], "lqr": [], "bang": []}
-    if not args.quick:
+    if not (args.quick or args.no_tune):
         cfg = tune_task.config
         for key, grid, make in (
             ("ns", NS_GRID, lambda v: make_reference("negative_stiffness", cfg, k_ratio=v)),
@@ -239,6 +252,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             ref_label = min(passive, key=lambda k: passive[k]["mean"])
         found["tasks"][name] = {"c_opt": c_opt, "zeta_opt_exact": z_opt, "best_passive": ref_label, "rows": rows,
                                 "metric": task.metric, "seconds": task.seconds, "window": task.window}  # fmt: skip
+        if not args.quick:  # what is measured so far, after each task
+            found["wall_s"] = time.perf_counter() - t0
+            write(out, found)
 
     # 3. the ceiling and the costs, on the tuning task
     if "decay_1m" in tasks:
@@ -265,11 +281,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             say(f"negative stiffness {label}: zeta_eq {r['mean']:.5f}")
         found["ceiling"] = {"grid": ceiling, "clipped_lqr_gain_active": clip_gain, "costs": costs}
     found["wall_s"] = time.perf_counter() - t0
+    found["complete"] = True
     if not args.quick:
-        (out / "semi_active.json").write_text(json.dumps(found, indent=1, default=float))
-        (out / "semi_active.md").write_text(report(found))
+        write(out, found)
     print(report(found))
     return found
+
+
+def write(out: Path, found: dict[str, Any]) -> None:
+    (out / "semi_active.json").write_text(json.dumps(found, indent=1, default=float))
+    (out / "semi_active.md").write_text(report(found))
 
 
 def report(found: dict[str, Any]) -> str:
@@ -313,7 +334,8 @@ def report(found: dict[str, Any]) -> str:
         lines.append(f"| active LQG at the clipped LQR's gain | {g['mean']:.5f} | {g['mean'] / ref:.2f} |")
         for label, r in c["costs"].items():
             lines.append(f"| clipped negative stiffness, {label} | {r['mean']:.5f} | {r['mean'] / ref:.2f} |")
-    lines.append(f"\nMade by `python baselines/semi_active.py` in {found['wall_s']:.0f} s.\n")
+    done = "" if found.get("complete") else " so far (the run goes on)"
+    lines.append(f"\nMade by `python baselines/semi_active.py` in {found['wall_s']:.0f} s{done}.\n")
     return "\n".join(lines)
 
 

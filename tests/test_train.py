@@ -39,6 +39,10 @@ TINY = {
         "net_arch=[32,32]",
     ],
 }
+TINY["td3"] = TINY["tqc"] = TINY["sac"]
+TINY["a2c"] = ["n_envs=2", "n_steps=16", "eval_freq=128", "n_eval_episodes=1", "checkpoint_freq=128"]
+TINY["recurrentppo"] = [*TINY["ppo"], "lstm_hidden_size=16"]
+OFF_POLICY = ("sac", "td3", "tqc")
 
 
 def run(tmp_path: Path, algo: str, steps: int, *extra: str) -> Path:
@@ -141,7 +145,7 @@ def _sets(run_dir: Path) -> list[tuple[int, Path]]:
     return train.checkpoint_sets(run_dir / "checkpoints")
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "a2c", "tqc", "recurrentppo"])
 def test_train_writes_run_and_resumes(tmp_path: Path, algo: str, capsys: pytest.CaptureFixture[str]) -> None:
     run_dir = run(tmp_path, algo, 256)
     for f in ("model.zip", "config.yml", "command.txt", "learning_curve.csv", "evaluations.npz", "best_model.zip"):
@@ -154,7 +158,8 @@ def test_train_writes_run_and_resumes(tmp_path: Path, algo: str, capsys: pytest.
     assert len(sets) == 2 and sets[0][0] == 256  # older sets pruned; the newest is the final one
     files = {p.name for p in sets[0][1].iterdir()}
     assert {"model.zip", "manifest.json"} <= files
-    assert ("replay_buffer.pkl" in files) == (algo == "sac") and ("vecnormalize.pkl" in files) == (algo == "ppo")
+    assert ("replay_buffer.pkl" in files) == (algo in OFF_POLICY)
+    assert ("vecnormalize.pkl" in files) == (algo not in OFF_POLICY)  # the yml's normalize
 
     with pytest.raises(SystemExit, match="--resume"):
         run(tmp_path, algo, 256)
@@ -165,7 +170,7 @@ def test_train_writes_run_and_resumes(tmp_path: Path, algo: str, capsys: pytest.
     last = _sets(run_dir)[0][0]
     run(tmp_path, algo, 512, "--resume")
     assert f"from checkpoint step_{last:012d}" in capsys.readouterr().out
-    resumed = train.ALGOS[algo].load(run_dir / "model.zip")
+    resumed = train.algo_class(algo).load(run_dir / "model.zip")
     assert resumed.num_timesteps >= 512
     lines = (run_dir / "train_time.txt").read_text().splitlines()
     assert len(lines) == 2 and f'"from": {last}' in lines[1]

@@ -18,11 +18,33 @@ from typing import Any
 import numpy as np
 import yaml
 from numpy.typing import NDArray
-from stable_baselines3 import PPO, SAC
+from stable_baselines3 import A2C, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
-ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
+#: The algorithms by name: SB3's A2C, PPO, SAC and TD3, and sb3-contrib's TQC and RecurrentPPO when it is installed
+#: (``pip install "ropesway_gym[contrib]"``; :func:`algo_class` says so when it is not).
+ALGOS: dict[str, type[BaseAlgorithm]] = {"a2c": A2C, "ppo": PPO, "sac": SAC, "td3": TD3}
+#: The names of sb3-contrib's algorithms, known whether it is installed or not.
+CONTRIB = ("recurrentppo", "tqc")
+try:
+    from sb3_contrib import TQC, RecurrentPPO
+
+    ALGOS.update({"recurrentppo": RecurrentPPO, "tqc": TQC})
+except ImportError:  # the optional extra is not installed
+    pass
+#: Every algorithm name the tools accept.
+ALGO_NAMES = tuple(sorted({*ALGOS, *CONTRIB}))
+
+
+def algo_class(name: str) -> type[BaseAlgorithm]:
+    """The algorithm ``name`` (one of :data:`ALGO_NAMES`); a ``ValueError`` naming what is allowed, or the extra to
+    install for sb3-contrib's."""
+    if name in ALGOS:
+        return ALGOS[name]
+    if name in CONTRIB:
+        raise ValueError(f'algo={name!r} needs sb3-contrib: pip install "ropesway_gym[contrib]"')
+    raise ValueError(f"algo={name!r} is not allowed: algo must be one of {list(ALGO_NAMES)}")
 
 
 class SB3Agent:
@@ -70,15 +92,14 @@ def load_agent(
         norm_file = p / model_file.replace("model.zip", "vecnormalize.pkl")
     elif p.suffix == ".zip" and p.exists():
         if algo is None:
-            raise ValueError(f"algo=None is not allowed for a bare model file ({p}): give algo='ppo' or 'sac'")
+            raise ValueError(f"algo=None is not allowed for a bare model file ({p}): give one of {list(ALGO_NAMES)}")
         zip_file, norm_file = p, p.with_name("vecnormalize.pkl")
     else:
         raise ValueError(f"path={str(p)!r} is not allowed: path must be a run directory or an existing .zip file")
-    if algo not in ALGOS:
-        raise ValueError(f"algo={algo!r} is not allowed: algo must be one of {sorted(ALGOS)}")
+    cls = algo_class(algo)
     if not zip_file.exists():
         raise ValueError(f"model_file={model_file!r} is not allowed: {zip_file} does not exist")
-    model = ALGOS[algo].load(zip_file, device=device)
+    model = cls.load(zip_file, device=device)
     normalizer = None
     if norm_file.exists():
         with norm_file.open("rb") as f:

@@ -40,6 +40,7 @@ The disturbance (the machine-room motion) is not measured: for the observer it i
 from __future__ import annotations
 
 import copy
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,7 +161,8 @@ class DamperObserver:
 
     The state is ``x = (eta_r, eta_r', w_d)`` (2r + 1,), linear for a known damping: ``x' = A(U) x`` with (S1)-(S3)
     (:meth:`DamperPointModel.joint`). Each sample it is advanced by ``expm(A(U) dt)`` for the damping the actuator
-    applies then; each decision its covariance is advanced likewise and corrected with the new readings.
+    applies then (to the nearest of ``GRID_PER_DECADE`` points a decade); each decision its covariance is advanced
+    likewise and corrected with the new readings.
 
     Args:
         config: the env's configuration (sway observation required).
@@ -196,6 +198,7 @@ class DamperObserver:
         self.P = np.broadcast_to(self.P0, (B, n, n)).copy()
         self.U = np.zeros(B)  # damping over the last sample
         self.last_cmd = np.zeros(B)  # the commands of the decision under way
+        self._table = transition_table(m, c.dt, c.c_max)  # expm(A(U) dt) on the grid of U
 
     # ------------------------------------------------------------------ the estimates
     @property
@@ -246,10 +249,15 @@ class DamperObserver:
             self.P = 0.5 * (self.P + np.swapaxes(self.P, 1, 2))
 
     def _sample(self, U: Array) -> Array:
-        self.U = U
-        E = scipy.linalg.expm(self.m.joint(np.maximum(U, U_FLOOR)) * self.config.dt)  # (B, n, n)
+        k = np.rint(np.log10(np.maximum(U, U_FLOOR) / U_FLOOR) * GRID_PER_DECADE).astype(np.int64)
+        self.U = U_FLOOR * 10.0 ** (k / GRID_PER_DECADE)  # the damping the model assumes
+        E = self._transitions(k)  # (B, n, n)
         self.x = np.einsum("bij,bj->bi", E, self.x)
         return E
+
+    def _transitions(self, k: NDArray[np.int64]) -> Array:
+        """``expm(A(U_k) dt)`` for grid indices ``k`` (B,), from the model's table (:func:`transition_table`)."""
+        return self._table[np.minimum(k, len(self._table) - 1)]
 
     def correct(self, readings: Array, idx: NDArray[np.intp] | None = None) -> None:
         """The Kalman correction of ropes ``idx`` (all if None) with their newest sensor readings (B, n_s)."""
@@ -278,6 +286,26 @@ class DamperObserver:
 #: The least damping the observer models (N s/m): below it the damper point follows the rope within
 #: ``g U_FLOOR`` (0.2 ms on the converged rope), and (S3) stays finite.
 U_FLOOR = 1.0
+#: The observer takes the applied damping to the nearest point of a logarithmic grid from ``U_FLOOR``, this many
+#: per decade (0.58% apart: a model error far below the rest), so each sample's ``expm`` is looked up in a table
+#: made once (:func:`transition_table`); an ``expm`` per sample made an episode 50 times slower. Measured on
+#: decay_1m, seeds 0-2: zeta_eq of the clipped LQR and negative stiffness change by 3e-4 of their value.
+GRID_PER_DECADE = 400
+
+
+_TABLES: weakref.WeakKeyDictionary[DamperPointModel, dict[tuple[float, float], Array]] = weakref.WeakKeyDictionary()
+
+
+def transition_table(m: DamperPointModel, dt: float, c_max: float) -> Array:
+    """``expm(A(U) dt)`` (K, 2r + 1, 2r + 1) for ``U = U_FLOOR 10^(k / GRID_PER_DECADE)``, k = 0 .. K - 1 up to
+    ``c_max``: one batched ``expm``, made once per model and period and kept while the model lives."""
+    tables = _TABLES.setdefault(m, {})
+    key = (float(dt), float(c_max))
+    if key not in tables:
+        K = int(np.ceil(np.log10(max(c_max, U_FLOOR) / U_FLOOR) * GRID_PER_DECADE)) + 1
+        U = U_FLOOR * 10.0 ** (np.arange(K) / GRID_PER_DECADE)
+        tables[key] = scipy.linalg.expm(m.joint(U) * dt)
+    return tables[key]
 
 
 def _process_covariance(m: DamperPointModel, h: float, q: float) -> Array:
