@@ -19,8 +19,8 @@ and what clipping, the filter, the delay and the noise each cost the best semi-a
 
 Writes ``baselines/results/semi_active.md`` and ``.json`` (``--out``) and prints each figure as it is measured.
 
-    python baselines/semi_active.py [--seeds 0 1 2] [--tasks decay_1m ...] [--tune-seed 100] [--no-tune]
-                                    [--decay-seconds 600] [--forced-seconds 1500] [--quick]
+    python baselines/semi_active.py [--seeds 0 1 2 3 4] [--tasks decay_1m ...] [--tune-seed 100] [--no-tune]
+                                    [--decay-seconds 600] [--forced-seconds 1500] [--quick] [--report-only]
 
 The report is rewritten after each task, so an interrupted run keeps what it measured.
 """
@@ -99,7 +99,8 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
     """An active force at the damper point: LQR ``F = -K x_hat`` (``observer.lqr_gain``) on the Kalman estimate of
     the design model's modes (force known, predicted over the delay), the force through the same delay and 10 Hz
     filter (not clipped), on the full converged plant sampled exactly; sensor noise as the env's. Returns
-    ``zeta_eq`` per seed, fitted from 5 s until the envelope falls below 2% of its start (or the task's window end)."""
+    ``zeta_eq`` per seed, fitted from 5 s until the envelope falls below 2% of its start (or the task's window end;
+    a decay with fewer than 4 envelope peaks above 2% by the least-squares log decrement of those peaks)."""
     cfg = task.config
     model = ConvergedRopeModel(cfg.rope, cfg.n_elements or 200, cfg.n_modes)
     modal = modal_form(model)
@@ -159,9 +160,16 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
     out = []
     for i in range(B):
         tp, ap = envelope_peaks(t, q1[:, i])
-        below = np.flatnonzero((tp > 5.0) & (ap < 0.02 * ap[0]))
-        end = min(task.window[1], float(tp[below[0]]) if below.size else task.window[1])
-        out.append(equivalent_damping(t, q1[:, i], w1, (5.0, end)).zeta_eq)
+        keep = tp > 5.0
+        tp, ap = tp[keep], ap[keep]
+        below = np.flatnonzero(ap < 0.02 * ap[0])
+        n_above = int(below[0]) if below.size else tp.size
+        if n_above >= 4:
+            end = float(tp[n_above - 1]) if below.size else task.window[1]
+            out.append(equivalent_damping(t, q1[:, i], w1, (5.0, min(end, task.window[1]))).zeta_eq)
+        else:  # a decay too fast for 4 peaks above 2%: the least-squares log decrement of those there are
+            n = max(n_above, 2)
+            out.append(float(-np.polyfit(tp[:n], np.log(ap[:n]), 1)[0] / w1))
     return {"per_seed": out, "mean": float(np.mean(out))}
 
 
@@ -173,18 +181,24 @@ def _advance(P: np.ndarray, Ad: np.ndarray, n: int) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------- the run
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     ap.add_argument("--tune-seed", type=int, default=100)
     ap.add_argument("--decay-seconds", type=float, default=None, help="free-decay episodes, s (default: the tasks')")
     ap.add_argument("--forced-seconds", type=float, default=None, help="forced episodes, s (default: the task's)")
     ap.add_argument("--no-tune", action="store_true", help="the laws' tuned defaults instead of tuning again")
     ap.add_argument("--quick", action="store_true", help="60-s episodes, no tuning: a smoke test of the script")
+    ap.add_argument("--report-only", action="store_true", help="rewrite semi_active.md from semi_active.json")
     ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
     args = ap.parse_args(argv)
     if args.tune_seed in args.seeds:
         raise SystemExit(f"--tune-seed={args.tune_seed} is not allowed: it must not be one of --seeds {args.seeds}")
     out = writable_dir("--out", args.out)
+    if args.report_only:
+        found = json.loads((out / "semi_active.json").read_text())
+        (out / "semi_active.md").write_text(report(found))
+        print(report(found))
+        return found
     t0 = time.perf_counter()
     tasks = {n: TASKS[n] for n in args.tasks}
     for n, t in tasks.items():
@@ -312,15 +326,21 @@ def report(found: dict[str, Any]) -> str:
         )
         head = "zeta_eq" if zeta else "amplitude (m)"
         ratio = "/ best passive" if zeta else "best passive / this (amplitude reduction)"
-        lines.append(f"| policy | {head} [95%] | per seed | {ratio} | mean damping (kN s/m) |\n|---|---|---|---|---|")
+        lines.append(
+            f"| policy | {head} [95%] | per seed | {ratio} | beats the best passive (intervals apart) |"
+            " mean damping (kN s/m) |\n|---|---|---|---|---|---|"
+        )
+        best = t["rows"][t["best_passive"]]
         for label, r in t["rows"].items():
+            apart = r["low"] > best["high"] if zeta else r["high"] < best["low"]
+            verdict = "-" if label == t["best_passive"] else ("yes" if apart else "no")
             per = ", ".join(f"{v:.5f}" if zeta else f"{v:.3f}" for v in r["per_seed"])
             if not zeta:
                 per += " (drift " + ", ".join(f"{e[0]:+.2f}" for e in r["extra"]) + ")"
             rat = r["mean"] / ref if zeta else (ref / r["mean"] if r["mean"] > 0 else float("inf"))
             fmt = ".5f" if zeta else ".3f"
             lines.append(
-                f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {per} | {rat:.2f} |"
+                f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {per} | {rat:.2f} | {verdict} |"
                 f" {r['mean_damping'] / 1e3:.1f} |"
             )
     if "ceiling" in found:

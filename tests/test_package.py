@@ -10,7 +10,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PHYSICS = ["params", "model", "integrator", "plant", "disturbances", "sensors", "actuator", "scenarios", "reference"]
+PHYSICS = [
+    "params", "model", "integrator", "plant", "disturbances", "sensors", "actuator", "scenarios", "reference",
+    "statespace", "observer", "metrics", "tasks",
+]  # fmt: skip
 
 
 @pytest.mark.parametrize("module", PHYSICS)
