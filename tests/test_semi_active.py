@@ -215,3 +215,16 @@ def test_semi_active_script_runs(tmp_path) -> None:
     found = mod.main(["--quick", "--tasks", "decay_1m", "--seeds", "0", "--out", str(tmp_path)])
     rows = found["tasks"]["decay_1m"]["rows"]
     assert rows["zero"]["mean"] < 1e-4 and "ceiling" in found
+
+
+def test_design_model_is_the_reduced_statespace_model() -> None:
+    """The observer's and the LQR's (S2) is ``statespace.plant_statespace``'s reduced modal model: the same ``A``
+    and damper-force column of ``B`` for 3 retained modes."""
+    from ropesway_gym.observer import plant_model
+    from ropesway_gym.statespace import plant_statespace
+
+    m = damper_point_model(DECAY, 3)
+    A, b = m.continuous()
+    ss = plant_statespace(plant_model(DECAY), 0.0, n_retained=3)
+    np.testing.assert_allclose(A, ss.A, rtol=0, atol=1e-15 * np.abs(ss.A).max())
+    np.testing.assert_allclose(b, ss.B[:, ss.input_index("u_d")[0]], rtol=1e-14, atol=0)
