@@ -1,5 +1,6 @@
-"""Reference policies behind Stable-Baselines3's ``predict``: the paper's two Lyapunov controllers and
-passive baselines, and :data:`REFERENCES`, the one registry the scripts build them from.
+"""Reference policies behind Stable-Baselines3's ``predict``: the paper's two Lyapunov controllers, passive
+baselines, the semi-active laws on the Kalman observer of :mod:`ropesway_gym.observer` (clipped-optimal LQR,
+bang-bang, clipped negative stiffness), and :data:`REFERENCES`, the one registry the scripts build them from.
 
 Every policy is built from the environment's configuration, an :class:`~ropesway_gym.config.EnvConfig` (or, for
 convenience, any env, vector env or wrapper whose ``.unwrapped`` has ``.config``), and works on what the agent
