@@ -50,8 +50,8 @@ from ropesway_gym.tasks import TASKS, Task
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Tuning grids (on decay_1m, the tuning seed).
-NS_GRID = (0.7, 0.8, 0.9, 0.95)
-LQR_GRID = (1e-2, 1e-3, 1e-4, 1e-5)
+NS_GRID = (0.7, 0.8, 0.9, 0.95, 0.97, 0.99)  # at 1 the segment's stiffness is cancelled: the point is unrestrained
+LQR_GRID = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 ACTIVE_GRID = ((1e-4, 0.0), (1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05), (1e-6, 0.1), (1e-8, 0.2))
 
 
@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     # 1. tuning on decay_1m (or the first task), one seed not among the evaluation seeds
     tune_task = tasks.get("decay_1m", next(iter(tasks.values())))
-    best = {"ns": 0.95, "lqr": 1e-2, "bang": 1e-5}  # the tuning's result on decay_1m, seed 100 (the laws' defaults)
+    best = {"ns": 0.99, "lqr": 1e-2, "bang": 1.0}  # the tuning's result on decay_1m, seed 100 (the laws' defaults)
     tuning: dict[str, list[tuple[float, float]]] = {"ns": [], "lqr": [], "bang": []}
     if not (args.quick or args.no_tune):
         cfg = tune_task.config

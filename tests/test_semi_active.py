@@ -188,7 +188,7 @@ def test_clip_only_dissipates() -> None:
 
 def test_semi_active_laws_beat_the_best_passive_damper() -> None:
     """On a 150-s decay_1m (fit 20-140 s), under the env's noise, filter and delay: both laws on the observer damp
-    the first mode more than the exact passive optimum (at 600 s: 3.9x, and 2.7x at effort 1e-4;
+    the first mode more than the exact passive optimum (at 600 s: 3.94x, and 2.7x at effort 1e-4;
     baselines/results/semi_active.md). A batch of two rows with the same seed gives the same trajectory in each
     (the observer works per row)."""
     t_task = TASKS["decay_1m"].with_seconds(150.0, (20.0, 140.0))

@@ -284,13 +284,13 @@ class NegativeStiffnessPolicy(ObserverPolicy):
     """Clipped negative stiffness: the desired force ``F = k w_d - c v_d`` on the estimated damper point, ``k =
     k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
     :mod:`ropesway_gym.observer`, about ``T(l) / l_dp``), given where it dissipates. The default ``k_ratio`` is the
-    best of ``baselines/semi_active.py``'s tuning on ``decay_1m`` (the edge of its grid 0.7-0.95: at 1 the
-    segment's stiffness is cancelled and the point is unrestrained)."""
+    best of ``baselines/semi_active.py``'s tuning on ``decay_1m`` (grid 0.7-0.99, the last three within 2%: the damping
+    grows as ``k`` nears the segment's stiffness, and at 1 the point is unrestrained)."""
 
     def __init__(
         self,
         config: Any,
-        k_ratio: float = 0.95,
+        k_ratio: float = 0.99,
         c: float = 1.0e3,
         n_retained: int | None = None,
         process_noise: float = 1e-3,
@@ -309,8 +309,8 @@ class ClippedLQRPolicy(ObserverPolicy):
     """Clipped-optimal control (Dyke et al. 1996): the desired force ``F = -K x`` of a discrete LQR on the design
     model (S2) at the decision period (cost: the retained modes' energy plus ``effort F^2``), given by the damper
     where it dissipates; ``clip="bang_bang"``: ``U = c_max`` there, else 0. The default ``effort`` is the best of
-    ``baselines/semi_active.py``'s tuning of the continuous clip on ``decay_1m`` (grid 1e-5-1e-2; the bang-bang
-    clip's best there is 1e-5)."""
+    ``baselines/semi_active.py``'s tuning of the continuous clip on ``decay_1m`` (grid 1e-6-1, interior; the bang-bang
+    clip's is 1, on a flat ridge: 0.0048-0.0051 over 1e-5-1)."""
 
     def __init__(
         self,
