@@ -28,6 +28,7 @@ The report is rewritten after each task, so an interrupted run keeps what it mea
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import time
 from collections.abc import Sequence
@@ -38,13 +39,15 @@ import numpy as np
 from scipy import stats
 
 from ropesway_gym._checks import writable_dir
+from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
+from ropesway_gym.core import plant_model
 from ropesway_gym.evaluation import rollout
 from ropesway_gym.metrics import envelope_peaks, equivalent_damping, steady_amplitude
-from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance, zoh
+from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
 from ropesway_gym.policies import make_reference
-from ropesway_gym.statespace import modal_form, plant_statespace
+from ropesway_gym.statespace import modal_form, plant_statespace, zoh
 from ropesway_gym.tasks import TASKS, Task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,10 +58,16 @@ LQR_GRID = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 ACTIVE_GRID = ((1e-4, 0.0), (1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05), (1e-6, 0.1), (1e-8, 0.2))
 
 
+def converged_model(config: EnvConfig) -> ConvergedRopeModel:
+    """The plant the env of ``config`` integrates (``core.plant_model``): every task's is the converged rope."""
+    model = plant_model(config)
+    assert isinstance(model, ConvergedRopeModel), config.plant
+    return model
+
+
 def exact_passive(task: Task) -> tuple[float, float]:
     """``(c_opt, zeta_1)``: the best constant damper of the task's converged plant and its exact modal ratio."""
-    c = task.config
-    return ConvergedRopeModel(c.rope, c.n_elements or 200).optimal_damper()
+    return converged_model(task.config).optimal_damper()
 
 
 def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
@@ -76,7 +85,7 @@ def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | Non
     cfg = task.config if config is None else config
     run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
     t = cfg.decision_period * np.arange(1, task.steps + 1)
-    w1 = 2 * np.pi * float(ConvergedRopeModel(cfg.rope, cfg.n_elements or 200).natural_frequencies[0])
+    w1 = 2 * np.pi * float(converged_model(cfg).natural_frequencies[0])
     per, extra = [], []
     for i in range(len(seeds)):
         if task.metric == "zeta_eq":
@@ -102,7 +111,7 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
     ``zeta_eq`` per seed, fitted from 5 s until the envelope falls below 2% of its start (or the task's window end;
     a decay with fewer than 4 envelope peaks above 2% by the least-squares log decrement of those peaks)."""
     cfg = task.config
-    model = ConvergedRopeModel(cfg.rope, cfg.n_elements or 200, cfg.n_modes)
+    model = converged_model(cfg)
     modal = modal_form(model)
     plant = plant_statespace(model, 0.0, sensor_y=cfg.positions, dt=cfg.dt, q_outputs=True, modal=modal)
     rows = plant.output_index([f"sway_{i}" for i in range(len(cfg.positions))] + ["q_1"])
@@ -115,8 +124,8 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
     Qd = _process_covariance(m, cfg.decision_period, 1e-3)[:-1, :-1]
     Cr = np.hstack([m.sensors, np.zeros_like(m.sensors)])
     R = noise_variance(cfg) * np.eye(len(cfg.positions))
-    alpha = 0.0 if cfg.cutoff_hz is None else float(np.exp(-2 * np.pi * cfg.cutoff_hz * cfg.dt))
     d, fs, B = cfg.delay_steps, cfg.frame_skip, len(seeds)
+    actuator = BatchActuator(np.inf, cfg.dt, d, cfg.cutoff_hz, B, low=-np.inf)  # the env's delay and filter, no clip
     ep = cfg.scenario_spec.draw(model.coords, np.random.default_rng(0))
     x = np.tile(modal.state_from_q(ep.q0, ep.q_dot0), (B, 1))
     rngs = [np.random.default_rng(s) for s in seeds]
@@ -132,8 +141,6 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
 
     xh = np.zeros((B, 2 * m.r))
     P = 30.0**2 * np.eye(2 * m.r)
-    line = np.zeros((B, d))  # forces in the delay line, oldest first
-    F_f = np.zeros(B)  # the filter's output
     q1 = np.empty((task.steps, B))
     for k in range(task.steps):
         y = noisy(x)
@@ -141,18 +148,13 @@ def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_
         L = np.linalg.solve(S, Cr @ P).T
         xh = xh + (y - xh @ Cr.T) @ L.T
         P = (np.eye(2 * m.r) - L @ Cr) @ P
-        # predict over the delay with the forces already in the line, then command
-        xp, Fp = xh.copy(), F_f.copy()
-        for j in range(d):
-            Fp = alpha * Fp + (1 - alpha) * line[:, j]
+        # predict over the delay with the forces already in the line (a copy of the actuator), then command
+        xp = xh
+        for Fp in copy.deepcopy(actuator).run(np.zeros(B), d).T if d else ():
             xp = xp @ Ad.T + Fp[:, None] * bd
-        cmd = -xp @ K
-        queue = np.concatenate([line, np.repeat(cmd[:, None], fs, axis=1)], axis=1)
-        applied, line = queue[:, :fs], queue[:, fs:]
-        for j in range(fs):
-            F_f = alpha * F_f + (1 - alpha) * applied[:, j]
-            x = x @ AT + F_f[:, None] * b_u
-            xh = xh @ Ad.T + F_f[:, None] * bd
+        for F in actuator.run(-xp @ K, fs).T:  # the force applied over each sample
+            x = x @ AT + F[:, None] * b_u
+            xh = xh @ Ad.T + F[:, None] * bd
         P = _advance(P, Ad, fs) + Qd
         q1[k] = x @ C[-1]
     t = cfg.decision_period * np.arange(1, task.steps + 1)

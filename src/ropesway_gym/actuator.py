@@ -61,7 +61,13 @@ class BatchActuator:
     """
 
     def __init__(
-        self, c_max: float, dt: float, delay_steps: int = 5, cutoff_hz: float | None = 10.0, n_envs: int = 1
+        self,
+        c_max: float,
+        dt: float,
+        delay_steps: int = 5,
+        cutoff_hz: float | None = 10.0,
+        n_envs: int = 1,
+        low: float = 0.0,
     ) -> None:
         if not is_int(delay_steps, 0):
             raise ValueError(f"delay_steps={delay_steps!r} is not allowed: delay_steps must be an integer >= 0")
@@ -70,6 +76,9 @@ class BatchActuator:
                 f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be a finite number > 0 Hz or None (no filter)"
             )
         self.c_max = float(c_max)
+        #: The least value passed (0 for a damper; ``-inf`` carries a force of either sign, as for the active
+        #: force of ``baselines/semi_active.py``'s bound).
+        self.low = float(low)
         self.delay_steps = int(delay_steps)
         self.cutoff_hz = cutoff_hz
         self.alpha = 0.0 if cutoff_hz is None else float(np.exp(-2.0 * np.pi * cutoff_hz * dt))
@@ -98,20 +107,20 @@ class BatchActuator:
             delayed, self._line, self._head = queue[:, :n], queue[:, n:], 0
         else:
             delayed = cmd
-        U = _lag(self.U, np.ascontiguousarray(delayed), self.alpha, self.c_max)
+        U = _lag(self.U, np.ascontiguousarray(delayed), self.alpha, self.low, self.c_max)
         self.U = U[:, -1].copy()
         return U
 
 
 @njit(cache=True)
-def _lag(U0: Array, delayed: Array, alpha: float, c_max: float) -> Array:
-    """``U[k] = clip(alpha U[k-1] + (1 - alpha) delayed[k], 0, c_max)`` along axis 1, from ``U[-1] = U0``."""
+def _lag(U0: Array, delayed: Array, alpha: float, low: float, c_max: float) -> Array:
+    """``U[k] = clip(alpha U[k-1] + (1 - alpha) delayed[k], low, c_max)`` along axis 1, from ``U[-1] = U0``."""
     B, n = delayed.shape
     U = np.empty((B, n))
     for i in range(B):
         u = U0[i]
         for k in range(n):
-            u = min(max(alpha * u + (1.0 - alpha) * delayed[i, k], 0.0), c_max)
+            u = min(max(alpha * u + (1.0 - alpha) * delayed[i, k], low), c_max)
             U[i, k] = u
     return U
 

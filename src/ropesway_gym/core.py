@@ -28,6 +28,15 @@ BLOWUP_ENERGY = 1.0e6
 _NOW = np.zeros(1)  # time offset of info["f1"]
 
 
+def plant_model(config: EnvConfig) -> RopeModel | ConvergedRopeModel:
+    """The model the env of ``config`` integrates: the paper's ``n_modes``-mode Galerkin model, or the converged
+    finite-element model of ``n_elements`` (default ``DEFAULT_ELEMENTS``)."""
+    c = config
+    if c.plant == "paper":
+        return RopeModel(c.rope, c.n_modes)
+    return ConvergedRopeModel(c.rope, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
+
+
 class RopeSwayCore:
     """``n_envs`` ropes of one configuration, stepped together.
 
@@ -49,11 +58,7 @@ class RopeSwayCore:
         #: ``info``'s; for ``plant="paper"`` also the plant.
         self.model = RopeModel(self.params, c.n_modes)
         #: The model the plant integrates and the sensors read (:class:`ropesway_gym.plant.PlantModel`).
-        self.plant_model: PlantModel = (
-            self.model
-            if c.plant == "paper"
-            else ConvergedRopeModel(self.params, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
-        )
+        self.plant_model: PlantModel = self.model if c.plant == "paper" else plant_model(c)
         self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n)
         self.mapping = DampingMapping(c.c_max, c.action_decades)
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n)

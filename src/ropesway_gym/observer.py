@@ -25,14 +25,13 @@ the car acts as a spring ``1 / g``; the optimal passive damper is near ``omega_1
 0.99`` on the converged rope). Without (S1) a reduced modal model overstates the damper
 (:mod:`ropesway_gym.converged`), and a law that needs the damper's displacement or velocity cannot be written.
 
-Each sample ``dt`` the observer advances (S2)-(S3) with the damping ``U`` the actuator applies over that sample
-(the commands it was given, through a copy of the env's delay line and filter, :class:`BatchActuator`): (S3)
-exactly for ``s`` varying linearly over the sample, (S2) by the zero-order hold of the sample's mean force. At each
-decision it corrects the modes with the new sensor readings (the newest row of the sway observation) by a
-Kalman gain: the time-varying gain of the modal model (S2) with white modal accelerations of standard deviation
-``process_noise`` (m^(3/2)/s^2 per sqrt(s)) and the sensor noise's variance (uniform: ``level^2 / 3``), from a
-start that knows nothing of the velocities (a covariance ``initial_std`` on each state). The gain is the same
-for every rope (it does not depend on the data), precomputed until it converges.
+For a known damping (S2)-(S3) are linear in ``x = (eta_r, eta_r', w_d)``. Each sample ``dt`` the observer
+advances ``x`` by ``expm(A(U) dt)`` for the damping ``U`` the actuator applies over that sample (the commands it
+was given, through a copy of the env's delay line and filter, :class:`BatchActuator`). At each decision it advances
+each rope's covariance by the period's transition, adds the process noise (white modal accelerations of density
+``process_noise``, m^(3/2)/s^2 per sqrt(s)), and corrects the state with the new sensor readings (the newest row of
+the sway observation; noise variance ``level^2 / 3`` for uniform noise): a Kalman filter that starts knowing
+nothing of the velocities (a covariance ``initial_std^2`` on each modal state).
 
 The disturbance (the machine-room motion) is not measured: for the observer it is process noise.
 """
@@ -50,21 +49,10 @@ from numpy.typing import NDArray
 from ropesway_gym._checks import is_finite, is_int, require
 from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.plant import PlantModel
-from ropesway_gym.statespace import ModalForm, modal_form
+from ropesway_gym.core import plant_model
+from ropesway_gym.statespace import ModalForm, modal_form, zoh
 
 Array = NDArray[np.float64]
-
-
-def plant_model(config: EnvConfig) -> PlantModel:
-    """The model the env of ``config`` integrates (as :class:`ropesway_gym.core.RopeSwayCore` builds it)."""
-    from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
-    from ropesway_gym.model import RopeModel
-
-    c = config
-    if c.plant == "paper":
-        return RopeModel(c.rope, c.n_modes)
-    return ConvergedRopeModel(c.rope, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,8 +63,6 @@ class DamperPointModel:
         lam, beta: the retained modes' stiffnesses (r,) and damper row (r,); ``rho``, ``c_p`` as in the plant.
         g: flexibility of the left-out modes at the damper (S1), m/N.
         sensors: rows (n_s, r) of the retained modes at the sensors, ``w(y_s) = sensors @ eta_r``.
-        mid: row (r,) of the mid-rope sway.
-        omega: the retained modes' undamped natural frequencies (r,), rad/s.
     """
 
     lam: Array
@@ -85,15 +71,10 @@ class DamperPointModel:
     c_p: float
     g: float
     sensors: Array
-    mid: Array
 
     @property
     def r(self) -> int:
         return int(self.lam.size)
-
-    @property
-    def omega(self) -> Array:
-        return np.sqrt(self.lam / self.rho)
 
     def joint(self, U: Array) -> Array:
         """``A(U)`` (B, 2r + 1, 2r + 1) of the state ``(eta_r, eta_r', w_d)`` for dampings ``U`` (B,) > 0:
@@ -133,18 +114,7 @@ def damper_point_model(
     return DamperPointModel(
         lam=modal.lam[:r].copy(), beta=modal.beta[:r].copy(), rho=modal.rho, c_p=modal.c_p,
         g=float(np.sum(modal.beta[r:] ** 2 / modal.lam[r:])), sensors=rows[:, :r].copy(),
-        mid=modal.mode_shapes(0.5 * config.rope.l)[:r].copy(),
     )  # fmt: skip
-
-
-def zoh(A: Array, B: Array, h: float) -> tuple[Array, Array]:
-    """Exact zero-order-hold sampling ``(Ad, Bd)`` of ``x' = A x + B u`` at period ``h``."""
-    n = A.shape[0]
-    B2 = B.reshape(n, -1)
-    M = np.zeros((n + B2.shape[1], n + B2.shape[1]))
-    M[:n, :n], M[:n, n:] = A * h, B2 * h
-    E = scipy.linalg.expm(M)
-    return E[:n, :n], E[:n, n:].reshape(B.shape)
 
 
 def noise_variance(config: EnvConfig) -> float:
@@ -216,11 +186,6 @@ class DamperObserver:
         """The damper point's velocity (m/s): ``(s - w_d) / (g U)`` by (S3)."""
         return (self.s - self.w_d) / (self.m.g * np.maximum(self.U, U_FLOOR))
 
-    @property
-    def force(self) -> Array:
-        """The damper's force on the rope, ``F = (w_d - s) / g`` (N; eq. S1)."""
-        return (self.w_d - self.s) / self.m.g
-
     # ------------------------------------------------------------------ updates
     def reset(self, rows: NDArray[np.bool_], readings: Array) -> None:
         """Start ropes ``rows`` (B,) afresh: at rest with covariance ``P0``, corrected by their first readings
@@ -235,29 +200,25 @@ class DamperObserver:
         self.correct(readings, idx)
         self.x[idx, -1] = self.s[idx]  # the damper off: the point moves with the rope
 
-    def advance(self, U_cmd: Array, covariance: bool = True) -> None:
+    def advance(self, U_cmd: Array) -> None:
         """One decision period with the commands ``U_cmd`` (B,) (N s/m) given at its start: the actuator and the
-        state sample by sample (and the covariance, with the period's process noise)."""
+        state sample by sample, then the covariance with the period's process noise."""
         self.last_cmd = np.asarray(U_cmd, dtype=float).copy()
         U = self.actuator.run(self.last_cmd, self.config.frame_skip)
         Phi = None
         for j in range(U.shape[1]):
             E = self._sample(U[:, j])
             Phi = E if Phi is None else E @ Phi
-        if covariance and Phi is not None:
+        if Phi is not None:
             self.P = Phi @ self.P @ np.swapaxes(Phi, 1, 2) + self.Qd
             self.P = 0.5 * (self.P + np.swapaxes(self.P, 1, 2))
 
     def _sample(self, U: Array) -> Array:
         k = np.rint(np.log10(np.maximum(U, U_FLOOR) / U_FLOOR) * GRID_PER_DECADE).astype(np.int64)
         self.U = U_FLOOR * 10.0 ** (k / GRID_PER_DECADE)  # the damping the model assumes
-        E = self._transitions(k)  # (B, n, n)
+        E = self._table[np.minimum(k, len(self._table) - 1)]  # expm(A(U) dt), (B, n, n)
         self.x = np.einsum("bij,bj->bi", E, self.x)
         return E
-
-    def _transitions(self, k: NDArray[np.int64]) -> Array:
-        """``expm(A(U_k) dt)`` for grid indices ``k`` (B,), from the model's table (:func:`transition_table`)."""
-        return self._table[np.minimum(k, len(self._table) - 1)]
 
     def correct(self, readings: Array, idx: NDArray[np.intp] | None = None) -> None:
         """The Kalman correction of ropes ``idx`` (all if None) with their newest sensor readings (B, n_s)."""

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.model import RopeModel
+from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain
 
 Array = NDArray[np.float64]
 #: SB3's recurrent state: whatever a policy with memory keeps between calls (None for the laws here).
@@ -99,9 +100,14 @@ class ReferencePolicy:
         batch = obs.reshape(-1, obs.shape[-1])
         starts = np.zeros(len(batch), bool) if episode_start is None else np.asarray(episode_start, bool)
         U, state = self.control(batch, state, starts.reshape(len(batch)))
-        a64 = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
-        a = a64.astype(np.float32).reshape(-1, 1)
+        a = self.action(U).reshape(-1, 1)
         return (a if obs.ndim > 1 else a[0]), state
+
+    def action(self, U: Array) -> NDArray[np.float32]:
+        """The env's actions (float32) for the dampings ``U`` (N s/m): ``U`` itself clipped to ``[0, c_max]`` for
+        the physical action space, else the normalised action."""
+        a64 = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
+        return a64.astype(np.float32)
 
 
 class ZeroPolicy(ReferencePolicy):
@@ -233,8 +239,6 @@ class ObserverPolicy(ReferencePolicy):
         self, config: Any, n_retained: int | None = None, process_noise: float = 1e-3, lead: int | None = None
     ) -> None:
         super().__init__(config)
-        from ropesway_gym.observer import damper_point_model
-
         c = self.config
         if c.observation != "sway":
             raise ValueError(f"observation={c.observation!r} is not allowed: this law needs observation='sway'")
@@ -244,8 +248,6 @@ class ObserverPolicy(ReferencePolicy):
         self.n_s = len(c.positions)
 
     def control(self, obs: Array, state: State, episode_start: NDArray[np.bool_]) -> tuple[Array, State]:
-        from ropesway_gym.observer import DamperObserver
-
         readings = obs[:, -1 - self.n_s : -1]
         if state is None or not isinstance(state, DamperObserver) or state.n_envs != len(obs):
             state = DamperObserver(self.config, len(obs), self.design.r, self.process_noise, model=self.design)
@@ -262,8 +264,7 @@ class ObserverPolicy(ReferencePolicy):
 
     def applied(self, U: Array) -> Array:
         """The damping the env applies for the command ``U`` after the action's float32 rounding."""
-        a = np.clip(U, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_action(U)
-        a = a.astype(np.float32).astype(np.float64)
+        a = self.action(U).astype(np.float64)
         return np.clip(a, 0.0, self.mapping.c_max) if self.physical else self.mapping.to_damping(a)
 
     def law(self, est: Any) -> Array:
@@ -322,8 +323,6 @@ class ClippedLQRPolicy(ObserverPolicy):
         lead: int | None = None,
     ) -> None:
         super().__init__(config, n_retained, process_noise, lead)
-        from ropesway_gym.observer import lqr_gain
-
         if clip not in ("continuous", "bang_bang"):
             raise ValueError(f"clip={clip!r} is not allowed: clip must be 'continuous' or 'bang_bang'")
         self.bang_bang = clip == "bang_bang"

@@ -283,13 +283,8 @@ class StateSpace:
         ``[[Ad, Bd], [0, I]] = expm([[A, B], [0, 0]] dt)``, ``C, D`` unchanged."""
         require(self.dt is None, "self.dt", self.dt, "None (a continuous model) to be sampled")
         require(is_finite(dt) and dt > 0, "dt", dt, "a finite number > 0 s")
-        n, m = self.n_states, self.n_inputs
-        M = np.zeros((n + m, n + m))
-        M[:n, :n], M[:n, n:] = self.A * dt, self.B * dt
-        E = scipy.linalg.expm(M)
-        return StateSpace(
-            E[:n, :n], E[:n, n:], self.C, self.D, float(dt), self.input_names, self.output_names, self.state_names
-        )
+        Ad, Bd = zoh(self.A, self.B, dt)
+        return StateSpace(Ad, Bd, self.C, self.D, float(dt), self.input_names, self.output_names, self.state_names)
 
     def output(self, x: ArrayLike, u: ArrayLike | None = None) -> Array:
         """``y = C x + D u`` (``u`` zero if None); ``x`` (n,) or (K, n), ``u`` (m,) or (K, m)."""
@@ -319,6 +314,17 @@ class StateSpace:
         for k in range(u.shape[0]):
             x[k + 1] = x[k] @ AT + Bu[k]
         return x, self.output(x[:-1], u)
+
+
+def zoh(A: Array, B: Array, h: float) -> tuple[Array, Array]:
+    """Exact zero-order-hold sampling ``(Ad, Bd)`` of ``x' = A x + B u`` at period ``h``: ``[[Ad, Bd], [0, I]] =
+    expm([[A, B], [0, 0]] h)``; ``B`` (n, m) or (n,) (one input), ``Bd`` of the same shape."""
+    n = A.shape[0]
+    B2 = B.reshape(n, -1)
+    M = np.zeros((n + B2.shape[1], n + B2.shape[1]))
+    M[:n, :n], M[:n, n:] = A * h, B2 * h
+    E = scipy.linalg.expm(M)
+    return E[:n, :n], E[:n, n:].reshape(B.shape)
 
 
 def plant_statespace(
