@@ -2,6 +2,7 @@
 """Ship a trained run as a small agent folder and record its evaluation on fixed seeds.
 
     python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0
+    python agents/ship.py --replot agents/sac/RopeSway-v0      # redraw learning_curve.png only
 
 Copies the run's best model (best validation score) with the normalisation statistics saved with it, the
 resolved config, the command line, the learning curve and the training time; plots the learning curve; draws on it the
@@ -120,25 +121,29 @@ def validation_references(agent_dir: Path, n: int = 10) -> dict[str, float]:
 
 
 def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> None:
+    """The validation returns against env steps: the mean over the validation episodes with +-1 standard error
+    (the spread between episodes is the scenario's, not the agent's), and the references on the same set."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = list(csv.DictReader((agent_dir / "learning_curve.csv").open()))
+    config = yaml.safe_load((agent_dir / "config.yml").read_text())
+    n = int(config.get("hyperparams", {}).get("n_eval_episodes", 10))
     t = np.array([float(r["timesteps"]) for r in rows])
     m = np.array([float(r["mean_return"]) for r in rows])
-    s = np.array([float(r["std_return"]) for r in rows])
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(t, m, "o-", ms=3)
-    ax.fill_between(t, m - s, m + s, alpha=0.2)
+    se = np.array([float(r["std_return"]) for r in rows]) / np.sqrt(n)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    ax.plot(t, m, "o-", ms=4, lw=2, color="C0", label=f"this agent: mean of {n} validation episodes")
+    ax.fill_between(t, m - se, m + se, color="C0", alpha=0.2, label="+-1 standard error")
     others = {k: v for k, v in (references or {}).items() if k != "this agent"}
     for k, (name, value) in enumerate(sorted(others.items(), key=lambda kv: -kv[1])[:4]):
-        ax.axhline(value, color=f"C{k + 1}", ls="--", lw=0.8, label=f"{name}: {value:.0f}")
-    if references:
-        ax.legend(fontsize=6, loc="lower right")
+        ax.axhline(value, color=f"C{k + 1}", ls="--", lw=1.2, label=f"{name}: {value:.0f}")
+    ax.legend(fontsize=9, loc="lower right")
+    ax.grid(alpha=0.3)
     ax.set_xlabel("env steps")
-    ax.set_ylabel("validation return (mean +- std)")
+    ax.set_ylabel("validation return")
     ax.set_title(f"{agent_dir.parent.name.upper()} on {agent_dir.name}")
     fig.tight_layout()
     fig.savefig(agent_dir / "learning_curve.png", dpi=100)
@@ -147,10 +152,18 @@ def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> N
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("run_dir", type=Path)
-    ap.add_argument("dest", type=Path)
+    ap.add_argument("run_dir", type=Path, help="a train.py run (or, with --replot, a shipped agent)")
+    ap.add_argument("dest", type=Path, nargs="?")
     ap.add_argument("--episodes", type=int, default=5)
+    ap.add_argument("--replot", action="store_true", help="redraw a shipped agent's learning_curve.png only")
     args = ap.parse_args(argv)
+    if args.replot:
+        recorded = json.loads((args.run_dir / "evaluation.json").read_text())
+        plot_curve(args.run_dir, recorded.get("validation_returns"))
+        print(f"redrew {args.run_dir / 'learning_curve.png'}")
+        return
+    if args.dest is None:
+        raise SystemExit("dest is required (where to ship the run)")
     if not (args.run_dir / "best_model.zip").exists():
         raise SystemExit(f"run_dir={str(args.run_dir)!r} is not allowed: it has no best_model.zip")
     args.dest.mkdir(parents=True, exist_ok=True)

@@ -265,35 +265,55 @@ def plot_traces(results: dict[str, Any], names: list[str], dt: float, file: Path
 def plot_tradeoff(
     table: dict[str, Any], sweep: dict[str, dict[float, dict[str, Any]]], names: list[str], file: Path, plant: str
 ) -> None:
+    """RMS sway against mean damping per scenario, one panel each in a 2 x 3 grid with the legend in the sixth;
+    the damping axis is symmetric-log (linear below 1 kN s/m), so a policy that never damps sits at 0."""
     scens = list(SUITE)
-    fig, axes = plt.subplots(1, len(scens), figsize=(4 * len(scens), 3.8))
-    for ax, scen in zip(np.atleast_1d(axes), scens, strict=True):
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    flat = axes.ravel()
+    markers = "osD^vP*Xh<>"
+    handles: list[Any] = []
+    for ax, scen in zip(flat, scens, strict=False):
         cs = sorted(sweep[scen])
-        ax.plot(
+        (line,) = ax.plot(
             [sweep[scen][c]["mean_damping"]["mean"] / 1e3 for c in cs],
             [sweep[scen][c]["rms_sway"]["mean"] for c in cs],
             "k.-",
-            lw=0.8,
+            lw=1.0,
             label="constant U (sweep)",
         )
-        for name in names:
+        hs = [line]
+        for k, name in enumerate(names):
             s = table[name][scen]
-            ax.errorbar(
-                max(s["mean_damping"]["mean"] / 1e3, 1e-3),
-                s["rms_sway"]["mean"],
-                xerr=s["mean_damping"]["ci95"] / 1e3,
-                yerr=s["rms_sway"]["ci95"],
-                fmt="o",
-                ms=4,
-                label=name,
+            hs.append(
+                ax.errorbar(
+                    s["mean_damping"]["mean"] / 1e3,
+                    s["rms_sway"]["mean"],
+                    xerr=s["mean_damping"]["ci95"] / 1e3,
+                    yerr=s["rms_sway"]["ci95"],
+                    fmt=markers[k % len(markers)],
+                    color=f"C{k}",
+                    ms=7,
+                    mfc="none",
+                    mew=1.5,
+                    capsize=3,
+                    label=name,
+                )
             )
-        ax.set_xscale("log")
-        ax.set_xlabel("mean damping U (kN s/m)")
-        ax.set_title(f"{plant} plant: {scen}", fontsize=9)
-    np.atleast_1d(axes)[0].set_ylabel("RMS mid-rope sway (m)")
-    np.atleast_1d(axes)[0].legend(fontsize=6)
+        handles = handles or hs
+        ax.set_xscale("symlog", linthresh=1.0)
+        ax.set_xlim(left=0)
+        ax.set_xlabel("mean damping U (kN s/m; linear below 1)")
+        ax.set_ylabel("RMS mid-rope sway (m)")
+        ax.set_title(f"{scen}: {SUITE[scen][0]}", fontsize=10)
+        ax.grid(alpha=0.3)
+    for ax in flat[len(scens) :]:
+        ax.axis("off")
+    flat[-1].legend(
+        handles, [h.get_label() for h in handles], loc="center", fontsize=10, title="bars: 95% interval over episodes"
+    )
+    fig.suptitle(f"{plant} plant: sway against damping effort (lower left is better)")
     fig.tight_layout()
-    fig.savefig(file, dpi=110)
+    fig.savefig(file, dpi=100)
     plt.close(fig)
 
 

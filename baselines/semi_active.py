@@ -43,8 +43,8 @@ from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.core import plant_model
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.metrics import envelope_peaks, equivalent_damping, steady_amplitude
+from ropesway_gym.evaluation import score_task
+from ropesway_gym.metrics import envelope_peaks, equivalent_damping
 from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
 from ropesway_gym.policies import make_reference
 from ropesway_gym.statespace import modal_form, plant_statespace, zoh
@@ -81,25 +81,13 @@ def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
 
 
 def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> dict[str, Any]:
-    """Run ``policy`` on ``task`` (or on ``config``, the task's with changes) and score every episode."""
-    cfg = task.config if config is None else config
-    run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
-    t = cfg.decision_period * np.arange(1, task.steps + 1)
-    w1 = 2 * np.pi * float(converged_model(cfg).natural_frequencies[0])
-    per, extra = [], []
-    for i in range(len(seeds)):
-        if task.metric == "zeta_eq":
-            f = equivalent_damping(t, run.traces["q"][:, i, 0], w1, task.window)
-            per.append(f.zeta_eq)
-            extra.append([f.low, f.high])
-        else:
-            a = steady_amplitude(t, run.traces["sway_mid"][:, i], task.window)
-            per.append(a.amplitude)
-            extra.append([a.drift])
-    m, lo, hi = mean_interval(per)
+    """Run ``policy`` on ``task`` (or on ``config``, the task's with changes) and score every episode
+    (``evaluation.score_task``), with the mean and its 95% interval over the episodes."""
+    r = score_task(task, policy, seeds, config)
+    m, lo, hi = mean_interval(r.values)
     return {
-        "per_seed": per, "extra": extra, "mean": m, "low": lo, "high": hi,
-        "mean_damping": float(np.nanmean(run.traces["damping"])), "blowups": int(run.terminated.sum()),
+        "per_seed": r.values.tolist(), "extra": r.extra, "mean": m, "low": lo, "high": hi,
+        "mean_damping": float(np.mean(r.mean_damping)), "blowups": int(r.terminated.sum()),
     }  # fmt: skip
 
 

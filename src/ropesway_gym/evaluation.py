@@ -28,7 +28,10 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_int, require
 from ropesway_gym.config import EnvConfig
+from ropesway_gym.core import plant_model
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+from ropesway_gym.metrics import equivalent_damping, steady_amplitude
+from ropesway_gym.tasks import Task
 
 Array = NDArray[np.float64]
 
@@ -117,3 +120,44 @@ def rollout(
     for v in traces.values():  # nothing of an autoreset episode, nor of steps never taken
         v[~alive] = False if v.dtype == bool else np.nan
     return Rollout(tuple(int(s) for s in seeds), traces, initial, alive, terminated_any)
+
+
+@dataclass(frozen=True)
+class TaskScores:
+    """A policy's episodes of a task, scored by the task's metric (:func:`score_task`).
+
+    Attributes:
+        values: per episode, ``zeta_eq`` (free decay) or the steady amplitude in m (forced).
+        extra: per episode, the 95% interval ``[low, high]`` of ``zeta_eq``, or ``[drift]`` of the amplitude.
+        mean_damping: per episode, the mean applied damping coefficient, N s/m.
+        terminated: per episode, True if it ended in a numerical blow-up.
+    """
+
+    values: NDArray[np.float64]
+    extra: list[list[float]]
+    mean_damping: NDArray[np.float64]
+    terminated: NDArray[np.bool_]
+
+
+def score_task(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> TaskScores:
+    """One deterministic episode of ``policy`` per seed on ``task`` (or on ``config``, the task's with changes,
+    for as many decisions as the task), each scored by the task's metric: a free decay by ``zeta_eq`` of
+    ``info["q"][:, 0]`` over the task's window (:func:`ropesway_gym.metrics.equivalent_damping`, at the plant's
+    first natural frequency), a forced task by the mid-rope sway's amplitude over the window
+    (:func:`ropesway_gym.metrics.steady_amplitude`)."""
+    cfg = task.config if config is None else config
+    run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
+    t = cfg.decision_period * np.arange(1, task.steps + 1)
+    w1 = 2 * np.pi * float(plant_model(cfg).natural_frequencies[0])
+    values, extra = [], []
+    for i in range(len(seeds)):
+        if task.metric == "zeta_eq":
+            f = equivalent_damping(t, run.traces["q"][:, i, 0], w1, task.window)
+            values.append(f.zeta_eq)
+            extra.append([f.low, f.high])
+        else:
+            a = steady_amplitude(t, run.traces["sway_mid"][:, i], task.window)
+            values.append(a.amplitude)
+            extra.append([a.drift])
+    damping = np.nanmean(run.traces["damping"], axis=0)
+    return TaskScores(np.array(values, float), extra, damping, run.terminated.copy())

@@ -1,0 +1,666 @@
+"""The learned-agents study: several training seeds per algorithm on each plant, scored against the classical
+references with the aggregate statistics of Agarwal et al. (2021, "Deep RL at the edge of the statistical
+precipice"; the ``rliable`` library).
+
+Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--seeds`` (default 0-4). Plants:
+
+- ``decay_1m``: the converged rope's free decay with ``c_p = 0`` and the damper 1 m above the car
+  (``ropesway_gym.tasks``), where the damper is the only damping; trained with ``train.py --task decay_1m`` on
+  random free decays of that rope (:data:`TRAIN_ON`), scored on the task's own episodes.
+- ``paper``: the 2-mode paper plant on the ``random`` scenario, as the shipped agents.
+
+Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
+recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
+that is complete is skipped; an interrupted one resumes from its newest checkpoint set (``train.py --resume``),
+so the study runs in chunks: run the same command again. ``--budget-scale`` multiplies every budget (a finished
+run then extends).
+
+Evaluation and report (also alone with ``--report-only``): every finished run's ``best_model`` (picked by its
+validation return, seeds 10000+) is scored on held-out episodes (seeds >= 1_000_000) by the task's metric;
+scores are normalised, 0 = no damping and 1 = the best passive damper; per algorithm, the IQM and mean over runs
+with stratified bootstrap 95% intervals, the probability of improvement over each reference, performance
+profiles and sample-efficiency curves (validation returns, normalised the same way). Writes
+``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``.
+
+    python baselines/learned_study.py [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo]
+                                      [--seeds 0 1 2 3 4] [--jobs 2] [--runs runs/study] [--budget-scale 1]
+                                      [--report-only] [--no-report] [--reps 2000] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+import warnings
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from rliable import library as rly
+from rliable import metrics as rm
+
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.core import plant_model
+from ropesway_gym.evaluation import config_and_steps, rollout, score_task
+from ropesway_gym.learned import load_agent
+from ropesway_gym.policies import make_reference
+from ropesway_gym.tasks import get_task
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANTS = ("decay_1m", "paper")
+ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
+
+#: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
+#: takes ~6 min on one core of this 2-core machine: on-policy algorithms by env steps (the native vector env),
+#: off-policy ones by gradient steps (8 native envs, one gradient step per 8 transitions, a [64, 64] network:
+#: 2.9x faster per gradient step than [256, 256] here, TQC 1.9x).
+OFF_POLICY = {"n_envs": 8, "vec_env": "native", "net_arch": [64, 64]}
+BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
+    "decay_1m": {
+        "ppo": (1_000_000, {}),
+        "recurrentppo": (300_000, {}),
+        "sac": (150_000, OFF_POLICY),
+        "tqc": (90_000, OFF_POLICY),
+    },
+    "paper": {
+        "ppo": (2_000_000, {}),
+        "recurrentppo": (400_000, {}),
+        "sac": (200_000, OFF_POLICY),
+        "tqc": (120_000, OFF_POLICY),
+    },
+}
+#: What a task's runs train on, over the task's env kwargs: random free decays of its rope (the ``free_random``
+#: initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s episodes. On the task's own
+#: episodes every env starts from the same state and they advance in step, so each update saw one stage of the
+#: decay only, and validation returns fell as training went on (a first study, 7 runs: all 4 algorithms peaked
+#: early and ended below their best).
+TRAIN_ON = {"decay_1m": ["scenario=free_random", "max_episode_steps=2000"]}
+#: Validations and checkpoint sets per run.
+N_VALIDATIONS, N_CHECKPOINTS = 5, 4
+
+
+def run_dir(runs: Path, plant: str, algo: str, seed: int) -> Path:
+    return runs / plant / algo / f"s{seed}"
+
+
+def steps_done(path: Path) -> int:
+    """Env steps a run has finished (its ``train_time.txt``; 0 if none)."""
+    f = path / "train_time.txt"
+    if not f.exists():
+        return 0
+    lines = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+    return int(lines[-1]["to"]) if lines else 0
+
+
+def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
+    """The ``train.py`` command of one run and its budget in env steps."""
+    steps, overrides = BUDGETS[plant][algo]
+    steps = round(steps * scale)
+    hp = {**overrides, "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS}
+    path = run_dir(runs, plant, algo, seed)
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
+    cmd += ["--log-dir", str(runs / plant), "--run-name", f"s{seed}", "--no-progress"]
+    cmd += (
+        ["--task", plant, "--env-kwargs", *TRAIN_ON[plant]] if plant != "paper" else ["--env-kwargs", "scenario=random"]
+    )
+    cmd += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
+    if (path / "checkpoints").is_dir() and any((path / "checkpoints").glob("step_*")):
+        cmd.append("--resume")
+    return cmd, steps
+
+
+def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
+    """Train (or resume) one run; returns its name, wall time and the last lines of its output."""
+    cmd, steps = train_command(runs, plant, algo, seed, scale)
+    path = run_dir(runs, plant, algo, seed)
+    path.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with (path / "study_log.txt").open("a") as log:
+        log.write(" ".join(cmd) + "\n")
+        log.flush()
+        proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    lines = (path / "study_log.txt").read_text().splitlines()
+    status = "done" if proc.returncode == 0 and steps_done(path) >= steps else f"FAILED (exit {proc.returncode})"
+    vals = [line for line in lines if line.startswith("validation")]
+    return f"{plant}/{algo}/s{seed}", wall, f"{status}; {vals[-1] if vals else 'no validation'}"
+
+
+def train_all(args: argparse.Namespace) -> None:
+    todo = []
+    for plant in args.plants:  # seed-major: a study cut short has every algorithm at nearly as many seeds
+        for seed in args.seeds:
+            for algo in args.algos:
+                steps = round(BUDGETS[plant][algo][0] * args.budget_scale)
+                if steps_done(run_dir(args.runs, plant, algo, seed)) < steps:
+                    todo.append((plant, algo, seed))
+    n_all = len(args.plants) * len(args.algos) * len(args.seeds)
+    print(f"training: {len(todo)} of {n_all} runs to do, {args.jobs} at a time, in {args.runs}", flush=True)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(args.jobs) as pool:
+        futures = [pool.submit(train_one, args.runs, p, a, s, args.budget_scale) for p, a, s in todo]
+        for k, fut in enumerate(as_completed(futures), 1):
+            name, wall, what = fut.result()
+            elapsed = (time.perf_counter() - t0) / 60
+            print(f"[{k}/{len(todo)}, {elapsed:.1f} min] {name}: {wall:.0f} s, {what}", flush=True)
+
+
+# ------------------------------------------------------------------------------------------- evaluation
+#: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
+DECAY_TEST = (1_000_000, 10)
+#: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
+PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
+#: train.py's validation set: seeds 10_000 + i, 10 episodes.
+VALIDATION = (10_000, 10)
+#: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
+SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
+#: Bumped when what an evaluation records changes: older ``study_eval.json`` files are recomputed.
+EVAL_VERSION = 1
+
+
+def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:
+    """The held-out test episodes of a plant: name -> (config, steps, seeds)."""
+    if plant == "paper":
+        return {
+            name: (EnvConfig(scenario=name), None, list(range(seed, seed + n)))
+            for name, (seed, n) in PAPER_TESTS.items()
+        }
+    task = get_task(plant)
+    return {plant: (task.config, task.steps, list(range(DECAY_TEST[0], DECAY_TEST[0] + DECAY_TEST[1])))}
+
+
+def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
+    """Per test task, per episode: the task's metric (``zeta_eq`` of a decay; the RMS mid-rope sway on the paper
+    plant), the mean damping (N s/m) and the return."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for name, (config, steps, seeds) in test_tasks(plant).items():
+        if plant == "paper":
+            r = rollout(policy, config, seeds, steps, ("sway_mid", "damping"))
+            value = np.sqrt(r.total("sway_mid", power=2) / r.lengths)
+            damping = np.nanmean(r.traces["damping"], axis=0)
+        else:
+            task = get_task(plant)
+            sc = score_task(task, policy, seeds)
+            value, damping = sc.values, sc.mean_damping
+        out[name] = {"value": [float(v) for v in value], "damping": [float(d) for d in damping]}
+    return out
+
+
+def evaluate_run(path: Path, plant: str) -> dict[str, Any]:
+    """A finished run's best model (by validation return) on the test episodes, cached in ``study_eval.json``."""
+    cache = path / "study_eval.json"
+    done = steps_done(path)
+    if cache.exists():
+        old = json.loads(cache.read_text())
+        if old.get("version") == EVAL_VERSION and old.get("steps") == done:
+            return dict(old)
+    model_file = "best_model.zip" if (path / "best_model.zip").exists() else "model.zip"
+    agent = load_agent(path, model_file=model_file)
+    ev = np.load(path / "evaluations.npz")
+    curve = {"timesteps": ev["timesteps"].tolist(), "returns": ev["results"].mean(axis=1).tolist()}
+    wall = sum(json.loads(x)["wall_s"] for x in (path / "train_time.txt").read_text().splitlines() if x.strip())
+    result = {
+        "version": EVAL_VERSION, "steps": done, "model": model_file, "train_wall_s": wall,
+        "tests": measure(plant, agent), "validation": curve,
+    }  # fmt: skip
+    cache.write_text(json.dumps(result))
+    return result
+
+
+def reference_policies(plant: str, config: EnvConfig) -> dict[str, Any]:
+    """The classical references of a plant, by row name (the paper plant's constant dampers separately)."""
+    refs = {"zero": make_reference("zero", config), "control_1_t": make_reference("lyapunov", config)}
+    if plant == "paper":
+        refs["control_2_t"] = make_reference("reconstruction", config)
+    else:
+        refs["clipped LQR"] = make_reference("clipped_lqr", config)
+        refs["negative stiffness"] = make_reference("negative_stiffness", config)
+    return refs
+
+
+def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
+    """The references on the same test episodes, and the validation returns of ``zero`` and of the best passive
+    damper (the sample-efficiency curves' 0 and 1); cached in ``<runs>/<plant>/references.json``."""
+    cache = runs / plant / "references.json"
+    if cache.exists():
+        old = json.loads(cache.read_text())
+        if old.get("version") == EVAL_VERSION:
+            return dict(old)
+    # train.py's validation episodes: its training env (the paper plant's random scenario; a task's TRAIN_ON).
+    if plant == "paper":
+        val_config, val_steps = EnvConfig(scenario="random"), None
+    else:
+        over = dict(x.split("=", 1) for x in TRAIN_ON[plant])
+        kwargs = {**get_task(plant).make_kwargs(), **{k: int(v) if v.isdigit() else v for k, v in over.items()}}
+        val_config, val_steps = config_and_steps(kwargs)
+    val_seeds = list(range(VALIDATION[0], VALIDATION[0] + VALIDATION[1]))
+
+    def val_return(policy: Any) -> float:
+        return float(rollout(policy, val_config, val_seeds, val_steps).total("reward").mean())
+
+    if plant == "paper":  # best constants on the validation set: by RMS sway (the benchmark's rule), by return
+        rms, ret = {}, {}
+        for c in SWEEP:
+            r = rollout(make_reference("constant", val_config, damping=c), val_config, val_seeds, None, ("sway_mid",))
+            rms[c] = float(np.mean(np.sqrt(r.total("sway_mid", power=2) / r.lengths)))
+            ret[c] = float(r.total("reward").mean())
+        c_best, c_return = min(rms, key=lambda c: rms[c]), max(ret, key=lambda c: ret[c])
+    else:  # the exact optimum of the converged plant (ConvergedRopeModel.optimal_damper)
+        c_best = c_return = float(plant_model(val_config).optimal_damper()[0])  # type: ignore[attr-defined]
+    passive = f"best passive ({c_best / 1e3:.3g} kN s/m)"
+    policies = {
+        **reference_policies(plant, val_config),
+        passive: make_reference("constant", val_config, damping=c_best),
+    }
+    tests = {}
+    for name, policy in policies.items():
+        t0 = time.perf_counter()
+        tests[name] = measure(plant, policy)
+        print(f"  reference {name} on {plant}: {time.perf_counter() - t0:.0f} s", flush=True)
+    result = {
+        "version": EVAL_VERSION, "passive": passive, "c_passive": c_best, "tests": tests,
+        "validation": {
+            "zero": val_return(policies["zero"]),
+            "best passive": val_return(make_reference("constant", val_config, damping=c_return)),
+            "c_return": c_return,
+        },
+    }  # fmt: skip
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    cache.write_text(json.dumps(result))
+    return result
+
+
+# ------------------------------------------------------------------------------------------- statistics
+#: Bootstrap replications of the rliable intervals (stratified over runs), from a seeded generator (``--reps``).
+REPS = 2000
+
+
+def mean_of(tests: dict[str, dict[str, list[float]]], key: str = "value") -> np.ndarray:
+    """Per test task, the mean over its episodes."""
+    return np.array([np.mean(v[key]) for v in tests.values()])
+
+
+def normalise(plant: str, refs: dict[str, Any], values: np.ndarray) -> np.ndarray:
+    """Per test task: 0 = no damping (``zero``), 1 = the best passive damper; higher is better for both metrics
+    (``zeta_eq`` up, RMS sway down)."""
+    z, p = mean_of(refs["tests"]["zero"]), mean_of(refs["tests"][refs["passive"]])
+    return (values - z) / (p - z)
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """``rliable.metrics.probability_of_improvement`` (``P(X > Y)`` per task, ties counted one half: the
+    Mann-Whitney U statistic over ``n_x n_y``, averaged over tasks) by one array comparison instead of a scipy
+    test per task: the bootstrap calls it ``reps`` times per pair (``tests/test_learned_study.py`` checks they
+    agree)."""
+    gt = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
+    eq = (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
+    return float(np.mean(gt + 0.5 * eq))
+
+
+def interval(score_dict: dict[str, np.ndarray], func: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """rliable's stratified-bootstrap point estimates and 95% percentile intervals."""
+    with warnings.catch_warnings():  # arch's notice that random_state will give way to a Generator
+        warnings.simplefilter("ignore", FutureWarning)
+        return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(0))
+
+
+def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, Any]]]:
+    """Every finished run of a plant, evaluated: algorithm -> runs (seed order)."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    for algo in args.algos:
+        for seed in args.seeds:
+            path = run_dir(args.runs, plant, algo, seed)
+            if steps_done(path) < round(BUDGETS[plant][algo][0] * args.budget_scale):
+                continue
+            t0 = time.perf_counter()
+            ev = evaluate_run(path, plant)
+            ev["seed"], ev["path"] = seed, str(path)
+            out.setdefault(algo, []).append(ev)
+            print(f"  {plant}/{algo}/s{seed}: {fmt_tests(ev['tests'])} ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return out
+
+
+def fmt_tests(tests: dict[str, dict[str, list[float]]]) -> str:
+    return ", ".join(
+        f"{k} {np.mean(v['value']):.4g} at {np.mean(v['damping']) / 1e3:.0f} kN s/m" for k, v in tests.items()
+    )
+
+
+def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    """The study's statistics of one plant (everything the report and the figures show)."""
+    names = list(test_tasks(plant))
+    raw = {a: np.array([mean_of(r["tests"]) for r in rs]) for a, rs in runs.items()}  # (runs, tasks)
+    damping = {a: np.array([mean_of(r["tests"], "damping") for r in rs]) for a, rs in runs.items()}
+    scores = {a: normalise(plant, refs, v) for a, v in raw.items()}
+    ref_raw = {k: mean_of(v) for k, v in refs["tests"].items()}
+    ref_scores = {k: normalise(plant, refs, v)[None, :] for k, v in ref_raw.items()}
+    out: dict[str, Any] = {"tasks": names, "references": {}, "algorithms": {}}
+    for k in refs["tests"]:
+        out["references"][k] = {
+            "value": ref_raw[k].tolist(), "score": ref_scores[k][0].tolist(),
+            "damping": mean_of(refs["tests"][k], "damping").tolist(),
+        }  # fmt: skip
+    if not scores:
+        return out
+    agg = lambda x: np.array([rm.aggregate_iqm(x), rm.aggregate_mean(x), rm.aggregate_median(x)])  # noqa: E731
+    pts, cis = interval(scores, agg)
+    raw_pts, raw_cis = interval(raw, lambda x: np.array([rm.aggregate_iqm(x[:, j]) for j in range(x.shape[1])]))
+    dmp_pts, dmp_cis = interval(damping, lambda x: np.array([rm.aggregate_iqm(x[:, j]) for j in range(x.shape[1])]))
+    pairs = {f"{a}|{k}": (scores[a], ref_scores[k]) for a in scores for k in ref_scores if k != "zero"}
+    pairs |= {f"{a}|{b}": (scores[a], scores[b]) for a in scores for b in scores if a != b}
+    poi, poi_ci = interval(pairs, probability_of_improvement)
+    for a in scores:
+        stats = ("iqm", "mean", "median")
+        out["algorithms"][a] = {
+            "runs": len(runs[a]), "seeds": [r["seed"] for r in runs[a]],
+            "score": {m: [float(pts[a][j]), *map(float, cis[a][:, j])] for j, m in enumerate(stats)},
+            "value_iqm": [[float(raw_pts[a][j]), *map(float, raw_cis[a][:, j])] for j in range(len(names))],
+            "damping_iqm": [[float(dmp_pts[a][j]), *map(float, dmp_cis[a][:, j])] for j in range(len(names))],
+            "per_run": raw[a].tolist(), "per_run_score": scores[a].tolist(), "per_run_damping": damping[a].tolist(),
+            "train_wall_s": [r["train_wall_s"] for r in runs[a]],
+            "improvement": {
+                k.split("|")[1]: [float(np.ravel(poi[k])[0]), *map(float, np.ravel(poi_ci[k]))]
+                for k in poi
+                if k.startswith(a + "|")
+            },
+        }  # fmt: skip
+    # Sample efficiency: validation returns normalised (0 = zero, 1 = best passive on the same validation set).
+    v0, v1 = refs["validation"]["zero"], refs["validation"]["best passive"]
+    curves = {}
+    for a, rs in runs.items():
+        n = min(len(r["validation"]["returns"]) for r in rs)
+        t = rs[0]["validation"]["timesteps"][:n]
+        c = np.array([(np.array(r["validation"]["returns"][:n]) - v0) / (v1 - v0) for r in rs])[:, None, :]
+        p_, ci_ = interval({a: c}, lambda x: np.array([rm.aggregate_iqm(x[..., f]) for f in range(x.shape[-1])]))
+        curves[a] = {"timesteps": t, "iqm": p_[a].tolist(), "low": ci_[a][0].tolist(), "high": ci_[a][1].tolist()}
+    out["curves"] = curves
+    taus = np.linspace(-0.5, max(3.0, 1.1 * max(float(v.max()) for v in scores.values())), 121)
+    # Performance profiles: the fraction of runs (all tasks pooled) scoring above tau, as rliable's score
+    # distributions, with the same seeded stratified bootstrap.
+    prof, prof_ci = interval(scores, lambda x: np.array([np.mean(x > tau) for tau in taus]))
+    out["profiles"] = {"taus": taus.tolist()}
+    out["profiles"] |= {a: [prof[a].tolist(), prof_ci[a][0].tolist(), prof_ci[a][1].tolist()] for a in prof}
+    return out
+
+
+# ------------------------------------------------------------------------------------------- report
+LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
+METRIC = {"decay_1m": ("zeta_eq", "{:.5f}"), "paper": ("RMS mid-rope sway (m)", "{:.3f}")}
+
+
+def ci(v: list[float], f: str = "{:.2f}") -> str:
+    return f"{f.format(v[0])} [{f.format(v[1])}, {f.format(v[2])}]"
+
+
+def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
+    """The issue's targets, checked on this study's numbers."""
+    lines = []
+    algos = a["algorithms"]
+    if not algos:
+        return ["- no finished runs yet"]
+    best = max(algos, key=lambda k: algos[k]["score"]["iqm"][0])
+    b = algos[best]
+    if plant == "decay_1m":
+        zp = a["references"][refs["passive"]]["value"][0]
+        ns = a["references"]["negative stiffness"]
+        z, zl, zh = b["value_iqm"][0]
+        u = b["damping_iqm"][0][0]
+        lines.append(
+            f"- best algorithm by IQM: {LABEL[best]}, zeta_eq {z:.5f} [{zl:.5f}, {zh:.5f}] = {z / zp:.2f}x the "
+            f"best passive damper ({zp:.5f}); target 3x: {'met' if zl > 3 * zp else 'missed'} "
+            f"(interval's lower end {zl / zp:.2f}x)"
+        )
+        lines.append(
+            f"- against the best classical reference, clipped negative stiffness ({ns['value'][0]:.5f} at "
+            f"{ns['damping'][0] / 1e3:.0f} kN s/m): {z / ns['value'][0]:.2f}x; target 1.2x intervals apart: "
+            f"{'met' if zl > 1.2 * ns['value'][0] else 'missed'}; the agent's mean damping {u / 1e3:.0f} kN s/m "
+            f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
+        )
+    else:
+        j = a["tasks"].index("disturbed_random")
+        ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
+        r_best = min(ref_rms, key=lambda k: ref_rms[k])
+        r_u = a["references"][r_best]["damping"][j]
+        for name, algo in algos.items():
+            m, lo, hi = algo["value_iqm"][j]
+            u = algo["damping_iqm"][j][0]
+            red = 1 - m / ref_rms[r_best]
+            lines.append(
+                f"- {LABEL[name]} on held-out disturbed_random: IQM RMS sway {m:.3f} m [{lo:.3f}, {hi:.3f}], "
+                f"{100 * red:.0f}% below the best reference ({r_best}, {ref_rms[r_best]:.3f} m at "
+                f"{r_u / 1e3:.0f} kN s/m) at {u / 1e3:.0f} kN s/m; target 20% at no more damping, intervals "
+                f"apart: {'met' if hi < 0.8 * ref_rms[r_best] and u <= r_u else 'missed'}"
+            )
+    return lines
+
+
+def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
+    lines = [
+        "# Learned agents against the classical references",
+        "",
+        f"`python baselines/learned_study.py` ({results['machine']}, git {results['git']}). Every learned row is "
+        f"over training runs (seeds {args.seeds}); each run is its best model by validation return, scored on "
+        "held-out episodes. Normalised score: 0 = no damping, 1 = the best passive damper. IQM and mean with "
+        f"stratified bootstrap 95% intervals over runs (rliable, {REPS} replications); P(improvement) = P(a run "
+        "of the row beats the column), with its interval. References: the mean over the same test episodes.",
+        "",
+        "| plant | algorithm | env steps | overrides of the yml | train wall time per run (s, mean) |",
+        "|---|---|---|---|---|",
+    ]
+    for plant, r in results["plants"].items():
+        for algo in args.algos:
+            steps, hp = BUDGETS[plant][algo]
+            walls = r["algorithms"].get(algo, {}).get("train_wall_s", [])
+            lines.append(
+                f"| {plant} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
+                f"{json.dumps(hp) if hp else '-'} | {np.mean(walls):.0f} |"
+                if walls
+                else f"| {plant} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
+                f"{json.dumps(hp) if hp else '-'} | not finished |"
+            )
+    for plant, r in results["plants"].items():
+        refs = results["references"][plant]
+        metric, f = METRIC[plant]
+        tasks = r["tasks"]
+        lines += ["", f"## {plant}", ""]
+        lines.append("Targets:")
+        lines += targets(plant, r, refs)
+        lines += ["", f"Metric per test task: {metric}; mean damping in kN s/m.", ""]
+        head = "| policy | runs | score IQM | score mean | " + " | ".join(f"{t}: IQM" for t in tasks)
+        head += (
+            " | mean U (IQM) | P(> best passive) | P(> "
+            + ("negative stiffness" if plant != "paper" else "control_2_t")
+            + ") |"
+        )
+        lines += [head, "|" + "---|" * (head.count("|") - 1)]
+        strongest = "negative stiffness" if plant != "paper" else "control_2_t"
+        for algo, s in r["algorithms"].items():
+            vals = " | ".join(ci(v, f) for v in s["value_iqm"])
+            u = ", ".join(f"{v[0] / 1e3:.0f}" for v in s["damping_iqm"])
+            imp = s["improvement"]
+            lines.append(
+                f"| {LABEL[algo]} | {s['runs']} | {ci(s['score']['iqm'])} | {ci(s['score']['mean'])} | {vals} | "
+                f"{u} | {ci(imp[refs['passive']])} | {ci(imp[strongest])} |"
+            )
+        for name, s in r["references"].items():
+            vals = " | ".join(f.format(v) for v in s["value"])
+            u = ", ".join(f"{v / 1e3:.0f}" for v in s["damping"])
+            lines.append(f"| {name} | - | {np.mean(s['score']):.2f} | | {vals} | {u} | | |")
+        lines += ["", "Per run (seed: " + metric + " per test task, mean U kN s/m):", ""]
+        for algo, s in r["algorithms"].items():
+            cells = [
+                f"s{seed}: " + "/".join(f.format(v) for v in vals) + f" at {np.mean(d) / 1e3:.0f}"
+                for seed, vals, d in zip(s["seeds"], s["per_run"], s["per_run_damping"], strict=True)
+            ]
+            lines.append(f"- {LABEL[algo]}: " + "; ".join(cells))
+        if len(r["algorithms"]) > 1:
+            lines += ["", "P(row beats column) between algorithms:", ""]
+            names = list(r["algorithms"])
+            lines += ["| | " + " | ".join(LABEL[b] for b in names) + " |", "|" + "---|" * (len(names) + 1)]
+            for x in names:
+                imp = r["algorithms"][x]["improvement"]
+                lines.append(f"| {LABEL[x]} | " + " | ".join("-" if x == y else ci(imp[y]) for y in names) + " |")
+        lines += ["", f"![{plant}](learned_study_{plant}.png)"]
+    return "\n".join(lines) + "\n"
+
+
+def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.8))
+    algos = list(r["algorithms"])
+    colors = {a: f"C{k}" for k, a in enumerate(ALGOS)}
+    ref_style = {
+        "zero": ("k", ":"),
+        refs["passive"]: ("k", "--"),
+        "control_1_t": ("C5", "--"),
+        "control_2_t": ("C6", "--"),
+        "clipped LQR": ("C7", "-."),
+        "negative stiffness": ("C8", "-."),
+    }
+    # (a) IQM and mean of the normalised score.
+    for k, a in enumerate(algos):
+        for j, m in enumerate(("iqm", "mean")):
+            v = r["algorithms"][a]["score"][m]
+            y = k + (0.15 if j == 0 else -0.15)
+            ax[0].errorbar(
+                v[0],
+                y,
+                xerr=[[v[0] - v[1]], [v[2] - v[0]]],
+                fmt="o" if j == 0 else "s",
+                color=colors[a],
+                mfc=colors[a] if j == 0 else "white",
+                capsize=4,
+                label="IQM" if k == 0 and j == 0 else ("mean" if k == 0 else None),
+            )
+    for name, s in r["references"].items():
+        c, ls = ref_style.get(name, ("grey", "--"))
+        ax[0].axvline(np.mean(s["score"]), color=c, ls=ls, lw=1.2, label=name)
+    ax[0].set_yticks(range(len(algos)), [f"{LABEL[a]} ({r['algorithms'][a]['runs']} runs)" for a in algos])
+    ax[0].set_xlabel("normalised score (0 = no damping, 1 = best passive)")
+    ax[0].set_title("IQM (filled) and mean (open), 95% bootstrap CI")
+    ax[0].legend(fontsize=8, loc="best")
+    # (b) performance profile.
+    taus = np.array(r["profiles"]["taus"])
+    for a in algos:
+        p, lo, hi = (np.array(x) for x in r["profiles"][a])
+        ax[1].plot(taus, p, color=colors[a], lw=2, label=LABEL[a])
+        ax[1].fill_between(taus, lo, hi, color=colors[a], alpha=0.15)
+    for name, s in r["references"].items():
+        if name != "zero":
+            c, ls = ref_style.get(name, ("grey", "--"))
+            ax[1].axvline(np.mean(s["score"]), color=c, ls=ls, lw=1.2)
+    ax[1].set_xlabel("normalised score tau")
+    ax[1].set_ylabel("fraction of runs with score > tau")
+    ax[1].set_title("performance profile (vertical lines: references)")
+    ax[1].legend(fontsize=9)
+    # (c) sample efficiency.
+    for a in algos:
+        c = r["curves"][a]
+        ax[2].plot(c["timesteps"], c["iqm"], "o-", ms=3, color=colors[a], lw=2, label=f"{LABEL[a]} IQM")
+        ax[2].fill_between(c["timesteps"], c["low"], c["high"], color=colors[a], alpha=0.15)
+    ax[2].axhline(1, color="k", ls="--", lw=1.2, label="best passive damper")
+    ax[2].axhline(0, color="k", ls=":", lw=1.2, label="no damping")
+    ax[2].set_xscale("log")
+    ax[2].set_xlabel("env steps")
+    ax[2].set_ylabel("normalised validation return")
+    ax[2].set_title("sample efficiency (IQM over runs, 95% CI)")
+    ax[2].legend(fontsize=9)
+    for x in ax:
+        x.grid(alpha=0.3)
+    fig.suptitle(
+        f"Learned agents, {plant}"
+        + (
+            " (converged rope, c_p = 0, damper 1 m above the car)"
+            if plant == "decay_1m"
+            else " (2-mode paper plant, held-out scenarios)"
+        )
+    )
+    fig.tight_layout()
+    fig.savefig(file, dpi=110)
+    plt.close(fig)
+
+
+def machine() -> str:
+    return (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}"
+    )
+
+
+def git_rev() -> str:
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def report_all(args: argparse.Namespace) -> dict[str, Any]:
+    results: dict[str, Any] = {
+        "machine": machine(),
+        "git": git_rev(),
+        "budgets": BUDGETS,
+        "plants": {},
+        "references": {},
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    for plant in args.plants:
+        print(f"evaluating {plant}", flush=True)
+        refs = evaluate_references(args.runs, plant)
+        runs = collect(args, plant)
+        results["references"][plant] = refs
+        results["plants"][plant] = analyse(plant, refs, runs)
+        if runs:
+            plot(plant, results["plants"][plant], refs, args.out / f"learned_study_{plant}.png")
+        for line in targets(plant, results["plants"][plant], refs):
+            print(line, flush=True)
+    (args.out / "learned_study.json").write_text(json.dumps(results, indent=1))
+    (args.out / "learned_study.md").write_text(report(args, results))
+    print(f"wrote {args.out / 'learned_study.md'}", flush=True)
+    return results
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
+    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
+    ap.add_argument("--budget-scale", type=float, default=1.0)
+    ap.add_argument("--report-only", action="store_true", help="evaluate finished runs and write the report")
+    ap.add_argument("--no-report", action="store_true", help="train only")
+    ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
+    ap.add_argument("--reps", type=int, default=REPS, help="bootstrap replications of the intervals")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
+    if not args.budget_scale > 0:
+        ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be > 0")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    global REPS
+    args = parse_args(argv)
+    REPS = args.reps
+    torch.set_num_threads(1)  # small networks, batches of 10-20 episodes: more threads only spin on 2 cores
+    if not args.report_only:
+        train_all(args)
+    if not args.no_report:
+        report_all(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""baselines/learned_study.py: its commands, its resume rule, and its statistics on runs whose scores are known."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from script_loader import load_script
+
+pytest.importorskip("rliable")
+pytest.importorskip("stable_baselines3")
+from rliable import metrics as rm
+
+study = load_script("learned_study", "baselines/learned_study.py")
+
+
+def test_probability_of_improvement_is_rliables() -> None:
+    """The vectorised P(X > Y) equals rliable's Mann-Whitney form, ties and unequal run counts included."""
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        x = rng.integers(0, 4, (int(rng.integers(1, 6)), 3)).astype(float)
+        y = rng.integers(0, 4, (int(rng.integers(1, 6)), 3)).astype(float)
+        assert study.probability_of_improvement(x, y) == pytest.approx(rm.probability_of_improvement(x, y), abs=1e-12)
+    x = np.array([[1.0], [2.0], [3.0]])
+    assert study.probability_of_improvement(x, x) == 0.5
+    assert study.probability_of_improvement(x + 10, x) == 1.0
+
+
+def test_train_command_resumes_only_a_run_with_checkpoints(tmp_path: Path) -> None:
+    cmd, steps = study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)
+    assert steps == study.BUDGETS["decay_1m"]["sac"][0] // 2
+    assert cmd[cmd.index("--timesteps") + 1] == str(steps) and cmd[cmd.index("--seed") + 1] == "3"
+    assert "--resume" not in cmd
+    assert cmd[cmd.index("--task") + 1] == "decay_1m" and "scenario=free_random" in cmd
+    hp = cmd[cmd.index("--hyperparams") + 1 :]
+    assert "n_envs=8" in hp and "net_arch=[64, 64]" in hp and f"eval_freq={steps // study.N_VALIDATIONS}" in hp
+    (tmp_path / "decay_1m" / "sac" / "s3" / "checkpoints" / "step_100").mkdir(parents=True)
+    assert "--resume" in study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)[0]
+    paper = study.train_command(tmp_path, "paper", "ppo", 0, 1.0)[0]
+    assert "--task" not in paper and paper[paper.index("--env-kwargs") + 1] == "scenario=random"
+
+
+def test_steps_done_reads_the_last_session(tmp_path: Path) -> None:
+    assert study.steps_done(tmp_path) == 0
+    lines = ['{"from": 0, "to": 500, "wall_s": 1}', '{"from": 500, "to": 900, "wall_s": 1}']
+    (tmp_path / "train_time.txt").write_text("\n".join(lines) + "\n")
+    assert study.steps_done(tmp_path) == 900
+
+
+def fake_refs() -> dict[str, Any]:
+    """decay_1m references: zero, the best passive damper at zeta 0.002 and negative stiffness at 0.006."""
+    ep = lambda v, u: {"decay_1m": {"value": [v] * 10, "damping": [u] * 10}}  # noqa: E731
+    return {
+        "passive": "best passive (8.8 kN s/m)",
+        "tests": {
+            "zero": ep(0.0, 0.0),
+            "best passive (8.8 kN s/m)": ep(0.002, 8.8e3),
+            "control_1_t": ep(0.003, 9e3),
+            "clipped LQR": ep(0.005, 5e5),
+            "negative stiffness": ep(0.006, 4.8e5),
+        },
+        "validation": {"zero": -1000.0, "best passive": -500.0},
+    }
+
+
+def fake_run(seed: int, zeta: float, damping: float) -> dict[str, Any]:
+    returns = [-1000.0, -750.0, -500.0 + 100 * zeta / 0.002]
+    return {
+        "seed": seed,
+        "tests": {"decay_1m": {"value": [zeta] * 10, "damping": [damping] * 10}},
+        "validation": {"timesteps": [100, 200, 300], "returns": returns},
+        "train_wall_s": 60.0,
+    }
+
+
+def test_analyse_gives_known_aggregates_and_the_targets_follow_them(tmp_path: Path, monkeypatch: Any) -> None:
+    monkeypatch.setattr(study, "REPS", 200)  # the point estimates do not depend on it
+    refs = fake_refs()
+    strong = [0.0080, 0.0085, 0.0090, 0.0095, 0.0200]  # 4x-10x passive, above 1.2 x negative stiffness
+    weak = [0.0010, 0.0020, 0.0030, 0.0040, 0.0050]
+    runs = {
+        "sac": [fake_run(s, z, 1e5) for s, z in enumerate(strong)],
+        "ppo": [fake_run(s, z, 1e4) for s, z in enumerate(weak)],
+    }
+    a = study.analyse("decay_1m", refs, runs)
+    sac, ppo = a["algorithms"]["sac"], a["algorithms"]["ppo"]
+    # IQM of 5 runs: the mean of the middle 3 (rliable trims 25% each side).
+    assert sac["score"]["iqm"][0] == pytest.approx(np.mean(strong[1:4]) / 0.002)
+    assert sac["score"]["mean"][0] == pytest.approx(np.mean(strong) / 0.002)
+    assert sac["score"]["iqm"][1] <= sac["score"]["iqm"][0] <= sac["score"]["iqm"][2]
+    assert sac["improvement"]["negative stiffness"][0] == 1.0 and ppo["improvement"]["negative stiffness"][0] == 0.0
+    assert ppo["improvement"][refs["passive"]][0] == pytest.approx(0.5 * 0.2 + 3 / 5)  # one tie, three above
+    assert sac["improvement"]["ppo"][0] == 1.0
+    assert a["curves"]["ppo"]["iqm"][:2] == pytest.approx([0.0, 0.5])  # validation returns normalised
+    lines = study.targets("decay_1m", a, refs)
+    assert "SAC" in lines[0] and "target 3x: met" in lines[0] and "intervals apart: met" in lines[1]
+    # Only the weak runs: every target is missed, and the report says so.
+    b = study.analyse("decay_1m", refs, {"ppo": runs["ppo"]})
+    lines = study.targets("decay_1m", b, refs)
+    assert "target 3x: missed" in lines[0] and "intervals apart: missed" in lines[1]
+    study.plot("decay_1m", a, refs, tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+    json.dumps(a)  # the json report can hold it
