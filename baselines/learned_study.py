@@ -24,7 +24,10 @@ profiles and sample-efficiency curves (validation returns, normalised the same w
 
     python baselines/learned_study.py [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo]
                                       [--seeds 0 1 2 3 4] [--jobs 2] [--runs runs/study] [--budget-scale 1]
-                                      [--report-only] [--no-report] [--reps 2000] [--out DIR]
+                                      [--report-only] [--no-report] [--ship] [--reps 2000] [--out DIR]
+
+``--ship`` copies the best run (by validation return) of each plant and algorithm to ``agents/<algo>/``
+(:data:`SHIP_AS`) with ``agents/ship.py``.
 """
 
 from __future__ import annotations
@@ -77,11 +80,15 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
     },
 }
 #: What a task's runs train on, over the task's env kwargs: random free decays of its rope (the ``free_random``
-#: initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s episodes. On the task's own
+#: initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s episodes, rewarded by the
+#: energy's decay rate (``reward="decay_rate"``: the damping ratio in percent per decision, whose episode sum is
+#: the mean decay rate the task is scored by). Two first studies (7 and 4 runs) showed why. On the task's own
 #: episodes every env starts from the same state and they advance in step, so each update saw one stage of the
-#: decay only, and validation returns fell as training went on (a first study, 7 runs: all 4 algorithms peaked
-#: early and ended below their best).
-TRAIN_ON = {"decay_1m": ["scenario=free_random", "max_episode_steps=2000"]}
+#: decay only: validation returns fell as training went on. With random starts but the default reward (minus the
+#: energy), returns barely tell dampers apart (validation: zero -1613, best passive -1364, negative stiffness
+#: -1294, across-episode spread +-800); every algorithm's best model was its first validation, the untrained
+#: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
+TRAIN_ON = {"decay_1m": ["scenario=free_random", "max_episode_steps=2000", "reward=decay_rate"]}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -631,6 +638,32 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
     return results
 
 
+# ------------------------------------------------------------------------------------------- shipping
+#: Where the best run of each plant is shipped: ``agents/<algo>/<this>``.
+SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0", "paper": "RopeSway-v0_study"}
+
+
+def ship_best(args: argparse.Namespace) -> None:
+    """Per plant and algorithm, the finished run with the best validation return (not the test score: the test
+    episodes pick nothing), shipped by ``agents/ship.py`` to ``agents/<algo>/<SHIP_AS[plant]>``."""
+    for plant in args.plants:
+        for algo in args.algos:
+            best, best_return = None, -np.inf
+            for seed in args.seeds:
+                path = run_dir(args.runs, plant, algo, seed)
+                if steps_done(path) < round(BUDGETS[plant][algo][0] * args.budget_scale):
+                    continue
+                r = float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
+                if r > best_return:
+                    best, best_return = path, r
+            if best is None:
+                print(f"ship: no finished {plant}/{algo} run", flush=True)
+                continue
+            dest = ROOT / "agents" / algo / SHIP_AS[plant]
+            print(f"ship: {best} (best validation return {best_return:.1f}) -> {dest}", flush=True)
+            subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(best), str(dest)], check=True)
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
@@ -642,6 +675,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--report-only", action="store_true", help="evaluate finished runs and write the report")
     ap.add_argument("--no-report", action="store_true", help="train only")
     ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
+    ap.add_argument("--ship", action="store_true", help="ship the best run per plant and algorithm (agents/)")
     ap.add_argument("--reps", type=int, default=REPS, help="bootstrap replications of the intervals")
     args = ap.parse_args(argv)
     if args.jobs < 1:
@@ -660,6 +694,8 @@ def main(argv: list[str] | None = None) -> None:
         train_all(args)
     if not args.no_report:
         report_all(args)
+    if args.ship:
+        ship_best(args)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from ropesway_gym.sensors import NoiseKind
 PlantKind = Literal["paper", "converged"]
 ActionMode = Literal["normalized", "physical"]
 ObservationMode = Literal["sway", "state"]
+RewardKind = Literal["energy", "decay_rate"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,8 @@ class EnvConfig:
         observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
         n_history: sensor readings in the sway observation.
         ctrl_cost_weight: weight of the effort term of the reward.
+        reward: ``"energy"`` (minus the rope's energy in reward units) or ``"decay_rate"`` (the energy's decay
+            over the decision as a first-mode damping ratio, in percent; for free decays).
         max_sway: bound of the observation space, m.
     """
 
@@ -74,6 +77,7 @@ class EnvConfig:
     observation: ObservationMode = "sway"
     n_history: int = 8
     ctrl_cost_weight: float = 0.1
+    reward: RewardKind = "energy"
     max_sway: float = 20.0
 
     def __post_init__(self) -> None:
@@ -114,6 +118,8 @@ class EnvConfig:
         modes = ("normalized", "physical")
         require(is_name(self.action_space, modes), "action_space", self.action_space, "'normalized' or 'physical'")
         require(is_name(self.observation, ("sway", "state")), "observation", self.observation, "'sway' or 'state'")
+        ok = is_name(self.reward, ("energy", "decay_rate"))
+        require(ok, "reward", self.reward, "'energy' or 'decay_rate'")
         require(
             is_name(self.noise, ("uniform", "gaussian", "none")), "noise", self.noise, "'uniform', 'gaussian' or 'none'"
         )

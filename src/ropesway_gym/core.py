@@ -25,6 +25,9 @@ Index = NDArray[np.intp]
 
 #: A state whose energy exceeds this many reward units (about 1 km of sway) is a numerical blow-up.
 BLOWUP_ENERGY = 1.0e6
+#: ``reward="decay_rate"``: energy added to both sides of the ratio, in reward units (about 1 mm of sway), so
+#: that a rope at rest has a finite rate.
+DECAY_FLOOR = 1.0e-6
 _NOW = np.zeros(1)  # time offset of info["f1"]
 
 
@@ -59,6 +62,9 @@ class RopeSwayCore:
         self.model = RopeModel(self.params, c.n_modes)
         #: The model the plant integrates and the sensors read (:class:`ropesway_gym.plant.PlantModel`).
         self.plant_model: PlantModel = self.model if c.plant == "paper" else plant_model(c)
+        #: ``reward="decay_rate"``: ``100 / (2 omega_1 T)``, T the decision period: a free decay at first-mode damping
+        #: ratio zeta loses ``2 zeta omega_1 T`` of its log energy per decision, so the reward is zeta in percent.
+        self.rate_scale = 100.0 / (4 * np.pi * float(self.plant_model.natural_frequencies[0]) * c.decision_period)
         self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n)
         self.mapping = DampingMapping(c.c_max, c.action_decades)
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n)
@@ -119,6 +125,7 @@ class RopeSwayCore:
         self.U_cmd = np.where(active, U_cmd, 0.0)
         self.prev_action = np.where(active, prev_action, self.prev_action)
         plant, z_before = self.plant, self.plant.z
+        energy_before = plant.energy() if c.reward == "decay_rate" else None
         U_k = self.actuator.run(self.U_cmd, c.frame_skip)
         bad = plant.run(U_k)  # a blown-up rope stops after the period where it became non-finite
         blown = bad >= 0
@@ -129,9 +136,13 @@ class RopeSwayCore:
         ref = self.model.energy_ref
         blown |= energy > BLOWUP_ENERGY * ref
         U_mean = U_k.sum(axis=1) / c.frame_skip
-        reward = np.where(
-            blown, -BLOWUP_ENERGY - c.ctrl_cost_weight, -energy / ref - c.ctrl_cost_weight * U_mean / c.c_max
-        )
+        if energy_before is None:  # reward="energy"
+            gain = -energy / ref
+        else:  # the log-energy decrement of the decision, as a damping ratio in percent
+            floor = DECAY_FLOOR * ref
+            with np.errstate(invalid="ignore"):  # a blown-up rope's reward is replaced below
+                gain = self.rate_scale * np.log((energy_before + floor) / (energy + floor))
+        reward = np.where(blown, -BLOWUP_ENERGY - c.ctrl_cost_weight, gain - c.ctrl_cost_weight * U_mean / c.c_max)
         self.read(np.flatnonzero(active & ~blown))
         return reward, blown, energy
 

@@ -71,6 +71,12 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     sway at mid-rope (so ``-r`` is roughly the squared sway amplitude in metres), and ``U`` is the
     mean damping applied over the decision. ``ctrl_cost_weight`` defaults to 0.1.
 
+    ``reward="decay_rate"`` replaces ``-V / V_ref`` by the decision's log-energy decrement as a first-mode damping
+    ratio in percent, ``100 ln((V_before + e) / (V_after + e)) / (2 omega_1 T)`` (``T`` the decision period,
+    ``e`` = 1e-6 ``V_ref``): a free decay at ratio ``zeta`` earns ``100 zeta`` per decision whatever its
+    amplitude, and an episode's sum is its mean decay rate, the ``zeta_eq`` the free-decay tasks are scored by.
+    Energy pumped in by a disturbance counts against it: it is meant for free decays.
+
     ## Starting State
 
     Set by ``scenario``: ``"resonant"`` (default; the paper's test 2: at rest, machine room moving
@@ -99,7 +105,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
-    ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``max_sway`` (20 m),
+    ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``reward`` ("energy"), ``max_sway`` (20 m),
     ``render_mode`` ("rgb_array" or "human"). All but ``render_mode`` are the fields of
     :class:`ropesway_gym.config.EnvConfig`, which may be given whole as ``config=`` (keyword arguments then
     replace its fields). Each is checked when the env is made: a bad value (a string for a number, a bool for an
