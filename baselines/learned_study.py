@@ -236,10 +236,9 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
     """The references on the same test episodes, and the validation returns of ``zero`` and of the best passive
     damper (the sample-efficiency curves' 0 and 1); cached in ``<runs>/<plant>/references.json``."""
     cache = runs / plant / "references.json"
-    if cache.exists():
-        old = json.loads(cache.read_text())
-        if old.get("version") == EVAL_VERSION:
-            return dict(old)
+    old = json.loads(cache.read_text()) if cache.exists() else None
+    if old is not None and old.get("version") != EVAL_VERSION:
+        old = None
     # train.py's validation episodes: its training env (the paper plant's random scenario; a task's TRAIN_ON).
     if plant == "paper":
         val_config, val_steps = EnvConfig(scenario="random"), None
@@ -266,8 +265,17 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
         **reference_policies(plant, val_config),
         passive: make_reference("constant", val_config, damping=c_best),
     }
-    tests = {}
+    if plant != "paper":  # the agents shipped before this study, trained on the paper plant (one run each)
+        for algo in ("ppo", "sac"):
+            if (ROOT / "agents" / algo / "RopeSway-v0" / "model.zip").exists():
+                name = f"shipped {LABEL[algo]} (paper plant, 1 run)"
+                policies[name] = load_agent(ROOT / "agents" / algo / "RopeSway-v0")
+    if old is not None and set(policies) <= set(old["tests"]):
+        return dict(old)
+    tests = dict(old["tests"]) if old else {}  # a cache from before a policy was added keeps the others
     for name, policy in policies.items():
+        if name in tests:
+            continue
         t0 = time.perf_counter()
         tests[name] = measure(plant, policy)
         print(f"  reference {name} on {plant}: {time.perf_counter() - t0:.0f} s", flush=True)
