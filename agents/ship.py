@@ -114,8 +114,10 @@ def validation_references(agent_dir: Path, n: int = 10) -> dict[str, float]:
         "zero": make_reference("zero", config),
         "lyapunov (control_1_t)": make_reference("lyapunov", config),
         "lyapunov reconstruction (control_2_t)": make_reference("reconstruction", config),
-        **{f"constant {c:g} N s/m": make_reference("constant", config, damping=c) for c in (1e5, 3e5, 5e5, 1e6)},
+        **{f"constant {c:g} N s/m": make_reference("constant", config, damping=c) for c in (1e4, 1e5, 3e5, 5e5, 1e6)},
     }
+    if config.plant == "converged":  # the strongest semi-active reference there (baselines/semi_active.py)
+        policies["negative stiffness (observer)"] = make_reference("negative_stiffness", config)
     seeds = [VALIDATION_SEED + i for i in range(n)]
     return {name: float(rollout(p, config, seeds, steps).total("reward").mean()) for name, p in policies.items()}
 

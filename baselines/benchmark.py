@@ -24,6 +24,7 @@ import os
 import platform
 import subprocess
 import sys
+import textwrap
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -301,10 +302,10 @@ def plot_tradeoff(
             )
         handles = handles or hs
         ax.set_xscale("symlog", linthresh=1.0)
-        ax.set_xlim(left=0)
+        ax.set_xlim(left=-0.3)  # U = 0 (the zero policy) inside the frame
         ax.set_xlabel("mean damping U (kN s/m; linear below 1)")
         ax.set_ylabel("RMS mid-rope sway (m)")
-        ax.set_title(f"{scen}: {SUITE[scen][0]}", fontsize=10)
+        ax.set_title(textwrap.fill(f"{scen}: {SUITE[scen][0]}", 48), fontsize=10)
         ax.grid(alpha=0.3)
     for ax in flat[len(scens) :]:
         ax.axis("off")
@@ -315,6 +316,18 @@ def plot_tradeoff(
     fig.tight_layout()
     fig.savefig(file, dpi=100)
     plt.close(fig)
+
+
+def replot(out: Path, plant: str) -> None:
+    """The trade-off figure of a plant again, from its json report (what ``run_benchmark`` drew it from)."""
+    stem = "benchmark" if plant == "paper" else f"benchmark_{plant}"
+    r = json.loads((out / f"{stem}.json").read_text())
+    table, cs = r["table"], r["how"]["sweep"]
+    sweep = {s: {c: table[f"constant {c:g}"][s] for c in cs} for s in SUITE}
+    best = f"best constant ({r['how']['best_constant'] / 1e3:g} kN s/m)"
+    shown = ["zero", best, "lyapunov (control_1_t)", "lyapunov reconstruction (control_2_t)", *r["how"]["agents"]]
+    plot_tradeoff(table, sweep, shown, out / f"{stem}_tradeoff.png", plant)
+    print(f"redrew {out / f'{stem}_tradeoff.png'}")
 
 
 def machine() -> str:
@@ -346,6 +359,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--out", type=Path, default=None, help="default baselines/results (quick: baselines/results_quick)")
     ap.add_argument("--quick", action="store_true", help="2 episodes of 100 decisions, 3 sweep points")
+    ap.add_argument("--replot", action="store_true", help="redraw the trade-off figures from the json reports only")
     ap.add_argument(
         "--plant",
         choices=["paper", "converged", "both"],
@@ -364,6 +378,10 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
     args.agents = check_agents(args.agent, [] if args.no_shipped else [*SHIPPED, SHIPPED_CONVERGED_NAME])
     out = args.out or ROOT / "baselines" / ("results_quick" if args.quick else "results")
     writable_dir("--out", out)
+    if args.replot:
+        for plant in ("paper", "converged") if args.plant == "both" else (args.plant,):
+            replot(out, plant)
+        return {}
     results = {}
     for plant in ("paper", "converged") if args.plant == "both" else (args.plant,):
         results[plant] = run_benchmark(args, plant, out)
