@@ -40,6 +40,7 @@ import subprocess
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -79,8 +80,9 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-#: What a task's runs train on, over the task's env kwargs: random free decays of its rope (the ``free_random``
-#: initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s episodes, rewarded by the
+#: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
+#: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
+#: episodes, rewarded by the
 #: energy's decay rate (``reward="decay_rate"``: the damping ratio in percent per decision, whose episode sum is
 #: the mean decay rate the task is scored by). Two first studies (7 and 4 runs) showed why. On the task's own
 #: episodes every env starts from the same state and they advance in step, so each update saw one stage of the
@@ -88,7 +90,11 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
 #: energy), returns barely tell dampers apart (validation: zero -1613, best passive -1364, negative stiffness
 #: -1294, across-episode spread +-800); every algorithm's best model was its first validation, the untrained
 #: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
-TRAIN_ON = {"decay_1m": ["scenario=free_random", "max_episode_steps=2000", "reward=decay_rate"]}
+#: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
+TRAIN_ON: dict[str, dict[str, Any]] = {
+    "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
+    "paper": {"scenario": "random"},
+}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -97,26 +103,37 @@ def run_dir(runs: Path, plant: str, algo: str, seed: int) -> Path:
     return runs / plant / algo / f"s{seed}"
 
 
-def steps_done(path: Path) -> int:
-    """Env steps a run has finished (its ``train_time.txt``; 0 if none)."""
+def budget(plant: str, algo: str, scale: float) -> int:
+    """A run's env steps: its :data:`BUDGETS` entry times ``--budget-scale``."""
+    return round(BUDGETS[plant][algo][0] * scale)
+
+
+def train_env_kwargs(plant: str) -> dict[str, Any]:
+    """The env kwargs a plant's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
+    return {**(get_task(plant).make_kwargs() if plant != "paper" else {}), **TRAIN_ON[plant]}
+
+
+def sessions(path: Path) -> list[dict[str, Any]]:
+    """A run's training sessions, one line of its ``train_time.txt`` each (``from``, ``to`` steps, ``wall_s``)."""
     f = path / "train_time.txt"
-    if not f.exists():
-        return 0
-    lines = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
-    return int(lines[-1]["to"]) if lines else 0
+    return [json.loads(line) for line in f.read_text().splitlines() if line.strip()] if f.exists() else []
+
+
+def steps_done(path: Path) -> int:
+    """Env steps a run has finished (0 if none)."""
+    done = sessions(path)
+    return int(done[-1]["to"]) if done else 0
 
 
 def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
     """The ``train.py`` command of one run and its budget in env steps."""
-    steps, overrides = BUDGETS[plant][algo]
-    steps = round(steps * scale)
+    steps, overrides = budget(plant, algo, scale), BUDGETS[plant][algo][1]
     hp = {**overrides, "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS}
     path = run_dir(runs, plant, algo, seed)
     cmd = [sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
     cmd += ["--log-dir", str(runs / plant), "--run-name", f"s{seed}", "--no-progress"]
-    cmd += (
-        ["--task", plant, "--env-kwargs", *TRAIN_ON[plant]] if plant != "paper" else ["--env-kwargs", "scenario=random"]
-    )
+    cmd += ["--task", plant] if plant != "paper" else []
+    cmd += ["--env-kwargs", *(f"{k}={v}" for k, v in TRAIN_ON[plant].items())]
     cmd += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
     if (path / "checkpoints").is_dir() and any((path / "checkpoints").glob("step_*")):
         cmd.append("--resume")
@@ -145,8 +162,7 @@ def train_all(args: argparse.Namespace) -> None:
     for plant in args.plants:  # seed-major: a study cut short has every algorithm at nearly as many seeds
         for seed in args.seeds:
             for algo in args.algos:
-                steps = round(BUDGETS[plant][algo][0] * args.budget_scale)
-                if steps_done(run_dir(args.runs, plant, algo, seed)) < steps:
+                if steps_done(run_dir(args.runs, plant, algo, seed)) < budget(plant, algo, args.budget_scale):
                     todo.append((plant, algo, seed))
     n_all = len(args.plants) * len(args.algos) * len(args.seeds)
     print(f"training: {len(todo)} of {n_all} runs to do, {args.jobs} at a time, in {args.runs}", flush=True)
@@ -183,6 +199,11 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
     return {plant: (task.config, task.steps, list(range(DECAY_TEST[0], DECAY_TEST[0] + DECAY_TEST[1])))}
 
 
+def rms_sway(r: Any) -> np.ndarray:
+    """Per episode of a :class:`~ropesway_gym.evaluation.Rollout` that recorded ``sway_mid``: its RMS, m."""
+    return np.sqrt(r.total("sway_mid", power=2) / r.lengths)
+
+
 def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
     """Per test task, per episode: the task's metric (``zeta_eq`` of a decay; the RMS mid-rope sway on the paper
     plant), the mean damping (N s/m) and the return."""
@@ -190,7 +211,7 @@ def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
     for name, (config, steps, seeds) in test_tasks(plant).items():
         if plant == "paper":
             r = rollout(policy, config, seeds, steps, ("sway_mid", "damping"))
-            value = np.sqrt(r.total("sway_mid", power=2) / r.lengths)
+            value = rms_sway(r)
             damping = np.nanmean(r.traces["damping"], axis=0)
         else:
             task = get_task(plant)
@@ -212,7 +233,7 @@ def evaluate_run(path: Path, plant: str) -> dict[str, Any]:
     agent = load_agent(path, model_file=model_file)
     ev = np.load(path / "evaluations.npz")
     curve = {"timesteps": ev["timesteps"].tolist(), "returns": ev["results"].mean(axis=1).tolist()}
-    wall = sum(json.loads(x)["wall_s"] for x in (path / "train_time.txt").read_text().splitlines() if x.strip())
+    wall = sum(x["wall_s"] for x in sessions(path))
     result = {
         "version": EVAL_VERSION, "steps": done, "model": model_file, "train_wall_s": wall,
         "tests": measure(plant, agent), "validation": curve,
@@ -221,15 +242,28 @@ def evaluate_run(path: Path, plant: str) -> dict[str, Any]:
     return result
 
 
-def reference_policies(plant: str, config: EnvConfig) -> dict[str, Any]:
-    """The classical references of a plant, by row name (the paper plant's constant dampers separately)."""
-    refs = {"zero": make_reference("zero", config), "control_1_t": make_reference("lyapunov", config)}
+def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[str, Callable[[], Any]]:
+    """The references of a plant by row name, each as a function that builds it (a cached row builds nothing):
+    the classical laws, the best passive damper and, on a task, the agents shipped before this study, trained
+    on the paper plant (one run each)."""
+    ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
+    refs = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
     if plant == "paper":
-        refs["control_2_t"] = make_reference("reconstruction", config)
+        refs["control_2_t"] = ref("reconstruction")
     else:
-        refs["clipped LQR"] = make_reference("clipped_lqr", config)
-        refs["negative stiffness"] = make_reference("negative_stiffness", config)
+        refs["clipped LQR"] = ref("clipped_lqr")
+        refs["negative stiffness"] = ref("negative_stiffness")
+    refs[passive_name(c_passive)] = ref("constant", damping=c_passive)
+    if plant != "paper":
+        for algo in ("ppo", "sac"):
+            path = ROOT / "agents" / algo / "RopeSway-v0"
+            if (path / "model.zip").exists():
+                refs[f"shipped {LABEL[algo]} (paper plant, 1 run)"] = lambda path=path: load_agent(path)
     return refs
+
+
+def passive_name(c: float) -> str:
+    return f"best passive ({c / 1e3:.3g} kN s/m)"
 
 
 def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
@@ -239,13 +273,7 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
     old = json.loads(cache.read_text()) if cache.exists() else None
     if old is not None and old.get("version") != EVAL_VERSION:
         old = None
-    # train.py's validation episodes: its training env (the paper plant's random scenario; a task's TRAIN_ON).
-    if plant == "paper":
-        val_config, val_steps = EnvConfig(scenario="random"), None
-    else:
-        over = dict(x.split("=", 1) for x in TRAIN_ON[plant])
-        kwargs = {**get_task(plant).make_kwargs(), **{k: int(v) if v.isdigit() else v for k, v in over.items()}}
-        val_config, val_steps = config_and_steps(kwargs)
+    val_config, val_steps = config_and_steps(train_env_kwargs(plant))  # train.py's validation episodes
     val_seeds = list(range(VALIDATION[0], VALIDATION[0] + VALIDATION[1]))
 
     def val_return(policy: Any) -> float:
@@ -255,34 +283,26 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
         rms, ret = {}, {}
         for c in SWEEP:
             r = rollout(make_reference("constant", val_config, damping=c), val_config, val_seeds, None, ("sway_mid",))
-            rms[c] = float(np.mean(np.sqrt(r.total("sway_mid", power=2) / r.lengths)))
+            rms[c] = float(np.mean(rms_sway(r)))
             ret[c] = float(r.total("reward").mean())
         c_best, c_return = min(rms, key=lambda c: rms[c]), max(ret, key=lambda c: ret[c])
     else:  # the exact optimum of the converged plant (ConvergedRopeModel.optimal_damper)
         c_best = c_return = float(plant_model(val_config).optimal_damper()[0])  # type: ignore[attr-defined]
-    passive = f"best passive ({c_best / 1e3:.3g} kN s/m)"
-    policies = {
-        **reference_policies(plant, val_config),
-        passive: make_reference("constant", val_config, damping=c_best),
-    }
-    if plant != "paper":  # the agents shipped before this study, trained on the paper plant (one run each)
-        for algo in ("ppo", "sac"):
-            if (ROOT / "agents" / algo / "RopeSway-v0" / "model.zip").exists():
-                name = f"shipped {LABEL[algo]} (paper plant, 1 run)"
-                policies[name] = load_agent(ROOT / "agents" / algo / "RopeSway-v0")
+    passive = passive_name(c_best)
+    policies = reference_policies(plant, val_config, c_best)
     if old is not None and set(policies) <= set(old["tests"]):
         return dict(old)
     tests = dict(old["tests"]) if old else {}  # a cache from before a policy was added keeps the others
-    for name, policy in policies.items():
+    for name, build in policies.items():
         if name in tests:
             continue
         t0 = time.perf_counter()
-        tests[name] = measure(plant, policy)
+        tests[name] = measure(plant, build())
         print(f"  reference {name} on {plant}: {time.perf_counter() - t0:.0f} s", flush=True)
     result = {
         "version": EVAL_VERSION, "passive": passive, "c_passive": c_best, "tests": tests,
         "validation": {
-            "zero": val_return(policies["zero"]),
+            "zero": val_return(make_reference("zero", val_config)),
             "best passive": val_return(make_reference("constant", val_config, damping=c_return)),
             "c_return": c_return,
         },
@@ -319,6 +339,11 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.mean(gt + 0.5 * eq))
 
 
+def iqm_per_column(x: np.ndarray) -> np.ndarray:
+    """The IQM over runs of each entry of the last axis (a task, or a validation point)."""
+    return np.array([rm.aggregate_iqm(x[..., j]) for j in range(x.shape[-1])])
+
+
 def interval(score_dict: dict[str, np.ndarray], func: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """rliable's stratified-bootstrap point estimates and 95% percentile intervals."""
     with warnings.catch_warnings():  # arch's notice that random_state will give way to a Generator
@@ -332,7 +357,7 @@ def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, An
     for algo in args.algos:
         for seed in args.seeds:
             path = run_dir(args.runs, plant, algo, seed)
-            if steps_done(path) < round(BUDGETS[plant][algo][0] * args.budget_scale):
+            if steps_done(path) < budget(plant, algo, args.budget_scale):
                 continue
             t0 = time.perf_counter()
             ev = evaluate_run(path, plant)
@@ -366,8 +391,8 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
         return out
     agg = lambda x: np.array([rm.aggregate_iqm(x), rm.aggregate_mean(x), rm.aggregate_median(x)])  # noqa: E731
     pts, cis = interval(scores, agg)
-    raw_pts, raw_cis = interval(raw, lambda x: np.array([rm.aggregate_iqm(x[:, j]) for j in range(x.shape[1])]))
-    dmp_pts, dmp_cis = interval(damping, lambda x: np.array([rm.aggregate_iqm(x[:, j]) for j in range(x.shape[1])]))
+    raw_pts, raw_cis = interval(raw, iqm_per_column)
+    dmp_pts, dmp_cis = interval(damping, iqm_per_column)
     pairs = {f"{a}|{k}": (scores[a], ref_scores[k]) for a in scores for k in ref_scores if k != "zero"}
     pairs |= {f"{a}|{b}": (scores[a], scores[b]) for a in scores for b in scores if a != b}
     poi, poi_ci = interval(pairs, probability_of_improvement)
@@ -393,7 +418,7 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
         n = min(len(r["validation"]["returns"]) for r in rs)
         t = rs[0]["validation"]["timesteps"][:n]
         c = np.array([(np.array(r["validation"]["returns"][:n]) - v0) / (v1 - v0) for r in rs])[:, None, :]
-        p_, ci_ = interval({a: c}, lambda x: np.array([rm.aggregate_iqm(x[..., f]) for f in range(x.shape[-1])]))
+        p_, ci_ = interval({a: c}, iqm_per_column)
         curves[a] = {"timesteps": t, "iqm": p_[a].tolist(), "low": ci_[a][0].tolist(), "high": ci_[a][1].tolist()}
     out["curves"] = curves
     taus = np.linspace(-0.5, max(3.0, 1.1 * max(float(v.max()) for v in scores.values())), 121)
@@ -659,7 +684,7 @@ def ship_best(args: argparse.Namespace) -> None:
             best, best_return = None, -np.inf
             for seed in args.seeds:
                 path = run_dir(args.runs, plant, algo, seed)
-                if steps_done(path) < round(BUDGETS[plant][algo][0] * args.budget_scale):
+                if steps_done(path) < budget(plant, algo, args.budget_scale):
                     continue
                 r = float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
                 if r > best_return:
