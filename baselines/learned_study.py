@@ -345,10 +345,19 @@ def iqm_per_column(x: np.ndarray) -> np.ndarray:
 
 
 def interval(score_dict: dict[str, np.ndarray], func: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """rliable's stratified-bootstrap point estimates and 95% percentile intervals."""
-    with warnings.catch_warnings():  # arch's notice that random_state will give way to a Generator
-        warnings.simplefilter("ignore", FutureWarning)
-        return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(0))
+    """rliable's stratified-bootstrap point estimates and 95% percentile intervals, seeded.
+
+    rliable 1.2 draws its resampling indices from numpy's global generator (``np.random.choice`` in
+    ``StratifiedBootstrap.update_indices``) whatever ``random_state`` says, so the global state is seeded here for
+    the call and put back after it."""
+    state = np.random.get_state()  # noqa: NPY002  (the legacy global generator is the one rliable draws from)
+    np.random.seed(0)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():  # arch's notice that random_state will give way to a Generator
+            warnings.simplefilter("ignore", FutureWarning)
+            return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(0))
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
 
 
 def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, Any]]]:

@@ -104,3 +104,13 @@ def test_analyse_gives_known_aggregates_and_the_targets_follow_them(tmp_path: Pa
     study.plot("decay_1m", a, refs, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 10_000
     json.dumps(a)  # the json report can hold it
+
+
+def test_intervals_are_the_same_every_time() -> None:
+    """Same scores, same intervals: the bootstrap is seeded (rliable itself draws from numpy's global generator)."""
+    x = {"a": np.array([[1.0], [2.0], [3.0], [4.0], [9.0]])}
+    iqm = lambda v: np.array([rm.aggregate_iqm(v), rm.aggregate_mean(v)])  # noqa: E731
+    first = study.interval(x, iqm)[1]["a"]
+    np.random.seed(123)  # noqa: NPY002  (whatever the global state was)
+    assert np.array_equal(study.interval(x, iqm)[1]["a"], first)
+    assert first[0, 1] < first[1, 1]  # a real interval, not a point
