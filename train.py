@@ -6,9 +6,11 @@
 ``--task`` trains on a named task of ``ropesway_gym.tasks`` (the converged rope where the damper matters): its
 env kwargs and episode length go over the yml's ``env_kwargs``, and ``--env-kwargs`` over those.
 
-Hyperparameters come from ``agents/hyperparams/<algo>.yml``: its ``default`` entry, updated by the entry keyed by
-the env id (rl-baselines3-zoo's format, read with ``yaml.safe_load``; ``policy_kwargs`` is a mapping, not a
-string to evaluate). ``--env-kwargs`` and ``--hyperparams`` values are parsed as YAML scalars or flow collections
+Hyperparameters come from ``agents/hyperparams/<algo>.yml``, in rl-baselines3-zoo's schema (``rl_zoo3.train -conf``
+reads the same files): the entry keyed by the env id, or ``default`` for an env with no entry (never merged at run
+time, as in zoo), plus the keys only this script reads (:data:`ropesway_gym.learned.PROJECT_KEYS`) from the file's
+``ropesway_gym`` entry, keyed the same way. Read with a safe loader; ``policy_kwargs`` is a mapping, not a string
+to evaluate. ``--env-kwargs`` and ``--hyperparams`` values are parsed as YAML scalars or flow collections
 (``n_steps=256``, ``net_arch=[64,64]``), never evaluated.
 
 A run directory ``<log-dir>/<algo>/<env>_s<seed>/`` receives ``config.yml`` (the resolved configuration),
@@ -65,12 +67,14 @@ from stable_baselines3.common.vec_env import (
 import ropesway_gym
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import ALGO_NAMES, ALGOS, SB3Agent, algo_class
+from ropesway_gym.learned import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, algo_class
 from ropesway_gym.sb3_vec import SB3VecEnvAdapter
 from ropesway_gym.tasks import TASKS, get_task
 
 ROOT = Path(__file__).resolve().parent
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
+#: The entry of a hyperparameter file that holds the keys only this script reads (zoo never reads it).
+PROJECT_ENTRY = "ropesway_gym"
 #: Validation episodes start from this seed; the benchmark's held-out episodes use seeds >= 1_000_000.
 VALIDATION_SEED = 10_000
 #: Keys of a hyperparameter entry that configure the run rather than the algorithm's constructor.
@@ -197,14 +201,27 @@ def check_algo_kwargs(algo: type[BaseAlgorithm], kw: dict[str, Any]) -> None:
             raise _refuse(key, value, RANGES[key][1])
 
 
-def load_hyperparams(algo: str, env_id: str, overrides: dict[str, Any]) -> dict[str, Any]:
-    file = HYPERPARAMS / f"{algo}.yml"
+def load_hyperparams(
+    algo: str, env_id: str, overrides: dict[str, Any], directory: Path = HYPERPARAMS
+) -> dict[str, Any]:
+    """The entry of ``env_id`` in ``<directory>/<algo>.yml`` (zoo's rule: ``default`` when the env has none), with
+    the run keys of the ``ropesway_gym`` entry under the same key (or its ``default``), then ``overrides``."""
+    file = directory / f"{algo}.yml"
     table = read_yaml(file.read_text())
-    if "default" not in table:
-        raise SystemExit(f"{file} has no 'default' entry")
-    hp = dict(table["default"])
-    hp.update(table.get(env_id) or {})
-    return with_overrides(hp, overrides)
+    key = env_id if env_id in table else "default"
+    if key not in table:
+        raise SystemExit(f"{file} has no entry for env={env_id!r} and no 'default' entry")
+    hp = dict(table[key])
+    misplaced = sorted(set(hp) & set(PROJECT_KEYS))
+    if misplaced:
+        raise SystemExit(f"{file}: {misplaced} in entry {key!r} would reach the algorithm under rl_zoo3: "
+                         f"they belong in the 'ropesway_gym' entry")  # fmt: skip
+    run = table.get(PROJECT_ENTRY) or {}
+    run_keys = dict(run.get(key) or run.get("default") or {})
+    unknown = sorted(set(run_keys) - set(PROJECT_KEYS))
+    if unknown:
+        raise SystemExit(f"{file}: {unknown} in '{PROJECT_ENTRY}' are not run keys: it holds only {list(PROJECT_KEYS)}")
+    return with_overrides({**hp, **run_keys}, overrides)
 
 
 def with_overrides(hp: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -326,16 +343,30 @@ def sb3_validation(eval_env: VecEnv, n_episodes: int, seed: int) -> Validate:
     return validate
 
 
+#: Told each validation (env steps, mean return); training stops when it returns False (e.g. an Optuna pruner).
+OnValidation = Callable[[int, float], bool]
+
+
 class ValidationCallback(BaseCallback):
     """A validation every ``eval_freq`` calls on a fixed-seed set (``validate``: the same episodes every time).
-    Prints one line per validation, keeps the evaluation history (``evaluations.npz``, ``learning_curve.csv``; on
-    resume it continues the history up to ``resume_step`` instead of starting it anew), and saves the best model
-    with the normalisation statistics of that moment (``best_model.zip``, ``best_vecnormalize.pkl``). Files are
-    written into ``.partial/`` and then renamed into the run directory."""
+    Tells ``on_validation`` (training stops if it returns False). Prints one line per validation, keeps the
+    evaluation history (``evaluations.npz``, ``learning_curve.csv``; on resume it continues the history up to
+    ``resume_step`` instead of starting it anew), and saves the best model with the normalisation statistics of
+    that moment (``best_model.zip``, ``best_vecnormalize.pkl``). Files are written into ``.partial/`` and then
+    renamed into the run directory."""
 
-    def __init__(self, validate: Validate, run_dir: Path, eval_freq: int, resume_step: int | None) -> None:
+    def __init__(
+        self,
+        validate: Validate,
+        run_dir: Path,
+        eval_freq: int,
+        resume_step: int | None,
+        on_validation: OnValidation | None = None,
+    ) -> None:
         super().__init__()
         self.validate, self.run_dir, self.eval_freq, self.partial = validate, run_dir, eval_freq, run_dir / ".partial"
+        self.on_validation = on_validation
+        self.stopped_early = False
         self.evaluations_timesteps: list[int] = []
         self.evaluations_results: list[list[Any]] = []
         self.evaluations_length: list[list[Any]] = []
@@ -387,6 +418,10 @@ class ValidationCallback(BaseCallback):
             f" {len(returns)} episodes (best {self.best_mean_reward:.1f}{', new best' if new else ''}; {wall:.1f} s)",
             flush=True,
         )
+        if self.on_validation is not None and not self.on_validation(self.num_timesteps, mean):
+            print(f"stopped at {self.num_timesteps} steps by on_validation", flush=True)
+            self.stopped_early = True
+            return False
         return True
 
     def _write_curve(self) -> None:
@@ -595,7 +630,10 @@ def resume_model(
     raise SystemExit(f"--resume: no checkpoint set in {ckpt_dir} is complete and loads:\n  " + "\n  ".join(skipped))
 
 
-def main(argv: list[str] | None = None) -> Path:
+def main(argv: list[str] | None = None, on_validation: OnValidation | None = None) -> Path:
+    """Train (or resume) one run as the command line ``argv`` says; returns its run directory. ``on_validation``
+    is told every validation's (env steps, mean return) and stops training by returning False (a pruned Optuna
+    trial, in ``sweep.py``): the run then ends as a finished one would, at the steps it reached."""
     args = parse_args(argv)
     run_dir = args.log_dir / args.algo / (args.run_name or f"{args.task or args.env}_s{args.seed}")
     ckpt_dir = run_dir / "checkpoints"
@@ -651,7 +689,7 @@ def main(argv: list[str] | None = None) -> Path:
     ckpt_freq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
     callbacks = [
         CheckpointSets(ckpt_freq, ckpt_dir),
-        ValidationCallback(validate, run_dir, eval_freq, done if args.resume else None),
+        ValidationCallback(validate, run_dir, eval_freq, done if args.resume else None, on_validation),
     ]
     t0 = time.perf_counter()
     try:

@@ -1,15 +1,18 @@
 #!/usr/bin/env python
-"""Ship a trained run as a small agent folder and record its evaluation on fixed seeds.
+"""Ship a trained run as an agent folder in rl-baselines3-zoo's layout and record its evaluation on fixed seeds.
 
-    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0
-    python agents/ship.py --replot agents/sac/RopeSway-v0      # redraw learning_curve.png only
+    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0_1
+    python agents/ship.py --replot agents/sac/RopeSway-v0_1      # redraw learning_curve.png only
 
-Copies the run's best model (best validation score) with the normalisation statistics saved with it, the
-resolved config, the command line, the learning curve and the training time; plots the learning curve; draws on it the
-mean returns of the reference policies on the same validation set; then evaluates the shipped agent
-deterministically on ``--episodes`` episodes of the training scenario from seeds
-``RECORD_SEED ..`` (one env per seed) and writes ``evaluation.json``. ``tests/test_agents.py`` reloads every
-shipped agent and checks that it reproduces these numbers.
+The destination is ``agents/<algo>/<env id>_<N>/`` (``agents/README.md`` says which ``N`` is which agent). It
+receives the run's best model (best validation score) as ``<env id>.zip`` with the normalisation statistics saved
+with it as ``<env id>/vecnormalize.pkl``, zoo's ``<env id>/config.yml`` and ``<env id>/args.yml`` (so that
+``python -m rl_zoo3.enjoy --algo <algo> --env <env id> -f agents --exp-id <N> --gym-packages ropesway_gym`` runs it
+with its normalisation), and our own files: the resolved config as ``train_config.yml``, the command line, the
+learning curve and the training time. It plots the learning curve; draws on it the mean returns of the reference
+policies on the same validation set; then evaluates the shipped agent deterministically on ``--episodes``
+episodes of the training env from seeds ``RECORD_SEED ..`` (one env per seed) and writes ``evaluation.json``.
+``tests/test_agents.py`` reloads every shipped agent and checks that it reproduces these numbers.
 """
 
 from __future__ import annotations
@@ -17,41 +20,89 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import re
 import shutil
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import yaml
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import load_agent
+from ropesway_gym.learned import PROJECT_KEYS, load_agent, make_kwargs, read_zoo_yaml, run_files, zoo_name
 from ropesway_gym.policies import make_reference
 
 RECORD_SEED = 20_000
 VALIDATION_SEED = 10_000  # train.py's validation set
+#: A train.py run's files, and where a shipped agent keeps them (``{env}``: the agent folder's env id).
 FILES = (
-    ("best_model.zip", "model.zip"),
-    ("best_vecnormalize.pkl", "vecnormalize.pkl"),
-    ("config.yml", "config.yml"),
+    ("best_model.zip", "{env}.zip"),
+    ("best_vecnormalize.pkl", "{env}/vecnormalize.pkl"),
+    ("config.yml", "train_config.yml"),
     ("command.txt", "command.txt"),
     ("learning_curve.csv", "learning_curve.csv"),
     ("train_time.txt", "train_time.txt"),
 )
+ROPESWAY = "ropesway_gym.envs.rope_sway:RopeSwayEnv"
+
+
+def folder_env(agent_dir: Path) -> str:
+    """The env id an agent folder ``<env id>_<N>`` is named by (a registered RopeSway env)."""
+    m = re.fullmatch(r"(.+)_(\d+)", agent_dir.name)
+    if m is None or m.group(1) not in gym.registry or gym.spec(m.group(1)).entry_point != ROPESWAY:
+        raise ValueError(
+            f"dest={str(agent_dir)!r} is not allowed: an agent folder is named <env id>_<N>, <env id> a RopeSway env "
+            f"({', '.join(sorted(k for k, v in gym.registry.items() if v.entry_point == ROPESWAY))})"
+        )
+    return m.group(1)
 
 
 def setting(agent_dir: Path, steps: int | None = None) -> tuple[str, dict[str, Any], EnvConfig, int | None]:
-    """The agent's training env: its id, its keyword arguments (``max_episode_steps=steps`` if given), and these
-    as the configuration and episode length :func:`ropesway_gym.evaluation.rollout` takes."""
-    config = yaml.safe_load((agent_dir / "config.yml").read_text())
-    env_id, kwargs = str(config["env"]), dict(config["env_kwargs"])
-    if env_id.rpartition(":")[2] != "RopeSway-v0":
-        raise ValueError(f"env={env_id!r} is not allowed: env must be RopeSway-v0 (the agent's {agent_dir})")
+    """The agent's training env: its id, the keyword arguments ``gymnasium.make`` gives it (the registered ones
+    with the run's over them; ``max_episode_steps=steps`` if given), and these as the configuration and episode
+    length :func:`ropesway_gym.evaluation.rollout` takes."""
+    run = run_files(agent_dir)
+    env_id = run.env_id
+    name = env_id.rpartition(":")[2]
+    if name not in gym.registry or gym.spec(name).entry_point != ROPESWAY:
+        raise ValueError(f"env={env_id!r} is not allowed: env must be a RopeSway env (the agent's {agent_dir})")
+    kwargs = run.make_kwargs()
     if steps is not None:
         kwargs["max_episode_steps"] = steps
     return (env_id, kwargs, *config_and_steps(kwargs))
+
+
+def write_zoo_files(agent_dir: Path) -> None:
+    """zoo's ``<env id>/config.yml`` and ``<env id>/args.yml`` of an agent folder, from its ``train_config.yml``:
+    the hyperparameters without :data:`~ropesway_gym.learned.PROJECT_KEYS` and with the run's env kwargs (zoo's
+    enjoy builds the env from these), and the command line's ``algo``, ``env``, ``env_kwargs``, ``seed``,
+    ``n_timesteps`` (the steps trained; ``config.yml`` keeps the yml's, as zoo's does) and ``gym_packages``.
+
+    The folder's env id may differ from the one the run trained on (``train.py --task decay_1m`` trains
+    ``RopeSway-v0`` with the task's kwargs; its agent is ``RopeSway-Decay1m-v0``, whose registered kwargs are the
+    task's): refused unless both give the same env."""
+    env_id = folder_env(agent_dir)
+    config = read_zoo_yaml(agent_dir / "train_config.yml")
+    env_kwargs = dict(config["env_kwargs"])
+    trained = config_and_steps(make_kwargs(str(config["env"]), env_kwargs))
+    shipped = config_and_steps(make_kwargs(env_id, env_kwargs))
+    if (trained[0].to_dict(), trained[1]) != (shipped[0].to_dict(), shipped[1]):
+        raise ValueError(
+            f"dest={str(agent_dir)!r} is not allowed: {env_id} with the run's env kwargs {env_kwargs} is another env "
+            f"than the run's {config['env']}"
+        )
+    hyperparams = {k: v for k, v in config["hyperparams"].items() if k not in PROJECT_KEYS}
+    hyperparams["env_kwargs"] = env_kwargs
+    args = {
+        "algo": config["algo"], "env": env_id, "env_kwargs": env_kwargs, "gym_packages": ["ropesway_gym"],
+        "n_timesteps": int(config["n_timesteps"]), "seed": int(config["seed"]),
+    }  # fmt: skip
+    (agent_dir / env_id).mkdir(exist_ok=True)
+    (agent_dir / env_id / "config.yml").write_text(yaml.safe_dump(hyperparams))
+    (agent_dir / env_id / "args.yml").write_text(yaml.safe_dump(args))
 
 
 def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dict[str, Any]:
@@ -131,7 +182,8 @@ def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> N
     import matplotlib.pyplot as plt
 
     rows = list(csv.DictReader((agent_dir / "learning_curve.csv").open()))
-    config = yaml.safe_load((agent_dir / "config.yml").read_text())
+    run = run_files(agent_dir)
+    config = read_zoo_yaml(run.train_config) if run.train_config is not None else {}
     n = int(config.get("hyperparams", {}).get("n_eval_episodes", 10))
     t = np.array([float(r["timesteps"]) for r in rows])
     m = np.array([float(r["mean_return"]) for r in rows])
@@ -146,7 +198,7 @@ def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> N
     ax.grid(alpha=0.3)
     ax.set_xlabel("env steps")
     ax.set_ylabel("validation return")
-    ax.set_title(f"{agent_dir.parent.name.upper()} on {agent_dir.name}")
+    ax.set_title(f"{run.algo.upper()} on {run.env_id} ({agent_dir.name})")
     fig.tight_layout()
     fig.savefig(agent_dir / "learning_curve.png", dpi=100)
     plt.close(fig)
@@ -168,10 +220,26 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit("dest is required (where to ship the run)")
     if not (args.run_dir / "best_model.zip").exists():
         raise SystemExit(f"run_dir={str(args.run_dir)!r} is not allowed: it has no best_model.zip")
-    args.dest.mkdir(parents=True, exist_ok=True)
+    try:
+        env_id = folder_env(args.dest)
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
+    algo = str(read_zoo_yaml(args.run_dir / "config.yml")["algo"])
+    if args.dest.parent.name != zoo_name(algo):  # zoo looks for <folder>/<zoo's algo name>/<env id>_<N>
+        raise SystemExit(
+            f"dest={str(args.dest)!r} is not allowed: a {algo} agent goes in a folder named {zoo_name(algo)}/"
+        )
+    (args.dest / env_id).mkdir(parents=True, exist_ok=True)
     for src, name in FILES:
+        target = args.dest / name.format(env=env_id)
         if (args.run_dir / src).exists():
-            shutil.copy(args.run_dir / src, args.dest / name)
+            shutil.copy(args.run_dir / src, target)
+        elif target.exists():  # left from an earlier agent in this folder
+            target.unlink()
+    try:
+        write_zoo_files(args.dest)
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
     references = validation_references(args.dest)
     plot_curve(args.dest, references)
     result = evaluate(args.dest, list(range(RECORD_SEED, RECORD_SEED + args.episodes)))

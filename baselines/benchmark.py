@@ -3,7 +3,8 @@
 
 Policies: ``ZeroPolicy``, the best constant damper (a sweep of constant coefficients on the validation set picks
 it), ``LyapunovPolicy`` (control_1_t), ``LyapunovReconstructionPolicy`` (control_2_t), the shipped PPO and SAC
-agents in ``agents/`` and any ``--agent NAME=PATH`` (a run directory of ``train.py``, or ``algo:model.zip``).
+agents in ``agents/`` and any ``--agent NAME=PATH`` (a run folder of ``train.py`` or in rl-baselines3-zoo's layout,
+or ``algo:model.zip``).
 All run on the environment the agents were trained on (same noise, filter, delay, sampling, action mapping);
 only the scenario changes. Writes ``benchmark.md``, ``benchmark.json`` and figures to ``--out``.
 
@@ -59,9 +60,9 @@ SUITE: dict[str, tuple[str, int]] = {
 }
 HELD_OUT = ("free_random", "disturbed_random", "disturbed_ood")
 VALIDATION = ("random", 10_000)
-#: Shipped agents, trained on the paper plant; and a PPO trained on the converged plant.
-SHIPPED = {"PPO": ROOT / "agents" / "ppo" / ENV_ID, "SAC": ROOT / "agents" / "sac" / ENV_ID}
-SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / f"{ENV_ID}_converged"
+#: Shipped agents (``agents/README.md``), trained on the paper plant; and a PPO trained on the converged plant.
+SHIPPED = {"PPO": ROOT / "agents" / "ppo" / f"{ENV_ID}_1", "SAC": ROOT / "agents" / "sac" / f"{ENV_ID}_1"}
+SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / f"{ENV_ID}_2"
 SHIPPED_CONVERGED_NAME = "PPO (trained on converged)"
 #: Constant coefficients swept (N s/m): 0.1 decade steps from 1 kN s/m to c_max.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
@@ -91,11 +92,21 @@ BUILT_IN: dict[str, Spec] = {
 
 # ----------------------------------------------------------------------------- running episodes
 def load_learned(path: str) -> Any:
-    """A learned agent from a run directory of ``train.py`` or ``algo:model.zip``."""
+    """A learned agent from a run folder (``train.py``'s or in zoo's layout) or ``algo:model.zip``."""
     from ropesway_gym.learned import load_agent
 
     algo, sep, rest = path.partition(":")
     return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
+
+
+def is_shipped(path: Path) -> bool:
+    """Whether an agent folder of ``agents/`` holds its model."""
+    from ropesway_gym.learned import run_files
+
+    try:
+        return run_files(path).model.is_file()
+    except ValueError:  # no such folder
+        return False
 
 
 def run_episodes(spec: Spec, scenario: str, seed: int, n: int, steps: int, plant: str = "paper") -> dict[str, Any]:
@@ -438,8 +449,8 @@ def run_benchmark(args: argparse.Namespace, plant: str, out: Path) -> dict[str, 
     # 2. Policies.
     agents: dict[str, str] = {}
     if not args.no_shipped:
-        agents.update({k: str(p) for k, p in SHIPPED.items() if (p / "model.zip").exists()})
-        if plant == "converged" and (SHIPPED_CONVERGED / "model.zip").exists():
+        agents.update({k: str(p) for k, p in SHIPPED.items() if is_shipped(p)})
+        if plant == "converged" and is_shipped(SHIPPED_CONVERGED):
             agents[SHIPPED_CONVERGED_NAME] = str(SHIPPED_CONVERGED)
     agents.update(args.agents)
     policies: dict[str, Spec] = {**BUILT_IN, **{name: ("agent", {"path": path}) for name, path in agents.items()}}

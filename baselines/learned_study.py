@@ -53,7 +53,7 @@ from rliable import metrics as rm
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.core import plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
-from ropesway_gym.learned import load_agent
+from ropesway_gym.learned import load_agent, zoo_name
 from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import get_task
 
@@ -256,8 +256,8 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     refs[passive_name(c_passive)] = ref("constant", damping=c_passive)
     if plant != "paper":
         for algo in ("ppo", "sac"):
-            path = ROOT / "agents" / algo / "RopeSway-v0"
-            if (path / "model.zip").exists():
+            path = ROOT / "agents" / algo / "RopeSway-v0_1"
+            if (path / "RopeSway-v0.zip").exists():
                 refs[f"shipped {LABEL[algo]} (paper plant, 1 run)"] = lambda path=path: load_agent(path)
     return refs
 
@@ -681,8 +681,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------------------------- shipping
-#: Where the best run of each plant is shipped: ``agents/<algo>/<this>``.
-SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0", "paper": "RopeSway-v0_study"}
+#: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
+SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3"}
 
 
 def ship_best(args: argparse.Namespace) -> None:
@@ -701,7 +701,7 @@ def ship_best(args: argparse.Namespace) -> None:
             if best is None:
                 print(f"ship: no finished {plant}/{algo} run", flush=True)
                 continue
-            dest = ROOT / "agents" / algo / SHIP_AS[plant]
+            dest = ROOT / "agents" / zoo_name(algo) / SHIP_AS[plant]
             print(f"ship: {best} (best validation return {best_return:.1f}) -> {dest}", flush=True)
             subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(best), str(dest)], check=True)
 

@@ -1,4 +1,5 @@
-"""The shipped agents in agents/ load and, deterministically on fixed seeds, reproduce their recorded evaluation.
+"""The shipped agents in agents/ (rl-baselines3-zoo's layout, agents/README.md) load and, deterministically on
+fixed seeds, reproduce their recorded evaluation.
 
 The recorded numbers were measured on one machine. Another CPU computes the same closed loop with other
 floating-point orders (torch's float32 kernels, numba compiled for the host CPU), and a 2000-step closed loop
@@ -21,12 +22,16 @@ import pytest
 from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
+from ropesway_gym.learned import run_files, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
 ship = load_script("ship", "agents/ship.py")
 #: Allowed deviation, in units of the largest measured 1-ulp spread.
 SAFETY = 10.0
+#: Our files beside zoo's in an agent folder.
+OUR_FILES = ("train_config.yml", "command.txt", "evaluation.json", "learning_curve.csv", "learning_curve.png",
+             "train_time.txt")  # fmt: skip
 #: A closed loop whose 1-ulp spread exceeds this cannot be checked against a recording: the test fails instead.
 MAX_RTOL = 1e-4
 
@@ -38,8 +43,13 @@ def test_both_algorithms_are_shipped() -> None:
 @pytest.mark.parametrize("agent_dir", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> None:
     recorded = json.loads((agent_dir / "evaluation.json").read_text())
-    for f in ("model.zip", "config.yml", "learning_curve.csv", "train_time.txt"):
-        assert (agent_dir / f).exists(), f
+    run = run_files(agent_dir)
+    assert run.layout == "zoo" and run.model.name == f"{run.env_id}.zip" and zoo_name(run.algo) == agent_dir.parent.name
+    assert agent_dir.name.rpartition("_")[0] == run.env_id
+    env_dir = agent_dir / run.env_id
+    for f in (run.model, env_dir / "config.yml", env_dir / "args.yml", *[agent_dir / f for f in OUR_FILES]):
+        assert f.is_file(), f
+    assert run.stats.is_file() == run.normalize  # statistics exactly when the run normalised
     seeds = recorded["seeds"][:2]
     again = ship.evaluate(agent_dir, seeds)
     for k, seed in enumerate(seeds):
@@ -53,7 +63,7 @@ def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> No
 def test_sensitivity_measures_a_perturbation(tmp_path: Path) -> None:
     """The tolerance's measurement is not zero by construction: perturbed episodes move, the unperturbed
     copy in the batch does not."""
-    agent_dir = ROOT / "agents" / "ppo" / "RopeSway-v0"
+    agent_dir = ROOT / "agents" / "ppo" / "RopeSway-v0_1"
     spread = ship.sensitivity(agent_dir, 20_000, n=2, steps=300)
     assert all(0 < abs(d) < MAX_RTOL for d in spread["returns"])
 
@@ -65,7 +75,7 @@ def test_evaluate_is_the_single_env_episode_loop() -> None:
 
     from ropesway_gym.learned import load_agent
 
-    agent_dir = ROOT / "agents" / "sac" / "RopeSway-v0"
+    agent_dir = ROOT / "agents" / "sac" / "RopeSway-v0_1"
     got = ship.evaluate(agent_dir, [20_000], steps=300)
     agent = load_agent(agent_dir)
     env = gym.make("RopeSway-v0", scenario="random", max_episode_steps=300)

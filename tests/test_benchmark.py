@@ -34,7 +34,7 @@ def test_constant_for_same_sway_interpolates_in_log_c() -> None:
     assert bench.constant_for_sway(sweep, 0.1) is None  # below the sweep's best: no constant reaches it
 
 
-PPO_DIR = ROOT / "agents" / "ppo" / "RopeSway-v0"
+PPO_DIR = bench.SHIPPED["PPO"]
 #: A line per finished batch of episodes (benchmark.run_all).
 LINE = re.compile(r"^(paper|converged) plant, .+ / \w+: RMS sway \d+\.\d{3} m, mean damping \d+\.\d kN s/m$", re.M)
 
@@ -49,8 +49,8 @@ def no_episodes(*args: Any, **kwargs: Any) -> Any:
         (["--agent", "X=/nonexistent/path"], "--agent='X=/nonexistent/path' is not allowed: PATH '/nonexistent/path'"),
         (["--agent", f"={PPO_DIR}"], f"--agent='={PPO_DIR}' is not allowed: --agent must be NAME=PATH"),
         (["--agent", f"  ={PPO_DIR}"], "is not allowed: --agent must be NAME=PATH with a non-empty NAME"),
-        (["--agent", "zero=agents/ppo/RopeSway-v0"], "NAME 'zero' is the name of a built-in policy"),
-        (["--agent", "constant 1000=agents/ppo/RopeSway-v0"], "NAME 'constant 1000' is the name of a built-in"),
+        (["--agent", "zero=agents/ppo/RopeSway-v0_1"], "NAME 'zero' is the name of a built-in policy"),
+        (["--agent", "constant 1000=agents/ppo/RopeSway-v0_1"], "NAME 'constant 1000' is the name of a built-in"),
         (["--agent", f"a={PPO_DIR}", "--agent", f"a={PPO_DIR}"], "NAME 'a' is given by an earlier --agent too"),
         (["--agent", "a=agents"], "--agent='a=agents' is not allowed: PATH 'agents' does not load"),
         (["--sweep-episodes", "0"], "--sweep-episodes=0 is not allowed"),
@@ -108,8 +108,8 @@ def test_run_all_reports_each_task_and_keeps_the_order(
 
 def test_tiny_suite_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     args = ["--quick", "--jobs", "1", "--out", str(tmp_path), "--no-shipped", "--plant", "both", "--no-progress"]
-    shipped = ROOT / "agents" / "ppo" / "RopeSway-v0"
-    if (shipped / "model.zip").exists():
+    shipped = bench.SHIPPED["PPO"]
+    if bench.is_shipped(shipped):
         args += ["--agent", f"my_ppo={shipped}"]
     result = bench.main(args)
     out, err = capsys.readouterr()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import pickle
 import shutil
 from pathlib import Path
@@ -63,13 +64,28 @@ def run(tmp_path: Path, algo: str, steps: int, *extra: str) -> Path:
     return train.main(argv)
 
 
-def test_hyperparams_default_updated_by_env_entry() -> None:
-    table = yaml.safe_load((ROOT / "agents" / "hyperparams" / "ppo.yml").read_text())
+def test_hyperparams_are_the_env_entry_and_its_run_keys() -> None:
+    table = yaml.safe_load((ROOT / "agents" / "hyperparams" / "ppo.yml").read_text())  # as rl_zoo3 reads it
     hp = train.load_hyperparams("ppo", "RopeSway-v0", {})
+    assert hp == {**table["RopeSway-v0"], **table["ropesway_gym"]["RopeSway-v0"]}
     assert hp["gamma"] == table["RopeSway-v0"]["gamma"] != table["default"]["gamma"]
-    assert "n_epochs" not in table["RopeSway-v0"] and hp["n_epochs"] == table["default"]["n_epochs"]
-    assert train.load_hyperparams("ppo", "Pendulum-v1", {}) == table["default"]
+    assert hp["n_epochs"] == table["default"]["n_epochs"]  # merged into the entry by YAML's merge key
+    assert train.load_hyperparams("ppo", "Pendulum-v1", {}) == {**table["default"], **table["ropesway_gym"]["default"]}
     assert train.load_hyperparams("sac", "RopeSway-v0", {"net_arch": [8]})["policy_kwargs"]["net_arch"] == [8]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("default: {policy: MlpPolicy, n_timesteps: 10, eval_freq: 5}\n", "belong in the 'ropesway_gym' entry"),
+        ("default: {policy: MlpPolicy, n_timesteps: 10}\nropesway_gym: {default: {gamma: 0.9}}\n", "not run keys"),
+        ("RopeSway-v0: {policy: MlpPolicy, n_timesteps: 10}\n", "no entry for env='Pendulum-v1' and no 'default'"),
+    ],
+)
+def test_misplaced_hyperparameter_keys_are_refused(tmp_path: Path, text: str, message: str) -> None:
+    (tmp_path / "ppo.yml").write_text(text)
+    with pytest.raises(SystemExit, match=message):
+        train.load_hyperparams("ppo", "Pendulum-v1", {}, directory=tmp_path)
 
 
 def test_key_value_parsing_never_evaluates() -> None:
@@ -184,6 +200,22 @@ def test_train_writes_run_and_resumes(tmp_path: Path, algo: str, capsys: pytest.
     a1, _ = agent.predict(obs)
     a2, _ = agent.predict(obs)
     assert a1.shape == (1,) and np.array_equal(a1, a2)
+
+
+def test_on_validation_is_told_each_validation_and_can_stop_training(tmp_path: Path) -> None:
+    told: list[tuple[int, float]] = []
+
+    def prune_at_second(step: int, mean: float) -> bool:  # as sweep.py's pruner would
+        told.append((step, mean))
+        return len(told) < 2
+
+    run_dir = train.main(["--algo", "ppo", "--timesteps", "1024", "--log-dir", str(tmp_path), "--no-progress",
+                          "--env-kwargs", "max_episode_steps=50", "--hyperparams", *TINY["ppo"]],
+                         on_validation=prune_at_second)  # fmt: skip
+    history = np.load(run_dir / "evaluations.npz")
+    assert [s for s, _ in told] == list(history["timesteps"]) == [128, 256]
+    assert [m for _, m in told] == pytest.approx(np.mean(history["results"], axis=1).tolist())
+    assert json.loads((run_dir / "train_time.txt").read_text())["to"] == 256  # stopped, and saved as finished
 
 
 def test_resume_skips_a_truncated_checkpoint(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

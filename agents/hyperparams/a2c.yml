@@ -1,6 +1,7 @@
-# A2C hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
-# Run keys as in ppo.yml; everything else goes to the A2C constructor.
-default:
+# A2C hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per env id, `default` for
+# an env with no entry; every key of an entry that zoo does not read itself goes to the A2C constructor. Keys only
+# train.py reads sit under `ropesway_gym`.
+default: &default
   policy: MlpPolicy
   n_timesteps: 1000000
   n_envs: 8
@@ -10,15 +11,12 @@ default:
   gae_lambda: 0.95
   learning_rate: 7.0e-4
   ent_coef: 0.0
-  eval_freq: 100000
-  n_eval_episodes: 10
-  checkpoint_freq: 100000
 
 RopeSway-v0:
   # PPO's setting (ppo.yml): the native vector env, many short rollouts.
+  <<: *default
   env_kwargs:
     scenario: random
-  vec_env: native
   n_timesteps: 5000000
   n_envs: 256
   n_steps: 8
@@ -27,3 +25,12 @@ RopeSway-v0:
   policy_kwargs:
     net_arch: [64, 64]
     log_std_init: -0.5
+
+ropesway_gym:
+  default: &run
+    eval_freq: 100000
+    n_eval_episodes: 10
+    checkpoint_freq: 100000
+  RopeSway-v0:
+    <<: *run
+    vec_env: native

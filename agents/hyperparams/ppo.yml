@@ -1,9 +1,14 @@
-# PPO hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
-# Run keys: n_timesteps, n_envs, normalize (true, or a mapping of VecNormalize arguments), env_kwargs,
-# vec_env (dummy | subproc | native: RopeSway's batched vector env), eval_freq / checkpoint_freq (in env steps,
-# all envs together), n_eval_episodes.
-# Everything else goes to the PPO constructor; policy_kwargs is a mapping (activation_fn by name).
-default:
+# PPO hyperparameters in rl-baselines3-zoo's schema: one complete entry per env id, and `default` for an env with no
+# entry (zoo's rule, and train.py's: entries are never merged at run time; `<<: *default` merges them when the file
+# is read, with YAML's merge key). `python -m rl_zoo3.train --algo ppo --env RopeSway-v0 --gym-packages ropesway_gym
+# -conf agents/hyperparams/ppo.yml` reads it as it is. Zoo's keys: n_timesteps, policy, n_envs, normalize (true, or
+# a mapping of VecNormalize arguments), env_kwargs; every other key of an entry goes to the PPO constructor;
+# policy_kwargs is a mapping; `lin_<value>` is a linear schedule from value to 0. Numbers are written so that YAML
+# 1.1 reads them as numbers (3.0e-4, not 3e-4).
+#
+# Keys only train.py reads sit under `ropesway_gym`, an entry zoo never reads: vec_env (dummy | subproc | native:
+# RopeSway's batched vector env), eval_freq / checkpoint_freq (in env steps, all envs together), n_eval_episodes.
+default: &default
   policy: MlpPolicy
   n_timesteps: 1000000
   n_envs: 8
@@ -16,9 +21,6 @@ default:
   learning_rate: 3.0e-4
   clip_range: 0.2
   ent_coef: 0.0
-  eval_freq: 100000
-  n_eval_episodes: 10
-  checkpoint_freq: 100000
 
 RopeSway-v0:
   # The benchmark's environment as it is (noise, filter, delay, sampling, action mapping); training episodes
@@ -27,19 +29,28 @@ RopeSway-v0:
   # by the value function; 8192 samples per update as with 256 x 32, which reached -303.0 against -289.7 for
   # this one, and whose env took 5.1% of the wall time against the 5% target); the learning rate decays
   # linearly to 0 (a constant 3e-4 with 8 envs x 256 steps peaked at 0.5M steps and then fell back).
+  <<: *default
   env_kwargs:
     scenario: random
-  vec_env: native
   n_timesteps: 5000000
   n_envs: 512
   n_steps: 16
   batch_size: 512
-  # Validation every 500k steps (10 points per run): each is 10 episodes x 2000 decisions in a 10-env batch, where
-  # a step costs ~0.2 ms of Python whatever the batch; every 250k it was 38% of the env's share of wall time.
-  eval_freq: 500000
   learning_rate: lin_3e-4
   gamma: 0.995
   gae_lambda: 0.95
   policy_kwargs:
     net_arch: [64, 64]
     log_std_init: -0.5
+
+ropesway_gym:
+  default: &run
+    eval_freq: 100000
+    n_eval_episodes: 10
+    checkpoint_freq: 100000
+  RopeSway-v0:
+    <<: *run
+    vec_env: native
+    # Validation every 500k steps (10 points per run): each is 10 episodes x 2000 decisions in a 10-env batch, where
+    # a step costs ~0.2 ms of Python whatever the batch; every 250k it was 38% of the env's share of wall time.
+    eval_freq: 500000

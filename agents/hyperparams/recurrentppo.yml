@@ -1,7 +1,8 @@
-# RecurrentPPO (sb3-contrib) hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by
-# the env id. Run keys as in ppo.yml; everything else goes to the RecurrentPPO constructor. An LSTM policy: the
-# sensors are noisy and delayed, and the classical answer is a state estimator (ropesway_gym.observer).
-default:
+# RecurrentPPO (sb3-contrib) hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per
+# env id, `default` for an env with no entry; every key zoo does not read itself goes to the RecurrentPPO
+# constructor. Keys only train.py reads sit under `ropesway_gym`. An LSTM policy: the sensors are noisy and delayed,
+# and the classical answer is a state estimator (ropesway_gym.observer).
+default: &default
   policy: MlpLstmPolicy
   n_timesteps: 1000000
   n_envs: 8
@@ -14,15 +15,11 @@ default:
   learning_rate: 3.0e-4
   clip_range: 0.2
   ent_coef: 0.0
-  eval_freq: 100000
-  n_eval_episodes: 10
-  checkpoint_freq: 100000
 
 RopeSway-v0:
-  # Longer rollouts than PPO's 16 decisions: the LSTM learns from sequences (128 decisions = one sway period).
+  <<: *default
   env_kwargs:
     scenario: random
-  vec_env: native
   n_timesteps: 5000000
   n_envs: 64
   n_steps: 128
@@ -33,3 +30,12 @@ RopeSway-v0:
     net_arch: [64, 64]
     lstm_hidden_size: 64
     log_std_init: -0.5
+
+ropesway_gym:
+  default: &run
+    eval_freq: 100000
+    n_eval_episodes: 10
+    checkpoint_freq: 100000
+  RopeSway-v0:
+    <<: *run
+    vec_env: native

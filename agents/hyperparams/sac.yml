@@ -1,6 +1,7 @@
-# SAC hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
-# Run keys as in ppo.yml; everything else goes to the SAC constructor.
-default:
+# SAC hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per env id, `default` for an
+# env with no entry; every key zoo does not read itself goes to the SAC constructor. Keys only train.py reads sit
+# under `ropesway_gym`.
+default: &default
   policy: MlpPolicy
   n_timesteps: 200000
   n_envs: 1
@@ -14,14 +15,18 @@ default:
   tau: 0.005
   gamma: 0.99
   ent_coef: auto
-  eval_freq: 20000
-  n_eval_episodes: 10
-  checkpoint_freq: 20000
 
 RopeSway-v0:
   # The benchmark's environment as it is; training episodes from the "random" scenario.
+  <<: *default
   env_kwargs:
     scenario: random
   gamma: 0.995
   policy_kwargs:
     net_arch: [256, 256]
+
+ropesway_gym:
+  default:
+    eval_freq: 20000
+    n_eval_episodes: 10
+    checkpoint_freq: 20000

@@ -1,7 +1,7 @@
-# TD3 hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
-# Run keys as in ppo.yml, and zoo's noise_type / noise_std (Gaussian exploration noise on the action);
-# everything else goes to the TD3 constructor.
-default:
+# TD3 hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per env id, `default` for an
+# env with no entry; zoo's noise_type / noise_std give Gaussian exploration noise on the action; every other key zoo
+# does not read itself goes to the TD3 constructor. Keys only train.py reads sit under `ropesway_gym`.
+default: &default
   policy: MlpPolicy
   n_timesteps: 200000
   n_envs: 1
@@ -16,14 +16,17 @@ default:
   gamma: 0.99
   noise_type: normal
   noise_std: 0.1
-  eval_freq: 20000
-  n_eval_episodes: 10
-  checkpoint_freq: 20000
 
 RopeSway-v0:
-  # As sac.yml: the benchmark's environment, training episodes from the "random" scenario.
+  <<: *default
   env_kwargs:
     scenario: random
   gamma: 0.995
   policy_kwargs:
     net_arch: [256, 256]
+
+ropesway_gym:
+  default:
+    eval_freq: 20000
+    n_eval_episodes: 10
+    checkpoint_freq: 20000

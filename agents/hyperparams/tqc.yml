@@ -1,7 +1,8 @@
-# TQC (sb3-contrib) hyperparameters, rl-baselines3-zoo format: `default`, updated by the entry keyed by the env id.
-# Run keys as in ppo.yml; everything else goes to the TQC constructor. SAC's settings (sac.yml), with TQC's
-# distributional critics: 25 quantiles per critic, the top 2 per net dropped.
-default:
+# TQC (sb3-contrib) hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per env id,
+# `default` for an env with no entry; every key zoo does not read itself goes to the TQC constructor. Keys only
+# train.py reads sit under `ropesway_gym`. SAC's settings (sac.yml), with TQC's distributional critics: 25
+# quantiles per critic, the top 2 per net dropped.
+default: &default
   policy: MlpPolicy
   n_timesteps: 200000
   n_envs: 1
@@ -16,14 +17,18 @@ default:
   gamma: 0.99
   ent_coef: auto
   top_quantiles_to_drop_per_net: 2
-  eval_freq: 20000
-  n_eval_episodes: 10
-  checkpoint_freq: 20000
 
 RopeSway-v0:
+  <<: *default
   env_kwargs:
     scenario: random
   gamma: 0.995
   policy_kwargs:
     net_arch: [256, 256]
     n_quantiles: 25
+
+ropesway_gym:
+  default:
+    eval_freq: 20000
+    n_eval_episodes: 10
+    checkpoint_freq: 20000

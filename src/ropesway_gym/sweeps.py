@@ -1,0 +1,292 @@
+"""Training runs as Optuna trials, shared by worker processes on one or many machines through one study in storage.
+
+``sweep.py`` drives two kinds of study with this module:
+
+- **grid**: a fixed set of named runs (``"<plant>/<algo>/s<seed>"`` of the learned-agents study), each trained to
+  completion once. Every worker enqueues the runs the study lacks, then takes waiting trials until each run has a
+  complete trial (:func:`grid_worker`);
+- **search**: trials sampled by the study's sampler (TPE) and stopped early by its pruner, up to a number of
+  finished trials over all workers (:func:`search_worker`).
+
+Storage is a URL (:func:`make_storage`): ``sqlite:///runs/sweeps/optuna.db`` (the default: embedded, nothing to
+start; one machine, or a file system with working locks), any SQLAlchemy URL (``postgresql://user:pw@host/db``,
+``mysql+pymysql://...``) for many machines, or ``journal:<path>``, Optuna's journal file (one append-only file on a
+shared file system, no server).
+
+**Interrupted trials.** A worker records a heartbeat on its running trial every ``heartbeat`` s (the trial's user
+attribute ``heartbeat``, wall-clock seconds, from a thread). A running trial whose heartbeat is older than ``grace``
+s belongs to a worker that was killed or lost its machine: any worker marks it failed (:func:`fail_stale`; only one
+succeeds) and that worker enqueues it again, with the same parameters and ``retry_of`` naming the first attempt, so
+the retry resumes the first attempt's run from its checkpoints. Optuna's own heartbeat covers RDB storages only;
+this one covers the journal too. It assumes the machines' clocks agree to well within ``grace`` (NTP).
+
+**Never counted twice.** A grid run counts once: a trial whose run already has a complete trial, or a running or
+waiting one with a lower number, is pruned at once as a duplicate (``duplicate_of``), so two workers that took
+the same run in a race never both train it. A search counts finished trials (complete or pruned); failed ones do
+not count, and a retry replaces its failed attempt; a trial taken in a race beyond the number asked for is pruned
+unrun (``surplus``) and not counted either.
+
+This module imports Optuna (``pip install "ropesway_gym[sweep]"``); ``import ropesway_gym`` does not import it.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.distributions import BaseDistribution, CategoricalDistribution
+from optuna.storages import BaseStorage, JournalStorage, RDBStorage
+from optuna.storages.journal import JournalFileBackend
+from optuna.trial import FrozenTrial, Trial, TrialState
+
+from ropesway_gym._checks import require
+
+#: The grid's one parameter: the name of the run a trial trains.
+RUN = "run"
+#: Seconds between heartbeats, and the age after which a running trial's worker counts as gone.
+HEARTBEAT, GRACE = 30.0, 180.0
+
+
+def make_storage(url: str) -> BaseStorage:
+    """The storage a URL names: ``journal:<path>`` (Optuna's journal file), or an SQLAlchemy URL (``sqlite:///...``,
+    ``postgresql://...``); an SQLite file's folder is created, and its writers wait up to 60 s for the lock."""
+    allowed = "a URL: sqlite:///<file>, another SQLAlchemy URL, or journal:<file>"
+    require(isinstance(url, str) and bool(url), "storage", url, allowed)
+    if url.startswith("journal:"):
+        path = Path(url[len("journal:") :])
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    require("://" in url, "storage", url, allowed)
+    kwargs: dict[str, Any] = {}
+    if url.startswith("sqlite:///"):
+        Path(url[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
+        kwargs = {"connect_args": {"timeout": 60}}
+    for attempt in range(10):  # workers started together race to create the schema: the losers find it made
+        try:
+            return RDBStorage(url, engine_kwargs=kwargs)
+        except Exception as e:  # sqlalchemy's IntegrityError or OperationalError, by database
+            if attempt == 9 or "Error" not in type(e).__name__:
+                raise
+            time.sleep(0.2 * (attempt + 1))
+    raise AssertionError("unreachable")
+
+
+def open_study(
+    url: str,
+    name: str,
+    sampler: optuna.samplers.BaseSampler | None = None,
+    pruner: optuna.pruners.BasePruner | None = None,
+) -> optuna.Study:
+    """The study ``name`` in storage ``url`` (maximising), created by the first worker that asks for it."""
+    storage = make_storage(url)
+    try:
+        return optuna.create_study(
+            storage=storage, study_name=name, sampler=sampler, pruner=pruner, direction="maximize", load_if_exists=True
+        )
+    except optuna.exceptions.DuplicatedStudyError:  # another worker created it between our check and our insert
+        return optuna.load_study(storage=storage, study_name=name, sampler=sampler, pruner=pruner)
+
+
+class Heartbeat:
+    """Context manager: record ``time.time()`` as the trial's ``heartbeat`` user attribute every ``every`` s."""
+
+    def __init__(self, study: optuna.Study, trial: Trial, every: float = HEARTBEAT) -> None:
+        self.storage, self.trial_id, self.every = study._storage, trial._trial_id, every
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._beat, daemon=True)
+
+    def _beat(self) -> None:
+        while True:
+            try:
+                self.storage.set_trial_user_attr(self.trial_id, "heartbeat", time.time())
+            except Exception:  # the trial was finished meanwhile (by us, or failed as stale by another worker)
+                return
+            if self.stop.wait(self.every):
+                return
+
+    def __enter__(self) -> Heartbeat:
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop.set()
+        self.thread.join()
+
+
+def last_beat(t: FrozenTrial) -> float:
+    """A running trial's last sign of life (its heartbeat, else its start), wall-clock seconds."""
+    beat = t.user_attrs.get("heartbeat")
+    if beat is not None:
+        return float(beat)
+    return t.datetime_start.timestamp() if t.datetime_start is not None else time.time()
+
+
+def fail_stale(study: optuna.Study, grace: float = GRACE, log: Callable[[str], None] = print) -> list[FrozenTrial]:
+    """Mark failed every running trial silent for more than ``grace`` s, and enqueue each again (same parameters,
+    ``retry_of`` = the first attempt's number). Returns the trials this call failed: when several workers try, the
+    storage lets one succeed, so each is retried once."""
+    now, failed = time.time(), []
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if now - last_beat(t) <= grace:
+            continue
+        try:
+            study._storage.set_trial_user_attr(t._trial_id, "stale", True)  # a finished trial takes no attribute
+            study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        except Exception:  # another worker failed it first, or it finished meanwhile
+            continue
+        root = int(t.user_attrs.get("retry_of", t.number))
+        study.enqueue_trial(dict(t.params), user_attrs={"retry_of": root})
+        log(f"trial {t.number} ({t.params}) silent for {now - last_beat(t):.0f} s: failed, enqueued again")
+        failed.append(t)
+    return failed
+
+
+def root_number(trial: Trial | FrozenTrial) -> int:
+    """The number of a trial's first attempt (itself, or the trial it retries)."""
+    return int(trial.user_attrs.get("retry_of", trial.number))
+
+
+# ------------------------------------------------------------------------------------------------------ grid
+def grid_status(study: optuna.Study, runs: Sequence[str]) -> dict[str, dict[str, int]]:
+    """Per run: how many of its trials are in each state (``COMPLETE``, ``RUNNING``, ...)."""
+    out: dict[str, dict[str, int]] = {r: {} for r in runs}
+    for t in study.get_trials(deepcopy=False):
+        run = t.params.get(RUN) if t.params else t.system_attrs.get("fixed_params", {}).get(RUN)
+        if run in out:
+            out[run][t.state.name] = out[run].get(t.state.name, 0) + 1
+    return out
+
+
+def duplicate_of(study: optuna.Study, trial: Trial, run: str) -> int | None:
+    """The trial this one must give way to, if any: one of the same run that is complete, or running or waiting
+    with a lower number."""
+    for t in study.get_trials(deepcopy=False):
+        if t.number == trial.number or t.params.get(RUN, t.system_attrs.get("fixed_params", {}).get(RUN)) != run:
+            continue
+        if t.state == TrialState.COMPLETE or (
+            t.state in (TrialState.RUNNING, TrialState.WAITING) and t.number < trial.number
+        ):
+            return t.number
+    return None
+
+
+def grid_worker(
+    study: optuna.Study,
+    runs: dict[str, Callable[[Trial], float]],
+    *,
+    grace: float = GRACE,
+    heartbeat: float = HEARTBEAT,
+    poll: float = 10.0,
+    max_failures: int = 3,
+    log: Callable[[str], None] = print,
+) -> dict[str, dict[str, int]]:
+    """Work on a grid study until each of ``runs`` (name -> a function that trains it and returns its value) has a
+    complete trial, or has failed ``max_failures`` times. Other workers may run the same function on other
+    machines. Returns :func:`grid_status`."""
+    require(len(runs) > 0, "runs", runs, "at least one run")
+    names = sorted(runs)
+    dist: dict[str, BaseDistribution] = {RUN: CategoricalDistribution(names)}
+    while True:
+        fail_stale(study, grace, log)
+        status = grid_status(study, names)
+        left = [r for r in names if not status[r].get("COMPLETE") and status[r].get("FAIL", 0) < max_failures]
+        if not left:
+            return status
+        for r in left:  # runs with no trial under way: enqueue (a race may enqueue twice; duplicate_of sorts it out)
+            if not status[r].get("WAITING") and not status[r].get("RUNNING"):
+                study.enqueue_trial({RUN: r})
+        waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
+        if not waiting:  # every run left is under way elsewhere: wait, in case a worker dies and its run comes back
+            time.sleep(poll)
+            continue
+        trial = study.ask(dist)
+        run = str(trial.params[RUN])
+        first = duplicate_of(study, trial, run)
+        if first is not None or run not in left:
+            trial.set_user_attr("duplicate_of", first)
+            study.tell(trial, state=TrialState.PRUNED)
+            continue
+        log(f"trial {trial.number}: {run}")
+        try:
+            with Heartbeat(study, trial, heartbeat):
+                value = runs[run](trial)
+        except KeyboardInterrupt:
+            study.tell(trial, state=TrialState.FAIL)
+            raise
+        except Exception as e:  # the run failed: recorded, and retried while it has failed fewer than max_failures
+            trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:2000])
+            study.tell(trial, state=TrialState.FAIL)
+            log(f"trial {trial.number}: {run} FAILED: {type(e).__name__}: {e}")
+            continue
+        study.tell(trial, value)
+        log(f"trial {trial.number}: {run} done, value {value:.4g}")
+
+
+# ---------------------------------------------------------------------------------------------------- search
+def counts(t: FrozenTrial) -> bool:
+    """Whether a trial counts towards a search's number of trials: not failed, not a surplus one."""
+    return t.state != TrialState.FAIL and not t.user_attrs.get("surplus")
+
+
+def search_worker(
+    study: optuna.Study,
+    objective: Callable[[Trial], float],
+    n_trials: int,
+    *,
+    grace: float = GRACE,
+    heartbeat: float = HEARTBEAT,
+    poll: float = 10.0,
+    log: Callable[[str], None] = print,
+) -> int:
+    """Work on a search study until it holds ``n_trials`` finished trials (complete or pruned) over all workers.
+    ``objective`` raises :class:`optuna.TrialPruned` when the pruner says so. A trial that raises anything else is
+    recorded as failed and not retried (a bug, not an interruption). Returns the study's number of finished trials."""
+    require(isinstance(n_trials, int) and n_trials >= 1, "n_trials", n_trials, "an integer >= 1")
+    while True:
+        fail_stale(study, grace, log)
+        trials = study.get_trials(deepcopy=False)
+        done = sum(counts(t) and t.state.is_finished() for t in trials)
+        running = sum(counts(t) and t.state == TrialState.RUNNING for t in trials)
+        waiting = sum(t.state == TrialState.WAITING for t in trials)
+        if done >= n_trials:
+            return done
+        if not waiting and done + running >= n_trials:  # the last trials are under way elsewhere
+            time.sleep(poll)
+            continue
+        trial = study.ask()
+        ahead = sum(
+            counts(t) and t.number < trial.number and (t.state.is_finished() or t.state == TrialState.RUNNING)
+            for t in study.get_trials(deepcopy=False)
+        )
+        root = trial.user_attrs.get("retry_of")
+        twin = root is not None and any(  # two workers failed the same stale trial (the journal lets both succeed)
+            t.user_attrs.get("retry_of") == root and t.number < trial.number and t.state != TrialState.FAIL
+            for t in study.get_trials(deepcopy=False)
+        )
+        if ahead >= n_trials or twin:  # taken in a race beyond what was asked, or a second retry: not run or counted
+            trial.set_user_attr("surplus", True)
+            study.tell(trial, state=TrialState.PRUNED)
+            continue
+        log(f"trial {trial.number}" + (f" (retry of {root_number(trial)})" if "retry_of" in trial.user_attrs else ""))
+        try:
+            with Heartbeat(study, trial, heartbeat):
+                value = objective(trial)
+        except optuna.TrialPruned:
+            study.tell(trial, state=TrialState.PRUNED)
+            log(f"trial {trial.number}: pruned")
+            continue
+        except KeyboardInterrupt:
+            study.tell(trial, state=TrialState.FAIL)
+            study.enqueue_trial(dict(trial.params), user_attrs={"retry_of": root_number(trial)})
+            raise
+        except Exception as e:
+            trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:2000])
+            study.tell(trial, state=TrialState.FAIL)
+            log(f"trial {trial.number} FAILED: {type(e).__name__}: {e}")
+            continue
+        study.tell(trial, value)
+        log(f"trial {trial.number}: value {value:.4g} ({trial.params})")

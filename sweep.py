@@ -1,0 +1,277 @@
+"""Seed sweeps and hyperparameter searches as Optuna studies, on one machine or many.
+
+    python sweep.py grid   [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4]
+    python sweep.py search --algo ppo --plant decay_1m --trials 40
+    python sweep.py status [--study-name NAME]                     # what a study holds; the best search trial
+  common: [--storage URL] [--study-name NAME] [--workers N] [--budget-scale X]
+
+``grid`` trains the runs of the learned-agents study (``baselines/learned_study.py``: its budgets, training
+distributions and run directories ``<runs>/<plant>/<algo>/s<seed>``), each once, as the trials of one study;
+``learned_study.py --report-only`` then evaluates them and writes the rliable tables. ``search`` tunes one
+algorithm on one plant's training distribution: TPE proposes hyperparameters (:data:`SPACES`, over the study's
+own settings for that plant), a median pruner stops trials whose validation return falls below the median of
+earlier trials at the same step, and a trial's value is its best validation return (train.py's fixed
+validation set). Runs go to ``<runs>/<study name>/trial_<n>`` (``runs/sweeps``).
+
+Storage (``--storage``): ``sqlite:///runs/sweeps/optuna.db`` by default (embedded, nothing to start); any
+SQLAlchemy URL, e.g. ``postgresql://user:password@host/db`` (``pip install psycopg2-binary``); or
+``journal:<file>``, Optuna's journal file on a shared file system. On several machines, run the same command on
+each, with the same ``--storage`` and ``--study-name``: the workers share the trials. ``--workers N`` starts N
+workers on this machine (each trains with one torch thread). An interrupted trial (a killed worker, a lost
+machine) is failed after its heartbeat stops (``--grace`` s) and retried; the retry resumes the run from its
+checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.sweeps``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import socket
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np
+import optuna
+import torch
+
+from ropesway_gym import sweeps
+
+ROOT = Path(__file__).resolve().parent
+DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
+
+
+def load(name: str, relpath: str) -> ModuleType:
+    """A repository script as a module (train.py, baselines/learned_study.py)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / relpath)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+study_spec = load("learned_study", "baselines/learned_study.py")
+
+
+# ------------------------------------------------------------------------------------------------------ grid
+def best_validation(path: Path) -> float:
+    """A run's best mean validation return (``evaluations.npz``)."""
+    data = np.load(path / "evaluations.npz")
+    return float(np.max(np.mean(data["results"], axis=1)))
+
+
+def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], float]]:
+    """The study's runs by name, each a function that trains (or resumes, or finds finished) the run."""
+
+    def train(plant: str, algo: str, seed: int) -> Callable[[optuna.Trial], float]:
+        def run(trial: optuna.Trial) -> float:
+            name, wall, status = study_spec.train_one(args.runs, plant, algo, seed, args.budget_scale)
+            trial.set_user_attr("wall_s", round(wall, 1))
+            trial.set_user_attr("host", socket.gethostname())
+            print(f"{name}: {wall:.0f} s, {status}", flush=True)
+            if not status.startswith("done"):
+                raise RuntimeError(f"{name}: {status}")
+            return best_validation(study_spec.run_dir(args.runs, plant, algo, seed))
+
+        return run
+
+    return {f"{p}/{a}/s{s}": train(p, a, s) for p in args.plants for a in args.algos for s in args.seeds}
+
+
+# ---------------------------------------------------------------------------------------------------- search
+def _ppo_like(t: optuna.Trial) -> dict[str, Any]:
+    return {
+        "learning_rate": f"lin_{t.suggest_float('learning_rate', 3e-5, 1e-3, log=True):.3g}",
+        "n_steps": t.suggest_categorical("n_steps", [8, 16, 32]),
+        "batch_size": t.suggest_categorical("batch_size", [256, 512, 1024]),
+        "n_epochs": t.suggest_categorical("n_epochs", [5, 10, 20]),
+        "gamma": t.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
+        "gae_lambda": t.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "clip_range": t.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": t.suggest_float("ent_coef", 1e-7, 1e-2, log=True),
+        "log_std_init": t.suggest_float("log_std_init", -2.0, 0.0),
+    }
+
+
+def _sac_like(t: optuna.Trial) -> dict[str, Any]:
+    every = t.suggest_categorical("train_freq", [1, 4, 8])
+    return {
+        "learning_rate": t.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
+        "batch_size": t.suggest_categorical("batch_size", [128, 256, 512]),
+        "gamma": t.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
+        "tau": t.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "train_freq": every,
+        "gradient_steps": every * t.suggest_categorical("gradient_steps_per_step", [1, 2]),
+        "learning_starts": t.suggest_categorical("learning_starts", [1000, 5000]),
+        "ent_coef": t.suggest_categorical("ent_coef", ["auto", "auto_0.1", "auto_0.01"]),
+        "net_arch": t.suggest_categorical("net_arch", ["64", "256"]),
+    }
+
+
+def _rppo(t: optuna.Trial) -> dict[str, Any]:
+    return {**_ppo_like(t), "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
+            "lstm_hidden_size": t.suggest_categorical("lstm_hidden_size", [32, 64, 128])}  # fmt: skip
+
+
+#: Per algorithm: trial -> overrides of the study's hyperparameters for its plant. Our own ranges, around the
+#: shipped settings (agents/hyperparams) and SB3's defaults.
+SPACES: dict[str, Callable[[optuna.Trial], dict[str, Any]]] = {
+    "ppo": _ppo_like,
+    "recurrentppo": _rppo,
+    "sac": _sac_like,
+    "tqc": _sac_like,
+}
+
+
+def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[optuna.Trial], float]:
+    """A trial: train ``args.algo`` on ``args.plant`` with the study's settings and the trial's hyperparameters,
+    report each validation to the pruner; its value is the best validation return."""
+    steps = study_spec.budget(args.plant, args.algo, args.budget_scale)
+    base = {**study_spec.BUDGETS[args.plant][args.algo][1], "eval_freq": steps // study_spec.N_VALIDATIONS,
+            "checkpoint_freq": steps // study_spec.N_CHECKPOINTS}  # fmt: skip
+
+    def objective(trial: optuna.Trial) -> float:
+        hp = {**base, **SPACES[args.algo](trial)}
+        if isinstance(hp.get("net_arch"), str):
+            hp["net_arch"] = [int(hp["net_arch"])] * 2
+        run = args.runs / args.study_name / args.algo
+        name = f"trial_{sweeps.root_number(trial)}"
+        argv = ["--algo", args.algo, "--seed", str(args.seed), "--timesteps", str(steps), "--log-dir",
+                str(args.runs / args.study_name), "--run-name", name, "--no-progress"]  # fmt: skip
+        argv += ["--task", args.plant] if args.plant != "paper" else []
+        argv += ["--env-kwargs", *(f"{k}={json.dumps(v)}" for k, v in study_spec.TRAIN_ON[args.plant].items())]
+        argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
+        if train.checkpoint_sets(run / name / "checkpoints"):
+            argv.append("--resume")
+        pruned = False
+
+        def report(step: int, mean: float) -> bool:
+            nonlocal pruned
+            trial.report(mean, step)
+            pruned = trial.should_prune()
+            return not pruned
+
+        path = train.main(argv, on_validation=report)
+        trial.set_user_attr("run_dir", str(path))
+        if pruned:
+            raise optuna.TrialPruned()
+        return best_validation(path)
+
+    return objective
+
+
+# ------------------------------------------------------------------------------------------------------ main
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="mode", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--storage", default=DEFAULT_STORAGE, help="sqlite:///<f>, SQLAlchemy URL, journal:<f>")
+    common.add_argument("--study-name", default=None)
+    common.add_argument("--workers", type=int, default=1, help="worker processes on this machine")
+    common.add_argument("--budget-scale", type=float, default=1.0)
+    common.add_argument("--grace", type=float, default=sweeps.GRACE, help="s without heartbeat before a retry")
+    common.add_argument("--heartbeat", type=float, default=sweeps.HEARTBEAT, help="s between heartbeats")
+    common.add_argument("--poll", type=float, default=10.0, help="s between looks at trials run elsewhere")
+    g = sub.add_parser("grid", parents=[common], help="the learned-agents study's runs, each once")
+    g.add_argument("--plants", nargs="+", default=list(study_spec.PLANTS), choices=study_spec.PLANTS)
+    g.add_argument("--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS)
+    g.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    g.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
+    s = sub.add_parser("search", parents=[common], help="TPE search with a median pruner")
+    s.add_argument("--algo", required=True, choices=sorted(SPACES))
+    s.add_argument("--plant", default="decay_1m", choices=study_spec.PLANTS)
+    s.add_argument("--trials", type=int, default=40, help="finished trials over all workers")
+    s.add_argument("--seed", type=int, default=0, help="training seed of every trial; the sampler's seed + worker")
+    s.add_argument("--worker-id", type=int, default=0, help="distinguishes the samplers of this machine's workers")
+    s.add_argument("--runs", type=Path, default=ROOT / "runs" / "sweeps")
+    sub.add_parser("status", parents=[common], help="a study's trials")
+    args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error(f"--workers={args.workers} is not allowed: --workers must be >= 1")
+    if not args.budget_scale > 0:
+        ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be > 0")
+    if not (args.heartbeat > 0 and args.grace > args.heartbeat):
+        ap.error(f"--grace={args.grace} with --heartbeat={args.heartbeat} is not allowed: need grace > heartbeat > 0")
+    if args.mode == "search" and args.trials < 1:
+        ap.error(f"--trials={args.trials} is not allowed: --trials must be >= 1")
+    if args.study_name is None:
+        args.study_name = "learned_study" if args.mode in ("grid", "status") else f"search_{args.algo}_{args.plant}"
+    return args
+
+
+def spawn_workers(argv: list[str], n: int) -> list[subprocess.Popen[bytes]]:
+    """``n`` more copies of this command on this machine, each with ``--workers 1`` and its own ``--worker-id``."""
+    base = [sys.executable, str(Path(__file__).resolve()), *argv, "--workers", "1"]
+    ids = [["--worker-id", str(i)] if argv[0] == "search" else [] for i in range(1, n + 1)]
+    return [subprocess.Popen([*base, *i]) for i in ids]
+
+
+def status(args: argparse.Namespace) -> None:
+    study = optuna.load_study(study_name=args.study_name, storage=sweeps.make_storage(args.storage))
+    trials = study.get_trials(deepcopy=False)
+    counts: dict[str, int] = {}
+    for t in trials:
+        counts[t.state.name] = counts.get(t.state.name, 0) + 1
+    print(f"study {args.study_name!r} in {args.storage}: {len(trials)} trials {counts}")
+    for t in trials:
+        extra = {k: v for k, v in t.user_attrs.items() if k != "heartbeat"}
+        value = "" if t.value is None else f" value {t.value:.4g}"
+        print(f"  {t.number:4d} {t.state.name:8s}{value} {t.params} {extra}")
+    done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if done:
+        best = max(done, key=lambda t: t.value if t.value is not None else -np.inf)
+        print(f"best: trial {best.number}, value {best.value:.4g}, {best.params}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parse_args(argv)
+    torch.set_num_threads(1)
+    if args.mode == "status":
+        status(args)
+        return
+    extra = spawn_workers(strip_workers(argv), args.workers - 1)
+    try:
+        if args.mode == "grid":
+            study = sweeps.open_study(args.storage, args.study_name)
+            final = sweeps.grid_worker(study, grid_runs(args), grace=args.grace, heartbeat=args.heartbeat,
+                                       poll=args.poll)  # fmt: skip
+            n = sum(bool(s.get("COMPLETE")) for s in final.values())
+            print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
+                  f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
+        else:
+            train = load("train", "train.py")
+            sampler = optuna.samplers.TPESampler(n_startup_trials=8, seed=args.seed + args.worker_id)
+            pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
+            study = sweeps.open_study(args.storage, args.study_name, sampler, pruner)
+            n = sweeps.search_worker(study, search_objective(args, train), args.trials, grace=args.grace,
+                                     heartbeat=args.heartbeat, poll=args.poll)  # fmt: skip
+            print(f"search {args.study_name!r}: {n} finished trials; best value {study.best_value:.4g}, "
+                  f"{study.best_params}")  # fmt: skip
+    finally:
+        for p in extra:
+            p.wait()
+
+
+def strip_workers(argv: list[str]) -> list[str]:
+    """``argv`` without its ``--workers N`` (the spawned workers get ``--workers 1``)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--workers":
+            skip = True
+        elif not a.startswith("--workers="):
+            out.append(a)
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""Optuna studies shared by worker processes (ropesway_gym.sweeps, sweep.py): every grid run trained exactly once
+by two concurrent workers, a killed worker's trial failed and retried, a search stopped at its number of trials;
+SQLite and journal storage alike. The workers are tests/sweep_worker.py (toy runs that log their start and end)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from script_loader import load_script
+
+optuna = pytest.importorskip("optuna")
+from optuna.trial import TrialState  # noqa: E402
+
+from ropesway_gym import sweeps  # noqa: E402
+
+WORKER = Path(__file__).with_name("sweep_worker.py")
+STORAGES = ["sqlite", "journal"]
+
+
+def storage_url(tmp_path: Path, kind: str) -> str:
+    return f"sqlite:///{tmp_path / 'study.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'study.log'}"
+
+
+def start(mode: str, url: str, logdir: Path, n: int, *extra: str) -> subprocess.Popen[bytes]:
+    cmd = [sys.executable, str(WORKER), mode, url, "toy", str(logdir), str(n), *extra]
+    return subprocess.Popen(cmd, start_new_session=True)
+
+
+def finish(*procs: subprocess.Popen[bytes]) -> None:
+    for p in procs:
+        assert p.wait(timeout=120) == 0
+
+
+def runs_of(study: optuna.Study) -> dict[str, list[optuna.trial.FrozenTrial]]:
+    out: dict[str, list[optuna.trial.FrozenTrial]] = {}
+    for t in study.get_trials():
+        out.setdefault(t.params.get(sweeps.RUN, "?"), []).append(t)
+    return out
+
+
+@pytest.mark.parametrize("kind", STORAGES)
+def test_two_workers_train_every_grid_run_exactly_once(tmp_path: Path, kind: str) -> None:
+    url, n = storage_url(tmp_path, kind), 8
+    finish(start("grid", url, tmp_path, n), start("grid", url, tmp_path, n))
+    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
+    by_run = runs_of(study)
+    assert sorted(by_run) == sorted(f"r{k}" for k in range(n))
+    for run, trials in by_run.items():
+        complete = [t for t in trials if t.state == TrialState.COMPLETE]
+        assert len(complete) == 1 and complete[0].value == float(run[1:])
+        assert all(t.state == TrialState.PRUNED and "duplicate_of" in t.user_attrs for t in trials if t not in complete)
+        lines = (tmp_path / f"{run}.log").read_text().split()
+        assert lines == ["start", str(complete[0].number), "end", str(complete[0].number)], "trained more than once"
+
+
+@pytest.mark.parametrize("kind", STORAGES)
+def test_a_killed_workers_trial_is_retried_once(tmp_path: Path, kind: str) -> None:
+    url, n = storage_url(tmp_path, kind), 3
+    doomed = start("grid", url, tmp_path, n, "--block", "r0")
+    deadline = time.time() + 60
+    while not (tmp_path / "r0.log").exists():
+        assert time.time() < deadline and doomed.poll() is None
+        time.sleep(0.1)
+    os.killpg(doomed.pid, signal.SIGKILL)  # no chance to tell the study anything
+    doomed.wait()
+    finish(start("grid", url, tmp_path, n), start("grid", url, tmp_path, n))
+    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
+    r0 = runs_of(study)["r0"]
+    failed = [t for t in r0 if t.state == TrialState.FAIL]
+    complete = [t for t in r0 if t.state == TrialState.COMPLETE]
+    assert len(failed) == 1 and failed[0].user_attrs["stale"] is True
+    assert len(complete) == 1 and complete[0].user_attrs["retry_of"] == failed[0].number
+    first, retry = str(failed[0].number), str(complete[0].number)
+    assert (tmp_path / "r0.log").read_text().split() == ["start", first, "start", retry, "end", retry]
+    for run in ("r1", "r2"):
+        assert sum(t.state == TrialState.COMPLETE for t in runs_of(study)[run]) == 1
+
+
+@pytest.mark.parametrize("kind", STORAGES)
+def test_two_workers_stop_a_search_at_its_number_of_trials(tmp_path: Path, kind: str) -> None:
+    url, n = storage_url(tmp_path, kind), 6
+    finish(start("search", url, tmp_path, n), start("search", url, tmp_path, n))
+    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
+    counted = [t for t in study.get_trials() if sweeps.counts(t)]
+    assert len(counted) == n and all(t.state == TrialState.COMPLETE for t in counted)
+    ran = sorted(int(p.stem[1:]) for p in tmp_path.glob("t*.log"))
+    assert ran == sorted(t.number for t in counted), "a surplus trial ran, or a counted one did not"
+
+
+def test_bad_storage_names_the_parameter(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"storage='runs/optuna\.db' is not allowed: storage must be a URL"):
+        sweeps.make_storage("runs/optuna.db")
+
+
+def test_sweep_grid_is_the_learned_studys_runs() -> None:
+    sweep = load_script("sweep", "sweep.py")
+    args = sweep.parse_args(["grid", "--plants", "paper", "decay_1m", "--algos", "ppo", "sac", "--seeds", "0", "3"])
+    assert args.study_name == "learned_study" and args.runs == sweep.ROOT / "runs" / "study"
+    assert sorted(sweep.grid_runs(args)) == sorted(
+        f"{p}/{a}/s{s}" for p in ("paper", "decay_1m") for a in ("ppo", "sac") for s in (0, 3)
+    )
+    assert sweep.strip_workers(["grid", "--workers", "2", "--seeds", "1", "--workers=3"]) == ["grid", "--seeds", "1"]
+    search = sweep.parse_args(["search", "--algo", "sac", "--plant", "paper"])
+    assert search.study_name == "search_sac_paper" and search.trials == 40
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["grid", "--workers", "0"], "--workers=0 is not allowed: --workers must be >= 1"),
+        (["search", "--algo", "ppo", "--trials", "0"], "--trials=0 is not allowed"),
+        (["grid", "--grace", "5", "--heartbeat", "10"], "need grace > heartbeat > 0"),
+        (["grid", "--budget-scale", "0"], "--budget-scale=0.0 is not allowed"),
+    ],
+)
+def test_sweep_refuses_bad_arguments(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    sweep = load_script("sweep", "sweep.py")
+    with pytest.raises(SystemExit):
+        sweep.parse_args(argv)
+    assert message in capsys.readouterr().err
