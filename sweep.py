@@ -25,7 +25,6 @@ checkpoints when it can read them (the same machine, or a shared ``--runs``). Se
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import socket
@@ -47,17 +46,8 @@ ROOT = Path(__file__).resolve().parent
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
 
 
-def load(name: str, relpath: str) -> ModuleType:
-    """A repository script as a module (train.py, baselines/learned_study.py)."""
-    spec = importlib.util.spec_from_file_location(name, ROOT / relpath)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-study_spec = load("learned_study", "baselines/learned_study.py")
+sys.path[:0] = [str(ROOT), str(ROOT / "baselines")]  # the scripts this one drives: train.py, learned_study.py
+import learned_study as study_spec  # noqa: E402  (its runs: budgets, training distributions, run directories)
 
 
 # ------------------------------------------------------------------------------------------------------ grid
@@ -247,7 +237,8 @@ def main(argv: list[str] | None = None) -> None:
             print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
                   f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
         else:
-            train = load("train", "train.py")
+            import train
+
             sampler = optuna.samplers.TPESampler(n_startup_trials=8, seed=args.seed + args.worker_id)
             pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
             study = sweeps.open_study(args.storage, args.study_name, sampler, pruner)

@@ -42,6 +42,7 @@ import time
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -247,7 +248,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     the classical laws, the best passive damper and, on a task, the agents shipped before this study, trained
     on the paper plant (one run each)."""
     ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
-    refs = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
+    refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
     if plant == "paper":
         refs["control_2_t"] = ref("reconstruction")
     else:
@@ -258,7 +259,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
         for algo in ("ppo", "sac"):
             path = ROOT / "agents" / algo / "RopeSway-v0_1"
             if (path / "RopeSway-v0.zip").exists():
-                refs[f"shipped {LABEL[algo]} (paper plant, 1 run)"] = lambda path=path: load_agent(path)
+                refs[f"shipped {LABEL[algo]} (paper plant, 1 run)"] = partial(load_agent, path)
     return refs
 
 
@@ -287,7 +288,7 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
             ret[c] = float(r.total("reward").mean())
         c_best, c_return = min(rms, key=lambda c: rms[c]), max(ret, key=lambda c: ret[c])
     else:  # the exact optimum of the converged plant (ConvergedRopeModel.optimal_damper)
-        c_best = c_return = float(plant_model(val_config).optimal_damper()[0])  # type: ignore[attr-defined]
+        c_best = c_return = float(plant_model(val_config).optimal_damper()[0])  # type: ignore[union-attr]
     passive = passive_name(c_best)
     policies = reference_policies(plant, val_config, c_best)
     if old is not None and set(policies) <= set(old["tests"]):
@@ -344,7 +345,7 @@ def iqm_per_column(x: np.ndarray) -> np.ndarray:
     return np.array([rm.aggregate_iqm(x[..., j]) for j in range(x.shape[-1])])
 
 
-def interval(score_dict: dict[str, np.ndarray], func: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def interval(score_dict: dict[str, Any], func: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """rliable's stratified-bootstrap point estimates and 95% percentile intervals, seeded.
 
     rliable 1.2 draws its resampling indices from numpy's global generator (``np.random.choice`` in

@@ -6,7 +6,8 @@
 A grid run ``r<k>`` appends ``start`` and ``end`` lines to ``LOGDIR/r<k>.log`` around a 0.2-s sleep and returns
 ``k``; with ``--block RUN``, that run's first attempt (a trial with no ``retry_of``) sleeps for 10 minutes instead,
 so the test can kill its worker mid-run. A search trial samples ``x`` in [-1, 1] and logs to ``LOGDIR/t<n>.log``.
-Heartbeat every 0.2 s, grace 1.5 s, poll 0.2 s.
+Heartbeat every 0.5 s, grace 5 s (a loaded machine can hold a heartbeat back by a second: a shorter grace
+would fail live trials), poll 0.2 s.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import optuna
 
 from ropesway_gym import sweeps
 
-BEAT = {"heartbeat": 0.2, "grace": 1.5, "poll": 0.2}
+BEAT = {"heartbeat": 0.5, "grace": 5.0, "poll": 0.2}
 
 
 def main() -> None:

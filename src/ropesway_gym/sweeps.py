@@ -61,18 +61,40 @@ def make_storage(url: str) -> BaseStorage:
         path.parent.mkdir(parents=True, exist_ok=True)
         return JournalStorage(JournalFileBackend(str(path)))
     require("://" in url, "storage", url, allowed)
-    kwargs: dict[str, Any] = {}
-    if url.startswith("sqlite:///"):
+    sqlite = url.startswith("sqlite:///")
+    if sqlite:
         Path(url[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
-        kwargs = {"connect_args": {"timeout": 60}}
     for attempt in range(10):  # workers started together race to create the schema: the losers find it made
         try:
-            return RDBStorage(url, engine_kwargs=kwargs)
+            storage = RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}} if sqlite else {})
+            break
         except Exception as e:  # sqlalchemy's IntegrityError or OperationalError, by database
             if attempt == 9 or "Error" not in type(e).__name__:
                 raise
             time.sleep(0.2 * (attempt + 1))
-    raise AssertionError("unreachable")
+    if sqlite:
+        _serialise_sqlite(storage.engine)
+    return storage
+
+
+def _serialise_sqlite(engine: Any) -> None:
+    """Make every SQLite transaction take the write lock when it begins (``BEGIN IMMEDIATE``).
+
+    Python's sqlite3 driver opens a transaction only at the first write, so Optuna's "read a waiting trial, then
+    mark it running" is two steps, and two workers could both pop one waiting trial (seen in tests: a trial run by
+    both). Taking the lock at ``BEGIN`` makes read-then-write atomic, as ``SELECT ... FOR UPDATE`` does on
+    PostgreSQL and MySQL (SQLAlchemy's recipe for pysqlite)."""
+    from sqlalchemy import event
+
+    @event.listens_for(engine, "connect")
+    def _connect(dbapi_connection: Any, _record: Any) -> None:
+        dbapi_connection.isolation_level = None  # the driver's own BEGIN off: the "begin" event below emits it
+
+    @event.listens_for(engine, "begin")
+    def _begin(connection: Any) -> None:
+        connection.exec_driver_sql("BEGIN IMMEDIATE")
+
+    engine.dispose()  # connections made before the listeners would keep the driver's behaviour
 
 
 def open_study(
@@ -150,6 +172,39 @@ def root_number(trial: Trial | FrozenTrial) -> int:
     return int(trial.user_attrs.get("retry_of", trial.number))
 
 
+def attempt(
+    study: optuna.Study,
+    trial: Trial,
+    fn: Callable[[Trial], float],
+    heartbeat: float,
+    log: Callable[[str], None],
+    label: str,
+    retry_on_interrupt: bool,
+) -> None:
+    """Run ``fn(trial)`` with a :class:`Heartbeat` and tell the study how it ended: its value; pruned
+    (:class:`optuna.TrialPruned`); failed, with the error as user attribute ``error``; or, on Ctrl-C, failed (and
+    enqueued again if ``retry_on_interrupt``) before the interrupt goes on."""
+    try:
+        with Heartbeat(study, trial, heartbeat):
+            value = fn(trial)
+    except optuna.TrialPruned:
+        study.tell(trial, state=TrialState.PRUNED)
+        log(f"{label}: pruned")
+        return
+    except KeyboardInterrupt:
+        study.tell(trial, state=TrialState.FAIL)
+        if retry_on_interrupt:
+            study.enqueue_trial(dict(trial.params), user_attrs={"retry_of": root_number(trial)})
+        raise
+    except Exception as e:
+        trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:2000])
+        study.tell(trial, state=TrialState.FAIL)
+        log(f"{label} FAILED: {type(e).__name__}: {e}")
+        return
+    study.tell(trial, value)
+    log(f"{label}: value {value:.4g}" + (f" {trial.params}" if RUN not in trial.params else ""))
+
+
 # ------------------------------------------------------------------------------------------------------ grid
 def grid_status(study: optuna.Study, runs: Sequence[str]) -> dict[str, dict[str, int]]:
     """Per run: how many of its trials are in each state (``COMPLETE``, ``RUNNING``, ...)."""
@@ -194,8 +249,12 @@ def grid_worker(
         fail_stale(study, grace, log)
         status = grid_status(study, names)
         left = [r for r in names if not status[r].get("COMPLETE") and status[r].get("FAIL", 0) < max_failures]
-        if not left:
-            return status
+        if not left:  # done; a run enqueued twice in a race may have left a waiting twin: take it and prune it
+            while study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+                twin = study.ask(dist)
+                twin.set_user_attr("duplicate_of", duplicate_of(study, twin, str(twin.params[RUN])))
+                study.tell(twin, state=TrialState.PRUNED)
+            return grid_status(study, names)
         for r in left:  # runs with no trial under way: enqueue (a race may enqueue twice; duplicate_of sorts it out)
             if not status[r].get("WAITING") and not status[r].get("RUNNING"):
                 study.enqueue_trial({RUN: r})
@@ -211,19 +270,8 @@ def grid_worker(
             study.tell(trial, state=TrialState.PRUNED)
             continue
         log(f"trial {trial.number}: {run}")
-        try:
-            with Heartbeat(study, trial, heartbeat):
-                value = runs[run](trial)
-        except KeyboardInterrupt:
-            study.tell(trial, state=TrialState.FAIL)
-            raise
-        except Exception as e:  # the run failed: recorded, and retried while it has failed fewer than max_failures
-            trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:2000])
-            study.tell(trial, state=TrialState.FAIL)
-            log(f"trial {trial.number}: {run} FAILED: {type(e).__name__}: {e}")
-            continue
-        study.tell(trial, value)
-        log(f"trial {trial.number}: {run} done, value {value:.4g}")
+        # A failed run is recorded, and retried while it has failed fewer than max_failures times.
+        attempt(study, trial, runs[run], heartbeat, log, f"trial {trial.number}: {run}", retry_on_interrupt=False)
 
 
 # ---------------------------------------------------------------------------------------------------- search
@@ -272,21 +320,4 @@ def search_worker(
             study.tell(trial, state=TrialState.PRUNED)
             continue
         log(f"trial {trial.number}" + (f" (retry of {root_number(trial)})" if "retry_of" in trial.user_attrs else ""))
-        try:
-            with Heartbeat(study, trial, heartbeat):
-                value = objective(trial)
-        except optuna.TrialPruned:
-            study.tell(trial, state=TrialState.PRUNED)
-            log(f"trial {trial.number}: pruned")
-            continue
-        except KeyboardInterrupt:
-            study.tell(trial, state=TrialState.FAIL)
-            study.enqueue_trial(dict(trial.params), user_attrs={"retry_of": root_number(trial)})
-            raise
-        except Exception as e:
-            trial.set_user_attr("error", f"{type(e).__name__}: {e}"[:2000])
-            study.tell(trial, state=TrialState.FAIL)
-            log(f"trial {trial.number} FAILED: {type(e).__name__}: {e}")
-            continue
-        study.tell(trial, value)
-        log(f"trial {trial.number}: value {value:.4g} ({trial.params})")
+        attempt(study, trial, objective, heartbeat, log, f"trial {trial.number}", retry_on_interrupt=True)
