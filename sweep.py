@@ -131,6 +131,7 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         hp = {**base, **SPACES[args.algo](trial)}
         if isinstance(hp.get("net_arch"), str):
             hp["net_arch"] = [int(hp["net_arch"])] * 2
+        trial.set_user_attr("hyperparams", hp)  # what train.py was given: `status` prints it for the best trial
         run = args.runs / args.study_name / args.algo
         name = f"trial_{sweeps.root_number(trial)}"
         argv = ["--algo", args.algo, "--seed", str(args.seed), "--timesteps", str(steps), "--log-dir",
@@ -211,13 +212,16 @@ def status(args: argparse.Namespace) -> None:
         counts[t.state.name] = counts.get(t.state.name, 0) + 1
     print(f"study {args.study_name!r} in {args.storage}: {len(trials)} trials {counts}")
     for t in trials:
-        extra = {k: v for k, v in t.user_attrs.items() if k != "heartbeat"}
+        extra = {k: v for k, v in t.user_attrs.items() if k not in ("heartbeat", "hyperparams")}
         value = "" if t.value is None else f" value {t.value:.4g}"
         print(f"  {t.number:4d} {t.state.name:8s}{value} {t.params} {extra}")
     done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
     if done:
         best = max(done, key=lambda t: t.value if t.value is not None else -np.inf)
         print(f"best: trial {best.number}, value {best.value:.4g}, {best.params}")
+        if "hyperparams" in best.user_attrs:
+            given = (f"{k}={json.dumps(v).replace(' ', '')}" for k, v in best.user_attrs["hyperparams"].items())
+            print("  train.py --hyperparams " + " ".join(given))
 
 
 def main(argv: list[str] | None = None) -> None:
