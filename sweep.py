@@ -51,12 +51,6 @@ import learned_study as study_spec  # noqa: E402  (its runs: budgets, training d
 
 
 # ------------------------------------------------------------------------------------------------------ grid
-def best_validation(path: Path) -> float:
-    """A run's best mean validation return (``evaluations.npz``)."""
-    data = np.load(path / "evaluations.npz")
-    return float(np.max(np.mean(data["results"], axis=1)))
-
-
 def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], float]]:
     """The study's runs by name, each a function that trains (or resumes, or finds finished) the run."""
 
@@ -68,7 +62,7 @@ def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], fl
             print(f"{name}: {wall:.0f} s, {status}", flush=True)
             if not status.startswith("done"):
                 raise RuntimeError(f"{name}: {status}")
-            return best_validation(study_spec.run_dir(args.runs, plant, algo, seed))
+            return study_spec.best_validation(study_spec.run_dir(args.runs, plant, algo, seed))
 
         return run
 
@@ -124,23 +118,15 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
     """A trial: train ``args.algo`` on ``args.plant`` with the study's settings and the trial's hyperparameters,
     report each validation to the pruner; its value is the best validation return."""
     steps = study_spec.budget(args.plant, args.algo, args.budget_scale)
-    base = {**study_spec.BUDGETS[args.plant][args.algo][1], "eval_freq": steps // study_spec.N_VALIDATIONS,
-            "checkpoint_freq": steps // study_spec.N_CHECKPOINTS}  # fmt: skip
 
     def objective(trial: optuna.Trial) -> float:
-        hp = {**base, **SPACES[args.algo](trial)}
+        hp = SPACES[args.algo](trial)
         if isinstance(hp.get("net_arch"), str):
             hp["net_arch"] = [int(hp["net_arch"])] * 2
-        trial.set_user_attr("hyperparams", hp)  # what train.py was given: `status` prints it for the best trial
-        run = args.runs / args.study_name / args.algo
-        name = f"trial_{sweeps.root_number(trial)}"
-        argv = ["--algo", args.algo, "--seed", str(args.seed), "--timesteps", str(steps), "--log-dir",
-                str(args.runs / args.study_name), "--run-name", name, "--no-progress"]  # fmt: skip
-        argv += ["--task", args.plant] if args.plant != "paper" else []
-        argv += ["--env-kwargs", *(f"{k}={json.dumps(v)}" for k, v in study_spec.TRAIN_ON[args.plant].items())]
-        argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
-        if train.checkpoint_sets(run / name / "checkpoints"):
-            argv.append("--resume")
+        log_dir, name = args.runs / args.study_name, f"trial_{sweeps.root_number(trial)}"
+        argv = study_spec.train_argv(args.plant, args.algo, args.seed, steps, log_dir, name, hp)
+        # what train.py was given: `status` prints it for the best trial
+        trial.set_user_attr("hyperparams", study_spec.study_hyperparams(args.plant, args.algo, steps, hp))
         pruned = False
 
         def report(step: int, mean: float) -> bool:
@@ -153,7 +139,7 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         trial.set_user_attr("run_dir", str(path))
         if pruned:
             raise optuna.TrialPruned()
-        return best_validation(path)
+        return study_spec.best_validation(path)
 
     return objective
 

@@ -366,7 +366,6 @@ class ValidationCallback(BaseCallback):
         super().__init__()
         self.validate, self.run_dir, self.eval_freq, self.partial = validate, run_dir, eval_freq, run_dir / ".partial"
         self.on_validation = on_validation
-        self.stopped_early = False
         self.evaluations_timesteps: list[int] = []
         self.evaluations_results: list[list[Any]] = []
         self.evaluations_length: list[list[Any]] = []
@@ -420,7 +419,6 @@ class ValidationCallback(BaseCallback):
         )
         if self.on_validation is not None and not self.on_validation(self.num_timesteps, mean):
             print(f"stopped at {self.num_timesteps} steps by on_validation", flush=True)
-            self.stopped_early = True
             return False
         return True
 

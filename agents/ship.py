@@ -49,10 +49,16 @@ FILES = (
 ROPESWAY = "ropesway_gym.envs.rope_sway:RopeSwayEnv"
 
 
+def is_rope_env(env_id: str) -> bool:
+    """Whether ``env_id`` (``module:`` prefix allowed) is a registered RopeSway env."""
+    name = env_id.rpartition(":")[2]
+    return name in gym.registry and gym.spec(name).entry_point == ROPESWAY
+
+
 def folder_env(agent_dir: Path) -> str:
     """The env id an agent folder ``<env id>_<N>`` is named by (a registered RopeSway env)."""
     m = re.fullmatch(r"(.+)_(\d+)", agent_dir.name)
-    if m is None or m.group(1) not in gym.registry or gym.spec(m.group(1)).entry_point != ROPESWAY:
+    if m is None or not is_rope_env(m.group(1)):
         raise ValueError(
             f"dest={str(agent_dir)!r} is not allowed: an agent folder is named <env id>_<N>, <env id> a RopeSway env "
             f"({', '.join(sorted(k for k, v in gym.registry.items() if v.entry_point == ROPESWAY))})"
@@ -66,8 +72,7 @@ def setting(agent_dir: Path, steps: int | None = None) -> tuple[str, dict[str, A
     length :func:`ropesway_gym.evaluation.rollout` takes."""
     run = run_files(agent_dir)
     env_id = run.env_id
-    name = env_id.rpartition(":")[2]
-    if name not in gym.registry or gym.spec(name).entry_point != ROPESWAY:
+    if not is_rope_env(env_id):
         raise ValueError(f"env={env_id!r} is not allowed: env must be a RopeSway env (the agent's {agent_dir})")
     kwargs = run.make_kwargs()
     if steps is not None:

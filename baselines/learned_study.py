@@ -126,19 +126,40 @@ def steps_done(path: Path) -> int:
     return int(done[-1]["to"]) if done else 0
 
 
+def study_hyperparams(plant: str, algo: str, steps: int, hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """The overrides of ``agents/hyperparams/<algo>.yml`` a run of ``steps`` gets: :data:`BUDGETS`' for ``plant``,
+    ``N_VALIDATIONS`` validations and ``N_CHECKPOINTS`` checkpoint sets, then ``hyperparams``."""
+    return {**BUDGETS[plant][algo][1], "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS,
+            **hyperparams}  # fmt: skip
+
+
+def train_argv(
+    plant: str, algo: str, seed: int, steps: int, log_dir: Path, run_name: str, hyperparams: dict[str, Any]
+) -> list[str]:
+    """``train.py``'s arguments for a run on ``plant``'s study settings (:func:`study_hyperparams`, :data:`TRAIN_ON`)
+    in ``<log_dir>/<algo>/<run_name>``; ``--resume`` when that run has checkpoint sets."""
+    hp = study_hyperparams(plant, algo, steps, hyperparams)
+    argv = ["--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
+    argv += ["--log-dir", str(log_dir), "--run-name", run_name, "--no-progress"]
+    argv += ["--task", plant] if plant != "paper" else []
+    argv += ["--env-kwargs", *(f"{k}={v}" for k, v in TRAIN_ON[plant].items())]
+    argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
+    checkpoints = log_dir / algo / run_name / "checkpoints"
+    if checkpoints.is_dir() and any(checkpoints.glob("step_*")):
+        argv.append("--resume")
+    return argv
+
+
 def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
     """The ``train.py`` command of one run and its budget in env steps."""
-    steps, overrides = budget(plant, algo, scale), BUDGETS[plant][algo][1]
-    hp = {**overrides, "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS}
-    path = run_dir(runs, plant, algo, seed)
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
-    cmd += ["--log-dir", str(runs / plant), "--run-name", f"s{seed}", "--no-progress"]
-    cmd += ["--task", plant] if plant != "paper" else []
-    cmd += ["--env-kwargs", *(f"{k}={v}" for k, v in TRAIN_ON[plant].items())]
-    cmd += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
-    if (path / "checkpoints").is_dir() and any((path / "checkpoints").glob("step_*")):
-        cmd.append("--resume")
-    return cmd, steps
+    steps = budget(plant, algo, scale)
+    argv = train_argv(plant, algo, seed, steps, runs / plant, f"s{seed}", {})
+    return [sys.executable, str(ROOT / "train.py"), *argv], steps
+
+
+def best_validation(path: Path) -> float:
+    """A run's best mean validation return (``evaluations.npz``)."""
+    return float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
 
 
 def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
@@ -696,7 +717,7 @@ def ship_best(args: argparse.Namespace) -> None:
                 path = run_dir(args.runs, plant, algo, seed)
                 if steps_done(path) < budget(plant, algo, args.budget_scale):
                     continue
-                r = float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
+                r = best_validation(path)
                 if r > best_return:
                     best, best_return = path, r
             if best is None:

@@ -12,7 +12,7 @@ import yaml
 from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
-from ropesway_gym.learned import ALGOS, PROJECT_KEYS, zoo_name
+from ropesway_gym.learned import ALGOS, PROJECT_KEYS, read_zoo_yaml, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 train = load_script("train", "train.py")
@@ -43,19 +43,10 @@ def test_file_reads_the_same_in_zoo_and_train(file: Path) -> None:
 
 
 def zoo_config(run: Path) -> dict:
-    """The hyperparameters zoo saved, read without UnsafeLoader: zoo dumps an OrderedDict with a python tag, and
+    """The hyperparameters zoo saved, read without UnsafeLoader (zoo dumps an OrderedDict with a python tag, and
     SB3's A2C adds ``optimizer_class: !!python/name:torch.optim.rmsprop.RMSprop`` to the ``policy_kwargs`` it is
-    given (read here as the class's name)."""
-
-    class Loader(yaml.SafeLoader):
-        pass
-
-    Loader.add_constructor(
-        "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
-        lambda loader, node: dict(loader.construct_sequence(node.value[0], deep=True)),
-    )
-    Loader.add_multi_constructor("tag:yaml.org,2002:python/name:", lambda loader, suffix, node: suffix)
-    return yaml.load((run / "RopeSway-v0" / "config.yml").read_text(), Loader=Loader)
+    given, read as the class's name)."""
+    return read_zoo_yaml(run / "RopeSway-v0" / "config.yml")
 
 
 @pytest.mark.parametrize("algo", sorted(STEPS))

@@ -160,8 +160,7 @@ def fail_stale(study: optuna.Study, grace: float = GRACE, log: Callable[[str], N
             study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
         except Exception:  # another worker failed it first, or it finished meanwhile
             continue
-        root = int(t.user_attrs.get("retry_of", t.number))
-        study.enqueue_trial(dict(t.params), user_attrs={"retry_of": root})
+        study.enqueue_trial(dict(t.params), user_attrs={"retry_of": root_number(t)})
         log(f"trial {t.number} ({t.params}) silent for {now - last_beat(t):.0f} s: failed, enqueued again")
         failed.append(t)
     return failed
