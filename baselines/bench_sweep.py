@@ -29,7 +29,7 @@ def timed_grid(workers: int, seeds: list[str], scale: float) -> float:
                *seeds, "--budget-scale", str(scale), "--runs", f"{tmp}/runs", "--storage", f"sqlite:///{tmp}/s.db",
                "--workers", str(workers), "--poll", "1"]  # fmt: skip
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)  # per-trial lines show progress; no Optuna log
         return time.perf_counter() - t0
 
 
