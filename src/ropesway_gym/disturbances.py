@@ -148,40 +148,50 @@ def _sines(
 class Spline:
     """A piecewise cubic on the knots ``x`` (M + 1,), uniformly spaced: on ``[x_m, x_m+1]`` the value is
     ``sum_k coef[m, k] (t - x_m)^(3 - k)`` (scipy's ``PPoly`` layout, transposed: ``coef`` is (M, 4), highest power
-    first); 0 outside ``[x_0, x_M]``. :class:`Tabulated` makes them; checked there."""
+    first); 0 outside ``[x_0, x_M]``, or, if ``periodic``, repeated with period ``x_M - x_0``. :class:`Tabulated`
+    makes them; checked there."""
 
     x: Array
     coef: Array
+    periodic: bool = False
 
     def at(self, t: float) -> tuple[float, float, float]:
         """Value and first two derivatives at ``t`` (the compiled loop of the batches, for one time)."""
         out = np.zeros((1, 1, 3))
         _splines(
             self.x, self.coef, np.zeros(1, np.intp), np.zeros(1, np.intp), np.array([self.coef.shape[0]]),
-            np.array([(self.x[-1] - self.x[0]) / self.coef.shape[0]]), np.zeros(1, np.intp), np.zeros(1, np.intp),
-            np.zeros(1, np.intp), np.array([float(t)]), 1, 0.0, np.zeros(1), out,
+            np.array([(self.x[-1] - self.x[0]) / self.coef.shape[0]]), np.array([self.period]), np.zeros(1, np.intp),
+            np.zeros(1, np.intp), np.zeros(1, np.intp), np.array([float(t)]), 1, 0.0, np.zeros(1), out,
         )  # fmt: skip
         return float(out[0, 0, 0]), float(out[0, 0, 1]), float(out[0, 0, 2])
+
+    @property
+    def period(self) -> float:
+        """``x_M - x_0`` if :attr:`periodic`, else 0."""
+        return float(self.x[-1] - self.x[0]) if self.periodic else 0.0
 
 
 @njit(cache=True)
 def _splines(
     x: Array, coef: Array, x_first: NDArray[np.intp], c_first: NDArray[np.intp], pieces: NDArray[np.intp],
-    h: Array, table: NDArray[np.intp], env: NDArray[np.intp], col: NDArray[np.intp], t0: Array, n: int,
-    dt: float, sub: Array, out: Array,
+    h: Array, period: Array, table: NDArray[np.intp], env: NDArray[np.intp], col: NDArray[np.intp], t0: Array,
+    n: int, dt: float, sub: Array, out: Array,
 ) -> None:  # fmt: skip
     """Add spline parts into ``out`` (B, n len(sub), n_c): part ``p`` is table ``table[p]`` (knots
     ``x[x_first:x_first + pieces + 1]``, coefficients ``coef[c_first:c_first + pieces]``, spacing ``h``), added to
     environment ``env[p]``'s columns ``col[p] .. col[p] + 2`` (value, first, second derivative) at the times
-    ``t0[env] + k dt + sub[s]``, ``k < n``. Zero outside the table's knots."""
+    ``t0[env] + k dt + sub[s]``, ``k < n``. Zero outside the table's knots, unless its ``period`` is > 0: then
+    the table repeats."""
     S = sub.size
     for p in range(env.size):
         tb, i, c = table[p], env[p], col[p]
-        xo, co, M, hh = x_first[tb], c_first[tb], pieces[tb], h[tb]
+        xo, co, M, hh, T = x_first[tb], c_first[tb], pieces[tb], h[tb], period[tb]
         xa, xb = x[xo], x[xo + M]
         for k in range(n):
             for j in range(S):
                 t = t0[i] + k * dt + sub[j]
+                if T > 0.0:  # a periodic table: back into its first period
+                    t = xa + (t - xa) % T
                 if not (xa <= t <= xb):  # outside the table: zero
                     continue
                 m = int((t - xa) / hh)
@@ -302,13 +312,20 @@ class Gust(Disturbance):
         return self._sines
 
 
-def _spline(name: str, t: Array, f: ArrayLike) -> Spline:
+def _spline(name: str, t: Array, f: ArrayLike, periodic: bool = False) -> Spline:
     from scipy.interpolate import CubicSpline
 
     v = real_array(name, f)
     require(v.shape == t.shape, name, f, f"a 1-D array as long as t ({t.size} samples), got shape {v.shape}")
-    cs = CubicSpline(t, v)  # not-a-knot ends (scipy's default): no derivative data needed
-    return Spline(t, np.ascontiguousarray(cs.c.T))
+    if periodic:
+        scale = max(float(np.max(np.abs(v))), 1e-300)
+        ok = abs(v[-1] - v[0]) <= 1e-12 * scale
+        rule = f"periodic: its last sample equal to its first (to 1e-12 of its peak), got {v[0]!r}, {v[-1]!r}"
+        require(ok, name, f, rule)
+        v = v.copy()
+        v[-1] = v[0]
+    cs = CubicSpline(t, v, bc_type="periodic" if periodic else "not-a-knot")  # no derivative data needed
+    return Spline(t, np.ascontiguousarray(cs.c.T), periodic)
 
 
 @dataclass(frozen=True, eq=False)
@@ -316,7 +333,9 @@ class Tabulated(Disturbance):
     """A recorded boundary motion: samples ``f1`` (and ``f2``) at the uniform times ``t``, interpolated by cubic
     splines (scipy's ``CubicSpline``, not-a-knot ends, coefficients computed once here) for the values and the first
     and second derivatives. Outside ``[t[0], t[-1]]`` the motion is zero (held at rest: record from and back to
-    rest for a continuous forcing).
+    rest for a continuous forcing), unless ``periodic``: then the record repeats with period ``t[-1] - t[0]``
+    (its last samples must equal its first; the splines are periodic, so values and derivatives are continuous
+    across the seam), e.g. one period of a stationary process synthesised by FFT (:mod:`ropesway_gym.building`).
 
     Without ``f2`` the car follows eq. (BC_relation) (3 channels); with it both ends are as recorded (6).
     Checked when made: ``t`` finite, at least 4 samples, increasing and uniform (spacing equal to 1e-9 of it);
@@ -325,6 +344,7 @@ class Tabulated(Disturbance):
     t: Array
     f1: Array
     f2: Array | None = None
+    periodic: bool = False
     _parts: Parts = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -335,10 +355,13 @@ class Tabulated(Disturbance):
         uniform = bool(h > 0 and np.all(dt > 0) and np.max(np.abs(dt - h)) <= 1e-9 * h)
         require(uniform, "t", self.t, "increasing and uniformly spaced (to 1e-9 of the spacing)")
         object.__setattr__(self, "t", t)
-        parts: list[tuple[int, Sines | Spline]] = [(0, _spline("f1", t, self.f1))]
+        require(isinstance(self.periodic, (bool, np.bool_)), "periodic", self.periodic, "a bool")
+        periodic = bool(self.periodic)
+        object.__setattr__(self, "periodic", periodic)
+        parts: list[tuple[int, Sines | Spline]] = [(0, _spline("f1", t, self.f1, periodic))]
         object.__setattr__(self, "f1", real_array("f1", self.f1))
         if self.f2 is not None:
-            parts.append((1, _spline("f2", t, self.f2)))
+            parts.append((1, _spline("f2", t, self.f2, periodic)))
             object.__setattr__(self, "f2", real_array("f2", self.f2))
         object.__setattr__(self, "_parts", tuple(parts))
 
@@ -449,6 +472,7 @@ class _SplinePool:
         self.c_first: list[int] = []
         self.pieces: list[int] = []  # 0 for a freed table
         self.h: list[float] = []
+        self.period: list[float] = []
 
     def add(self, sp: Spline) -> None:
         tb = self.index.get(id(sp))
@@ -467,6 +491,7 @@ class _SplinePool:
         self.c_first.append(self.c_used)
         self.pieces.append(m)
         self.h.append((sp.x[-1] - sp.x[0]) / m)
+        self.period.append(sp.period)
         self.x_used += m + 1
         self.c_used += m
         self.live += m
@@ -486,10 +511,10 @@ class _SplinePool:
                     self.add(t)
                     self.refs[-1] = r
 
-    def arrays(self) -> tuple[Array, Array, NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], Array]:
-        """``x, coef, x_first, c_first, pieces, h`` of :func:`_splines` (freed tables: zero pieces)."""
+    def arrays(self) -> tuple[Array, Array, NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], Array, Array]:
+        """``x, coef, x_first, c_first, pieces, h, period`` of :func:`_splines` (freed tables: zero pieces)."""
         ints = [np.array(a, np.intp) for a in (self.x_first, self.c_first, self.pieces)]
-        return self.x, self.c, ints[0], ints[1], ints[2], np.array(self.h)
+        return self.x, self.c, ints[0], ints[1], ints[2], np.array(self.h), np.array(self.period)
 
 
 class DisturbanceBank:
@@ -575,8 +600,8 @@ class DisturbanceBank:
         splines = None
         if self._splines:
             splines = np.zeros((*f.shape[:2], END_CHANNELS))
-            x, c, xf, cf, pc, h, tb, env, col = self._flat_parts()
-            _splines(x, c, xf, cf, pc, h, tb, env, col, t0, n, dt, sub, splines)
+            x, c, xf, cf, pc, h, T, tb, env, col = self._flat_parts()
+            _splines(x, c, xf, cf, pc, h, T, tb, env, col, t0, n, dt, sub, splines)
         return self._complete(f, t, lambda: self._ends[1].grid(t0, n, dt, sub), splines)
 
     def __call__(self, t: ArrayLike) -> Array:
@@ -585,11 +610,11 @@ class DisturbanceBank:
         splines = None
         if self._splines:
             splines = np.zeros((*f.shape[:2], END_CHANNELS))
-            x, c, xf, cf, pc, h, tb, env, col = self._flat_parts()
+            x, c, xf, cf, pc, h, T, tb, env, col = self._flat_parts()
             zero = np.zeros(1)
             for j in range(t.shape[1]):  # every environment's j-th time
                 tj = np.ascontiguousarray(t[:, j])
-                _splines(x, c, xf, cf, pc, h, tb, env, col, tj, 1, 0.0, zero, splines[:, j : j + 1])
+                _splines(x, c, xf, cf, pc, h, T, tb, env, col, tj, 1, 0.0, zero, splines[:, j : j + 1])
         return self._complete(f, t, lambda: self._ends[1](t), splines)
 
     def _complete(self, f: Array, t: Array, car: Callable[[], Array], splines: Array | None) -> Array:

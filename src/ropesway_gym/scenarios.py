@@ -4,6 +4,14 @@
 ``free_random``, ``disturbed_random`` (the training distribution split by disturbance, evaluated on held-out
 seeds) and ``disturbed_ood`` (disturbances outside the training range) are for the benchmark; ``resonant_f1``
 drives the rope at its exact first frequency (the tasks of :mod:`ropesway_gym.tasks`).
+
+The building families move the rope's ends through the building's first mode (:mod:`ropesway_gym.building`):
+``wind_along``, ``wind_across``, ``quake_records`` (FEMA P695 far-field training records; needs the ``ground``
+extra), ``quake_long_period`` and their mixture ``building_random`` are for training (the building's frequency
+0.8-1.25 times the rope's); ``building_heldout`` is the same mixture outside that: the building at 0.6-0.8 or
+1.25-1.6 times the rope's frequency, along-wind at 45-55 m/s (training: 25-45), the held-out far-field records and
+every near-field one (:func:`heldout_record`). ``wind_resonant`` is sustained wind sway near the rope's frequency,
+for long episodes.
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import real_array, require
+from ropesway_gym.building import BuildingParams, quake_motion, wind_motion
 from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
@@ -154,6 +163,102 @@ def _disturbed_ood(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(np.zeros(n), np.zeros(n), dist)
 
 
+# ---------------------------------------------------------------------------------------------- the building
+#: Building frequency over the rope's first frequency: the training range, and the held-out ranges either side.
+TRAIN_RATIO = (0.8, 1.25)
+HELDOUT_RATIOS = ((0.6, 0.8), (1.25, 1.6))
+#: Peak roof displacement relative to the ground that ground motions are scaled to, m.
+ROOF_PEAK = (0.1, 0.5)
+
+
+def heldout_record(record_set: str, record_id: int) -> bool:
+    """Whether a FEMA P695 record is held out of training: every near-field record, and far-field records 4, 8,
+    ..., 20 (5 of 22, both components)."""
+    return record_set == "nearfield" or record_id % 4 == 0
+
+
+def _building(model: RopeModel, rng: np.random.Generator, ratios: tuple[tuple[float, float], ...],
+              damping: tuple[float, float]) -> BuildingParams:  # fmt: skip
+    """A building whose first frequency is the rope's times a ratio drawn uniformly from one of ``ratios`` (chosen
+    in proportion to their widths), with a damping ratio uniform in ``damping``."""
+    widths = np.array([hi - lo for lo, hi in ratios])
+    lo, hi = ratios[int(rng.choice(len(ratios), p=widths / widths.sum()))]
+    f = first_frequency(model) * rng.uniform(lo, hi)
+    return BuildingParams(frequency=f, damping=rng.uniform(*damping))
+
+
+def _at_rest(model: RopeModel) -> tuple[Array, Array]:
+    return np.zeros(model.n_modes), np.zeros(model.n_modes)
+
+
+def _wind(model: RopeModel, rng: np.random.Generator, kind: str, ratios: tuple[tuple[float, float], ...],
+          speed: tuple[float, float]) -> Episode:  # fmt: skip
+    """Wind sway of a drawn building (damping 1-3%), the rope at rest. Along-wind: mean roof speed uniform in
+    ``speed`` (m/s); across-wind: the speed that puts vortex shedding at 0.85-1.15 times the building's frequency
+    (lock-in), within ``speed`` stretched to 15-60 m/s."""
+    b = _building(model, rng, ratios, (0.01, 0.03))
+    H = model.params.H
+    if kind == "along":
+        U_H = rng.uniform(*speed)
+    else:
+        U_H = rng.uniform(0.85, 1.15) * b.natural_frequency(H) * b.width / b.strouhal
+        U_H = float(np.clip(U_H, 15.0, 60.0))
+    return Episode(*_at_rest(model), wind_motion(b, model.params, U_H, rng, kind))  # type: ignore[arg-type]
+
+
+def _quake(
+    model: RopeModel, rng: np.random.Generator, heldout: bool, ratios: tuple[tuple[float, float], ...]
+) -> Episode:
+    """A FEMA P695 record (the training records, or the held-out ones), through a drawn building (damping 2-5%),
+    scaled to a peak roof displacement in :data:`ROOF_PEAK`; the rope at rest."""
+    from ropesway_gym.ground_motion import RECORD_SETS, fema_records
+
+    pool = [r for rs in RECORD_SETS for r in fema_records(rs) if heldout_record(rs, r.record_id) == heldout
+            and not (rs == "nearfield" and not heldout)]  # fmt: skip
+    rec = pool[int(rng.integers(len(pool)))]
+    b = _building(model, rng, ratios, (0.02, 0.05))
+    d = quake_motion(b, model.params, rec.acceleration, rec.dt, rng.uniform(*ROOF_PEAK))
+    return Episode(*_at_rest(model), d)
+
+
+def _long_period(model: RopeModel, rng: np.random.Generator, ratios: tuple[tuple[float, float], ...]) -> Episode:
+    """Long-period ground motion (:func:`ropesway_gym.ground_motion.long_period_acceleration`: predominant period
+    2-10 s, 400-800 s of strong motion) through a drawn building (damping 2-5%), scaled to a peak roof displacement
+    in :data:`ROOF_PEAK`; the rope at rest."""
+    from ropesway_gym.ground_motion import long_period_acceleration
+
+    b = _building(model, rng, ratios, (0.02, 0.05))
+    a = long_period_acceleration(rng, rng.uniform(2.0, 10.0), rng.uniform(400.0, 800.0))
+    return Episode(*_at_rest(model), quake_motion(b, model.params, a, 0.05, rng.uniform(*ROOF_PEAK)))
+
+
+def _building_mix(model: RopeModel, rng: np.random.Generator, heldout: bool) -> Episode:
+    """Wind along (35%) and across (25%), recorded ground motion (25%), long-period ground motion (15%); half
+    the episodes start with the ``random`` scenario's initial sway."""
+    ratios = HELDOUT_RATIOS if heldout else (TRAIN_RATIO,)
+    kind = int(rng.choice(4, p=[0.35, 0.25, 0.25, 0.15]))
+    if kind == 0:
+        ep = _wind(model, rng, "along", ratios, (45.0, 55.0) if heldout else (25.0, 45.0))
+    elif kind == 1:
+        ep = _wind(model, rng, "across", ratios, (15.0, 60.0))
+    elif kind == 2:
+        ep = _quake(model, rng, heldout, ratios)
+    else:
+        ep = _long_period(model, rng, ratios)
+    if rng.random() < 0.5:
+        start = _random(model, rng)
+        ep = Episode(start.q0, start.q_dot0, ep.disturbance)
+    return ep
+
+
+def _wind_resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Along-wind sway at 35-45 m/s of a building tuned to 0.95-1.05 times the rope's first frequency, damping 2%;
+    the rope at rest."""
+    f = first_frequency(model) * rng.uniform(0.95, 1.05)
+    b = BuildingParams(frequency=f, damping=0.02)
+    return Episode(*_at_rest(model), wind_motion(b, model.params, rng.uniform(35.0, 45.0), rng, "along"))
+
+
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
@@ -188,6 +293,48 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _disturbed_ood,
             "out of range: at rest, harmonic 0.2-0.4 m at 0.5-0.7 or 1.3-1.6 x f_1 (training: <= 0.2 m, 0.7-1.3 x f_1)",
+        ),
+        Scenario(
+            "wind_along",
+            0.0315,
+            lambda m, r: _wind(m, r, "along", (TRAIN_RATIO,), (25.0, 45.0)),
+            "building: along-wind buffeting at 25-45 m/s, building at 0.8-1.25 x f_1, damping 1-3%, rope at rest",
+        ),
+        Scenario(
+            "wind_across",
+            0.0315,
+            lambda m, r: _wind(m, r, "across", (TRAIN_RATIO,), (15.0, 60.0)),
+            "building: across-wind vortex shedding locked to the building (0.8-1.25 x f_1), rope at rest",
+        ),
+        Scenario(
+            "quake_records",
+            0.0315,
+            lambda m, r: _quake(m, r, False, (TRAIN_RATIO,)),
+            "building: a FEMA P695 far-field training record, roof peak 0.1-0.5 m, building at 0.8-1.25 x f_1",
+        ),
+        Scenario(
+            "quake_long_period",
+            0.0315,
+            lambda m, r: _long_period(m, r, (TRAIN_RATIO,)),
+            "building: stochastic long-period ground motion (2-10 s, 400-800 s), roof peak 0.1-0.5 m",
+        ),
+        Scenario(
+            "building_random",
+            0.0315,
+            lambda m, r: _building_mix(m, r, False),
+            "training: the four building families above mixed, half with a random initial sway",
+        ),
+        Scenario(
+            "building_heldout",
+            0.0315,
+            lambda m, r: _building_mix(m, r, True),
+            "held out: building at 0.6-0.8 or 1.25-1.6 x f_1, stronger along-wind, held-out and near-field records",
+        ),
+        Scenario(
+            "wind_resonant",
+            0.0315,
+            _wind_resonant,
+            "along-wind at 35-45 m/s, building tuned to 0.95-1.05 x f_1, damping 2%, rope at rest (long tasks)",
         ),
     )
 }
