@@ -57,7 +57,9 @@ class DampingMapping:
 class BatchActuator:
     """Delay line and first-order filter between the commanded and the applied damping, for ``n_envs`` dampers.
 
-    The delay line is a ring of ``delay_steps`` samples per damper; all dampers step together.
+    The delay line is a ring of ``delay_steps`` samples per damper; all dampers step together. With
+    ``max_delay`` larger, the line holds that many samples and each damper reads its own delay from it
+    (:meth:`set_delay`, at most ``max_delay``; ``delay_steps`` until set): per-episode randomised delays.
     """
 
     def __init__(
@@ -68,9 +70,14 @@ class BatchActuator:
         cutoff_hz: float | None = 10.0,
         n_envs: int = 1,
         low: float = 0.0,
+        max_delay: int | None = None,
     ) -> None:
         if not is_int(delay_steps, 0):
             raise ValueError(f"delay_steps={delay_steps!r} is not allowed: delay_steps must be an integer >= 0")
+        if max_delay is not None and not (is_int(max_delay, 0) and max_delay >= delay_steps):
+            raise ValueError(
+                f"max_delay={max_delay!r} is not allowed: max_delay must be None or an integer >= delay_steps"
+            )
         if cutoff_hz is not None and not (is_finite(cutoff_hz) and cutoff_hz > 0):
             raise ValueError(
                 f"cutoff_hz={cutoff_hz!r} is not allowed: cutoff_hz must be a finite number > 0 Hz or None (no filter)"
@@ -83,7 +90,11 @@ class BatchActuator:
         self.cutoff_hz = cutoff_hz
         self.alpha = 0.0 if cutoff_hz is None else float(np.exp(-2.0 * np.pi * cutoff_hz * dt))
         self.n_envs = int(n_envs)
-        self._line = np.zeros((self.n_envs, self.delay_steps))
+        #: Length of the delay line (samples); each damper's delay is at most this.
+        self.max_delay = self.delay_steps if max_delay is None else int(max_delay)
+        #: Each damper's delay, samples.
+        self.delays = np.full(self.n_envs, self.delay_steps, dtype=np.intp)
+        self._line = np.zeros((self.n_envs, self.max_delay))
         self._head = 0
         #: Damping applied over the last sample (N s/m), shape (n_envs,).
         self.U = np.zeros(self.n_envs)
@@ -93,6 +104,12 @@ class BatchActuator:
         self._line[index] = 0.0
         self.U[index] = 0.0
 
+    def set_delay(self, i: int, delay: int) -> None:
+        """Damper ``i``'s delay from now on (samples, ``0 <= delay <= max_delay``)."""
+        if not (is_int(delay, 0) and delay <= self.max_delay):
+            raise ValueError(f"delay={delay!r} is not allowed: delay must be an integer in [0, {self.max_delay}]")
+        self.delays[i] = int(delay)
+
     def step(self, U_cmd: Array) -> Array:
         """Take the commands (n_envs,) for this sample and return the damping applied over it (a new array)."""
         return self.run(U_cmd, 1)[:, 0]
@@ -101,10 +118,15 @@ class BatchActuator:
         """Take the same commands (n_envs,) for ``n`` samples and return the damping applied over each,
         (n_envs, n): ``n`` calls of :meth:`step` in one."""
         cmd = np.broadcast_to(np.asarray(U_cmd, dtype=float)[:, None], (self.n_envs, n))
-        if self.delay_steps:  # the line's samples, oldest first, then the new commands
+        D = self.max_delay
+        if D:  # the line's samples, oldest first, then the new commands
             line = self._line if self._head == 0 else np.roll(self._line, -self._head, axis=1)
             queue = np.concatenate([line, cmd], axis=1)
-            delayed, self._line, self._head = queue[:, :n], queue[:, n:], 0
+            if D == self.delay_steps and bool(np.all(self.delays == D)):
+                delayed = queue[:, :n]
+            else:  # damper i reads the command of delays[i] samples ago
+                delayed = np.take_along_axis(queue, (D - self.delays)[:, None] + np.arange(n), axis=1)
+            self._line, self._head = queue[:, n:], 0
         else:
             delayed = cmd
         U = _lag(self.U, np.ascontiguousarray(delayed), self.alpha, self.low, self.c_max)

@@ -50,6 +50,10 @@ class EnvConfig:
         sensor_y: laser sensor positions, m from the machine room (None: a quarter, half and three quarters down).
         noise: sensor noise, ``"uniform"``, ``"gaussian"`` or ``"none"``.
         noise_level: its half-width (uniform) or standard deviation (Gaussian), m.
+        noise_level_range: ``(low, high)`` m: each episode draws its noise level uniformly from it (domain
+            randomisation; ``noise_level`` is then unused). None: ``noise_level`` always.
+        delay_steps_range: ``(low, high)`` samples: each episode draws its actuator delay uniformly from the
+            integers ``low..high``. None: ``delay_steps`` always.
         observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
         n_history: sensor readings in the sway observation.
         ctrl_cost_weight: weight of the effort term of the reward.
@@ -74,6 +78,8 @@ class EnvConfig:
     sensor_y: tuple[float, ...] | None = None
     noise: NoiseKind = "uniform"
     noise_level: float = 0.01
+    noise_level_range: tuple[float, float] | None = None
+    delay_steps_range: tuple[int, int] | None = None
     observation: ObservationMode = "sway"
     n_history: int = 8
     ctrl_cost_weight: float = 0.1
@@ -123,6 +129,15 @@ class EnvConfig:
         require(
             is_name(self.noise, ("uniform", "gaussian", "none")), "noise", self.noise, "'uniform', 'gaussian' or 'none'"
         )
+        for name, check, unit in (("noise_level_range", is_finite, "m"), ("delay_steps_range", is_int, "samples")):
+            r = getattr(self, name)
+            if r is None:
+                continue
+            pair = isinstance(r, (Sequence, np.ndarray)) and not isinstance(r, str) and len(r) == 2
+            ok = pair and all((check(v) if check is is_finite else is_int(v, 0)) for v in r)
+            ok = ok and r[0] >= 0 and r[0] <= r[1]
+            require(ok, name, r, f"None or (low, high) with 0 <= low <= high ({unit})")
+            object.__setattr__(self, name, tuple(float(v) if check is is_finite else int(v) for v in r))
         y = self.sensor_y
         if y is not None:
             require(
@@ -143,6 +158,8 @@ class EnvConfig:
             v = getattr(self, f.name)
             if f.name == "sensor_y" and v is not None:
                 object.__setattr__(self, f.name, tuple(float(x) for x in v))
+            elif f.name in ("noise_level_range", "delay_steps_range"):
+                pass  # made tuples of floats / ints above
             elif is_int(v, -(2**62)):
                 object.__setattr__(self, f.name, int(v))
             elif is_finite(v):
@@ -168,6 +185,11 @@ class EnvConfig:
         return self.sensor_y if self.sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)
 
     @property
+    def max_delay(self) -> int:
+        """The longest actuator delay an episode can have, samples."""
+        return self.delay_steps if self.delay_steps_range is None else max(self.delay_steps, self.delay_steps_range[1])
+
+    @property
     def decision_period(self) -> float:
         """Seconds between decisions, ``dt * frame_skip``."""
         return self.dt * self.frame_skip
@@ -183,7 +205,9 @@ class EnvConfig:
         require(isinstance(self.scenario, str), "scenario", self.scenario, "a name to be written as a dict")
         out = {f.name: getattr(self, f.name) for f in fields(self)}
         out["params"] = asdict(self.params) if isinstance(self.params, RopeParams) else None
-        out["sensor_y"] = None if self.sensor_y is None else list(self.sensor_y)
+        for name in ("sensor_y", "noise_level_range", "delay_steps_range"):
+            v = getattr(self, name)
+            out[name] = None if v is None else list(v)
         return out
 
     @classmethod

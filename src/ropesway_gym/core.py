@@ -67,9 +67,11 @@ class RopeSwayCore:
         self.rate_scale = 100.0 / (4 * np.pi * float(self.plant_model.natural_frequencies[0]) * c.decision_period)
         self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n)
         self.mapping = DampingMapping(c.c_max, c.action_decades)
-        self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n)
-        self.sensors = SwaySensors(self.plant_model, c.positions, c.noise, c.noise_level)
-        self.state_noise = StateNoise(self.model, c.noise, c.noise_level)
+        self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n, max_delay=c.max_delay)
+        # With noise_level_range the sensors are made at level 1 m and each rope's draws scaled by its level.
+        level = 1.0 if c.noise_level_range is not None else c.noise_level
+        self.sensors = SwaySensors(self.plant_model, c.positions, c.noise, level)
+        self.state_noise = StateNoise(self.model, c.noise, level)
         l = self.params.l
         # Mid-rope sway and damper velocity as rows on the modal state: w = own(eta) @ phi = eta @ (own(I) @ phi).
         to_own = self.plant_model.own(np.eye(self.plant_model.n_modes))
@@ -92,6 +94,8 @@ class RopeSwayCore:
         # Sensor noise, then the state noise of observation="state": drawn per decision, one generator call.
         size = self.sensors.n_sensors + (2 * self.model.n_modes if c.observation == "state" else 0)
         self.noise = NoiseBuffer(c.noise, size, n, noise_buffer // max(size, 1))
+        #: Each rope's noise level, m (``noise_level_range``: drawn per episode).
+        self.noise_level = np.full(n, c.noise_level)
         self.history = np.zeros((n, c.n_history, self.sensors.n_sensors))
         self.obs = np.zeros((n, self.obs_high.size), np.float32)
         self.prev_action = np.full(n, -1.0)
@@ -106,6 +110,11 @@ class RopeSwayCore:
         episode = self.config.scenario_spec.draw(self.model, rng)
         self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance)
         self.actuator.reset(i)
+        c = self.config
+        if c.noise_level_range is not None:  # domain randomisation, drawn after the scenario
+            self.noise_level[i] = rng.uniform(*c.noise_level_range)
+        if c.delay_steps_range is not None:
+            self.actuator.set_delay(i, int(rng.integers(c.delay_steps_range[0], c.delay_steps_range[1] + 1)))
         self.noise.attach(i, rng)
         self.prev_action[i] = -1.0
         self.U_cmd[i] = self.last_U[i] = 0.0
@@ -155,6 +164,9 @@ class RopeSwayCore:
             return
         c = self.config
         u = self.noise.take(idx)
+        if c.noise_level_range is not None:  # standard draws that the level-1 sensors turn into the rope's level
+            g = self.noise_level[idx, None]
+            u = 0.5 + (u - 0.5) * g if c.noise == "uniform" else u * g
         sel = slice(None) if idx.size == self.n_envs else idx  # views, not copies, in the common case
         n_s = self.sensors.n_sensors
         z = self.plant.z[sel]

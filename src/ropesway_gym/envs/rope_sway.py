@@ -82,8 +82,13 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     Set by ``scenario``: ``"resonant"`` (default; the paper's test 2: at rest, machine room moving
     ``f1 = 0.2 sin(2 pi 0.08 t)`` m, ``c_p = 0.0315``), ``"free_vibration"`` (test 1:
     ``q(0) = 20, q_dot(0) = 5`` in the first mode, ``c_p = 0``, no disturbance) or ``"random"`` (random
-    initial sway up to 1.5 m and no, harmonic or gusty disturbance near the first frequency). The
-    sensor history is filled with the first reading.
+    initial sway up to 1.5 m and no, harmonic or gusty disturbance near the first frequency); the benchmark's
+    held-out ``free_random``, ``disturbed_random``, ``disturbed_ood``; and the building families, where the rope's
+    ends move with the building's first mode under wind or ground motion (``ropesway_gym.building``):
+    ``wind_along``, ``wind_across``, ``quake_records`` (FEMA P695, the ``ground`` extra), ``quake_long_period``,
+    their mixture ``building_random`` for training and ``building_heldout`` outside its ranges, and
+    ``wind_resonant`` (``ropesway_gym.scenarios`` lists them all). The sensor history is filled with the first
+    reading.
 
     ## Episode End
 
@@ -105,7 +110,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``frame_skip`` (10), ``substeps`` (1), ``c_max`` (1e6 N s/m),
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
-    ``observation``, ``n_history`` (8), ``ctrl_cost_weight`` (0.1), ``reward`` ("energy"), ``max_sway`` (20 m),
+    ``noise_level_range`` and ``delay_steps_range`` (None; ``(low, high)``: each episode draws its noise level, m,
+    and its delay, samples, uniformly from it, for domain randomisation), ``observation``, ``n_history`` (8),
+    ``ctrl_cost_weight`` (0.1), ``reward`` ("energy"), ``max_sway`` (20 m),
     ``render_mode`` ("rgb_array" or "human"). All but ``render_mode`` are the fields of
     :class:`ropesway_gym.config.EnvConfig`, which may be given whole as ``config=`` (keyword arguments then
     replace its fields). Each is checked when the env is made: a bad value (a string for a number, a bool for an
