@@ -172,7 +172,8 @@ def _advance(P: np.ndarray, Ad: np.ndarray, n: int) -> np.ndarray:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
+    own = [n for n, t in TASKS.items() if t.metric != "steady_rms"]  # the wind tasks: baselines/building_benchmark.py
+    ap.add_argument("--tasks", nargs="+", default=own, choices=own)
     ap.add_argument("--tune-seed", type=int, default=100)
     ap.add_argument("--decay-seconds", type=float, default=None, help="free-decay episodes, s (default: the tasks')")
     ap.add_argument("--forced-seconds", type=float, default=None, help="forced episodes, s (default: the task's)")

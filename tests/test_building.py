@@ -16,6 +16,7 @@ something independent:
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -248,3 +249,62 @@ def test_bad_input_names_the_parameter() -> None:
         from ropesway_gym.ground_motion import fema_records
 
         fema_records("somewhere")
+
+
+def test_building_scenarios_draw_what_they_say() -> None:
+    """Each building family: a seeded draw is reproducible, finite, and moves the ends; the held-out records are
+    disjoint from the training ones; the episodes run in the env without a blow-up."""
+    import gymnasium as gym
+
+    import ropesway_gym  # noqa: F401
+    from ropesway_gym.model import RopeModel
+    from ropesway_gym.scenarios import SCENARIOS, heldout_record
+
+    model = RopeModel(ROPE, 2)
+    names = ["wind_along", "wind_across", "quake_records", "quake_long_period", "building_random",
+             "building_heldout", "wind_resonant"]  # fmt: skip
+    for name in names:
+        a = SCENARIOS[name].draw(model, np.random.default_rng(7))
+        b = SCENARIOS[name].draw(model, np.random.default_rng(7))
+        assert isinstance(a.disturbance, Tabulated) and np.array_equal(a.disturbance.f1, b.disturbance.f1)
+        assert np.max(np.abs(a.disturbance.f1)) > 1e-3
+        env = gym.make("RopeSway-v0", scenario=name, max_episode_steps=300)
+        env.reset(seed=3)
+        for _ in range(300):
+            _, _, term, _, info = env.step(np.zeros(1, np.float32))
+            assert not term and np.isfinite(info["sway_mid"])
+    assert heldout_record("nearfield", 1) and heldout_record("farfield", 8) and not heldout_record("farfield", 7)
+
+
+def test_wind_task_scores_steady_rms() -> None:
+    """``wind_1200s`` is scored by the RMS mid-rope sway over its last third: ``score_task`` equals that RMS
+    computed from the episode's own trace (shortened to 60 s for the test)."""
+    from ropesway_gym.evaluation import rollout, score_task
+    from ropesway_gym.metrics import steady_rms
+    from ropesway_gym.policies import make_reference
+    from ropesway_gym.tasks import TASKS
+
+    task = TASKS["wind_1200s"].with_seconds(60.0)
+    assert task.metric == "steady_rms" and task.window == (40.0, 60.0)
+    pol = make_reference("constant", task.config, damping=1e4)
+    s = score_task(task, pol, [11])
+    run = rollout(pol, task.config, [11], task.steps, keys=("sway_mid",))
+    t = 0.1 * np.arange(1, task.steps + 1)
+    assert s.values[0] == steady_rms(t, run.traces["sway_mid"][:, 0], (40.0, 60.0)) > 0
+    k = t >= 40.0
+    assert s.values[0] == pytest.approx(float(np.sqrt(np.mean(run.traces["sway_mid"][k, 0] ** 2))))
+
+
+def test_building_benchmark_quick(tmp_path: Path) -> None:
+    """The script's smoke run on one scenario, no agents, no tasks: every policy measured and written."""
+    import json
+
+    from script_loader import load_script
+
+    bench = load_script("building_benchmark", "baselines/building_benchmark.py")
+    bench.main(["--quick", "--scenarios", "wind_along", "--tasks", "--agent", "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "building_benchmark.json").read_text())
+    pols = res["paper"]["wind_along"]["policies"]
+    assert {"zero", "control_1_t", "control_2_t"} <= set(pols) and any("best constant" in k for k in pols)
+    assert all(np.isfinite(p["rms"][0]) and p["rms"][0] > 0 for p in pols.values())
+    assert "wind_along" in (tmp_path / "building_benchmark.md").read_text()

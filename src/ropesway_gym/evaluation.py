@@ -30,7 +30,7 @@ from ropesway_gym._checks import is_int, require
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.core import plant_model
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.metrics import equivalent_damping, steady_amplitude
+from ropesway_gym.metrics import equivalent_damping, steady_amplitude, steady_rms
 from ropesway_gym.tasks import Task
 
 Array = NDArray[np.float64]
@@ -127,8 +127,9 @@ class TaskScores:
     """A policy's episodes of a task, scored by the task's metric (:func:`score_task`).
 
     Attributes:
-        values: per episode, ``zeta_eq`` (free decay) or the steady amplitude in m (forced).
-        extra: per episode, the 95% interval ``[low, high]`` of ``zeta_eq``, or ``[drift]`` of the amplitude.
+        values: per episode, ``zeta_eq`` (free decay), the steady amplitude in m (harmonic forcing) or the steady RMS
+            sway in m (random forcing).
+        extra: per episode, the 95% interval ``[low, high]`` of ``zeta_eq``, ``[drift]`` of the amplitude, or ``[]``.
         mean_damping: per episode, the mean applied damping coefficient, N s/m.
         terminated: per episode, True if it ended in a numerical blow-up.
     """
@@ -143,8 +144,9 @@ def score_task(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig 
     """One deterministic episode of ``policy`` per seed on ``task`` (or on ``config``, the task's with changes,
     for as many decisions as the task), each scored by the task's metric: a free decay by ``zeta_eq`` of
     ``info["q"][:, 0]`` over the task's window (:func:`ropesway_gym.metrics.equivalent_damping`, at the plant's
-    first natural frequency), a forced task by the mid-rope sway's amplitude over the window
-    (:func:`ropesway_gym.metrics.steady_amplitude`)."""
+    first natural frequency), a harmonically forced task by the mid-rope sway's amplitude over the window
+    (:func:`ropesway_gym.metrics.steady_amplitude`), a randomly forced one by its RMS there
+    (:func:`ropesway_gym.metrics.steady_rms`)."""
     cfg = task.config if config is None else config
     run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
     t = cfg.decision_period * np.arange(1, task.steps + 1)
@@ -155,6 +157,9 @@ def score_task(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig 
             f = equivalent_damping(t, run.traces["q"][:, i, 0], w1, task.window)
             values.append(f.zeta_eq)
             extra.append([f.low, f.high])
+        elif task.metric == "steady_rms":
+            values.append(steady_rms(t, run.traces["sway_mid"][:, i], task.window))
+            extra.append([])
         else:
             a = steady_amplitude(t, run.traces["sway_mid"][:, i], task.window)
             values.append(a.amplitude)

@@ -108,3 +108,14 @@ def steady_amplitude(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) ->
         mean, float(ap.min()), float(ap.max()), float(slope * (hi - lo) / mean) if mean > 0 else 0.0,
         int(tp.size), float(tp[0]), float(tp[-1]),
     )  # fmt: skip
+
+
+def steady_rms(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) -> float:
+    """The RMS of ``x`` (e.g. ``info["sway_mid"]``, m) over the samples with ``t`` in ``window`` (s): the steady
+    sway of a rope under sustained random forcing (the building tasks of :mod:`ropesway_gym.tasks`)."""
+    lo, hi = window
+    require(is_finite(lo) and is_finite(hi) and lo < hi, "window", window, "(t_start, t_end), t_start < t_end")
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    keep = (t >= lo) & (t <= hi)
+    require(int(keep.sum()) >= 2, "t", f"{int(keep.sum())} samples in the window", ">= 2 samples in the window")
+    return float(np.sqrt(np.mean(x[keep] ** 2)))

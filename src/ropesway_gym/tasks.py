@@ -11,13 +11,18 @@ damping and a benchmark measures noise. The tasks here take that share away:
 ``decay_lowcp_3m``        the same, 3 m
 ``resonant_lowcp_1m``     at rest, the machine room moving 2 cm at the rope's exact first frequency, ``c_p = 0.002``,
                           ``l_dp = 1 m``: 1500 s
+``wind_1200s``            sustained building sway: along-wind at 35-45 m/s on a building tuned to 0.95-1.05 times
+                          the rope's first frequency (scenario ``wind_resonant``), ``c_p = 0``, ``l_dp = 1 m``: 1200 s
+``wind_lowcp_1200s``      the same with ``c_p = 0.002``
 ========================  ======================================================================================
 
 All keep the env's defaults otherwise: three laser sensors with +-1 cm uniform noise, the 10 Hz actuator filter,
 the 5-sample delay, decisions every 0.1 s, the converged plant of 200 elements. A free decay is scored by the
 equivalent first-mode damping ratio ``zeta_eq`` of ``info["q"][:, 0]`` (:func:`ropesway_gym.metrics.equivalent_damping`)
 over ``window``; the resonant task by the mid-rope sway's amplitude over ``window``
-(:func:`ropesway_gym.metrics.steady_amplitude`), whose drift says how steady it is. The episode length is
+(:func:`ropesway_gym.metrics.steady_amplitude`), whose drift says how steady it is; the wind tasks by the RMS
+mid-rope sway over the last third (:func:`ropesway_gym.metrics.steady_rms`), random forcing having no steady
+amplitude. The episode length is
 ``steps`` (``seconds`` / 0.1 s) and may be changed for any of them (``Task.with_seconds``).
 
 Each task is registered with Gymnasium as ``RopeSway-<Name>-v0`` (``gymnasium.make("RopeSway-Decay1m-v0")``,
@@ -34,7 +39,7 @@ from typing import Any, Literal
 from ropesway_gym._checks import is_finite, require
 from ropesway_gym.config import EnvConfig
 
-Metric = Literal["zeta_eq", "steady_amplitude"]
+Metric = Literal["zeta_eq", "steady_amplitude", "steady_rms"]
 
 #: The low rope damping of the ``lowcp`` tasks (N s/m^2): first-mode ratio ``c_p / (2 rho omega_1) = 0.097%``.
 LOW_C_P = 0.002
@@ -49,7 +54,8 @@ class Task:
         description: one line.
         env_kwargs: ``EnvConfig`` arguments (YAML scalars; ``params`` a dict of :class:`RopeParams` fields).
         seconds: episode length, s.
-        metric: ``"zeta_eq"`` (free decay) or ``"steady_amplitude"`` (forced).
+        metric: ``"zeta_eq"`` (free decay), ``"steady_amplitude"`` (harmonic forcing) or ``"steady_rms"``
+            (random forcing).
         window: the part of the episode the metric is fitted over, s.
     """
 
@@ -65,8 +71,8 @@ class Task:
         require(ok, "seconds", self.seconds, "a finite number > 0 s")
         lo, hi = self.window
         require(0 <= lo < hi <= self.seconds, "window", self.window, f"(t0, t1) with 0 <= t0 < t1 <= {self.seconds}")
-        ok = self.metric in ("zeta_eq", "steady_amplitude")
-        require(ok, "metric", self.metric, "'zeta_eq' or 'steady_amplitude'")
+        ok = self.metric in ("zeta_eq", "steady_amplitude", "steady_rms")
+        require(ok, "metric", self.metric, "'zeta_eq', 'steady_amplitude' or 'steady_rms'")
 
     @cached_property
     def config(self) -> EnvConfig:
@@ -83,9 +89,12 @@ class Task:
 
     def with_seconds(self, seconds: float, window: tuple[float, float] | None = None) -> Task:
         """The same task with episodes of ``seconds``. Unless ``window`` is given, a free decay keeps its window's
-        start and its distance from the end; a forced task's window keeps its distances from the end."""
+        start and its distance from the end; a harmonically forced task's window keeps its distances from the end; a
+        randomly forced one's scales with the episode (the last third stays the last third)."""
         S, (w0, w1) = self.seconds, self.window
-        if window is None:
+        if window is None and self.metric == "steady_rms":
+            window = (w0 * seconds / S, w1 * seconds / S)
+        elif window is None:
             window = (w0 if self.metric == "zeta_eq" else seconds - (S - w0), seconds - (S - w1))
         return replace(self, seconds=float(seconds), window=(float(window[0]), float(window[1])))
 
@@ -98,6 +107,8 @@ class Task:
 def _task(name: str, description: str, scenario: str, c_p: float, l_dp: float, seconds: float, window: tuple) -> Task:
     kwargs = {"scenario": scenario, "plant": "converged", "n_elements": 200, "params": {"c_p": c_p, "l_dp": l_dp}}
     metric: Metric = "steady_amplitude" if scenario.startswith("resonant") else "zeta_eq"
+    if scenario.startswith("wind"):
+        metric = "steady_rms"
     return Task(name, description, kwargs, seconds, metric, window)
 
 
@@ -114,6 +125,10 @@ TASKS: dict[str, Task] = {
               LOW_C_P, 3.0, 600.0, (50.0, 550.0)),
         _task("resonant_lowcp_1m", f"driven at the first frequency, c_p = {LOW_C_P}, damper 1 m above the car",
               "resonant_f1", LOW_C_P, 1.0, 1500.0, (1200.0, 1500.0)),
+        _task("wind_1200s", "sustained wind sway of a building tuned to the rope, c_p = 0, damper 1 m above the car",
+              "wind_resonant", 0.0, 1.0, 1200.0, (800.0, 1200.0)),
+        _task("wind_lowcp_1200s", f"the same with c_p = {LOW_C_P}", "wind_resonant", LOW_C_P, 1.0, 1200.0,
+              (800.0, 1200.0)),
     )
 }  # fmt: skip
 
