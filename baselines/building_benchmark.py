@@ -115,16 +115,31 @@ def write(out: Path, results: dict[str, Any]) -> None:
                              f"{r['damping'] / 1e3:.0f}")  # fmt: skip
             lines.append(f"| {n} | " + " | ".join(cells) + " |")
         lines += ["", f"best constant on building_random's tuning seeds: {results['best_constant'] / 1e3:g} kN s/m", ""]
+        lines += [
+            "RMS sway against the best constant's, paired by episode: mean of (RMS / best constant's RMS - 1) "
+            "[95% CI], %",
+            "",
+            "| policy | " + " | ".join(paper) + " |",
+            "|---" * (len(paper) + 1) + "|",
+        ]
+        for n in names:
+            cells = []
+            for sc in paper.values():
+                p = sc["policies"].get(n, {}).get("paired")
+                cells.append("" if p is None else f"{100 * p[0]:+.0f} [{100 * p[1]:+.0f}, {100 * p[2]:+.0f}]")
+            lines.append(f"| {n} | " + " | ".join(cells) + " |")
+        lines.append("")
     lines += ["## Converged plant, wind tasks: steady RMS mid-rope sway over the last third (m) [95% CI]", ""]
     for name, t in results["tasks"].items():
         lines += [f"### {name}", "", f"best constant: {t['best_constant'] / 1e3:g} kN s/m (tuning seeds); "
                   f"exact passive optimum of the first mode {t['c_opt'] / 1e3:.1f} kN s/m", "",
-                  "| policy | RMS sway (m) | mean damping (kN s/m) | vs best constant |",
+                  "| policy | RMS sway (m) | mean damping (kN s/m) | vs best constant, paired by episode [95% CI] |",
                   "|---|---|---|---|"]  # fmt: skip
-        best = t["policies"]["best constant"]["rms"][0]
         for n, r in t["policies"].items():
+            p = r.get("paired")
+            vs = "" if p is None else f"{100 * p[0]:+.0f}% [{100 * p[1]:+.0f}, {100 * p[2]:+.0f}]"
             lines.append(f"| {n} | {r['rms'][0]:.3f} [{r['rms'][1]:.3f}, {r['rms'][2]:.3f}] | "
-                         f"{r['damping'] / 1e3:.1f} | {100 * (r['rms'][0] / best - 1):+.0f}% |")  # fmt: skip
+                         f"{r['damping'] / 1e3:.1f} | {vs} |")  # fmt: skip
         lines.append("")
     (out / "building_benchmark.md").write_text("\n".join(lines) + "\n")
 
@@ -173,6 +188,7 @@ def main(argv: list[str] | None = None) -> None:
     results["best_constant"] = best_c
     print(f"[{time.perf_counter() - t0:6.0f}s] tuning on building_random: "
           + ", ".join(f"{c / 1e3:g} kN s/m {v:.3f} m" for c, v in tuned.items()), flush=True)  # fmt: skip
+    best_key = ""
     for k, sc in enumerate(args.scenarios):
         config = EnvConfig(scenario=sc)
         seeds = list(range(TEST_SEED + 100_000 * k, TEST_SEED + 100_000 * k + episodes))
@@ -181,9 +197,14 @@ def main(argv: list[str] | None = None) -> None:
             rms, damping = rms_episodes(pol, config, seeds, steps)
             key = f"{name} (best constant)" if name == f"constant {best_c / 1e3:g} kN s/m" else name
             res[key] = {"rms": interval(rms), "damping": float(np.mean(damping)), "per_episode": rms.tolist()}
+            if key.endswith("(best constant)"):
+                best_key = key
             print(f"[{time.perf_counter() - t0:6.0f}s] {sc:18s} {key:34s} RMS {res[key]['rms'][0]:.3f} m "
                   f"[{res[key]['rms'][1]:.3f}, {res[key]['rms'][2]:.3f}]  damping {res[key]['damping'] / 1e3:.0f} "
                   "kN s/m", flush=True)  # fmt: skip
+        ref = np.array(res[best_key]["per_episode"])  # paired by seed against the best constant
+        for r in res.values():
+            r["paired"] = interval(np.array(r["per_episode"]) / ref - 1.0)
         results["paper"][sc] = {"seeds": [seeds[0], seeds[-1]], "policies": res}
         write(out, results)
     part2(args, out, results, t0)
@@ -214,6 +235,9 @@ def part2(args: argparse.Namespace, out: Path, results: dict[str, Any], t0: floa
             s = score_task(task, pol, seeds)
             res[pname] = {"rms": interval(s.values), "damping": float(np.mean(s.mean_damping)),
                           "per_episode": s.values.tolist()}  # fmt: skip
+            if pname != "zero":  # paired by seed: the episode's RMS over the best constant's, minus 1
+                ref = np.array(res.get("best constant", res[pname])["per_episode"])
+                res[pname]["paired"] = interval(s.values / ref - 1.0)
             print(f"[{time.perf_counter() - t0:6.0f}s] {name:18s} {pname:16s} RMS {res[pname]['rms'][0]:.3f} m "
                   f"[{res[pname]['rms'][1]:.3f}, {res[pname]['rms'][2]:.3f}]  damping "
                   f"{res[pname]['damping'] / 1e3:.1f} kN s/m", flush=True)  # fmt: skip

@@ -8,6 +8,10 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   (``ropesway_gym.tasks``), where the damper is the only damping; trained with ``train.py --task decay_1m`` on
   random free decays of that rope (:data:`TRAIN_ON`), scored on the task's own episodes.
 - ``paper``: the 2-mode paper plant on the ``random`` scenario, as the shipped agents.
+- ``building`` and ``building_converged``: the paper plant and the converged plant (200 elements) on the building
+  families (``ropesway_gym.building``): trained on ``building_random`` with the sensor noise level (0.5-2 cm) and
+  the actuator delay (3-8 samples) randomised per episode, scored on held-out seeds of ``building_random``, on
+  ``building_heldout`` and on ``disturbed_ood``, under the nominal noise and delay.
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -59,7 +63,10 @@ from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import get_task
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANTS = ("decay_1m", "paper")
+PLANTS = ("decay_1m", "paper", "building", "building_converged")
+#: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
+#: kwargs their test episodes add to the scenario.
+SCENARIO_PLANTS: dict[str, dict[str, Any]] = {"paper": {}, "building": {}, "building_converged": {"plant": "converged"}}
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
 #: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
@@ -81,6 +88,7 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
+BUDGETS["building"] = BUDGETS["building_converged"] = BUDGETS["paper"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -92,9 +100,13 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
 #: -1294, across-episode spread +-800); every algorithm's best model was its first validation, the untrained
 #: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
 #: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
+#: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
+RANDOMISED = {"noise_level_range": [0.005, 0.02], "delay_steps_range": [3, 8]}
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
     "paper": {"scenario": "random"},
+    "building": {"scenario": "building_random", **RANDOMISED},
+    "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
 }
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
@@ -111,7 +123,7 @@ def budget(plant: str, algo: str, scale: float) -> int:
 
 def train_env_kwargs(plant: str) -> dict[str, Any]:
     """The env kwargs a plant's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
-    return {**(get_task(plant).make_kwargs() if plant != "paper" else {}), **TRAIN_ON[plant]}
+    return {**(get_task(plant).make_kwargs() if plant not in SCENARIO_PLANTS else {}), **TRAIN_ON[plant]}
 
 
 def sessions(path: Path) -> list[dict[str, Any]]:
@@ -141,8 +153,11 @@ def train_argv(
     hp = study_hyperparams(plant, algo, steps, hyperparams)
     argv = ["--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
     argv += ["--log-dir", str(log_dir), "--run-name", run_name, "--no-progress"]
-    argv += ["--task", plant] if plant != "paper" else []
-    argv += ["--env-kwargs", *(f"{k}={v}" for k, v in TRAIN_ON[plant].items())]
+    argv += ["--task", plant] if plant not in SCENARIO_PLANTS else []
+    argv += [
+        "--env-kwargs",
+        *(f"{k}={json.dumps(v) if isinstance(v, list) else v}" for k, v in TRAIN_ON[plant].items()),
+    ]
     argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
     checkpoints = log_dir / algo / run_name / "checkpoints"
     if checkpoints.is_dir() and any(checkpoints.glob("step_*")):
@@ -202,6 +217,13 @@ def train_all(args: argparse.Namespace) -> None:
 DECAY_TEST = (1_000_000, 10)
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
+#: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
+BUILDING_TESTS = {
+    "building_random": (1_500_000, 20), "building_heldout": (1_600_000, 20), "disturbed_ood": (1_400_000, 20),
+}  # fmt: skip
+#: Per scenario plant: its test suite, and the test the targets are read on (in the training range, held out).
+SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
+          "building_converged": (BUILDING_TESTS, "building_random")}  # fmt: skip
 #: train.py's validation set: seeds 10_000 + i, 10 episodes.
 VALIDATION = (10_000, 10)
 #: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
@@ -212,10 +234,10 @@ EVAL_VERSION = 1
 
 def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:
     """The held-out test episodes of a plant: name -> (config, steps, seeds)."""
-    if plant == "paper":
+    if plant in SCENARIO_PLANTS:
         return {
-            name: (EnvConfig(scenario=name), None, list(range(seed, seed + n)))
-            for name, (seed, n) in PAPER_TESTS.items()
+            name: (EnvConfig(scenario=name, **SCENARIO_PLANTS[plant]), None, list(range(seed, seed + n)))
+            for name, (seed, n) in SUITES[plant][0].items()
         }
     task = get_task(plant)
     return {plant: (task.config, task.steps, list(range(DECAY_TEST[0], DECAY_TEST[0] + DECAY_TEST[1])))}
@@ -231,7 +253,7 @@ def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
     plant), the mean damping (N s/m) and the return."""
     out: dict[str, dict[str, list[float]]] = {}
     for name, (config, steps, seeds) in test_tasks(plant).items():
-        if plant == "paper":
+        if plant in SCENARIO_PLANTS:
             r = rollout(policy, config, seeds, steps, ("sway_mid", "damping"))
             value = rms_sway(r)
             damping = np.nanmean(r.traces["damping"], axis=0)
@@ -270,13 +292,13 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     on the paper plant (one run each)."""
     ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
     refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
-    if plant == "paper":
+    if plant in SCENARIO_PLANTS:
         refs["control_2_t"] = ref("reconstruction")
     else:
         refs["clipped LQR"] = ref("clipped_lqr")
         refs["negative stiffness"] = ref("negative_stiffness")
     refs[passive_name(c_passive)] = ref("constant", damping=c_passive)
-    if plant != "paper":
+    if plant not in SCENARIO_PLANTS:
         for algo in ("ppo", "sac"):
             path = ROOT / "agents" / algo / "RopeSway-v0_1"
             if (path / "RopeSway-v0.zip").exists():
@@ -301,7 +323,7 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
     def val_return(policy: Any) -> float:
         return float(rollout(policy, val_config, val_seeds, val_steps).total("reward").mean())
 
-    if plant == "paper":  # best constants on the validation set: by RMS sway (the benchmark's rule), by return
+    if plant in SCENARIO_PLANTS:  # best constants on the validation set: by RMS sway (the benchmark's rule), by return
         rms, ret = {}, {}
         for c in SWEEP:
             r = rollout(make_reference("constant", val_config, damping=c), val_config, val_seeds, None, ("sway_mid",))
@@ -463,7 +485,7 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-METRIC = {"decay_1m": ("zeta_eq", "{:.5f}"), "paper": ("RMS mid-rope sway (m)", "{:.3f}")}
+METRIC = {"decay_1m": ("zeta_eq", "{:.5f}")} | {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
 
 def ci(v: list[float], f: str = "{:.2f}") -> str:
@@ -495,7 +517,8 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
         )
     else:
-        j = a["tasks"].index("disturbed_random")
+        test = SUITES[plant][1]
+        j = a["tasks"].index(test)
         ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
         r_best = min(ref_rms, key=lambda k: ref_rms[k])
         r_u = a["references"][r_best]["damping"][j]
@@ -504,7 +527,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             u = algo["damping_iqm"][j][0]
             red = 1 - m / ref_rms[r_best]
             lines.append(
-                f"- {LABEL[name]} on held-out disturbed_random: IQM RMS sway {m:.3f} m [{lo:.3f}, {hi:.3f}], "
+                f"- {LABEL[name]} on held-out {test}: IQM RMS sway {m:.3f} m [{lo:.3f}, {hi:.3f}], "
                 f"{100 * red:.0f}% below the best reference ({r_best}, {ref_rms[r_best]:.3f} m at "
                 f"{r_u / 1e3:.0f} kN s/m) at {u / 1e3:.0f} kN s/m; target 20% at no more damping, intervals "
                 f"apart: {'met' if hi < 0.8 * ref_rms[r_best] and u <= r_u else 'missed'}"
@@ -547,11 +570,11 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         head = "| policy | runs | score IQM | score mean | " + " | ".join(f"{t}: IQM" for t in tasks)
         head += (
             " | mean U (IQM) | P(> best passive) | P(> "
-            + ("negative stiffness" if plant != "paper" else "control_2_t")
+            + ("negative stiffness" if plant not in SCENARIO_PLANTS else "control_2_t")
             + ") |"
         )
         lines += [head, "|" + "---|" * (head.count("|") - 1)]
-        strongest = "negative stiffness" if plant != "paper" else "control_2_t"
+        strongest = "negative stiffness" if plant not in SCENARIO_PLANTS else "control_2_t"
         for algo, s in r["algorithms"].items():
             vals = " | ".join(ci(v, f) for v in s["value_iqm"])
             u = ", ".join(f"{v[0] / 1e3:.0f}" for v in s["damping_iqm"])
@@ -655,6 +678,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             " (converged rope, c_p = 0, damper 1 m above the car)"
             if plant == "decay_1m"
             else " (2-mode paper plant, held-out scenarios)"
+            if plant == "paper"
+            else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
         )
     )
     fig.tight_layout()
@@ -704,7 +729,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------------- shipping
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
-SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3"}
+SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
+           "building_converged": "RopeSway-v0_5"}  # fmt: skip
 
 
 def ship_best(args: argparse.Namespace) -> None:

@@ -43,6 +43,25 @@ def test_train_command_resumes_only_a_run_with_checkpoints(tmp_path: Path) -> No
     assert "--task" not in paper and paper[paper.index("--env-kwargs") + 1] == "scenario=random"
 
 
+def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> None:
+    """The building plants' runs train on the building mixture with noise and delay randomised (the kwargs train.py
+    parses back are the study's and a valid EnvConfig), and are tested on held-out seeds under nominal noise and
+    delay, on their own plant."""
+    from ropesway_gym.config import EnvConfig
+
+    train = load_script("train", "train.py")
+    for plant in ("building", "building_converged"):
+        cmd = study.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
+        assert "--task" not in cmd
+        kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
+        assert kv == study.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
+        tests = study.test_tasks(plant)
+        assert set(tests) == {"building_random", "building_heldout", "disturbed_ood"}
+        for config, _, seeds in tests.values():
+            assert config.noise_level_range is None and config.delay_steps_range is None and min(seeds) >= 1_000_000
+            assert config.plant == ("converged" if plant == "building_converged" else "paper")
+
+
 def test_steps_done_reads_the_last_session(tmp_path: Path) -> None:
     assert study.steps_done(tmp_path) == 0
     lines = ['{"from": 0, "to": 500, "wall_s": 1}', '{"from": 500, "to": 900, "wall_s": 1}']
