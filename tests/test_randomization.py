@@ -80,3 +80,56 @@ def test_ranges_are_checked_and_round_trip() -> None:
     ):
         with pytest.raises(ValueError, match=f"{name}="):
             EnvConfig(**kwargs)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("plant", ["paper", "converged"])
+def test_each_rope_variant_steps_as_an_env_of_that_rope(plant: str) -> None:
+    """``rope_variants``: every rope of a vector env, whatever variant its episode drew, gives the trajectory of an
+    env built with that rope as its ``params`` (a deterministic scenario without noise, so the draws of the variant
+    index change nothing else): readings, q, sway at its own middle, energy."""
+    kw = {"scenario": "free_vibration", "noise": "none", "plant": plant}
+    if plant == "converged":
+        kw["n_elements"] = 40
+    variants = ({"l": 300.0}, {"l": 390.0, "c_p": 0.01}, {"m_e": 2500.0, "l_dp": 2.0})
+    env = RopeSwayVectorEnv(6, rope_variants=variants, **kw)  # type: ignore[arg-type]
+    obs, info = env.reset(seed=list(range(6)))
+    drawn = env.core.plant.variant.copy()
+    assert set(drawn) <= {1, 2, 3} and len(set(drawn)) >= 2
+    ropes = env.config.rope_variants
+    assert ropes is not None and ropes[0].l == 300.0 and ropes[1].c_p == 0.01 and ropes[2].l == 390.0
+    singles = [RopeSwayEnv(params=ropes[k - 1], **kw) for k in drawn]  # type: ignore[arg-type]
+    outs = [s.reset(seed=0) for s in singles]
+    acts = np.random.default_rng(2).uniform(-1, 1, (30, 6, 1)).astype(np.float32)
+    for a in acts:
+        obs, _, _, _, info = env.step(a)
+        outs = [s.step(a[i]) for i, s in enumerate(singles)]
+        for i, (o, _, _, _, inf) in enumerate(outs):
+            np.testing.assert_allclose(obs[i], o, rtol=1e-12, atol=1e-12)
+            for key in ("q", "sway_mid", "energy", "damping"):
+                np.testing.assert_allclose(info[key][i], inf[key], rtol=1e-12, atol=1e-12, err_msg=key)
+
+
+def test_three_channel_ropes_keep_their_own_ratio_in_a_six_channel_batch() -> None:
+    from ropesway_gym.disturbances import DisturbanceBank, Harmonic, TwoEnds
+
+    bank = DisturbanceBank(2, f2_ratio=0.1)
+    bank.set_f2_ratio(0, 0.3)
+    bank.set(0, Harmonic(0.2, 0.08))
+    bank.set(1, TwoEnds(NoDisturbance(), Harmonic(0.01, 0.1)))
+    f = bank(np.array([[1.0, 2.0], [1.0, 2.0]]))
+    assert f.shape[-1] == 6
+    np.testing.assert_allclose(f[0, :, 3:], 0.3 * f[0, :, :3], rtol=1e-15)
+
+
+def test_rope_variants_are_checked_and_round_trip() -> None:
+    c = EnvConfig(rope_variants=({"l": 300.0}, {"c_p": 0.0}))  # type: ignore[arg-type]
+    assert c.rope_variants is not None and c.rope_variants[0].l == 300.0 and c.rope_variants[1].l == c.rope.l
+    assert EnvConfig.from_dict(c.to_dict()) == c
+    with pytest.raises(ValueError, match="rope_variants"):
+        EnvConfig(rope_variants=({"length": 300.0},))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="rope_variants"):
+        EnvConfig(rope_variants=())
+    with pytest.raises(ValueError, match="sensor_y"):
+        EnvConfig(rope_variants=({"l": 200.0},), sensor_y=(250.0,))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"rope_variants\[0\].*H=402.8 is not allowed"):
+        EnvConfig(rope_variants=({"l": 500.0},))  # type: ignore[arg-type]

@@ -54,6 +54,11 @@ class EnvConfig:
             randomisation; ``noise_level`` is then unused). None: ``noise_level`` always.
         delay_steps_range: ``(low, high)`` samples: each episode draws its actuator delay uniformly from the
             integers ``low..high``. None: ``delay_steps`` always.
+        rope_variants: the ropes episodes are drawn from, uniformly, each a dict of :class:`RopeParams` fields
+            changed from :attr:`rope` (``({"l": 300.0}, {"l": 390.0, "c_p": 0.01})``; stored as ``RopeParams``),
+            e.g. other car floors (``l``), rope damping or car masses, for domain randomisation. :attr:`rope` stays
+            the nominal rope: the observation bounds, the reward's unit and the reference policies' model. None:
+            :attr:`rope` always.
         observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
         n_history: sensor readings in the sway observation.
         ctrl_cost_weight: weight of the effort term of the reward.
@@ -80,6 +85,7 @@ class EnvConfig:
     noise_level: float = 0.01
     noise_level_range: tuple[float, float] | None = None
     delay_steps_range: tuple[int, int] | None = None
+    rope_variants: tuple[RopeParams, ...] | None = None
     observation: ObservationMode = "sway"
     n_history: int = 8
     ctrl_cost_weight: float = 0.1
@@ -138,6 +144,23 @@ class EnvConfig:
             ok = ok and r[0] >= 0 and r[0] <= r[1]
             require(ok, name, r, f"None or (low, high) with 0 <= low <= high ({unit})")
             object.__setattr__(self, name, tuple(float(v) if check is is_finite else int(v) for v in r))
+        if self.rope_variants is not None:
+            v = self.rope_variants
+            ok = isinstance(v, (Sequence, np.ndarray)) and not isinstance(v, (str, dict)) and len(v) > 0
+            require(ok, "rope_variants", v, "None or a non-empty sequence of dicts of RopeParams fields")
+            names = {f.name for f in fields(RopeParams)}
+            ropes = []
+            for k, d in enumerate(v):
+                if isinstance(d, RopeParams):
+                    ropes.append(d)
+                    continue
+                ok = isinstance(d, dict) and set(d) <= names
+                require(ok, f"rope_variants[{k}]", d, f"a dict of RopeParams fields ({sorted(names)}) or a RopeParams")
+                try:
+                    ropes.append(replace(self.rope, **d))
+                except ValueError as e:
+                    raise ValueError(f"rope_variants[{k}]={d!r}: {e}") from None
+            object.__setattr__(self, "rope_variants", tuple(ropes))
         y = self.sensor_y
         if y is not None:
             require(
@@ -146,20 +169,20 @@ class EnvConfig:
                 y,
                 "None or a non-empty sequence of positions (m), e.g. (195.0,)",
             )
-            l = self.rope.l
+            l = min(r.l for r in (self.rope, *(self.rope_variants or ())))
             require(
                 all(is_finite(v) and 0 < v < l for v in y),
                 "sensor_y",
                 y,
-                f"None or a sequence of finite positions in (0, l) = (0, {l}) m",
+                f"None or a sequence of finite positions in (0, l) = (0, {l}) m (l of the shortest rope)",
             )
         # Plain Python numbers and tuples: picklable, hashable and YAML-friendly.
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "sensor_y" and v is not None:
                 object.__setattr__(self, f.name, tuple(float(x) for x in v))
-            elif f.name in ("noise_level_range", "delay_steps_range"):
-                pass  # made tuples of floats / ints above
+            elif f.name in ("noise_level_range", "delay_steps_range", "rope_variants"):
+                pass  # made tuples above
             elif is_int(v, -(2**62)):
                 object.__setattr__(self, f.name, int(v))
             elif is_finite(v):
@@ -208,6 +231,7 @@ class EnvConfig:
         for name in ("sensor_y", "noise_level_range", "delay_steps_range"):
             v = getattr(self, name)
             out[name] = None if v is None else list(v)
+        out["rope_variants"] = None if self.rope_variants is None else [asdict(r) for r in self.rope_variants]
         return out
 
     @classmethod

@@ -17,6 +17,7 @@ from ropesway_gym.actuator import BatchActuator, DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
 from ropesway_gym.model import RopeModel
+from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import BatchPlant, PlantModel
 from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors
 
@@ -31,13 +32,15 @@ DECAY_FLOOR = 1.0e-6
 _NOW = np.zeros(1)  # time offset of info["f1"]
 
 
-def plant_model(config: EnvConfig) -> RopeModel | ConvergedRopeModel:
-    """The model the env of ``config`` integrates: the paper's ``n_modes``-mode Galerkin model, or the converged
-    finite-element model of ``n_elements`` (default ``DEFAULT_ELEMENTS``)."""
+def plant_model(config: EnvConfig, rope: RopeParams | None = None) -> RopeModel | ConvergedRopeModel:
+    """The model the env of ``config`` integrates (for ``rope``, default the config's): the paper's
+    ``n_modes``-mode Galerkin model, or the converged finite-element model of ``n_elements`` (default
+    ``DEFAULT_ELEMENTS``)."""
     c = config
+    p = c.rope if rope is None else rope
     if c.plant == "paper":
-        return RopeModel(c.rope, c.n_modes)
-    return ConvergedRopeModel(c.rope, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
+        return RopeModel(p, c.n_modes)
+    return ConvergedRopeModel(p, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
 
 
 class RopeSwayCore:
@@ -65,18 +68,36 @@ class RopeSwayCore:
         #: ``reward="decay_rate"``: ``100 / (2 omega_1 T)``, T the decision period: a free decay at first-mode damping
         #: ratio zeta loses ``2 zeta omega_1 T`` of its log energy per decision, so the reward is zeta in percent.
         self.rate_scale = 100.0 / (4 * np.pi * float(self.plant_model.natural_frequencies[0]) * c.decision_period)
-        self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n)
+        # rope_variants: one Galerkin model (scenarios, q) and one plant model per rope episodes are drawn from,
+        # after the nominal ones (index 0, used by no episode then).
+        variants = c.rope_variants or ()
+        self.models: tuple[RopeModel, ...] = (self.model, *(RopeModel(p, c.n_modes) for p in variants))
+        self.plant_models: tuple[PlantModel, ...] = (
+            self.plant_model,
+            *(m if c.plant == "paper" else plant_model(c, m.params) for m in self.models[1:]),
+        )
+        self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n, variants=self.plant_models[1:])
         self.mapping = DampingMapping(c.c_max, c.action_decades)
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n, max_delay=c.max_delay)
         # With noise_level_range the sensors are made at level 1 m and each rope's draws scaled by its level.
         level = 1.0 if c.noise_level_range is not None else c.noise_level
-        self.sensors = SwaySensors(self.plant_model, c.positions, c.noise, level)
+        # Sensors at sensor_y, or at a quarter, half and three quarters of each rope's own length.
+        self.sensors_of = tuple(
+            SwaySensors(pm, c.sensor_y or tuple(f * pm.params.l for f in (0.25, 0.5, 0.75)), c.noise, level)  # type: ignore[arg-type]
+            for pm in self.plant_models
+        )
+        self.sensors = self.sensors_of[0]
         self.state_noise = StateNoise(self.model, c.noise, level)
         l = self.params.l
-        # Mid-rope sway and damper velocity as rows on the modal state: w = own(eta) @ phi = eta @ (own(I) @ phi).
-        to_own = self.plant_model.own(np.eye(self.plant_model.n_modes))
-        self.phi_mid = to_own @ self.plant_model.mode_shapes(0.5 * l)
-        self.phi_d = to_own @ self.plant_model.mode_shapes(self.params.y_d)
+        # Mid-rope sway and damper velocity as rows on the modal state: w = own(eta) @ phi = eta @ (own(I) @ phi),
+        # one row per model (each rope's own middle and damper).
+        rows = []
+        for pm in self.plant_models:
+            to_own = pm.own(np.eye(pm.n_modes))
+            rows.append((to_own @ pm.mode_shapes(0.5 * pm.params.l), to_own @ pm.mode_shapes(pm.params.y_d)))
+        self._phi_mid = np.stack([r[0] for r in rows])  # (K, N)
+        self._phi_d = np.stack([r[1] for r in rows])
+        self.phi_mid, self.phi_d = self._phi_mid[0], self._phi_d[0]
         if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
             q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
             w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
@@ -107,10 +128,11 @@ class RopeSwayCore:
     def reset_env(self, i: int, rng: np.random.Generator) -> None:
         """Rope ``i``'s next episode from ``rng`` (the scenario's draw, then its noise), observation included."""
         self.noise.sync(i)
-        episode = self.config.scenario_spec.draw(self.model, rng)
-        self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance)
-        self.actuator.reset(i)
         c = self.config
+        k = 0 if c.rope_variants is None else 1 + int(rng.integers(len(c.rope_variants)))  # the episode's rope
+        episode = self.config.scenario_spec.draw(self.models[k], rng)
+        self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance, variant=k)
+        self.actuator.reset(i)
         if c.noise_level_range is not None:  # domain randomisation, drawn after the scenario
             self.noise_level[i] = rng.uniform(*c.noise_level_range)
         if c.delay_steps_range is not None:
@@ -170,7 +192,14 @@ class RopeSwayCore:
         sel = slice(None) if idx.size == self.n_envs else idx  # views, not copies, in the common case
         n_s = self.sensors.n_sensors
         z = self.plant.z[sel]
-        w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s])
+        if not self.plant.varied:
+            w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s])
+        else:  # each rope through its own model's sensor rows
+            w = np.empty((idx.size, n_s))
+            var = self.plant.variant[idx]
+            for k in np.unique(var):
+                r = np.flatnonzero(var == k)
+                w[r] = self.sensors_of[k].measure_batch(self.plant_models[k].own(z[r, 0]), u[r, :n_s])
         h = self.history
         if fill:
             h[sel] = w[:, None, :]
@@ -180,7 +209,7 @@ class RopeSwayCore:
         if c.observation == "sway":
             body = np.clip(h[sel].reshape(idx.size, -1), -c.max_sway, c.max_sway)
         else:
-            x = np.concatenate([z[:, 0] @ self.plant.to_q, z[:, 1] @ self.plant.to_q], axis=1)
+            x = np.concatenate([self.plant.q[sel], self.plant.q_dot[sel]], axis=1)
             body = np.clip(self.state_noise.measure_batch(x, u[:, n_s:]), -self.state_bound, self.state_bound)
         self.obs[sel, :-1] = body
         self.obs[sel, -1] = self.prev_action[sel]
@@ -195,8 +224,8 @@ class RopeSwayCore:
             "t": plant.t.copy(),
             "q": plant.q,
             "q_dot": plant.q_dot,
-            "sway_mid": z[:, 0] @ self.phi_mid,
-            "damper_velocity": z[:, 1] @ self.phi_d,
+            "sway_mid": plant._rows(z[:, 0], self._phi_mid[:, :, None])[:, 0],
+            "damper_velocity": plant._rows(z[:, 1], self._phi_d[:, :, None])[:, 0],
             "damping": self.last_U.copy(),
             "damping_cmd": self.U_cmd.copy(),
             "energy": plant.energy() if energy is None else energy,

@@ -536,6 +536,8 @@ class DisturbanceBank:
     def __init__(self, n_envs: int, f2_ratio: float = 0.0) -> None:
         self.n_envs = int(n_envs)
         self.f2_ratio = float(f2_ratio)
+        #: Each environment's eq. (BC_relation) ratio (its own rope's; :meth:`set_f2_ratio`).
+        self.f2_ratios = np.full(self.n_envs, self.f2_ratio)
         self.disturbances: list[Disturbance] = [NoDisturbance()] * self.n_envs
         self._ends = [_SinesRows(self.n_envs), _SinesRows(self.n_envs)]  # machine room, car
         self._car_sines: set[int] = set()  # environments with sines at the car
@@ -549,6 +551,11 @@ class DisturbanceBank:
     def n_channels(self) -> int:
         """3 if every environment's car follows eq. (BC_relation), else 6."""
         return END_CHANNELS if self._two_ends else F1_CHANNELS
+
+    def set_f2_ratio(self, i: int, ratio: float) -> None:
+        """Environment ``i``'s eq. (BC_relation) ratio ``f2 / f1`` (of its own rope), for its 3-channel disturbances
+        in a 6-channel batch."""
+        self.f2_ratios[i] = float(ratio)
 
     def set(self, i: int, disturbance: Disturbance) -> None:
         """Give environment ``i`` a new disturbance."""
@@ -625,7 +632,7 @@ class DisturbanceBank:
         if self._two_ends:
             f6 = np.empty((*f.shape[:2], END_CHANNELS))
             f6[..., :3] = f
-            f6[..., 3:] = self.f2_ratio * f  # eq. (BC_relation) for the 3-channel environments
+            f6[..., 3:] = self.f2_ratios[:, None, None] * f  # eq. (BC_relation) for the 3-channel environments
             two = np.fromiter(sorted(self._two_ends), np.intp, len(self._two_ends))
             f6[two, :, 3:] = 0.0 if splines is None else splines[two, :, 3:]
             if self._car_sines:
@@ -633,7 +640,7 @@ class DisturbanceBank:
             f = f6
         for i, d in self._custom.items():
             v = np.array([d(float(ti)) for ti in t[i]], dtype=float).reshape(t.shape[1], d.channels)
-            f[i] = v if d.channels == f.shape[2] else np.concatenate([v, self.f2_ratio * v], axis=1)
+            f[i] = v if d.channels == f.shape[2] else np.concatenate([v, self.f2_ratios[i] * v], axis=1)
         return f
 
     def _flat_parts(self) -> tuple[Any, ...]:

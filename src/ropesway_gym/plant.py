@@ -68,9 +68,14 @@ class BatchPlant:
         substeps: Gauss-Legendre steps per sampling period (1 is accurate to ~1e-10 for the
             paper's 2-mode rope at dt = 0.01 s; more are useful for many-mode plants).
         n_envs: number of ropes.
+        variants: other models of the same kind and size (other ropes: length, damping, car mass, ...), for domain
+            randomisation: each rope is integrated with model ``variant[i]`` (0: ``model``, ``k``: ``variants[k -
+            1]``), set at :meth:`reset`. ``q``, ``q_dot`` and :meth:`energy` are each rope's own.
     """
 
-    def __init__(self, model: PlantModel, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
+    def __init__(
+        self, model: PlantModel, dt: float, substeps: int = 1, n_envs: int = 1, variants: tuple[PlantModel, ...] = ()
+    ) -> None:
         if not (is_finite(dt) and dt > 0):
             raise ValueError(f"dt={dt!r} is not allowed: dt must be a finite number > 0 s")
         if not is_int(substeps, 1):
@@ -95,43 +100,85 @@ class BatchPlant:
         self.t = np.zeros(self.n_envs)
         #: Modal states ``(eta, eta_dot)``, shape ``(n_envs, 2, N)``; each step replaces the array (never mutates it).
         self.z = np.zeros((self.n_envs, 2, n))
+        #: The models, ``model`` first, and each rope's index into them.
+        self.models: tuple[PlantModel, ...] = (model, *variants)
+        for k, v in enumerate(variants, 1):
+            if type(v) is not type(model) or v.n_modes != n or v.from_q.shape != model.from_q.shape:
+                raise ValueError(
+                    f"variants[{k - 1}]={v!r} is not allowed: variants must be models of the same kind and size as "
+                    f"model ({type(model).__name__}, {n} modes)"
+                )
+        self.variant = np.zeros(self.n_envs, np.intp)
+        self._lam = np.stack([m.lam for m in self.models])  # (K, N)
+        self._rho = np.array([m.params.rho for m in self.models])
+        self._to_q = np.stack([m.to_q for m in self.models])  # (K, N, n_q)
+        self._by_variant: dict[tuple[int, int], ModalGaussLegendre] = {(0, 3): self.integrator}
 
-    def reset(self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, t: float = 0.0) -> None:
+    def reset(
+        self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, t: float = 0.0, variant: int = 0
+    ) -> None:
         """Rope ``i`` to the Galerkin state ``(q, q_dot)`` at time ``t`` with a new disturbance (for the converged
-        plant ``q`` are the paper's sine-mode coordinates of its first ``n_q`` modes)."""
-        n = self.from_q.shape[0]
+        plant ``q`` are the paper's sine-mode coordinates of its first ``n_q`` modes), integrated from now on with
+        model ``variant``."""
+        if not (0 <= variant < len(self.models)):
+            raise ValueError(f"variant={variant!r} is not allowed: variant must be in [0, {len(self.models) - 1}]")
+        model = self.models[variant]
+        n = model.from_q.shape[0]
         x = np.stack([np.broadcast_to(q, (n,)), np.broadcast_to(q_dot, (n,))]).astype(float)
         self.z = self.z.copy()
-        self.z[i] = x @ self.from_q
+        self.z[i] = x @ model.from_q
+        self.variant[i] = variant
+        self.disturbances.set_f2_ratio(i, model.params.f2_ratio)
         self.disturbances.set(i, disturbance)
         self.t = self.t.copy()
         self.t[i] = float(t)
 
     @property
+    def varied(self) -> bool:
+        """Whether the ropes may have different models (``variants`` given)."""
+        return len(self.models) > 1
+
+    def _rows(self, x: Array, table: Array) -> Array:
+        """``x[i] @ table[variant[i]]`` for every rope (``x @ table[0]`` when there are no variants)."""
+        if not self.varied:
+            return x @ table[0]
+        return np.einsum("bn,bnm->bm", x, table[self.variant])
+
+    @property
     def q(self) -> Array:
         """Galerkin displacements ``q`` (n_envs, N; n_q for the converged plant: the projection on its sine modes)."""
-        return self.z[:, 0] @ self.to_q
+        return self._rows(self.z[:, 0], self._to_q)
 
     @property
     def q_dot(self) -> Array:
         """Galerkin velocities ``q_dot`` (n_envs, N; n_q for the converged plant)."""
-        return self.z[:, 1] @ self.to_q
+        return self._rows(self.z[:, 1], self._to_q)
 
     def energy(self) -> Array:
         """``V = q_dot' M q_dot / 2 + q' K q / 2`` (eq. lyapunov1-t) of each rope, J, computed in the modal
         coordinates (``M = rho I``, ``K = V diag(lambda) V'``): O(N)."""
         eta, eta_dot = self.z[:, 0], self.z[:, 1]
-        return 0.5 * self.model.params.rho * np.sum(eta_dot * eta_dot, axis=1) + 0.5 * np.sum(
-            self.lam * eta * eta, axis=1
-        )
+        if not self.varied:
+            return 0.5 * self.model.params.rho * np.sum(eta_dot * eta_dot, axis=1) + 0.5 * np.sum(
+                self.lam * eta * eta, axis=1
+            )
+        v = self.variant
+        return 0.5 * self._rho[v] * np.sum(eta_dot * eta_dot, axis=1) + 0.5 * np.sum(self._lam[v] * eta * eta, axis=1)
 
-    def integrator_for(self, channels: int) -> ModalGaussLegendre:
-        """The integrator whose input is ``channels`` (3 or 6) boundary channels (made on first use)."""
-        if channels not in self._integrators:
-            G0, G1 = self.model.forcing_basis(channels)
-            p, beta = self.model.params, self.model.beta
-            self._integrators[channels] = ModalGaussLegendre(self.lam, p.rho, p.c_p, beta, G0, G1, self.integrator.h)
-        return self._integrators[channels]
+    def integrator_for(self, channels: int, variant: int = 0) -> ModalGaussLegendre:
+        """The integrator of model ``variant`` whose input is ``channels`` (3 or 6) boundary channels (made on first
+        use)."""
+        if variant == 0 and channels in self._integrators:
+            return self._integrators[channels]
+        key = (variant, channels)
+        if key not in self._by_variant:
+            m = self.models[variant]
+            G0, G1 = m.forcing_basis(channels)
+            p = m.params
+            self._by_variant[key] = ModalGaussLegendre(m.lam, p.rho, p.c_p, m.beta, G0, G1, self.integrator.h)
+            if variant == 0:
+                self._integrators[channels] = self._by_variant[key]
+        return self._by_variant[key]
 
     def forcing(self, n_samples: int) -> Array:
         """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,
@@ -145,7 +192,14 @@ class BatchPlant:
         finite (-1 if none): that rope stops there, with that state and the time at the end of that period."""
         K = U.shape[1]
         f = self.forcing(K) if f is None else f
-        self.z, bad = self.integrator_for(f.shape[-1]).run(U, f, self.z)
+        if not self.varied:
+            self.z, bad = self.integrator_for(f.shape[-1]).run(U, f, self.z)
+        else:  # each model's ropes together
+            z, bad = np.empty_like(self.z), np.empty(self.n_envs, np.intp)
+            for k in np.unique(self.variant):
+                idx = np.flatnonzero(self.variant == k)
+                z[idx], bad[idx] = self.integrator_for(f.shape[-1], int(k)).run(U[idx], f[idx], self.z[idx])
+            self.z = z
         self.t = self.t + self.dt * np.where(bad < 0, K, bad + 1)
         return bad
 

@@ -111,7 +111,11 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``action_decades`` (4), ``action_space``, ``delay_steps`` (5), ``cutoff_hz`` (10, None for no
     filter), ``sensor_y``, ``noise`` ("uniform", "gaussian" or "none"), ``noise_level`` (0.01 m),
     ``noise_level_range`` and ``delay_steps_range`` (None; ``(low, high)``: each episode draws its noise level, m,
-    and its delay, samples, uniformly from it, for domain randomisation), ``observation``, ``n_history`` (8),
+    and its delay, samples, uniformly from it, for domain randomisation), ``rope_variants`` (None; a sequence of
+    dicts of ``RopeParams`` fields, e.g. ``({"l": 300.0}, {"l": 390.0, "c_p": 0.01})``: each episode's rope is
+    one of them, drawn uniformly, integrated with its own model, its sensors at sensor_y or at its own quarter
+    points, ``sway_mid`` at its own middle; the observation bounds, the reward's unit and the reference policies
+    keep the nominal rope), ``observation``, ``n_history`` (8),
     ``ctrl_cost_weight`` (0.1), ``reward`` ("energy"), ``max_sway`` (20 m),
     ``render_mode`` ("rgb_array" or "human"). All but ``render_mode`` are the fields of
     :class:`ropesway_gym.config.EnvConfig`, which may be given whole as ``config=`` (keyword arguments then
