@@ -65,9 +65,14 @@ def kaimal(f: ArrayLike, z: float, U_z: float, u_star: float) -> Array:
     return np.where(f > 0, 200.0 * u_star**2 * z / U_z / (1.0 + 50.0 * n) ** (5.0 / 3.0), 0.0)
 
 
-def _check_wind(U_H: float, H: float) -> None:
+def _strips(U_H: float, H: float, alpha: float, n: int) -> tuple[Array, float, Array]:
+    """Checked arguments, then the midpoints ``z`` of ``n`` strips of the height, their width and the mean speed
+    ``U(z) = U_H (z / H)^alpha`` there."""
     require(is_finite(U_H) and U_H > 0, "U_H", U_H, "a finite number > 0 m/s (mean wind speed at the roof)")
     require(is_finite(H) and H > 10.0, "H", H, "a finite number > 10 m (building height)")
+    dz = H / n
+    z = (np.arange(n, dtype=float) + 0.5) * dz
+    return z, dz, np.asarray(U_H * (z / H) ** alpha, dtype=float)
 
 
 def along_wind_force_spectrum(
@@ -93,11 +98,8 @@ def along_wind_force_spectrum(
         alpha: power-law exponent of the mean profile.
         kappa: Davenport's surface drag coefficient.
     """
-    _check_wind(U_H, H)
     f = np.asarray(f, dtype=float)
-    dz = H / n_heights
-    z = (np.arange(n_heights) + 0.5) * dz
-    U = U_H * (z / H) ** alpha
+    z, dz, U = _strips(U_H, H, alpha, n_heights)
     a = U * phi(z) * dz  # strip weights
     sep = np.abs(z[:, None] - z[None, :])
     U_m = 0.5 * (U[:, None] + U[None, :])
@@ -128,14 +130,12 @@ def across_wind_force_spectrum(
 ) -> Array:
     """One-sided PSD of the first mode's across-wind generalised force (N^2/Hz) at ``f`` (Hz): the module's
     vortex-shedding model (``lift`` the effective RMS coefficient ``C_L``, ``strouhal`` St, ``bandwidth`` beta)."""
-    _check_wind(U_H, H)
+    z, dz, U = _strips(U_H, H, alpha, n_heights)
     require(is_finite(bandwidth) and bandwidth > 0, "bandwidth", bandwidth, "a finite number > 0")
     from math import erf, pi, sqrt
 
     f = np.asarray(f, dtype=float)
-    dz = H / n_heights
-    z = (np.arange(n_heights) + 0.5) * dz
-    sigma = 0.5 * RHO_AIR * width * lift * float(np.sum((U_H * (z / H) ** alpha) ** 2 * phi(z)) * dz)
+    sigma = 0.5 * RHO_AIR * width * lift * float(np.sum(U**2 * phi(z)) * dz)
     f_s = strouhal_frequency(U_H, width, strouhal)
     norm = 0.5 * (1.0 + erf(1.0 / bandwidth))  # the Gaussian's share on f >= 0
     shape = np.exp(-(((1.0 - f / f_s) / bandwidth) ** 2)) / (sqrt(pi) * bandwidth * f_s * norm)
