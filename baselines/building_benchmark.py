@@ -237,7 +237,7 @@ def part2(args: argparse.Namespace, out: Path, results: dict[str, Any], t0: floa
         c_opt = ConvergedRopeModel(cfg.rope, 200).optimal_damper()[0]
         grid = tuple(float(c_opt * f) for f in (0.5, 1.0, 2.0, 4.0, 8.0))
         tune_t = list(range(TUNE_SEED, TUNE_SEED + (1 if args.quick else 2)))
-        tuned_t = {c: float(score_task(task, make_reference("constant", cfg, damping=c), tune_t).values.mean())
+        tuned_t = {c: float(score_task(task, make_reference("constant", cfg, damping=c), tune_t, cfg).values.mean())
                    for c in grid}  # fmt: skip
         best_t = min(tuned_t, key=tuned_t.__getitem__)
         print(f"[{time.perf_counter() - t0:6.0f}s] tuning on {name}: "
@@ -251,7 +251,7 @@ def part2(args: argparse.Namespace, out: Path, results: dict[str, Any], t0: floa
         }
         res = {}
         for pname, pol in pols.items():
-            s = score_task(task, pol, seeds)
+            s = score_task(task, pol, seeds, cfg)
             res[pname] = {"rms": interval(s.values), "damping": float(np.mean(s.mean_damping)),
                           "per_episode": s.values.tolist()}  # fmt: skip
             if pname != "zero":  # paired by seed: the episode's RMS over the best constant's, minus 1
