@@ -21,7 +21,8 @@ run then extends).
 
 Evaluation and report (also alone with ``--report-only``): every finished run's ``best_model`` (picked by its
 validation return, seeds 10000+) is scored on held-out episodes (seeds >= 1_000_000) by the task's metric;
-scores are normalised, 0 = no damping and 1 = the best passive damper; per algorithm, the IQM and mean over runs
+scores are normalised, 0 = no damping and the best passive damper's difference from it the unit (+1 where it
+helps, -1 where it is worse than no damping); per algorithm, the IQM and mean over runs
 with stratified bootstrap 95% intervals, the probability of improvement over each reference, performance
 profiles and sample-efficiency curves (validation returns, normalised the same way). Writes
 ``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``.
@@ -367,10 +368,13 @@ def mean_of(tests: dict[str, dict[str, list[float]]], key: str = "value") -> np.
 
 
 def normalise(plant: str, refs: dict[str, Any], values: np.ndarray) -> np.ndarray:
-    """Per test task: 0 = no damping (``zero``), 1 = the best passive damper; higher is better for both metrics
-    (``zeta_eq`` up, RMS sway down)."""
+    """Per test task: 0 = no damping (``zero``), the best passive damper's difference from it the unit, and higher
+    always better (``zeta_eq`` up, RMS sway down): the best passive damper scores 1 where it helps, and -1 on a task
+    where it is worse than no damping (``disturbed_ood``, ``building_heldout``), so that a policy better than none
+    never scores below 0 there."""
     z, p = mean_of(refs["tests"]["zero"]), mean_of(refs["tests"][refs["passive"]])
-    return (values - z) / (p - z)
+    better = -1.0 if plant in SCENARIO_PLANTS else 1.0  # RMS sway: lower is better; zeta_eq: higher
+    return better * (values - z) / np.abs(p - z)
 
 
 def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
@@ -464,13 +468,13 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
                 if k.startswith(a + "|")
             },
         }  # fmt: skip
-    # Sample efficiency: validation returns normalised (0 = zero, 1 = best passive on the same validation set).
+    # Sample efficiency: validation returns normalised (0 = zero, +-1 = best passive on the same validation set).
     v0, v1 = refs["validation"]["zero"], refs["validation"]["best passive"]
     curves = {}
     for a, rs in runs.items():
         n = min(len(r["validation"]["returns"]) for r in rs)
         t = rs[0]["validation"]["timesteps"][:n]
-        c = np.array([(np.array(r["validation"]["returns"][:n]) - v0) / (v1 - v0) for r in rs])[:, None, :]
+        c = np.array([(np.array(r["validation"]["returns"][:n]) - v0) / abs(v1 - v0) for r in rs])[:, None, :]
         p_, ci_ = interval({a: c}, iqm_per_column)
         curves[a] = {"timesteps": t, "iqm": p_[a].tolist(), "low": ci_[a][0].tolist(), "high": ci_[a][1].tolist()}
     out["curves"] = curves
@@ -541,7 +545,9 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         "",
         f"`python baselines/learned_study.py` ({results['machine']}, git {results['git']}). Every learned row is "
         f"over training runs (seeds {args.seeds}); each run is its best model by validation return, scored on "
-        "held-out episodes. Normalised score: 0 = no damping, 1 = the best passive damper. IQM and mean with "
+        "held-out episodes. Normalised score per test task: 0 = no damping, the best passive damper's difference "
+        "from it the unit, higher better (the best passive damper scores 1 where it helps and -1 where it is worse "
+        "than no damping), averaged over the tasks. IQM and mean with "
         f"stratified bootstrap 95% intervals over runs (rliable, {REPS} replications); P(improvement) = P(a run "
         "of the row beats the column), with its interval. References: the mean over the same test episodes.",
         "",
@@ -641,7 +647,7 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
         c, ls = ref_style.get(name, ("grey", "--"))
         ax[0].axvline(np.mean(s["score"]), color=c, ls=ls, lw=1.2, label=name)
     ax[0].set_yticks(range(len(algos)), [f"{LABEL[a]} ({r['algorithms'][a]['runs']} runs)" for a in algos])
-    ax[0].set_xlabel("normalised score (0 = no damping, 1 = best passive)")
+    ax[0].set_xlabel("normalised score (0 = no damping, 1 = best passive where it helps)")
     ax[0].set_title("IQM (filled) and mean (open), 95% bootstrap CI")
     ax[0].legend(fontsize=8, loc="best")
     # (b) performance profile.

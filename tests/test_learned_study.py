@@ -62,6 +62,17 @@ def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> No
             assert config.plant == ("converged" if plant == "building_converged" else "paper")
 
 
+def test_scores_are_higher_for_better_policies_even_where_passive_hurts() -> None:
+    """RMS tasks: the best passive damper scores 1 where it lowers the sway and -1 where it raises it; a policy
+    with less sway than no damping scores above 0 on both."""
+    ep = lambda v: {"value": [v] * 4, "damping": [0.0] * 4}  # noqa: E731
+    refs = {"passive": "p", "tests": {"zero": {"a": ep(1.0), "b": ep(0.2)}, "p": {"a": ep(0.5), "b": ep(0.4)}}}
+    assert study.normalise("paper", refs, np.array([0.5, 0.4])) == pytest.approx([1.0, -1.0])
+    assert np.all(study.normalise("building", refs, np.array([0.9, 0.15])) > 0)
+    assert study.normalise("decay_1m", {"passive": "p", "tests": {"zero": {"a": ep(0.0)}, "p": {"a": ep(2.0)}}},
+                           np.array([1.0])) == pytest.approx([0.5])  # fmt: skip
+
+
 def test_steps_done_reads_the_last_session(tmp_path: Path) -> None:
     assert study.steps_done(tmp_path) == 0
     lines = ['{"from": 0, "to": 500, "wall_s": 1}', '{"from": 500, "to": 900, "wall_s": 1}']
