@@ -58,6 +58,7 @@ class RopeSwayCore:
 
     def __init__(self, config: EnvConfig, n_envs: int = 1, noise_buffer: int = 0) -> None:
         c = self.config = config
+        c.scenario_spec.check_extras()  # now, not at a reset deep into training
         self.n_envs = n = int(n_envs)
         self.params = c.rope
         #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
