@@ -37,13 +37,13 @@ from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
-from scipy import stats
 
 import ropesway_gym  # noqa: F401  (registers the envs)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.evaluation import rollout, score_task
+from ropesway_gym.metrics import mean_interval
 from ropesway_gym.params import RopeParams
 from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import TASKS
@@ -63,15 +63,6 @@ SHIPPED = {
     "RecurrentPPO (random)": "agents/ppo_lstm/RopeSway-v0_3",
 }
 WIND_TASKS = ("wind_1200s", "wind_lowcp_1200s")
-
-
-def interval(x: np.ndarray) -> tuple[float, float, float]:
-    """Mean and Student-t 95% interval over episodes."""
-    m = float(np.mean(x))
-    if x.size < 2:
-        return m, m, m
-    h = float(stats.t.ppf(0.975, x.size - 1) * stats.sem(x))
-    return m, m - h, m + h
 
 
 def rms_episodes(policy: Any, config: EnvConfig, seeds: list[int], steps: int) -> tuple[np.ndarray, np.ndarray]:
@@ -215,7 +206,7 @@ def main(argv: list[str] | None = None) -> None:
         for name, pol in policies_for(config, agents, CONSTANTS).items():
             rms, damping = rms_episodes(pol, config, seeds, steps)
             key = f"{name} (best constant)" if name == f"constant {best_c / 1e3:g} kN s/m" else name
-            res[key] = {"rms": interval(rms), "damping": float(np.mean(damping)), "per_episode": rms.tolist()}
+            res[key] = {"rms": mean_interval(rms), "damping": float(np.mean(damping)), "per_episode": rms.tolist()}
             if key.endswith("(best constant)"):
                 best_key = key
             print(f"[{time.perf_counter() - t0:6.0f}s] {sc:18s} {key:34s} RMS {res[key]['rms'][0]:.3f} m "
@@ -223,7 +214,7 @@ def main(argv: list[str] | None = None) -> None:
                   "kN s/m", flush=True)  # fmt: skip
         ref = np.array(res[best_key]["per_episode"])  # paired by seed against the best constant
         for r in res.values():
-            r["paired"] = interval(np.array(r["per_episode"]) / ref - 1.0)
+            r["paired"] = mean_interval(np.array(r["per_episode"]) / ref - 1.0)
         results["paper"][sc] = {"seeds": [seeds[0], seeds[-1]], "policies": res}
         write(out, results)
     part2(args, out, results, t0)
@@ -252,11 +243,11 @@ def part2(args: argparse.Namespace, out: Path, results: dict[str, Any], t0: floa
         res = {}
         for pname, pol in pols.items():
             s = score_task(task, pol, seeds, cfg)
-            res[pname] = {"rms": interval(s.values), "damping": float(np.mean(s.mean_damping)),
+            res[pname] = {"rms": mean_interval(s.values), "damping": float(np.mean(s.mean_damping)),
                           "per_episode": s.values.tolist()}  # fmt: skip
             if pname != "zero":  # paired by seed: the episode's RMS over the best constant's, minus 1
                 ref = np.array(res.get("best constant", res[pname])["per_episode"])
-                res[pname]["paired"] = interval(s.values / ref - 1.0)
+                res[pname]["paired"] = mean_interval(s.values / ref - 1.0)
             print(f"[{time.perf_counter() - t0:6.0f}s] {name:18s} {pname:16s} RMS {res[pname]['rms'][0]:.3f} m "
                   f"[{res[pname]['rms'][1]:.3f}, {res[pname]['rms'][2]:.3f}]  damping "
                   f"{res[pname]['damping'] / 1e3:.1f} kN s/m", flush=True)  # fmt: skip

@@ -36,7 +36,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.actuator import BatchActuator
@@ -44,7 +43,7 @@ from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.core import plant_model
 from ropesway_gym.evaluation import score_task
-from ropesway_gym.metrics import envelope_peaks, equivalent_damping
+from ropesway_gym.metrics import envelope_peaks, equivalent_damping, mean_interval
 from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
 from ropesway_gym.policies import make_reference
 from ropesway_gym.statespace import modal_form, plant_statespace, zoh
@@ -68,16 +67,6 @@ def converged_model(config: EnvConfig) -> ConvergedRopeModel:
 def exact_passive(task: Task) -> tuple[float, float]:
     """``(c_opt, zeta_1)``: the best constant damper of the task's converged plant and its exact modal ratio."""
     return converged_model(task.config).optimal_damper()
-
-
-def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
-    """Mean and 95% Student-t interval over runs (the mean itself for one run)."""
-    v = np.asarray(values, dtype=float)
-    m = float(v.mean())
-    if v.size < 2:
-        return m, m, m
-    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return m, m - half, m + half
 
 
 def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> dict[str, Any]:

@@ -169,6 +169,19 @@ def _ends(
     return Tabulated(t, g + x, g + phi_car * x, periodic=periodic)
 
 
+def force_spectrum(building: BuildingParams, H: float, U_H: float, kind: WindKind, f: ArrayLike) -> Array:
+    """The first mode's generalised wind force PSD (N^2/Hz) at ``f`` (Hz) for a building ``H`` m tall in wind of
+    mean roof speed ``U_H``: along-wind buffeting or across-wind shedding (:mod:`ropesway_gym.wind`)."""
+    from ropesway_gym import wind
+
+    def phi(z: Array) -> Array:
+        return building.phi(z, H)
+
+    if kind == "along":
+        return wind.along_wind_force_spectrum(f, U_H, H, phi, building.width, building.drag)
+    return wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, building.lift, building.strouhal)
+
+
 def wind_motion(
     building: BuildingParams,
     rope: RopeParams,
@@ -181,24 +194,17 @@ def wind_motion(
     """The building's sway in wind of mean speed ``U_H`` at the roof (m/s), ``kind`` ``"along"`` (buffeting) or
     ``"across"`` (vortex shedding) in the rope's plane: one period of the stationary response (module docstring),
     drawn from ``rng``, repeating with ``period`` s."""
-    from ropesway_gym import wind
-
     require(kind in ("along", "across"), "kind", kind, "'along' or 'across'")
     require(is_finite(period) and period > 0, "period", period, "a finite number > 0 s")
     require(is_finite(dt) and 0 < dt <= period / 8, "dt", dt, f"in (0, period / 8 = {period / 8}] s")
     N = round(period / dt)
     f = np.arange(N // 2 + 1) / (N * dt)
     H = rope.H
-
-    def phi(z: Array) -> Array:
-        return building.phi(z, H)
-
     if kind == "along":  # smooth in f: computed on a log grid and interpolated (the receptance stays exact)
         grid = np.geomspace(f[1], f[-1], 400)
-        S_grid = wind.along_wind_force_spectrum(grid, U_H, H, phi, building.width, building.drag)
-        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(S_grid)))
+        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(force_spectrum(building, H, U_H, kind, grid))))
     else:
-        S = wind.across_wind_force_spectrum(f[1:], U_H, H, phi, building.width, building.lift, building.strouhal)
+        S = force_spectrum(building, H, U_H, kind, f[1:])
     f_n = building.natural_frequency(H)
     amp = np.abs(receptance(f[1:], f_n, building.damping)) * np.sqrt(2.0 * S / (N * dt)) / building.modal_mass(H)
     spec = np.zeros(f.size, complex)
@@ -215,18 +221,9 @@ def wind_rms(building: BuildingParams, rope: RopeParams, U_H: float, kind: WindK
     grid fine around the resonance: what a synthesis should match."""
     from scipy.integrate import trapezoid
 
-    from ropesway_gym import wind
-
     H, f_n, z = rope.H, building.natural_frequency(rope.H), building.damping
     f = np.unique(np.concatenate([np.linspace(1e-4, 2.0, 20001), f_n * (1 + z * np.linspace(-40, 40, 4001))]))
-
-    def phi(zz: Array) -> Array:
-        return building.phi(zz, H)
-
-    if kind == "along":
-        S = wind.along_wind_force_spectrum(f, U_H, H, phi, building.width, building.drag)
-    else:
-        S = wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, building.lift, building.strouhal)
+    S = force_spectrum(building, H, U_H, kind, f)
     var = trapezoid(np.abs(receptance(f, f_n, z)) ** 2 * S, f) / building.modal_mass(H) ** 2
     return float(np.sqrt(var))
 

@@ -204,7 +204,11 @@ class EnvConfig:
     @property
     def positions(self) -> tuple[float, ...]:
         """The sensor positions used (m)."""
-        l = self.rope.l
+        return self.positions_on(self.rope)
+
+    def positions_on(self, rope: RopeParams) -> tuple[float, ...]:
+        """The sensor positions on ``rope`` (m): ``sensor_y``, or a quarter, half and three quarters of its length."""
+        l = rope.l
         return self.sensor_y if self.sensor_y is not None else (0.25 * l, 0.5 * l, 0.75 * l)
 
     @property

@@ -80,15 +80,13 @@ class RopeSwayCore:
         self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n, variants=self.plant_models[1:])
         self.mapping = DampingMapping(c.c_max, c.action_decades)
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n, max_delay=c.max_delay)
-        # With noise_level_range the sensors are made at level 1 m and each rope's draws scaled by its level.
-        level = 1.0 if c.noise_level_range is not None else c.noise_level
-        # Sensors at sensor_y, or at a quarter, half and three quarters of each rope's own length.
+        # One set of sensors per rope model (each rope's own quarter points unless sensor_y is given).
         self.sensors_of = tuple(
-            SwaySensors(pm, c.sensor_y or tuple(f * pm.params.l for f in (0.25, 0.5, 0.75)), c.noise, level)  # type: ignore[arg-type]
+            SwaySensors(pm, c.positions_on(pm.params), c.noise, c.noise_level)  # type: ignore[arg-type]
             for pm in self.plant_models
         )
         self.sensors = self.sensors_of[0]
-        self.state_noise = StateNoise(self.model, c.noise, level)
+        self.state_noise = StateNoise(self.model, c.noise, c.noise_level)
         l = self.params.l
         # Mid-rope sway and damper velocity as rows on the modal state: w = own(eta) @ phi = eta @ (own(I) @ phi),
         # one row per model (each rope's own middle and damper).
@@ -98,7 +96,7 @@ class RopeSwayCore:
             rows.append((to_own @ pm.mode_shapes(0.5 * pm.params.l), to_own @ pm.mode_shapes(pm.params.y_d)))
         self._phi_mid = np.stack([r[0] for r in rows])  # (K, N)
         self._phi_d = np.stack([r[1] for r in rows])
-        self.phi_mid, self.phi_d = self._phi_mid[0], self._phi_d[0]
+        self.phi_mid, self.phi_d = self._phi_mid[0], self._phi_d[0]  # the nominal rope's
         if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
             q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
             w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
@@ -187,20 +185,19 @@ class RopeSwayCore:
             return
         c = self.config
         u = self.noise.take(idx)
-        if c.noise_level_range is not None:  # standard draws that the level-1 sensors turn into the rope's level
-            g = self.noise_level[idx, None]
-            u = 0.5 + (u - 0.5) * g if c.noise == "uniform" else u * g
+        level = self.noise_level[idx, None] if c.noise_level_range is not None else None  # per rope if drawn
         sel = slice(None) if idx.size == self.n_envs else idx  # views, not copies, in the common case
         n_s = self.sensors.n_sensors
         z = self.plant.z[sel]
         if not self.plant.varied:
-            w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s])
+            w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s], level)
         else:  # each rope through its own model's sensor rows
             w = np.empty((idx.size, n_s))
             var = self.plant.variant[idx]
             for k in np.unique(var):
                 r = np.flatnonzero(var == k)
-                w[r] = self.sensors_of[k].measure_batch(self.plant_models[k].own(z[r, 0]), u[r, :n_s])
+                lv = None if level is None else level[r]
+                w[r] = self.sensors_of[k].measure_batch(self.plant_models[k].own(z[r, 0]), u[r, :n_s], lv)
         h = self.history
         if fill:
             h[sel] = w[:, None, :]
@@ -211,7 +208,8 @@ class RopeSwayCore:
             body = np.clip(h[sel].reshape(idx.size, -1), -c.max_sway, c.max_sway)
         else:
             x = np.concatenate([self.plant.q[sel], self.plant.q_dot[sel]], axis=1)
-            body = np.clip(self.state_noise.measure_batch(x, u[:, n_s:]), -self.state_bound, self.state_bound)
+            noisy = self.state_noise.measure_batch(x, u[:, n_s:], level)
+            body = np.clip(noisy, -self.state_bound, self.state_bound)
         self.obs[sel, :-1] = body
         self.obs[sel, -1] = self.prev_action[sel]
 
@@ -225,8 +223,8 @@ class RopeSwayCore:
             "t": plant.t.copy(),
             "q": plant.q,
             "q_dot": plant.q_dot,
-            "sway_mid": plant._rows(z[:, 0], self._phi_mid[:, :, None])[:, 0],
-            "damper_velocity": plant._rows(z[:, 1], self._phi_d[:, :, None])[:, 0],
+            "sway_mid": plant.per_rope(z[:, 0], self._phi_mid[:, :, None])[:, 0],
+            "damper_velocity": plant.per_rope(z[:, 1], self._phi_d[:, :, None])[:, 0],
             "damping": self.last_U.copy(),
             "damping_cmd": self.U_cmd.copy(),
             "energy": plant.energy() if energy is None else energy,

@@ -92,7 +92,6 @@ class BatchPlant:
         self.from_q, self.to_q = model.from_q, model.to_q
         #: The 3-channel integrator ``(f1, f1', f1'')``; :meth:`integrator_for` gives the 6-channel one.
         self.integrator = ModalGaussLegendre(self.lam, p.rho, p.c_p, model.beta, G0, G1, self.dt / self.substeps)
-        self._integrators = {3: self.integrator}
         self.disturbances = DisturbanceBank(self.n_envs, p.f2_ratio)
         h = self.integrator.h  # collocation times of the substeps, from the start of a sample:
         self._sub = (np.arange(self.substeps)[:, None] * h + GL2_C * h).reshape(-1)
@@ -112,7 +111,8 @@ class BatchPlant:
         self._lam = np.stack([m.lam for m in self.models])  # (K, N)
         self._rho = np.array([m.params.rho for m in self.models])
         self._to_q = np.stack([m.to_q for m in self.models])  # (K, N, n_q)
-        self._by_variant: dict[tuple[int, int], ModalGaussLegendre] = {(0, 3): self.integrator}
+        #: Integrators by (model, channels), made on first use.
+        self._integrators: dict[tuple[int, int], ModalGaussLegendre] = {(0, 3): self.integrator}
 
     def reset(
         self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, t: float = 0.0, variant: int = 0
@@ -138,7 +138,7 @@ class BatchPlant:
         """Whether the ropes may have different models (``variants`` given)."""
         return len(self.models) > 1
 
-    def _rows(self, x: Array, table: Array) -> Array:
+    def per_rope(self, x: Array, table: Array) -> Array:
         """``x[i] @ table[variant[i]]`` for every rope (``x @ table[0]`` when there are no variants)."""
         if not self.varied:
             return x @ table[0]
@@ -147,12 +147,12 @@ class BatchPlant:
     @property
     def q(self) -> Array:
         """Galerkin displacements ``q`` (n_envs, N; n_q for the converged plant: the projection on its sine modes)."""
-        return self._rows(self.z[:, 0], self._to_q)
+        return self.per_rope(self.z[:, 0], self._to_q)
 
     @property
     def q_dot(self) -> Array:
         """Galerkin velocities ``q_dot`` (n_envs, N; n_q for the converged plant)."""
-        return self._rows(self.z[:, 1], self._to_q)
+        return self.per_rope(self.z[:, 1], self._to_q)
 
     def energy(self) -> Array:
         """``V = q_dot' M q_dot / 2 + q' K q / 2`` (eq. lyapunov1-t) of each rope, J, computed in the modal
@@ -168,17 +168,13 @@ class BatchPlant:
     def integrator_for(self, channels: int, variant: int = 0) -> ModalGaussLegendre:
         """The integrator of model ``variant`` whose input is ``channels`` (3 or 6) boundary channels (made on first
         use)."""
-        if variant == 0 and channels in self._integrators:
-            return self._integrators[channels]
         key = (variant, channels)
-        if key not in self._by_variant:
+        if key not in self._integrators:
             m = self.models[variant]
             G0, G1 = m.forcing_basis(channels)
             p = m.params
-            self._by_variant[key] = ModalGaussLegendre(m.lam, p.rho, p.c_p, m.beta, G0, G1, self.integrator.h)
-            if variant == 0:
-                self._integrators[channels] = self._by_variant[key]
-        return self._by_variant[key]
+            self._integrators[key] = ModalGaussLegendre(m.lam, p.rho, p.c_p, m.beta, G0, G1, self.integrator.h)
+        return self._integrators[key]
 
     def forcing(self, n_samples: int) -> Array:
         """Input signal ``f`` at the collocation times of the next ``n_samples`` samples of every rope,

@@ -29,8 +29,9 @@ def standard_noise(rng: np.random.Generator, kind: NoiseKind, size: int | tuple[
     return np.zeros(size)
 
 
-def scale_noise(u: Array, kind: NoiseKind, level: float) -> Array:
-    """Uniform on ``[-level, level]``, Gaussian with standard deviation ``level``, or zeros, from standard draws."""
+def scale_noise(u: Array, kind: NoiseKind, level: float | Array) -> Array:
+    """Uniform on ``[-level, level]``, Gaussian with standard deviation ``level``, or zeros, from standard draws
+    (``level`` a number, or an array broadcasting against ``u``: per-row levels)."""
     if kind == "uniform":
         return -level + (level - (-level)) * u
     if kind == "gaussian":
@@ -84,9 +85,10 @@ class SwaySensors:
     def measure(self, q: Array) -> Array:
         return self.measure_batch(q[None], standard_noise(self.rng, self.noise, (1, self.n_sensors)))[0]
 
-    def measure_batch(self, q: Array, u: Array) -> Array:
-        """Readings (B, n_sensors) for states ``q`` (B, N), from standard draws ``u`` (B, n_sensors)."""
-        return q @ self.Phi.T + scale_noise(u, self.noise, self.noise_level)
+    def measure_batch(self, q: Array, u: Array, level: Array | None = None) -> Array:
+        """Readings (B, n_sensors) for states ``q`` (B, N), from standard draws ``u`` (B, n_sensors), at the
+        sensors' noise level or at per-row ``level`` (B, 1), m."""
+        return q @ self.Phi.T + scale_noise(u, self.noise, self.noise_level if level is None else level)
 
 
 class StateNoise:
@@ -98,7 +100,9 @@ class StateNoise:
 
     def __init__(self, model: RopeModel, noise: NoiseKind = "uniform", noise_level: float = 0.01) -> None:
         _check_noise(noise, noise_level)
-        self.level = float(noise_level) / float(model.mode_shapes(0.5 * model.params.l)[0])
+        #: ``phi_1(l / 2)``: a sway of ``w`` m is ``w / phi_mid`` in q.
+        self.phi_mid = float(model.mode_shapes(0.5 * model.params.l)[0])
+        self.level = float(noise_level) / self.phi_mid
         self.noise, self.n = noise, model.n_modes
         self.rng = np.random.default_rng(0)
 
@@ -109,9 +113,10 @@ class StateNoise:
         x = np.concatenate([q, q_dot])[None]
         return self.measure_batch(x, standard_noise(self.rng, self.noise, (1, 2 * self.n)))[0]
 
-    def measure_batch(self, x: Array, u: Array) -> Array:
-        """Noisy states (B, 2 N) for ``x = (q, q_dot)`` (B, 2 N), from standard draws ``u`` (B, 2 N)."""
-        return x + scale_noise(u, self.noise, self.level)
+    def measure_batch(self, x: Array, u: Array, level: Array | None = None) -> Array:
+        """Noisy states (B, 2 N) for ``x = (q, q_dot)`` (B, 2 N), from standard draws ``u`` (B, 2 N), at the
+        configured level or at per-row sway-equivalent ``level`` (B, 1), m."""
+        return x + scale_noise(u, self.noise, self.level if level is None else level / self.phi_mid)
 
 
 class NoiseBuffer:
