@@ -42,13 +42,59 @@ Typos in the printed equations, fixed here by the derivation above:
 3. The tension of one rope carries ``m_e / n_ropes`` (not ``m_e``): only then is the first natural
    frequency 0.078 Hz, the paper's 0.08 Hz resonance.
 
-Moving car
-----------
-``galerkin_matrices`` and ``forcing`` also take the paper's general kinematics ``(l, l_dot,
-l_ddot, a)``. The terms proportional to ``l_dot`` and ``l_ddot`` are transcribed from
-(ODE_model_coefficients) as printed; unlike the static case they are **not** re-derived or
-validated here, and the environment does not use them (the paper's tests, and ours, keep the
-car static).
+Moving car (derived here; the printed terms in ``l'``, ``l''`` are not used)
+-------------------------------------------------------------------------------
+PDE (1) is an axially moving string: every material point of the span moves down at ``v = l'``, and
+``D/Dt = d/dt + v d/dy`` is the time derivative following it (``D^2 u/Dt^2`` is the bracket of (1), ``a = l''``).
+In the material coordinate ``z = l(t) - y`` (height above the car, constant for a material point), (1) is the
+static string on a domain whose top end moves:
+
+    rho u_tt + c_p u_t - (T u_z)_z + U u_t delta(z - l_dp) = 0,      0 < z < l(t),                   (M1)
+    u(0, t) = f2(t),   u(l(t), t) = f1(t),      T = (m_e / n + rho z)(g - a) + M_cs g / (2 n),
+
+with ``u_t`` taken at fixed ``z``. The damper, ``l_dp`` above the car, sits on a fixed material point.
+Energy balance. For ``E = int_0^l (rho u_t^2 + T u_z^2) / 2 dz`` (the rope in the span), with
+``u_t(l) = f1' - l' u_z(l)`` from the top condition,
+
+    dE/dt = T(l) u_z(l) f1' - T(0) u_z(0) f2'                       (power of the moving ends)
+            + l' (rho u_t(l)^2 - T(l) u_z(l)^2) / 2                 (transport through the sheave)
+            - c_p int u_t^2 dz - U u_t(l_dp) (u_t(l_dp) - v_ref)    (damping; v_ref = 0 or f2')
+            - a' int (m_e / n + rho z) u_z^2 / 2 dz                 (the tension's change with the jerk).  (E1)
+
+With a still top end (``f1' = 0``) the transport term is ``-l' (T - rho v^2) u_z(l)^2 / 2``: negative for a
+lengthening rope (car going down, ``l' > 0``; subcritical, ``T > rho v^2``), positive for a shortening one. With
+fixed ends and no damping, sway decays while the car descends and grows while it rises.
+
+Galerkin with moving modes. ``u = ubar + sum_j q_j phi_j`` with the line ``ubar = (1 - xi) f1 + xi f2`` and
+``phi_j = psi_j(xi) / sqrt(l)``, ``xi = y / l = 1 - z / l``. At fixed ``z``, ``xi_t = (1 - xi) nu``,
+``nu = l' / l``, so the modes move:
+
+    phi_j_t  = nu l^-1/2 chi_j,                            chi_j = (1 - xi) psi_j' - psi_j / 2,
+    phi_j_tt = l^-1/2 [(l'' / l - 3 nu^2 / 2) chi_j + nu^2 (1 - xi) chi_j'].
+
+Inserting ``u`` into (M1), multiplying by ``phi_i`` and integrating over the span (``dz = l dxi``; the tension
+term by parts) gives (ODE_model) with
+
+    M = rho I,   C = rho nu (2 Q - I) + c_p I,            Q_ij = int (1 - xi) psi_i psi_j',
+    K = K_T + rho (l'' / l) (Q - I / 2) + rho nu^2 (3 I / 4 - Q - R) + c_p nu (Q - I / 2),
+                                                          R_ij = int (1 - xi)^2 psi_i' psi_j',
+    K_T = rho (g - a) l^-1 int (1 - xi) psi_i' psi_j' + (m_e / n (g - a) + M_cs g / (2 n)) l^-2 int psi_i' psi_j',
+    C~ = phi(y_d) phi(y_d)',   K~_ij = phi_i(y_d) phi_j_t(y_d) = nu l^-1 psi_i(xi_d) chi_j(xi_d),
+    F_i = -int phi_i (rho ubar_tt + c_p ubar_t) dz + rho (g - a) (f1 - f2) / l int phi_i dz,
+    F~_i = -phi_i(y_d) ubar_t(y_d),
+
+where (``D = f1 - f2``, ``ubar = f2 + (1 - xi) D``, derivatives at fixed ``z``)
+
+    ubar_t = f2' + (1 - xi) (D' - nu D),   ubar_tt = f2'' + (1 - xi) (D'' - 2 nu D' - (l'' / l - 2 nu^2) D),
+
+and ``ubar_t(y_d) - f2'`` for the car-mounted damper. ``M``, ``C``, ``C~``, ``K~`` and the ``rho`` terms of ``K`` agree with the paper's
+(ODE_model_coefficients). Two printed terms do not: its ``K`` has ``-c_p nu (int xi psi_i psi_j' + I / 2)`` where
+the derivation gives ``c_p nu (Q - I / 2)``, i.e. it lacks ``c_p nu int psi_i psi_j'``, the projection of the
+``c_p v w_y`` of its own ``G(t)``; and its ``F~`` takes the line's velocity at fixed ``y`` (``+ xi_d nu D``) where
+the damper, moving with the car, sees it at fixed ``z`` (``- (1 - xi_d) nu D``). The derived terms are checked against an independent finite-difference solution of (M1)
+(:func:`ropesway_gym.reference.solve_moving_pde`), against the finite-element plant on a moving grid
+(:class:`ropesway_gym.converged.MovingConvergedModel`), by the energy balance (E1) and by the adiabatic invariant
+``E / omega_1`` of slow travel (``tests/test_moving_car.py``).
 """
 
 from __future__ import annotations
@@ -180,20 +226,17 @@ def galerkin_matrices(
     p_d = psi(j, xi_d)
     dp_d = dpsi(j, xi_d)
 
+    nu = ld / l
+    Q, R = I.om_p_d, I.om2_d_d
     M = rho * eye
-    C = rho * ld / l * (2.0 * I.om_p_d - eye) + c_p * eye
+    C = rho * nu * (2.0 * Q - eye) + c_p * eye
     C_tilde = np.outer(p_d, p_d) / l
-    K = (
-        0.25 * rho * ld**2 / l**2 * eye
-        - rho * ld**2 / l**2 * I.om2_d_d
-        + rho / l * (g - a) * I.om_d_d
-        + m_e / l**2 * (g - a) * I.d_d
-        + rho * (ld**2 / l**2 - ldd / l) * (0.5 * eye - I.om_p_d)
-        - c_p * ld / l * (I.x_p_d + 0.5 * eye)
-        + 0.5 * M_cs * g / l**2 * I.d_d
-    )
-    # K~_ij as printed (only the moving car has it): l^-2 l' (-psi_j' psi_i xi_d - psi_i psi_j / 2 + psi_j' psi_i).
-    K_tilde = ld / l**2 * (-np.outer(p_d, dp_d) * xi_d - 0.5 * np.outer(p_d, p_d) + np.outer(p_d, dp_d))
+    K_T = rho / l * (g - a) * I.om_d_d + (m_e * (g - a) + 0.5 * M_cs * g) / l**2 * I.d_d
+    K = K_T
+    if ld != 0.0 or ldd != 0.0:  # the moving modes' terms (module docstring)
+        K = K + rho * ldd / l * (Q - 0.5 * eye) + rho * nu**2 * (0.75 * eye - Q - R) + c_p * nu * (Q - 0.5 * eye)
+    chi_d = (1.0 - xi_d) * dp_d - 0.5 * p_d  # chi_j(xi_d)
+    K_tilde = nu / l * np.outer(p_d, chi_d)
     return GalerkinMatrices(M=M, C=C, C_tilde=C_tilde, K=K, K_tilde=K_tilde)
 
 
@@ -204,35 +247,29 @@ def forcing(
     kin: Kinematics | None = None,
     integrals: ModeIntegrals | None = None,
 ) -> tuple[Array, Array]:
-    """``F(t)`` and ``F_tilde(t)`` of eq. (ODE_model_coefficients), with the ``s_i`` of eq. (S_i).
-
-    ``F_tilde`` carries the sign and argument derived in the module docstring (the printed ones
-    are typos) and, for ``damper_velocity="relative"``, the car's velocity subtracted.
+    """``F(t)`` and ``F_tilde(t)`` of eq. (ODE_model_coefficients) as derived in the module docstring (for the static
+    car the paper's ``F`` with the ``s_i`` of eq. (S_i); ``F_tilde`` with the derived sign and argument, the printed
+    ones are typos), and, for ``damper_velocity="relative"``, the car's velocity subtracted.
     """
     _check_n_modes(n_modes)
     kin = kin or Kinematics(params.l)
     I = integrals or ModeIntegrals.compute(n_modes)
     l, ld, ldd, a = kin.l, kin.l_dot, kin.l_ddot, kin.a
     rho, c_p, g = params.rho, params.c_p, params.g
-    v = ld
-    # (S_i)
-    s1 = (
-        (l * ldd - 2 * ld**2) / l**3 * b.f1
-        + 2 * ld / l**2 * b.f1_dot
-        + (l**3 * b.f2_ddot - b.f2 * l**2 * ldd + 2 * l * ld**2 * b.f2 - 2 * l**2 * ld * b.f2_dot) / l**4
-        - b.f1_ddot / l
+    nu = ld / l
+    # The line ubar = f2 + (1 - xi) D, D = f1 - f2, and its derivatives at fixed z (module docstring).
+    D, D_dot, D_ddot = b.f1 - b.f2, b.f1_dot - b.f2_dot, b.f1_ddot - b.f2_ddot
+    slope_t = D_dot - nu * D  # ubar_t = f2' + (1 - xi) slope_t
+    slope_tt = D_ddot - 2 * nu * D_dot - (ldd / l - 2 * nu**2) * D
+    om_p = I.p - I.x_p  # int (1 - xi) psi_i
+    F = np.sqrt(l) * (
+        -(rho * b.f2_ddot + c_p * b.f2_dot) * I.p
+        - (rho * slope_tt + c_p * slope_t) * om_p
+        + rho * (g - a) * D / l * I.p
     )
-    s2 = ld / l**2 * b.f1 - b.f1_dot / l + b.f2_dot / l - b.f2 * ld / l**2
-    s3 = (b.f2 - b.f1) / l
-    G = rho * a + rho * (g - a) + c_p * v  # rho a - dT/dy + c_p v, with dT/dy = -rho (g - a)
-    s4 = -2 * v * rho * s2 - G * s3 - c_p * b.f1_dot
-    F = -l * np.sqrt(l) * (rho * s1 + c_p * s2) * I.x_p + np.sqrt(l) * (s4 - rho * b.f1_ddot) * I.p
-
-    y_d = l - params.l_dp
-    xi_d = y_d / l
-    phi_d = psi(np.arange(1, n_modes + 1), xi_d) / np.sqrt(l)
-    # Velocity of the quasi-static line (1 - xi) f1 + xi f2 at the damper (xi = y / l(t) moves with l).
-    ubar_t = (1 - xi_d) * b.f1_dot + xi_d * b.f2_dot + y_d * ld / l**2 * (b.f1 - b.f2)
+    om_d = params.l_dp / l  # 1 - xi_d
+    phi_d = psi(np.arange(1, n_modes + 1), 1.0 - om_d) / np.sqrt(l)
+    ubar_t = b.f2_dot + om_d * slope_t  # the line's velocity at the damper, which moves with the car
     if params.damper_velocity == "relative":
         ubar_t -= b.f2_dot
     F_tilde = -phi_d * ubar_t

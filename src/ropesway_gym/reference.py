@@ -401,3 +401,179 @@ def damped_exponentials(x: ArrayLike, dt: float, order: int) -> Array:
     z = np.linalg.eigvals(np.linalg.pinv(Vr[:-1]) @ Vr[1:])
     s = np.log(z.astype(complex)) / dt
     return s[np.argsort(np.abs(s.imag))]
+
+
+# ---------------------------------------------------------------------------------------------- the moving car
+#: ``t -> (l, l', l'')``: the rope length (m) and its derivatives, e.g. ``lambda t: CarTrip(...).state(t)[:3]``.
+LengthFn = Callable[[float], tuple[float, float, float]]
+#: ``t -> (f1, f1', f1'', f2, f2', f2'')``: both ends' lateral motion.
+EndsFn = Callable[[float], tuple[float, float, float, float, float, float]]
+
+
+@dataclass(frozen=True)
+class MovingPDESolution:
+    """PDE (1) with a moving car on the grid ``zeta_k = k / n_cells`` of the stretched span (heights ``z = zeta l``
+    above the car). ``u`` and ``p`` (the lateral velocity of the rope's material points, ``u_t`` at fixed ``z``) at
+    every node including the ends, shape ``(n_t, n_cells + 1)``; ``l`` the rope length at ``t``."""
+
+    t: Array
+    zeta: Array
+    l: Array
+    u: Array
+    p: Array
+    nfev: int
+
+    def at(self, z: float) -> tuple[Array, Array]:
+        """``u`` and ``p`` at the height ``z`` (m) above the car (linear between nodes), each ``(n_t,)``."""
+        zeta = z / self.l
+        return (
+            np.array([np.interp(s, self.zeta, row) for s, row in zip(zeta, self.u, strict=True)]),
+            np.array([np.interp(s, self.zeta, row) for s, row in zip(zeta, self.p, strict=True)]),
+        )
+
+
+def solve_moving_pde(
+    params: RopeParams,
+    length: LengthFn,
+    U: float,
+    ends: EndsFn,
+    u0_fn: ProfileFn,
+    p0_fn: ProfileFn,
+    t_eval: ArrayLike,
+    n_cells: int,
+    *,
+    breaks: Sequence[float] = (),
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+) -> MovingPDESolution:
+    r"""Solve PDE (1) for a moving car by finite differences, written from (1) alone (no modes, no change (6)).
+
+    Every material point of the span moves down at ``v = l'``, so in the height above the car ``z = l(t) - y``
+    (fixed for a material point) PDE (1) is ``rho u_tt + c_p u_t - (T u_z)_z + U delta(z - l_dp) (u_t - v_ref) = 0``
+    with ``u_t`` at fixed ``z``, on ``0 < z < l(t)``, ``u(0) = f2``, ``u(l(t)) = f1``, and ``T = (m_e / n + rho z)
+    (g - l'') + M_cs g / (2 n)``. Mapped to the fixed interval ``zeta = z / l in [0, 1]`` (``nu = l' / l``), with
+    ``p = u_t`` at fixed ``z`` as the second unknown:
+
+        u_t|zeta = p + zeta nu u_zeta,
+        rho p_t|zeta = rho zeta nu p_zeta - c_p p + l^-2 (T u_zeta)_zeta - U (p(zeta_d) - v_ref) delta(zeta - zeta_d) / l,
+
+    central differences (flux form for the tension), second order in ``1 / n_cells``. The top end's velocity
+    ``p(1) = f1' - nu u_zeta(1)`` (from ``u(l(t), t) = f1``) by a one-sided second-order difference. The damper,
+    ``zeta_d = l_dp / l(t)``, moves across the grid: its velocity is interpolated linearly between the two nodes
+    around it and its force shared between them with the same weights (first order in the kink's position).
+    Integrated by ``solve_ivp`` (Radau, the sparse Jacobian of the linear system at each time).
+
+    Args:
+        length: ``t -> (l, l', l'')``.
+        U: damper coefficient (N s/m), constant; ``v_ref = f2'`` for ``damper_velocity="relative"``, else 0.
+        ends: ``t -> (f1, f1', f1'', f2, f2', f2'')``.
+        u0_fn, p0_fn: ``u`` and ``p`` at ``t_eval[0]`` as functions of the height ``z`` (m) above the car.
+        breaks: times where the jerk jumps (a trip's knots): the integration restarts there.
+    """
+    if not (np.isfinite(U) and U >= 0):
+        raise ValueError(f"U={U!r} is not allowed: U must be a finite number >= 0 N s/m")
+    if not (isinstance(n_cells, (int, np.integer)) and n_cells >= 4):
+        raise ValueError(f"n_cells={n_cells!r} is not allowed: n_cells must be an integer >= 4")
+    p = params
+    n, m = int(n_cells), int(n_cells) - 1
+    dz = 1.0 / n
+    zeta = np.linspace(0.0, 1.0, n + 1)
+    half = 0.5 * (zeta[:-1] + zeta[1:])
+    t_eval = np.atleast_1d(np.asarray(t_eval, dtype=float))
+    relative = p.damper_velocity == "relative"
+
+    # x' = A(t) x + b(t) for x = (u_1..u_{n-1}, p_1..p_{n-1}); A(t) is a sum of fixed sparse blocks times scalars.
+    zi = zeta[1:-1]
+    adv = zi / (2 * dz)  # times nu
+    ADV = sp.diags([-adv[1:], adv[:-1]], [-1, 1], shape=(m, m))
+    # (T u_zeta)_zeta / (rho l^2) with T = T0 + T1 zeta at the half nodes, T0 = m_e / n (g - a) + M_cs g / (2 n),
+    # T1 = rho l (g - a): unit-coefficient flux operators for both parts.
+    def flux(cw: Array) -> sp.spmatrix:
+        return sp.diags([cw[1:m], -(cw[:m] + cw[1:]), cw[1:m]], [-1, 0, 1], shape=(m, m))
+
+    FLUX0, FLUX1 = flux(np.ones(n)), flux(half)
+    I_m, Z_m = sp.identity(m), sp.csr_matrix((m, m))
+    TOP = sp.lil_matrix((m, m))  # p_n = f1' - nu (3 f1 - 4 u_{n-1} + u_{n-2}) / (2 dz) seen by node n - 1's advection
+    TOP[m - 1, m - 1], TOP[m - 1, m - 2] = adv[-1] * 4 / (2 * dz), -adv[-1] / (2 * dz)  # times nu^2
+    blocks = {
+        "const": sp.bmat([[Z_m, I_m], [Z_m, -p.c_p / p.rho * I_m]]),
+        "nu": sp.bmat([[ADV, None], [None, ADV]]),
+        "nu2": sp.bmat([[Z_m, None], [TOP, Z_m]]),
+        "flux0": sp.bmat([[Z_m, None], [FLUX0, Z_m]]),
+        "flux1": sp.bmat([[Z_m, None], [FLUX1, Z_m]]),
+    }
+    blocks = {k_: v.tocsr() for k_, v in blocks.items()}
+
+    def system(t: float) -> tuple[sp.csr_matrix, Array]:
+        l, ld, ldd = length(t)
+        f1, f1d, _, f2, f2d, _ = ends(t)
+        nu, ga = ld / l, p.g - ldd
+        T0 = p.m_e / p.n_ropes * ga + 0.5 * p.M_cs / p.n_ropes * p.g
+        k2 = 1.0 / (p.rho * l * l * dz * dz)
+        A = (
+            blocks["const"] + nu * blocks["nu"] + nu * nu * blocks["nu2"]
+            + (T0 * k2) * blocks["flux0"] + (p.rho * l * ga * k2) * blocks["flux1"]
+        )  # fmt: skip
+        b_ = np.zeros(2 * m)
+        c_lo, c_hi = (T0 + p.rho * l * ga * half[0]) * k2, (T0 + p.rho * l * ga * half[-1]) * k2
+        p_top = f1d - nu * 3 * f1 / (2 * dz)  # the known part of p_n
+        b_[0] -= nu * adv[0] * f2
+        b_[m - 1] += nu * adv[-1] * f1
+        b_[m] += c_lo * f2 - nu * adv[0] * f2d
+        b_[2 * m - 1] += c_hi * f1 + nu * adv[-1] * p_top
+        # The damper between nodes j and j + 1 (nodes 0 and n are the ends, whose p is known).
+        zd = p.l_dp / l / dz
+        j = min(int(np.floor(zd)), n - 1)
+        th = zd - j
+        wts = {j: 1.0 - th, j + 1: th}
+        gain = U / (p.rho * l * dz)
+        v_ref = f2d if relative else 0.0
+        rows, cols, vals = [], [], []
+        for r, wr in wts.items():
+            if not 1 <= r <= m:
+                continue
+            b_[m + r - 1] += gain * wr * v_ref
+            for s_, ws in wts.items():
+                if 1 <= s_ <= m:
+                    rows.append(m + r - 1)
+                    cols.append(m + s_ - 1)
+                    vals.append(-gain * wr * ws)
+                elif s_ == 0:
+                    b_[m + r - 1] -= gain * wr * ws * f2d
+        if rows:
+            A = A + sp.csr_matrix((vals, (rows, cols)), shape=(2 * m, 2 * m))
+        return A.tocsr(), b_
+
+    def rhs(t: float, x: Array) -> Array:
+        A, b = system(t)
+        return A @ x + b
+
+    l0 = length(float(t_eval[0]))[0]
+    zi = zeta[1:-1] * l0
+    x0 = np.concatenate([np.asarray(u0_fn(zi), dtype=float), np.asarray(p0_fn(zi), dtype=float)])
+    t0, t1 = float(t_eval[0]), float(t_eval[-1])
+    cuts = np.union1d([t0, t1], [k for k in breaks if t0 < k < t1])
+    x, out, nfev = x0, np.empty((t_eval.size, 2 * m)), 0
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if b <= a:
+            continue
+        sel = (t_eval >= a) & ((t_eval <= b) if b == t1 else (t_eval < b))
+        res = solve_ivp(
+            rhs, (a, b), x, method="Radau", t_eval=np.concatenate([t_eval[sel][t_eval[sel] < b], [b]]),
+            jac=lambda t, x: system(t)[0], rtol=rtol, atol=atol,
+        )  # fmt: skip
+        if not res.success:
+            raise RuntimeError(f"solve_ivp failed: {res.message}")
+        out[sel] = res.y[:, : sel.sum()].T
+        x, nfev = res.y[:, -1], nfev + res.nfev
+    ls = np.array([length(float(t))[0] for t in t_eval])
+    u = np.zeros((t_eval.size, n + 1))
+    pv = np.zeros_like(u)
+    u[:, 1:-1], pv[:, 1:-1] = out[:, :m], out[:, m:]
+    for i, t in enumerate(t_eval):
+        l, ld, _ = length(float(t))
+        f1, f1d, _, f2, f2d, _ = ends(float(t))
+        u[i, 0], u[i, -1] = f2, f1
+        pv[i, 0] = f2d
+        pv[i, -1] = f1d - ld / l * (3 * f1 - 4 * u[i, -2] + u[i, -3]) / (2 * dz)
+    return MovingPDESolution(t=t_eval, zeta=zeta, l=ls, u=u, p=pv, nfev=int(nfev))
