@@ -226,3 +226,30 @@ def test_slow_travel_keeps_the_adiabatic_invariant(l1: float) -> None:
     assert (ratio > 1.1) if l1 < 390 else (ratio < 0.9)
     assert ratio == pytest.approx(f1[-1] / f1[0], rel=0.02)
     assert (E / f1).max() / (E / f1).min() - 1 < 0.02
+
+
+def test_gauss_steps_match_an_adaptive_solver() -> None:
+    """``simulate``'s Gauss-Legendre steps (0.01 s) against ``solve_ivp`` (DOP853 / Radau at tight tolerances) on a
+    trip with the building moving both ends and a damper; the banded solve of the elements equals the dense one.
+    Measured (relative to the peak): 1.6e-10 for the modes; 7.6e-9 in the elements' deflections (Radau's own
+    tolerance), so the bound of 1e-5 leaves room for any machine's rounding."""
+    p = replace(P, H=402.8)
+    trip = _trip()
+    roof = lambda t: (0.1 * np.sin(0.6 * t), 0.06 * np.cos(0.6 * t), -0.036 * np.sin(0.6 * t))  # noqa: E731
+    from ropesway_gym.moving import building_ends
+
+    ends = building_ends(p, trip, roof)
+    t = np.linspace(0.0, 10.0, 11)
+    modes = MovingModes(p, 6)
+    x0 = modes.initial_state(trip.kinematics(0.0), ends(0.0), w0, w0_z, still)
+    a = simulate(modes, trip, 2e3, x0, t, ends).x
+    b = simulate(modes, trip, 2e3, x0, t, ends, method="DOP853", rtol=1e-11, atol=1e-13).x
+    assert np.abs(a - b).max() < 1e-7 * np.abs(b).max()
+    fe = MovingElements(p, 30)
+    x0 = fe.initial_state(trip.kinematics(0.0), ends(0.0), w0, w0_z, still)
+    a = simulate(fe, trip, 5e3, x0, t, ends).x
+    fe.tridiagonal = False
+    dense = simulate(fe, trip, 5e3, x0, t, ends).x
+    np.testing.assert_allclose(a, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+    b = simulate(fe, trip, 5e3, x0, t, ends, method="Radau", rtol=1e-10, atol=1e-13).x
+    assert np.abs(a[:, : fe.n_dof] - b[:, : fe.n_dof]).max() < 1e-5 * np.abs(b[:, : fe.n_dof]).max()

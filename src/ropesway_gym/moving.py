@@ -28,6 +28,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
+from scipy.linalg import solve_banded
 
 from ropesway_gym.converged import fe_grid
 from ropesway_gym.model import BoundaryMotion, Kinematics, ModeIntegrals, dpsi, forcing, galerkin_matrices, psi
@@ -247,6 +248,7 @@ class MovingElements:
         self.d_node = self.n_elements - d  # the damper's node in z order
         self.d = self.d_node - 1  # its interior index
         self.n_dof = self.n_elements - 1
+        self.tridiagonal = True  # M, C, K are: simulate's steps solve banded systems
         lower, L_ref = z[: self.d_node + 1], l_ref - params.l_dp
         self._z_low = lower
         self._eta = (z[self.d_node :] - params.l_dp) / L_ref  # 0 ... 1
@@ -408,19 +410,12 @@ def simulate(
     out[0] = x
     if method == "gauss":
         cuts = np.union1d(t_eval, knots)
-        c1, c2 = 0.5 - math.sqrt(3) / 6, 0.5 + math.sqrt(3) / 6
-        a11, a12, a21, a22 = 0.25, 0.25 - math.sqrt(3) / 6, 0.25 + math.sqrt(3) / 6, 0.25
-        eye = np.eye(2 * n)
+        banded = getattr(plant, "tridiagonal", False)
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             steps = max(1, math.ceil((b - a) / dt - 1e-9))
             h = (b - a) / steps
             for k in range(steps):
-                ta = a + k * h
-                J1, r1 = first_order(ta + c1 * h)
-                J2, r2 = first_order(ta + c2 * h)
-                S = np.block([[eye - h * a11 * J1, -h * a12 * J1], [-h * a21 * J2, eye - h * a22 * J2]])
-                kk = np.linalg.solve(S, np.concatenate([J1 @ x + r1, J2 @ x + r2]))
-                x = x + 0.5 * h * (kk[: 2 * n] + kk[2 * n :])
+                x = _gauss_step(plant, trip, boundary, U, a + k * h, h, x, banded)
                 nfev += 2
             i = np.searchsorted(t_eval, b)
             if i < t_eval.size and t_eval[i] == b:
@@ -433,7 +428,7 @@ def simulate(
 
     cuts = np.union1d([t0, t1], knots)
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        sel = (t_eval > a) & ((t_eval <= b) if b == t1 else (t_eval < b))
+        sel = (t_eval >= a) & ((t_eval <= b) if b == t1 else (t_eval < b))
         res = solve_ivp(
             rhs, (a, b), x, method=method, t_eval=np.concatenate([t_eval[sel][t_eval[sel] < b], [b]]),
             rtol=rtol, atol=atol, **({"jac": lambda t, x: first_order(t)[0]} if method in ("Radau", "BDF") else {}),
@@ -443,6 +438,43 @@ def simulate(
         out[sel] = res.y[:, : sel.sum()].T
         x, nfev = res.y[:, -1], nfev + res.nfev
     return MovingSolution(t=t_eval, x=out, nfev=int(nfev))
+
+
+_S3 = math.sqrt(3.0)
+_GL_A = np.array([[0.25, 0.25 - _S3 / 6], [0.25 + _S3 / 6, 0.25]])
+_GL_C = np.array([0.5 - _S3 / 6, 0.5 + _S3 / 6])
+_GL_A2 = _GL_A @ _GL_A
+
+
+def _gauss_step(
+    plant: MovingPlant, trip: CarTrip, boundary: BoundaryFn, U: float, t: float, h: float, x: Array, banded: bool
+) -> Array:
+    """One two-stage Gauss-Legendre step of ``M a'' + C a' + K a = F`` (matrices at the stage times), solved for the
+    stage accelerations ``k_i``: ``sum_j (M_i d_ij + h A_ij C_i + h^2 (A^2)_ij K_i) k_j = F_i - C_i v - K_i (a +
+    h c_i v)``, ``A`` the Butcher matrix. With tridiagonal ``M, C, K`` (the elements) the unknowns are interleaved by
+    node and the system is banded (3, 3): O(N) per step."""
+    n = plant.n_dof
+    q, v = x[:n], x[n:]
+    mats = [plant.system(trip.kinematics(t + c * h), boundary(t + c * h), U) for c in _GL_C]
+    rhs = np.stack([F - C @ v - K @ (q + h * c * v) for (_, C, K, F), c in zip(mats, _GL_C, strict=True)])  # (2, N)
+    if banded:
+        ab = np.zeros((7, 2 * n))
+        for i in range(2):
+            for j in range(2):
+                Mi, Ci, Ki, _ = mats[i]
+                S = (Mi if i == j else 0.0) + h * _GL_A[i, j] * Ci + h * h * _GL_A2[i, j] * Ki
+                for dk in (-1, 0, 1):
+                    diag = np.diagonal(S, dk)  # S[k, k + dk]
+                    rows = 2 * np.arange(max(0, -dk), n - max(0, dk)) + i
+                    cols = rows - i + 2 * dk + j
+                    ab[3 + rows - cols, cols] = diag
+        kv = solve_banded((3, 3), ab, rhs.T.reshape(-1)).reshape(n, 2).T
+    else:
+        S = np.block([[(mats[i][0] if i == j else 0.0) + h * _GL_A[i, j] * mats[i][1] + h * h * _GL_A2[i, j] * mats[i][2]
+                       for j in range(2)] for i in range(2)])  # fmt: skip
+        kv = np.linalg.solve(S, rhs.reshape(-1)).reshape(2, n)
+    ka = v[None, :] + h * _GL_A @ kv
+    return np.concatenate([q + 0.5 * h * (ka[0] + ka[1]), v + 0.5 * h * (kv[0] + kv[1])])
 
 
 def tension(params: RopeParams, z: ArrayLike, a: float) -> Array:
@@ -480,3 +512,24 @@ def energy_rates(
         "damping": float(-p.c_p * np.sum(w * u_t**2) - U * ut_d[0] * (ut_d[0] - v_ref)),
         "jerk": float(-jerk * np.sum(w * mass_above * u_z**2) / 2),
     }
+
+
+def building_ends(
+    params: RopeParams, trip: CarTrip, roof: Callable[[float], tuple[float, float, float]]
+) -> BoundaryFn:
+    """Both ends' motion when the building sways in the paper's mode ``sin(pi h / (2 H))`` with roof motion ``roof(t)
+    -> (x, x', x'')`` (m) and the car travels: ``f1 = x`` (the machine room at the roof) and ``f2 = phi(H - l(t)) x``
+    at the car's height, eq. (BC_relation) with the car's own ``l(t)``, differentiated through ``l(t)`` too."""
+    k = math.pi / (2 * params.H)
+
+    def ends(t: float) -> BoundaryMotion:
+        x, xd, xdd = roof(t)
+        l, ld, ldd, _ = trip.state(t)
+        h, hd, hdd = params.H - l, -ld, -ldd
+        s, c = math.sin(k * h), math.cos(k * h)
+        f2 = s * x
+        f2d = k * c * hd * x + s * xd
+        f2dd = -k * k * s * hd * hd * x + k * c * hdd * x + 2 * k * c * hd * xd + s * xdd
+        return BoundaryMotion(x, xd, xdd, f2, f2d, f2dd)
+
+    return ends
