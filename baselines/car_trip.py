@@ -70,7 +70,10 @@ def main() -> None:
         "paper (2 modes)": lambda: MovingModes(p, 2),
         f"converged ({args.elements} elements)": lambda: MovingElements(p, args.elements),
     }
-    print(f"building at {f_res:.4f} Hz (the rope's f1 at l = {args.resonant_length:g} m), roof amplitude {X} m", flush=True)
+    print(
+        f"building at {f_res:.4f} Hz (the rope's f1 at l = {args.resonant_length:g} m), roof amplitude {X} m",
+        flush=True,
+    )
     rows = []
     for case, (trip, after) in cases.items():
         T = (trip.t0 + trip.duration + after) if case != "parked" else after
@@ -83,16 +86,25 @@ def main() -> None:
                 x0 = np.zeros(2 * plant.n_dof)
                 X_ = simulate(plant, trip, U, x0, t, ends, dt=args.dt).x
                 mid = np.array(
-                    [plant.fields(x, trip.kinematics(s), ends(s), [trip.kinematics(s).l / 2])[0][0] for s, x in zip(t, X_)]
+                    [
+                        plant.fields(x, trip.kinematics(s), ends(s), [trip.kinematics(s).l / 2])[0][0]
+                        for s, x in zip(t, X_, strict=True)
+                    ]
                 )
                 line = np.array([0.5 * (ends(s).f1 + ends(s).f2) for s in t])
                 sway = np.abs(mid - line)
                 i = int(np.argmax(sway))
-                row = {"case": case, "plant": pname, "U": U, "peak": float(sway[i]), "at_l": float(trip.state(t[i])[0]),
-                       "at_t": float(t[i]), "final": float(sway[-int(10 / 0.5):].max()), "seconds": time.time() - t0}  # fmt: skip
+                row = {
+                    "case": case, "plant": pname, "U": U, "peak": float(sway[i]), "at_l": float(trip.state(t[i])[0]),
+                    "at_t": float(t[i]), "final": float(sway[-int(10 / 0.5) :].max()), "seconds": time.time() - t0,
+                }  # fmt: skip
                 rows.append(row)
-                print(f"{case:7s} {pname:26s} U={U:8.0f}: peak mid-span sway {row['peak']:.3f} m at l = {row['at_l']:.0f} m "
-                      f"(t = {row['at_t']:.0f} s), last 10 s {row['final']:.3f} m  [{row['seconds']:.0f} s]", flush=True)  # fmt: skip
+                print(
+                    f"{case:7s} {pname:26s} U={U:8.0f}: peak mid-span sway {row['peak']:.3f} m at "
+                    f"l = {row['at_l']:.0f} m (t = {row['at_t']:.0f} s), last 10 s {row['final']:.3f} m "
+                    f"[{row['seconds']:.0f} s]",
+                    flush=True,
+                )
     meta = {"resonant_length": args.resonant_length, "f_res_Hz": f_res, "roof_m": X, "top_m": args.top,
             "parked_s": args.parked, "after_s": args.after, "dt": args.dt, "elements": args.elements}  # fmt: skip
     if args.quick:
@@ -104,8 +116,9 @@ def main() -> None:
         "",
         f"Building sway at {f_res:.4f} Hz (the rope's first frequency at l = {args.resonant_length:g} m, static car), "
         f"roof amplitude {X} m, paper mode shape; rope at rest at t = 0; constant damper coefficients. Trips between "
-        f"l = {args.top:g} m and 390 m (1 m/s^2, 2 m/s^3), then {args.after:g} s at rest; `parked`: {args.parked:g} s at "
-        f"the resonant length. Peak deflection at mid-span relative to the line between the rope's ends (m), and the "
+        f"l = {args.top:g} m and 390 m (1 m/s^2, 2 m/s^3), then {args.after:g} s at rest; `parked`: "
+        f"{args.parked:g} s at the resonant length. Peak deflection at mid-span relative to the line between the "
+        "rope's ends (m), and the "
         "rope length when it happened.",
         "",
         "| case | plant | U (N s/m) | peak sway (m) | at l (m) | last 10 s (m) |",

@@ -7,6 +7,7 @@ errors of order 1e-4, far above floating-point differences between machines, ~1e
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -145,14 +146,15 @@ def _trip() -> CarTrip:
     return CarTrip(390.0, 370.0, t0=0.5)
 
 
-def _run(plant, trip: CarTrip, t: np.ndarray, U: float = 0.0) -> np.ndarray:  # noqa: ANN001
+def _run(plant, trip: CarTrip, t: np.ndarray, U: float = 0.0) -> np.ndarray:
     x0 = plant.initial_state(trip.kinematics(t[0]), REST, w0, w0_z, still)
     return simulate(plant, trip, U, x0, t).x
 
 
-def _at(plant, trip: CarTrip, t: np.ndarray, X: np.ndarray, where: float) -> np.ndarray:  # noqa: ANN001
+def _at(plant, trip: CarTrip, t: np.ndarray, X: np.ndarray, where: float) -> np.ndarray:
     """``u`` at the fraction ``where`` of the span."""
-    return np.array([plant.fields(x, trip.kinematics(s), REST, [where * trip.kinematics(s).l])[0][0] for s, x in zip(t, X)])
+    kins = [trip.kinematics(s) for s in t]
+    return np.array([plant.fields(x, k, REST, [where * k.l])[0][0] for k, x in zip(kins, X, strict=True)])
 
 
 def test_both_plants_match_a_finite_difference_solution_of_pde_1() -> None:
@@ -187,7 +189,7 @@ def test_energy_balance_closes_as_the_grids_refine() -> None:
     trip = CarTrip(390.0, 340.0, t0=1.0)
     T = trip.t0 + trip.duration + 4.0
     cuts = np.union1d([0.0, T], [k for k in trip.knots if 0 < k < T])
-    pieces = [np.linspace(a, b, 2 * max(2, int((b - a) / 0.1)) + 1) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+    pieces = [np.linspace(a, b, 2 * max(2, int((b - a) / 0.1)) + 1) for a, b in itertools.pairwise(cuts) if b > a]
     t = np.unique(np.concatenate(pieces))
     out = {}
     for name, plant in [("m24", MovingModes(p, 24)), ("m48", MovingModes(p, 48)), ("e30", MovingElements(p, 30)),
@@ -220,7 +222,7 @@ def test_slow_travel_keeps_the_adiabatic_invariant(l1: float) -> None:
     t = np.linspace(0.0, trip.duration, 40)
     x0 = plant.initial_state(trip.kinematics(0.0), REST, w0, w0_z, still)
     X = simulate(plant, trip, 0.0, x0, t, method="DOP853").x
-    E = np.array([energy(plant, x, trip.kinematics(s), REST) for s, x in zip(t, X)])
+    E = np.array([energy(plant, x, trip.kinematics(s), REST) for s, x in zip(t, X, strict=True)])
     f1 = np.array([RopeModel(replace(p, l=trip.kinematics(s).l), 6).natural_frequencies[0] for s in t])
     ratio = E[-1] / E[0]
     assert (ratio > 1.1) if l1 < 390 else (ratio < 0.9)

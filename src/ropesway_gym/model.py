@@ -53,6 +53,7 @@ static string on a domain whose top end moves:
     u(0, t) = f2(t),   u(l(t), t) = f1(t),      T = (m_e / n + rho z)(g - a) + M_cs g / (2 n),
 
 with ``u_t`` taken at fixed ``z``. The damper, ``l_dp`` above the car, sits on a fixed material point.
+
 Energy balance. For ``E = int_0^l (rho u_t^2 + T u_z^2) / 2 dz`` (the rope in the span), with
 ``u_t(l) = f1' - l' u_z(l)`` from the top condition,
 
@@ -87,14 +88,20 @@ where (``D = f1 - f2``, ``ubar = f2 + (1 - xi) D``, derivatives at fixed ``z``)
 
     ubar_t = f2' + (1 - xi) (D' - nu D),   ubar_tt = f2'' + (1 - xi) (D'' - 2 nu D' - (l'' / l - 2 nu^2) D),
 
-and ``ubar_t(y_d) - f2'`` for the car-mounted damper. ``M``, ``C``, ``C~``, ``K~`` and the ``rho`` terms of ``K`` agree with the paper's
-(ODE_model_coefficients). Two printed terms do not: its ``K`` has ``-c_p nu (int xi psi_i psi_j' + I / 2)`` where
-the derivation gives ``c_p nu (Q - I / 2)``, i.e. it lacks ``c_p nu int psi_i psi_j'``, the projection of the
-``c_p v w_y`` of its own ``G(t)``; and its ``F~`` takes the line's velocity at fixed ``y`` (``+ xi_d nu D``) where
-the damper, moving with the car, sees it at fixed ``z`` (``- (1 - xi_d) nu D``). The derived terms are checked against an independent finite-difference solution of (M1)
-(:func:`ropesway_gym.reference.solve_moving_pde`), against the finite-element plant on a moving grid
-(:class:`ropesway_gym.converged.MovingConvergedModel`), by the energy balance (E1) and by the adiabatic invariant
-``E / omega_1`` of slow travel (``tests/test_moving_car.py``).
+and ``ubar_t(y_d) - f2'`` for the car-mounted damper. (The smooth modes allow ``int phi_i phi_j_tt``; for trial
+functions with kinks, such as the moving grid's hat functions, the ``rho`` term is the derivative of the integral,
+``d/dt int phi_i phi_j_t - int phi_i_t phi_j_t``, which is the same for smooth modes.)
+
+``M``, ``C``, ``C~``, ``K~`` and the ``rho`` terms of ``K`` agree with the paper's (ODE_model_coefficients). Two
+printed terms do not: its ``K`` has ``-c_p nu (int xi psi_i psi_j' + I / 2)`` where the derivation gives
+``c_p nu (Q - I / 2)``, i.e. it lacks ``c_p nu int psi_i psi_j'``, the projection of the ``c_p v w_y`` of its own
+``G(t)``; and its ``F~`` takes the line's velocity at fixed ``y`` (``+ xi_d nu D``) where the damper, moving with
+the car, sees it at fixed ``z`` (``- (1 - xi_d) nu D``). The derived terms are checked against numerical time
+derivatives of the moving modes, an independent finite-difference solution of (M1)
+(:func:`ropesway_gym.reference.solve_moving_pde`), the finite elements on a moving grid
+(:class:`ropesway_gym.moving.MovingElements`), the energy balance (E1) and the adiabatic invariant ``E / omega_1``
+of slow travel (``tests/test_moving_car.py``). :mod:`ropesway_gym.moving` integrates both plants along car trips;
+the environment still runs the static car.
 """
 
 from __future__ import annotations

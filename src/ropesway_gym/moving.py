@@ -20,6 +20,7 @@ and the fields ``u``, ``u_t`` (at fixed ``z``) and ``u_z`` anywhere on the span 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -103,7 +104,11 @@ class CarTrip:
         for k in range(7):
             l, v, acc = states[k]
             dt, jk = durations[k], jerk[k]
-            states[k + 1] = (l + v * dt + acc * dt**2 / 2 + jk * dt**3 / 6, v + acc * dt + jk * dt**2 / 2, acc + jk * dt)
+            states[k + 1] = (
+                l + v * dt + acc * dt**2 / 2 + jk * dt**3 / 6,
+                v + acc * dt + jk * dt**2 / 2,
+                acc + jk * dt,
+            )
         states[-1] = (self.l1, 0.0, 0.0)  # exact at rest (round-off of the bisection)
         object.__setattr__(self, "_knots", knots)
         object.__setattr__(self, "_jerk", jerk)
@@ -227,16 +232,19 @@ class MovingElements:
     elements between the car and the damper keep their length (they ride with the car, and the damper stays on a
     node); the nodes above the damper keep their fraction ``eta`` of the span ``L = l - l_dp``, so they move at the
     mesh velocity ``w_m = (z - l_dp) mu``, ``mu = l' / L``. The hat functions move with the nodes,
-    ``N_k_t = -w_m N_k_z`` and ``N_k_tt = -(z - l_dp) (l'' / L - 2 mu^2) N_k_z`` at fixed ``z``, and the Galerkin
-    method on (M1) with ``u = ubar + sum_k a_k N_k`` (interior nodes) gives
+    ``N_k_t = -w_m N_k_z`` at fixed ``z``, and the Galerkin method on (M1) with ``u = ubar + sum_k a_k N_k`` (interior
+    nodes) gives
 
-        rho M0 a'' + (c_p M0 - 2 rho mu A + U e_d e_d') a' + (K_T - (rho (l'' / L - 2 mu^2) + c_p mu) A) a = F + U F~,
+        rho M0 a'' + (c_p M0 + 2 rho B + U e_d e_d') a' + (K_T + rho (B' - G) + c_p B) a = F + U F~,
 
-    with ``M0 = int N_i N_k``, ``A = int N_i (z - l_dp) N_k_z dz`` (over the stretched span), ``K_T = int T N_i' N_k'``
-    and the forcing of :func:`ropesway_gym.model.forcing` with ``N_k`` in place of ``phi_k``. ``A`` and ``M0`` of the
-    stretched span scale with ``L``, its ``K_T`` is affine in ``L`` and ``1 / L``: every matrix at time ``t`` is a sum
-    of fixed matrices times scalars of ``(l, l', l'', a)``. The state is ``x = (a, a')`` (nodal deflections and their
-    rates at the moving nodes).
+    with ``M0 = int N_i N_k``, ``B = int N_i N_k_t = -l' A0``, ``G = int N_i_t N_k_t = mu^2 L G0`` and
+    ``K_T = int T N_i' N_k'``, where ``A0 = int N_i eta N_k_eta deta`` and ``G0 = int eta^2 N_i_eta N_k_eta deta``
+    on the stretched span (fixed). The ``rho`` stiffness term is ``rho (B' - G)``, the derivative of ``int N_i u_t``
+    less ``int N_i_t u_t``, not ``rho int N_i N_k_tt``: the moving kinks make ``N_tt`` a measure. The forcing is that of
+    :func:`ropesway_gym.model.forcing` with ``N_k`` in place of ``phi_k``; the damper's node has ``N_t = 0``, so
+    ``K~ = 0``. ``M0`` of the stretched span scales with ``L``, its ``K_T`` is affine in ``L`` and ``1 / L``: every
+    matrix at time ``t`` is a sum of fixed tridiagonal matrices times scalars of ``(l, l', l'', a)``. The state is
+    ``x = (a, a')`` (nodal deflections and their rates at the moving nodes).
     """
 
     def __init__(self, params: RopeParams, n_elements: int = 200, l_ref: float | None = None) -> None:
@@ -253,7 +261,7 @@ class MovingElements:
         self._z_low = lower
         self._eta = (z[self.d_node :] - params.l_dp) / L_ref  # 0 ... 1
 
-        # The fixed pieces of M0, A and K_T (class docstring), assembled on all nodes, then the interior kept.
+        # The fixed pieces of M0, A0, G0 and K_T (class docstring), assembled on all nodes, then the interior kept.
         p, n = params, self.n_elements
         h_low, d_eta = np.diff(lower), np.diff(self._eta)
         eta_a, eta_b = self._eta[:-1], self._eta[1:]
@@ -262,7 +270,7 @@ class MovingElements:
         mass, stiff = np.array([[2.0, 1.0], [1.0, 2.0]]) / 6.0, np.array([[1.0, -1.0], [-1.0, 1.0]])
         e_low, e_up = np.arange(self.d_node), np.arange(self.d_node, n)
 
-        def assemble(elements: Array, blocks: Array) -> Array:
+        def assemble(elements: NDArray[np.intp], blocks: Array) -> Array:
             out = np.zeros((n + 1, n + 1))
             for e, blk in zip(elements, blocks, strict=True):
                 out[e : e + 2, e : e + 2] += blk
@@ -411,7 +419,7 @@ def simulate(
     if method == "gauss":
         cuts = np.union1d(t_eval, knots)
         banded = getattr(plant, "tridiagonal", False)
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        for a, b in itertools.pairwise(cuts):
             steps = max(1, math.ceil((b - a) / dt - 1e-9))
             h = (b - a) / steps
             for k in range(steps):
@@ -427,7 +435,7 @@ def simulate(
         return J @ x + r
 
     cuts = np.union1d([t0, t1], knots)
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         sel = (t_eval >= a) & ((t_eval <= b) if b == t1 else (t_eval < b))
         res = solve_ivp(
             rhs, (a, b), x, method=method, t_eval=np.concatenate([t_eval[sel][t_eval[sel] < b], [b]]),
@@ -470,8 +478,13 @@ def _gauss_step(
                     ab[3 + rows - cols, cols] = diag
         kv = solve_banded((3, 3), ab, rhs.T.reshape(-1)).reshape(n, 2).T
     else:
-        S = np.block([[(mats[i][0] if i == j else 0.0) + h * _GL_A[i, j] * mats[i][1] + h * h * _GL_A2[i, j] * mats[i][2]
-                       for j in range(2)] for i in range(2)])  # fmt: skip
+        S = np.block(
+            [
+                [(mats[i][0] if i == j else 0.0) + h * _GL_A[i, j] * mats[i][1] + h * h * _GL_A2[i, j] * mats[i][2]
+                 for j in range(2)]
+                for i in range(2)
+            ]
+        )  # fmt: skip
         kv = np.linalg.solve(S, rhs.reshape(-1)).reshape(2, n)
     ka = v[None, :] + h * _GL_A @ kv
     return np.concatenate([q + 0.5 * h * (ka[0] + ka[1]), v + 0.5 * h * (kv[0] + kv[1])])
@@ -480,7 +493,9 @@ def _gauss_step(
 def tension(params: RopeParams, z: ArrayLike, a: float) -> Array:
     """Tension of one rope (N) at height ``z`` above the car, eq. (tension1) in the material coordinate."""
     z = np.asarray(z, dtype=float)
-    return (params.m_e / params.n_ropes + params.rho * z) * (params.g - a) + 0.5 * params.M_cs / params.n_ropes * params.g
+    return (params.m_e / params.n_ropes + params.rho * z) * (
+        params.g - a
+    ) + 0.5 * params.M_cs / params.n_ropes * params.g
 
 
 def energy(plant: MovingPlant, x: Array, kin: Kinematics, b: BoundaryMotion) -> float:
@@ -514,9 +529,7 @@ def energy_rates(
     }
 
 
-def building_ends(
-    params: RopeParams, trip: CarTrip, roof: Callable[[float], tuple[float, float, float]]
-) -> BoundaryFn:
+def building_ends(params: RopeParams, trip: CarTrip, roof: Callable[[float], tuple[float, float, float]]) -> BoundaryFn:
     """Both ends' motion when the building sways in the paper's mode ``sin(pi h / (2 H))`` with roof motion ``roof(t)
     -> (x, x', x'')`` (m) and the car travels: ``f1 = x`` (the machine room at the roof) and ``f2 = phi(H - l(t)) x``
     at the car's height, eq. (BC_relation) with the car's own ``l(t)``, differentiated through ``l(t)`` too."""

@@ -60,6 +60,7 @@ comparisons start from a state with no damper force, e.g. from rest with a distu
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -455,7 +456,8 @@ def solve_moving_pde(
     ``p = u_t`` at fixed ``z`` as the second unknown:
 
         u_t|zeta = p + zeta nu u_zeta,
-        rho p_t|zeta = rho zeta nu p_zeta - c_p p + l^-2 (T u_zeta)_zeta - U (p(zeta_d) - v_ref) delta(zeta - zeta_d) / l,
+        rho p_t|zeta = rho zeta nu p_zeta - c_p p + l^-2 (T u_zeta)_zeta
+                       - U (p(zeta_d) - v_ref) delta(zeta - zeta_d) / l,
 
     central differences (flux form for the tension), second order in ``1 / n_cells``. The top end's velocity
     ``p(1) = f1' - nu u_zeta(1)`` (from ``u(l(t), t) = f1``) by a one-sided second-order difference. The damper,
@@ -486,6 +488,7 @@ def solve_moving_pde(
     zi = zeta[1:-1]
     adv = zi / (2 * dz)  # times nu
     ADV = sp.diags([-adv[1:], adv[:-1]], [-1, 1], shape=(m, m))
+
     # (T u_zeta)_zeta / (rho l^2) with T = T0 + T1 zeta at the half nodes, T0 = m_e / n (g - a) + M_cs g / (2 n),
     # T1 = rho l (g - a): unit-coefficient flux operators for both parts.
     def flux(cw: Array) -> sp.spmatrix:
@@ -554,7 +557,7 @@ def solve_moving_pde(
     t0, t1 = float(t_eval[0]), float(t_eval[-1])
     cuts = np.union1d([t0, t1], [k for k in breaks if t0 < k < t1])
     x, out, nfev = x0, np.empty((t_eval.size, 2 * m)), 0
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         if b <= a:
             continue
         sel = (t_eval >= a) & ((t_eval <= b) if b == t1 else (t_eval < b))
