@@ -23,7 +23,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -364,8 +364,7 @@ class MovingElements:
 
 
 def _with_length(params: RopeParams, l: float) -> RopeParams:
-    from dataclasses import replace
-
+    """``params`` at rope length ``l`` (the building at least as tall)."""
     return replace(params, l=l, H=max(params.H, l))
 
 
