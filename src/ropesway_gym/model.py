@@ -261,13 +261,9 @@ def forcing(
     _check_n_modes(n_modes)
     kin = kin or Kinematics(params.l)
     I = integrals or ModeIntegrals.compute(n_modes)
-    l, ld, ldd, a = kin.l, kin.l_dot, kin.l_ddot, kin.a
+    l, a = kin.l, kin.a
     rho, c_p, g = params.rho, params.c_p, params.g
-    nu = ld / l
-    # The line ubar = f2 + (1 - xi) D, D = f1 - f2, and its derivatives at fixed z (module docstring).
-    D, D_dot, D_ddot = b.f1 - b.f2, b.f1_dot - b.f2_dot, b.f1_ddot - b.f2_ddot
-    slope_t = D_dot - nu * D  # ubar_t = f2' + (1 - xi) slope_t
-    slope_tt = D_ddot - 2 * nu * D_dot - (ldd / l - 2 * nu**2) * D
+    D, slope_t, slope_tt = line_rates(b, kin)  # ubar = f2 + (1 - xi) D, its rates at fixed z
     om_p = I.p - I.x_p  # int (1 - xi) psi_i
     F = np.sqrt(l) * (
         -(rho * b.f2_ddot + c_p * b.f2_dot) * I.p
@@ -281,6 +277,15 @@ def forcing(
         ubar_t -= b.f2_dot
     F_tilde = -phi_d * ubar_t
     return F, F_tilde
+
+
+def line_rates(b: BoundaryMotion, kin: Kinematics) -> tuple[float, float, float]:
+    """The line ``ubar = f2 + (z / l) D`` of eq. (6), ``D = f1 - f2``: ``D`` and the rates of ``D / l`` at fixed ``z``
+    times ``l``, ``(D' - nu D, D'' - 2 nu D' - (l'' / l - 2 nu^2) D)``, so that ``ubar_t = f2' + (z / l) slope_t``
+    and ``ubar_tt = f2'' + (z / l) slope_tt`` (module docstring, moving car)."""
+    nu = kin.l_dot / kin.l
+    D, D_dot, D_ddot = b.f1 - b.f2, b.f1_dot - b.f2_dot, b.f1_ddot - b.f2_ddot
+    return D, D_dot - nu * D, D_ddot - 2 * nu * D_dot - (kin.l_ddot / kin.l - 2 * nu**2) * D
 
 
 def boundary_mixing(channels: int, f2_ratio: float) -> Array:

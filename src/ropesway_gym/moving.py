@@ -32,7 +32,16 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import solve_banded
 
 from ropesway_gym.converged import fe_grid
-from ropesway_gym.model import BoundaryMotion, Kinematics, ModeIntegrals, dpsi, forcing, galerkin_matrices, psi
+from ropesway_gym.model import (
+    BoundaryMotion,
+    Kinematics,
+    ModeIntegrals,
+    dpsi,
+    forcing,
+    galerkin_matrices,
+    line_rates,
+    psi,
+)
 from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
@@ -156,9 +165,9 @@ class CarTrip:
 def line(b: BoundaryMotion, kin: Kinematics, z: ArrayLike) -> tuple[Array, Array, float]:
     """The line ``ubar = f2 + (z / l) (f1 - f2)`` of eq. (6), its velocity at fixed ``z`` and its slope ``ubar_z``."""
     z = np.asarray(z, dtype=float)
-    D, D_dot = b.f1 - b.f2, b.f1_dot - b.f2_dot
+    D, slope_t, _ = line_rates(b, kin)
     s = z / kin.l
-    return b.f2 + s * D, b.f2_dot + s * (D_dot - kin.l_dot / kin.l * D), D / kin.l
+    return b.f2 + s * D, b.f2_dot + s * slope_t, D / kin.l
 
 
 class MovingPlant(Protocol):
@@ -319,10 +328,8 @@ class MovingElements:
         p = self.params
         z = self.nodes(kin.l)
         h = np.diff(z)
-        l, nu = kin.l, kin.l_dot / kin.l
-        D, D_dot, D_ddot = b.f1 - b.f2, b.f1_dot - b.f2_dot, b.f1_ddot - b.f2_ddot
-        slope_t = D_dot - nu * D
-        slope_tt = D_ddot - 2 * nu * D_dot - (kin.l_ddot / l - 2 * nu**2) * D
+        l = kin.l
+        D, slope_t, slope_tt = line_rates(b, kin)
         alpha = -p.rho * b.f2_ddot - p.c_p * b.f2_dot + p.rho * (p.g - kin.a) * D / l  # + gamma z
         gamma = -(p.rho * slope_tt + p.c_p * slope_t) / l
         za, zb = z[:-1], z[1:]
