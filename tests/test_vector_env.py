@@ -65,9 +65,16 @@ def run_side_by_side(n: int, steps: int, max_episode_steps: int, seed: int = 0, 
     return resets
 
 
-@pytest.mark.parametrize("plant", ["paper", "converged"])
-@pytest.mark.parametrize("observation", ["sway", "state"])
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
+@pytest.mark.parametrize(
+    ("scenario", "observation", "plant"),
+    [
+        (s, o, p)
+        for s in sorted(SCENARIOS)
+        for o in ("sway", "state")
+        for p in ("paper", "converged")
+        if not SCENARIOS[s].moving or (o, p) == ("sway", "paper")  # what a moving car supports
+    ],
+)
 def test_same_transitions_as_single_envs(scenario: str, observation: str, plant: str) -> None:
     resets = run_side_by_side(
         3, 16, max_episode_steps=6, seed=7, scenario=scenario, observation=observation, plant=plant

@@ -13,13 +13,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ropesway_gym._checks import require
 from ropesway_gym.actuator import BatchActuator, DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
 from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import BatchPlant, PlantModel
-from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors
+from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
+from ropesway_gym.trip import SPEED_SCALE, TripPlant
 
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
@@ -77,7 +79,21 @@ class RopeSwayCore:
             self.plant_model,
             *(m if c.plant == "paper" else plant_model(c, m.params) for m in self.models[1:]),
         )
-        self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n, variants=self.plant_models[1:])
+        #: A moving-car scenario (``Scenario.moving``): the plant is :class:`TripPlant`, the sensors sit at fixed
+        #: fractions of the current span, and the observation adds ``l / H`` and ``l' / SPEED_SCALE``.
+        self.moving = c.scenario_spec.moving
+        self.plant: BatchPlant | TripPlant
+        if self.moving:
+            for name, value, ok, allowed in (
+                ("plant", c.plant, c.plant == "paper", "'paper' with a moving-car scenario (so far)"),
+                ("observation", c.observation, c.observation == "sway", "'sway' with a moving-car scenario"),
+                ("rope_variants", c.rope_variants, c.rope_variants is None, "None with a moving-car scenario"),
+            ):
+                require(ok, name, value, allowed, f"scenario={c.scenario_spec.name!r}: ")
+            self.plant = TripPlant(self.params, c.n_modes, c.dt, c.substeps, n)
+            self.sensor_xi = np.asarray(c.positions, dtype=float) / self.params.l
+        else:
+            self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n, variants=self.plant_models[1:])
         self.mapping = DampingMapping(c.c_max, c.action_decades)
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, n, max_delay=c.max_delay)
         # One set of sensors per rope model (each rope's own quarter points unless sensor_y is given).
@@ -104,9 +120,10 @@ class RopeSwayCore:
             self.state_bound = np.concatenate([np.full(m, q_max), np.full(m, q_max * w_max)])
             self.obs_high = np.concatenate([self.state_bound, [1.0]]).astype(np.float32)
         else:
-            self.obs_high = np.concatenate([np.full(c.n_history * self.sensors.n_sensors, c.max_sway), [1.0]]).astype(
-                np.float32
-            )
+            extra = [1.0, 1.0] if self.moving else []  # l / H, l' / SPEED_SCALE
+            self.obs_high = np.concatenate(
+                [np.full(c.n_history * self.sensors.n_sensors, c.max_sway), extra, [1.0]]
+            ).astype(np.float32)
         if c.action_space == "normalized":
             self.action_low, self.action_high = np.float32(-1.0), np.float32(1.0)
         else:
@@ -130,7 +147,11 @@ class RopeSwayCore:
         c = self.config
         k = 0 if c.rope_variants is None else 1 + int(rng.integers(len(c.rope_variants)))  # the episode's rope
         episode = self.config.scenario_spec.draw(self.models[k], rng)
-        self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance, variant=k)
+        if isinstance(self.plant, TripPlant):
+            assert episode.trip is not None  # Scenario.draw checked it
+            self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance, episode.trip)
+        else:
+            self.plant.reset(i, episode.q0, episode.q_dot0, episode.disturbance, variant=k)
         self.actuator.reset(i)
         if c.noise_level_range is not None:  # domain randomisation, drawn after the scenario
             self.noise_level[i] = rng.uniform(*c.noise_level_range)
@@ -189,7 +210,11 @@ class RopeSwayCore:
         sel = slice(None) if idx.size == self.n_envs else idx  # views, not copies, in the common case
         n_s = self.sensors.n_sensors
         z = self.plant.z[sel]
-        if not self.plant.varied:
+        if isinstance(self.plant, TripPlant):  # sensors at fixed fractions of the current span
+            w = self.plant.sway(self.sensor_xi)[sel] + scale_noise(
+                u[:, :n_s], c.noise, c.noise_level if level is None else level
+            )
+        elif not self.plant.varied:
             w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s], level)
         else:  # each rope through its own model's sensor rows
             w = np.empty((idx.size, n_s))
@@ -210,15 +235,35 @@ class RopeSwayCore:
             x = np.concatenate([self.plant.q[sel], self.plant.q_dot[sel]], axis=1)
             noisy = self.state_noise.measure_batch(x, u[:, n_s:], level)
             body = np.clip(noisy, -self.state_bound, self.state_bound)
+        if self.moving:
+            kin = self.plant.kinematics()[sel]  # type: ignore[union-attr]
+            body = np.concatenate([body, kin[:, :1] / self.params.H, kin[:, 1:2] / SPEED_SCALE], axis=1)
         self.obs[sel, :-1] = body
         self.obs[sel, -1] = self.prev_action[sel]
 
     def info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
         """Per-rope arrays: ``t``, ``q``, ``q_dot`` (the paper's coordinates), ``sway_mid`` (m), ``damper_velocity``
         (m/s), ``damping`` (applied over the last sample), ``damping_cmd`` (N s/m), ``energy`` (J), ``f1`` (m),
-        ``numerical_blowup``."""
+        ``numerical_blowup``; with a moving car also ``l`` (rope length, m) and ``l_dot`` (m/s), and ``q``, ``q_dot``
+        are the moving-mode coefficients."""
         plant = self.plant
         z = plant.z
+        if isinstance(plant, TripPlant):
+            kin = plant.kinematics()
+            return {
+                "t": plant.t.copy(),
+                "q": plant.q,
+                "q_dot": plant.q_dot,
+                "sway_mid": plant.sway([0.5])[:, 0],
+                "damper_velocity": plant.damper_velocity(),
+                "damping": self.last_U.copy(),
+                "damping_cmd": self.U_cmd.copy(),
+                "energy": plant.energy() if energy is None else energy,
+                "f1": plant.roof(),
+                "l": kin[:, 0],
+                "l_dot": kin[:, 1],
+                "numerical_blowup": blowup,
+            }
         return {
             "t": plant.t.copy(),
             "q": plant.q,

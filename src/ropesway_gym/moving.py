@@ -128,6 +128,10 @@ class CarTrip:
         """Times (s) where the jerk changes: the trip's start, its phase boundaries and its end."""
         return tuple(float(k) for k in self._knots)
 
+    def table(self) -> tuple[Array, Array, Array]:
+        """The profile as arrays: the 8 knots (s), ``(l, l', l'')`` at each (8, 3) and the 7 phases' jerks."""
+        return self._knots.copy(), self._states.copy(), self._jerk.copy()
+
     @property
     def duration(self) -> float:
         """Length of the trip (s)."""

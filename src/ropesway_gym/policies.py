@@ -32,8 +32,9 @@ from numpy.typing import NDArray
 
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.model import RopeModel
+from ropesway_gym.model import RopeModel, dpsi, psi
 from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain
+from ropesway_gym.trip import SPEED_SCALE
 
 Array = NDArray[np.float64]
 #: SB3's recurrent state: whatever a policy with memory keeps between calls (None for the laws here).
@@ -141,6 +142,8 @@ class _ModalEstimator(ReferencePolicy):
         self.design = RopeModel(c.rope, design_modes)
         self.C_tilde = self.design.C_tilde
         self.n_d = design_modes
+        #: A moving car: the design model follows the length ``l(t)`` read from the observation.
+        self.moving = c.scenario_spec.moving
         if c.observation == "sway":
             n_s = len(c.positions)
             if n_s < design_modes:
@@ -149,6 +152,10 @@ class _ModalEstimator(ReferencePolicy):
                 )
             self.n_s = n_s
             self.inv = np.linalg.pinv(self.design.mode_shapes(np.asarray(c.positions, dtype=float)))  # (n_d, n_s)
+            # Moving car: the sensors sit at fixed fractions xi_s of the span, where the moving modes are
+            # psi_j(xi_s) / sqrt(l), so the inversion is this fixed one times sqrt(l).
+            xi_s = np.asarray(c.positions, dtype=float) / c.rope.l
+            self.inv_xi = np.linalg.pinv(psi(np.arange(1, design_modes + 1), xi_s).T)  # (n_d, n_s)
             n = c.n_history if fit_window is None else fit_window
             if not (isinstance(n, int) and 3 <= n <= c.n_history):
                 raise ValueError(
@@ -167,15 +174,36 @@ class _ModalEstimator(ReferencePolicy):
             n = c.n_modes
             q, q_dot = o[:, : self.n_d], o[:, n : n + self.n_d]
         else:
-            w = o[:, :-1].reshape(len(o), c.n_history, self.n_s)
-            q_hist = w @ self.inv.T  # (B, n_history, n_d)
+            w = o[:, : c.n_history * self.n_s].reshape(len(o), c.n_history, self.n_s)
+            if self.moving:  # the history's lengths differ by at most l' times its span: taken as today's
+                q_hist = (w @ self.inv_xi.T) * np.sqrt(self.length(o))[:, None, None]
+            else:
+                q_hist = w @ self.inv.T  # (B, n_history, n_d)
             q = q_hist[:, -1]
             q_dot = np.einsum("k,bkd->bd", self.d_weights, q_hist[:, -self.fit_window :])
         return (q[0], q_dot[0]) if np.ndim(obs) == 1 else (q, q_dot)
 
-    def power(self, q_dot: Array) -> Array:
-        """``s = q_dot' C~ q_dot`` for each row of ``q_dot`` (B, n_d)."""
-        return np.einsum("bi,ij,bj->b", q_dot, self.C_tilde, q_dot)
+    def length(self, obs: Array) -> Array:
+        """The rope length ``l`` (m) of each row of a moving-car observation batch (its entry ``l / H``)."""
+        return obs[:, -3] * self.config.rope.H
+
+    def power(self, q_dot: Array, q: Array | None = None, obs: Array | None = None) -> Array:
+        """``s = q_dot' C~ q_dot`` for each row of ``q_dot`` (B, n_d): the damper's velocity squared, the rate at which
+        ``U`` takes the energy ``V``. With a moving car (``q`` and ``obs`` given) the damper's velocity is that of
+        the moving modes, ``phi_d' q_dot + phi_d_t' q``, so ``s = q_dot' (C~ q_dot + K~ q)`` with ``C~``, ``K~`` of
+        :func:`ropesway_gym.model.galerkin_matrices` at the observed ``l``, ``l'``."""
+        if not self.moving:
+            return np.einsum("bi,ij,bj->b", q_dot, self.C_tilde, q_dot)
+        assert q is not None and obs is not None
+        p = self.config.rope
+        l, l_dot = self.length(obs), obs[:, -2] * SPEED_SCALE
+        xi_d = (l - p.l_dp) / l
+        j = np.arange(1, self.n_d + 1)
+        P = psi(j, xi_d).T  # (B, n_d)
+        chi = (1 - xi_d)[:, None] * dpsi(j, xi_d).T - 0.5 * P
+        phi_d, phi_d_t = P / np.sqrt(l)[:, None], (l_dot / l)[:, None] * chi / np.sqrt(l)[:, None]
+        v_d = np.sum(q_dot * phi_d, axis=1)
+        return v_d * (v_d + np.sum(q * phi_d_t, axis=1))
 
 
 def _saturate(u_max: float, s: Array) -> Array:
@@ -193,8 +221,8 @@ class LyapunovPolicy(_ModalEstimator):
         self.u_max = float(u_max)
 
     def damping_batch(self, obs: Array) -> Array:
-        _, q_dot = self.estimate(obs)
-        return _saturate(self.u_max, self.power(q_dot))
+        q, q_dot = self.estimate(obs)
+        return _saturate(self.u_max, self.power(q_dot, q, obs))
 
 
 class LyapunovReconstructionPolicy(_ModalEstimator):
@@ -221,8 +249,8 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         self.F_max, self.F_tilde_max = float(F_max), float(F_tilde_max)
 
     def damping_batch(self, obs: Array) -> Array:
-        _, q_dot = self.estimate(obs)
-        s = self.power(q_dot)
+        q, q_dot = self.estimate(obs)
+        s = self.power(q_dot, q, obs)
         speed = np.linalg.norm(q_dot, axis=1)
         T1 = speed * self.F_tilde_max * (self.u_max_p + self.v1_max)
         T2 = speed * (self.F_max + self.v2_max * self.F_tilde_max)
@@ -242,6 +270,11 @@ class ObserverPolicy(ReferencePolicy):
         c = self.config
         if c.observation != "sway":
             raise ValueError(f"observation={c.observation!r} is not allowed: this law needs observation='sway'")
+        if c.scenario_spec.moving:
+            raise ValueError(
+                f"scenario={c.scenario_spec.name!r} is not allowed: this law's observer is the static car's (a moving"
+                " car is not supported yet)"
+            )
         self.design = damper_point_model(c, n_retained)
         self.process_noise = float(process_noise)
         self.lead = c.delay_steps if lead is None else int(lead)

@@ -12,6 +12,9 @@ extra), ``quake_long_period`` and their mixture ``building_random`` are for trai
 1.25-1.6 times the rope's frequency, along-wind at 45-55 m/s (training: 25-45), the held-out far-field records and
 every near-field one (:func:`heldout_record`). ``wind_resonant`` is sustained wind sway near the rope's frequency,
 for long episodes.
+
+``car_trip`` moves the car (:mod:`ropesway_gym.moving`): each episode is a trip through the length at which the
+rope resonates with the swaying building (:func:`_car_trip`); the env then runs :class:`ropesway_gym.trip.TripPlant`.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from ropesway_gym._checks import real_array, require
 from ropesway_gym.building import BuildingParams, quake_motion, wind_motion
 from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
 from ropesway_gym.model import RopeModel
+from ropesway_gym.moving import CarTrip
 from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
@@ -34,11 +38,13 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Episode:
-    """Initial modal state and disturbance of one episode."""
+    """Initial modal state and disturbance of one episode; for a moving-car scenario also the car's trip (then
+    ``q0``, ``q_dot0`` are the moving-mode coefficients at the start and the disturbance moves the machine room)."""
 
     q0: Array
     q_dot0: Array
     disturbance: Disturbance
+    trip: CarTrip | None = None
 
 
 @dataclass(frozen=True)
@@ -52,6 +58,8 @@ class Scenario:
         description: one line for the docs.
         extras: optional packages its episodes need, as ``(module, extra)`` pairs: :meth:`check_extras` (called when
             an env is made) raises an ``ImportError`` naming the extra, rather than a reset deep into training.
+        moving: its episodes have a car trip (:attr:`Episode.trip`): the env runs the moving-car plant
+            (:mod:`ropesway_gym.trip`).
     """
 
     name: str
@@ -59,6 +67,7 @@ class Scenario:
     sample: Callable[[RopeModel, np.random.Generator], Episode]
     description: str
     extras: tuple[tuple[str, str], ...] = ()
+    moving: bool = False
 
     def check_extras(self) -> None:
         from importlib.util import find_spec
@@ -77,7 +86,11 @@ class Scenario:
         require(isinstance(ep, Episode), "episode", ep, "an Episode", who)
         q0, q_dot0 = (real_array(k, getattr(ep, k), (model.n_modes,), who) for k in ("q0", "q_dot0"))
         require(isinstance(ep.disturbance, Disturbance), "disturbance", ep.disturbance, "a Disturbance", who)
-        return Episode(q0, q_dot0, ep.disturbance)
+        if self.moving:
+            require(isinstance(ep.trip, CarTrip), "trip", ep.trip, "a CarTrip (a moving-car scenario)", who)
+        else:
+            require(ep.trip is None, "trip", ep.trip, "None (a static-car scenario; make it moving=True)", who)
+        return Episode(q0, q_dot0, ep.disturbance, ep.trip)
 
 
 def _unit(n: int, value: float) -> Array:
@@ -273,6 +286,36 @@ def _wind_resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(*_at_rest(model), wind_motion(b, model.params, rng.uniform(35.0, 45.0), rng, "along"))
 
 
+# ---------------------------------------------------------------------------------------------- the moving car
+#: Rope lengths the car trips span, m (the car between the 13th and the top floors of Table 1's building).
+TRIP_LENGTHS = (40.0, 390.0)
+#: Lengths whose first frequency the building is tuned to, m: the resonant length inside every trip.
+RESONANT_LENGTHS = (120.0, 360.0)
+
+
+def _car_trip(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """A car trip through the resonant length while the building sways at the rope's first frequency there.
+
+    The resonant length ``l_r`` is uniform in :data:`RESONANT_LENGTHS`, the building's frequency the ``n_modes``
+    Galerkin rope's first at ``l_r``. Half the episodes the roof sways harmonically (0.05-0.15 m, random phase), half
+    in along-wind buffeting at 25-45 m/s (building damping 1-3%, :func:`ropesway_gym.building.wind_motion`). The car
+    waits 10-60 s, then travels between a length in ``[40, l_r - 60]`` m and one in ``[l_r + 20, 390]`` m, down or up
+    with equal probability, peak speed 2-8 m/s, 1 m/s^2, 2 m/s^3 (:class:`CarTrip`). The rope starts at rest."""
+    p = model.params
+    l_r = rng.uniform(*RESONANT_LENGTHS)
+    f_b = float(RopeModel(replace(p, l=l_r), model.n_modes).natural_frequencies[0])
+    dist: Disturbance
+    if rng.random() < 0.5:
+        dist = Harmonic(amplitude=rng.uniform(0.05, 0.15), frequency=f_b, phase=rng.uniform(0, 2 * np.pi))
+    else:
+        b = BuildingParams(frequency=f_b, damping=rng.uniform(0.01, 0.03))
+        dist = wind_motion(b, p, rng.uniform(25.0, 45.0), rng, "along")
+    short, long_ = rng.uniform(TRIP_LENGTHS[0], l_r - 60.0), rng.uniform(l_r + 20.0, TRIP_LENGTHS[1])
+    l0, l1 = (long_, short) if rng.random() < 0.5 else (short, long_)
+    trip = CarTrip(l0, l1, t0=rng.uniform(10.0, 60.0), v_max=rng.uniform(2.0, 8.0))
+    return Episode(*_at_rest(model), dist, trip)
+
+
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
@@ -352,6 +395,13 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _wind_resonant,
             "along-wind at 35-45 m/s, building tuned to 0.95-1.05 x f_1, damping 2%, rope at rest (long tasks)",
+        ),
+        Scenario(
+            "car_trip",
+            0.0315,
+            _car_trip,
+            "moving car: a trip (2-8 m/s) through the length where the rope resonates with the swaying building",
+            moving=True,
         ),
     )
 }

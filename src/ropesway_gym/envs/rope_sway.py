@@ -12,12 +12,12 @@ from numpy.typing import NDArray
 from ropesway_gym._checks import real_array, require
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.core import BLOWUP_ENERGY, RopeSwayCore, spaces
-from ropesway_gym.plant import RopePlant
+from ropesway_gym.plant import BatchPlant, RopePlant
 
 Array = NDArray[np.float64]
 _FIRST = np.zeros(1, np.intp)
 _ACTIVE = np.ones(1, bool)
-_SCALARS = ("t", "sway_mid", "damper_velocity", "damping", "damping_cmd", "energy", "f1")
+_SCALARS = ("t", "sway_mid", "damper_velocity", "damping", "damping_cmd", "energy", "f1", "l", "l_dot")
 
 __all__ = ["BLOWUP_ENERGY", "RopeSwayEnv"]
 
@@ -155,7 +155,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         )
         #: The batched core with one rope: physics, reward, observation and info.
         self.core = core = RopeSwayCore(c, 1)
-        self.plant = RopePlant(core.plant_model, c.dt, c.substeps, batch=core.plant)
+        #: The plant: a :class:`RopePlant` (a batch of one), or the core's :class:`TripPlant` with a moving car.
+        self.plant: Any = core.plant
+        if isinstance(core.plant, BatchPlant):
+            self.plant = RopePlant(core.plant_model, c.dt, c.substeps, batch=core.plant)
         self.action_space, self.observation_space = spaces(core)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / c.decision_period))}
@@ -229,7 +232,8 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         blowup = bool(blown[0])
         if blowup:
             self._reset_needed = (
-                f"the episode ended in a numerical blow-up at t = {self.plant.t:g} s: call reset() before step()"
+                f"the episode ended in a numerical blow-up at t = {float(self.core.plant.t[0]):g} s: call reset()"
+                " before step()"
             )
         if self.render_mode == "human":
             self.render()
