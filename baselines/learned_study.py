@@ -12,6 +12,8 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   families (``ropesway_gym.building``): trained on ``building_random`` with the sensor noise level (0.5-2 cm) and
   the actuator delay (3-8 samples) randomised per episode, scored on held-out seeds of ``building_random``, on
   ``building_heldout`` and on ``disturbed_ood``, under the nominal noise and delay.
+- ``car_trip``: the paper plant with the car travelling through the resonant length (``scenario="car_trip"``,
+  ``ropesway_gym.trip``), noise and delay randomised as the building's, scored on held-out trips.
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -64,10 +66,12 @@ from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import get_task
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANTS = ("decay_1m", "paper", "building", "building_converged")
+PLANTS = ("decay_1m", "paper", "building", "building_converged", "car_trip")
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
-SCENARIO_PLANTS: dict[str, dict[str, Any]] = {"paper": {}, "building": {}, "building_converged": {"plant": "converged"}}
+SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
+    "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "car_trip": {},
+}  # fmt: skip
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
 #: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
@@ -89,7 +93,7 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-BUDGETS["building"] = BUDGETS["building_converged"] = BUDGETS["paper"]
+BUDGETS["building"] = BUDGETS["building_converged"] = BUDGETS["car_trip"] = BUDGETS["paper"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -108,6 +112,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     "paper": {"scenario": "random"},
     "building": {"scenario": "building_random", **RANDOMISED},
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
+    "car_trip": {"scenario": "car_trip", **RANDOMISED},
 }
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
@@ -223,8 +228,10 @@ BUILDING_TESTS = {
     "building_random": (1_500_000, 20), "building_heldout": (1_600_000, 20), "disturbed_ood": (1_400_000, 20),
 }  # fmt: skip
 #: Per scenario plant: its test suite, and the test the targets are read on (in the training range, held out).
+#: The moving car's held-out trips (nominal noise and delay).
+CAR_TESTS = {"car_trip": (1_700_000, 20)}
 SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
-          "building_converged": (BUILDING_TESTS, "building_random")}  # fmt: skip
+          "building_converged": (BUILDING_TESTS, "building_random"), "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
 #: train.py's validation set: seeds 10_000 + i, 10 episodes.
 VALIDATION = (10_000, 10)
 #: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
@@ -685,6 +692,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "decay_1m"
             else " (2-mode paper plant, held-out scenarios)"
             if plant == "paper"
+            else " (2-mode paper plant, the car travelling through resonance)"
+            if plant == "car_trip"
             else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
         )
     )
@@ -736,7 +745,7 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------------- shipping
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
-           "building_converged": "RopeSway-v0_5"}  # fmt: skip
+           "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6"}  # fmt: skip
 
 
 def ship_best(args: argparse.Namespace) -> None:

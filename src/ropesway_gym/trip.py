@@ -55,6 +55,18 @@ def _trip_at(knots: Array, states: Array, jerk: Array, t: float) -> tuple[float,
 
 
 @njit(cache=True)
+def _kinematics(knots: Array, states: Array, jerk: Array, t: Array, out: Array) -> None:
+    """``out[b]`` = ``l, l', l'', l'''`` of rope ``b``'s trip at ``t[b]``."""
+    for b in range(t.size):
+        l, ld, ldd = _trip_at(knots[b], states[b], jerk[b], t[b])
+        out[b, 0], out[b, 1], out[b, 2] = l, ld, ldd
+        k = 0
+        while k < 6 and t[b] >= knots[b, k + 1]:
+            k += 1
+        out[b, 3] = jerk[b, k] if knots[b, 0] <= t[b] < knots[b, 7] else 0.0
+
+
+@njit(cache=True)
 def _system(
     l: float, ld: float, ldd: float, roof: Array, U: float, con: Array, Q: Array, R: Array, OD: Array, DD: Array,
     P: Array, OP: Array, M_out: Array, C_out: Array, K_out: Array, F_out: Array,
@@ -209,10 +221,13 @@ class TripPlant:
         for i in range(self.n_envs):
             self._set_trip(i, self.trips[i])
         self._A2 = GL2_A @ GL2_A
+        self._kin = np.zeros((self.n_envs, 4))
+        self._kin_t: Array | None = None
 
     def _set_trip(self, i: int, trip: CarTrip) -> None:
         self.trips[i] = trip
         self._knots[i], self._states[i], self._jerk[i] = trip.table()
+        self._kin_t = None
 
     def reset(
         self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, trip: CarTrip, t: float = 0.0
@@ -242,8 +257,12 @@ class TripPlant:
         return self.z[:, 1]
 
     def kinematics(self) -> Array:
-        """``(l, l', l'', l''')`` of every rope now, shape ``(n_envs, 4)``."""
-        return np.stack([trip.state(ti) for trip, ti in zip(self.trips, self.t, strict=True)])
+        """``(l, l', l'', l''')`` of every rope now, shape ``(n_envs, 4)`` (:meth:`CarTrip.state`, batched)."""
+        if self._kin_t is not self.t:  # once per new time array (each run and reset makes one)
+            self._kin = np.empty((self.n_envs, 4))  # a new array: views handed out stay valid
+            _kinematics(self._knots, self._states, self._jerk, self.t, self._kin)
+            self._kin_t = self.t
+        return self._kin
 
     def basis(self, xi: ArrayLike) -> Array:
         """The moving modes ``psi_j(xi) / sqrt(l)`` of every rope at span fractions ``xi`` (from the machine room),
