@@ -10,6 +10,7 @@ sway itself).
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import gymnasium as gym
@@ -177,3 +178,31 @@ def test_lyapunov_estimate_follows_the_length() -> None:
             chi = (1 - xi_d) * np.sqrt(2) * np.pi * np.cos(np.pi * xi_d) - 0.5 * np.sqrt(2) * np.sin(np.pi * xi_d)
             v_d = v_static + q1 * (l_dot / l) * chi / np.sqrt(l)
             assert s == pytest.approx(v_static * v_d, rel=1e-9)
+
+
+def test_batched_kinematics_are_the_trips() -> None:
+    """TripPlant's compiled ``(l, l', l'', l''')`` equal :meth:`CarTrip.state` before, inside (knots included) and
+    after each trip."""
+    trips = [CarTrip(300.0, 50.0, 5.0), CarTrip(60.0, 380.0, 2.0, v_max=3.0), CarTrip(100.0, 120.0, 0.0)]
+    plant = TripPlant(P, 2, 0.01, 1, 3)
+    for i, trip in enumerate(trips):
+        plant.reset(i, np.zeros(2), np.zeros(2), Harmonic(0.1, 0.1), trip)
+    times = list(np.linspace(-5.0, 200.0, 301)) + [k for trip in trips for k in trip.knots]
+    for T in times:
+        plant.t = np.full(3, T) + np.array([0.0, 0.3, 1.1])
+        ref = np.stack([trip.state(t) for trip, t in zip(trips, plant.t, strict=True)])
+        np.testing.assert_allclose(plant.kinematics(), ref, rtol=1e-12, atol=1e-9)
+
+
+def test_car_trip_benchmark_quick(tmp_path) -> None:
+    """``baselines/car_trip_benchmark.py --quick`` runs every policy it names and writes its table."""
+    from script_loader import load_script
+
+    bench = load_script("car_trip_benchmark", "baselines/car_trip_benchmark.py")
+    bench.main(["--quick", "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "car_trip_benchmark.json").read_text())
+    assert res["best_constant"] in bench.CONSTANTS
+    assert {"zero", "control_1_t (follows l)", "control_2_t (follows l)"} <= set(res["policies"])
+    base = res["policies"][f"constant {res['best_constant'] / 1e3:g} kN s/m"]
+    assert base["rms_vs_best"][0] == 0.0
+    assert "| control_1_t (follows l) |" in (tmp_path / "car_trip_benchmark.md").read_text()
