@@ -25,7 +25,7 @@ from ropesway_gym.moving import CarTrip, MovingModes, building_ends, simulate
 from ropesway_gym.params import RopeParams
 from ropesway_gym.policies import make_reference
 from ropesway_gym.scenarios import RESONANT_LENGTHS, get_scenario
-from ropesway_gym.trip import SPEED_SCALE, TripPlant
+from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes
 
 P = RopeParams()
 
@@ -51,7 +51,7 @@ def test_trip_plant_matches_an_adaptive_solver(n_modes: int) -> None:
                     rtol=1e-11, atol=1e-13).x[-1] for u in U]  # fmt: skip
     errors = []
     for substeps in (1, 2):
-        plant = TripPlant(P, n_modes, 0.01, substeps, 2)
+        plant = TripModes(P, n_modes, 0.01, substeps, 2)
         for i in range(2):
             plant.reset(i, x0[:n_modes], x0[n_modes:], Harmonic(A, f, ph), trip)
         for _ in range(60):
@@ -62,10 +62,49 @@ def test_trip_plant_matches_an_adaptive_solver(n_modes: int) -> None:
     assert 10.0 < errors[0][0] / errors[1][0] < 22.0, errors  # order 4
 
 
+def test_element_kernel_is_the_moving_grid_step() -> None:
+    """TripElements' compiled step (block elimination) is :func:`ropesway_gym.moving.simulate`'s Gauss step with its
+    banded solve, at the same fixed steps, through a trip's knots with the building moving: the same arithmetic
+    up to the order of operations (measured 4e-13 of the largest state entry, 40 and 200 elements)."""
+    from ropesway_gym.moving import _gauss_step
+
+    trip = CarTrip(385.0, 60.0, t0=3.0)
+    A, f, ph = 0.1, 0.09, 0.3
+    ends = building_ends(P, trip, harmonic_roof(A, f, ph))
+    plant = TripElements(P, 40, 2, 0.01, 1, 2)
+    U = np.array([0.0, 3.0e4])
+    for i in range(2):
+        plant.reset(i, np.array([0.5, 0.1]), np.zeros(2), Harmonic(A, f, ph), trip)
+    x0 = plant.z[0].ravel().copy()
+    for _ in range(20):
+        plant.run(np.repeat(U[:, None], 100, axis=1))
+    for i in range(2):
+        x = x0.copy()
+        for k in range(2000):
+            x = _gauss_step(plant.grid, trip, ends, float(U[i]), k * 0.01, 0.01, x, True)
+        assert np.abs(plant.z[i].ravel() - x).max() < 1e-10 * np.abs(x).max()
+
+
+def test_element_plant_at_rest_is_the_converged_plant() -> None:
+    """With the car parked at the nominal length the moving grid is the static converged plant's grid: the same
+    energy and sine coordinates for the same initial sway (the projections differ by the quadrature, 2e-5)."""
+    from ropesway_gym.converged import ConvergedRopeModel
+    from ropesway_gym.plant import BatchPlant
+
+    q, qd = np.array([0.7, -0.2]), np.array([0.1, 0.05])
+    static = BatchPlant(ConvergedRopeModel(P, 200, 2), 0.01)
+    static.reset(0, q, qd, Harmonic(0.0, 0.1))
+    moving = TripElements(P, 200, 2, 0.01)
+    moving.reset(0, q, qd, Harmonic(0.0, 0.1), CarTrip(P.l, P.l))
+    assert moving.energy()[0] == pytest.approx(static.energy()[0], rel=1e-9)
+    np.testing.assert_allclose(moving.q[0], q, atol=1e-4)
+    assert moving.damper_velocity()[0] == pytest.approx(float(qd @ psi(np.arange(1, 3), P.xi_d)) / np.sqrt(P.l))
+
+
 def test_trip_plant_energy_is_the_static_one_at_rest() -> None:
     """With the car parked the plant's ``V`` is the static model's ``q_dot' M q_dot / 2 + q' K q / 2`` at that
     length, to round-off."""
-    plant = TripPlant(P, 3, 0.01)
+    plant = TripModes(P, 3, 0.01)
     q, qd = np.array([0.3, -0.1, 0.05]), np.array([0.02, 0.1, -0.3])
     plant.reset(0, q, qd, Harmonic(0.0, 0.1), CarTrip(200.0, 200.0))
     static = RopeModel(replace(P, l=200.0), 3)
@@ -138,8 +177,7 @@ def test_car_trip_is_seeded() -> None:
 
 @pytest.mark.parametrize(
     ("kwargs", "name"),
-    [({"plant": "converged"}, "plant"), ({"observation": "state"}, "observation"),
-     ({"rope_variants": ({"l": 300.0},)}, "rope_variants")],
+    [({"observation": "state"}, "observation"), ({"rope_variants": ({"l": 300.0},)}, "rope_variants")],
 )  # fmt: skip
 def test_car_trip_refuses_what_it_does_not_support(kwargs: dict, name: str) -> None:
     with pytest.raises(ValueError, match=rf"scenario='car_trip': {name}="):
@@ -184,7 +222,7 @@ def test_batched_kinematics_are_the_trips() -> None:
     """TripPlant's compiled ``(l, l', l'', l''')`` equal :meth:`CarTrip.state` before, inside (knots included) and
     after each trip."""
     trips = [CarTrip(300.0, 50.0, 5.0), CarTrip(60.0, 380.0, 2.0, v_max=3.0), CarTrip(100.0, 120.0, 0.0)]
-    plant = TripPlant(P, 2, 0.01, 1, 3)
+    plant = TripModes(P, 2, 0.01, 1, 3)
     for i, trip in enumerate(trips):
         plant.reset(i, np.zeros(2), np.zeros(2), Harmonic(0.1, 0.1), trip)
     times = list(np.linspace(-5.0, 200.0, 301)) + [k for trip in trips for k in trip.knots]

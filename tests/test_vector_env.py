@@ -72,7 +72,7 @@ def run_side_by_side(n: int, steps: int, max_episode_steps: int, seed: int = 0, 
         for s in sorted(SCENARIOS)
         for o in ("sway", "state")
         for p in ("paper", "converged")
-        if not SCENARIOS[s].moving or (o, p) == ("sway", "paper")  # what a moving car supports
+        if not SCENARIOS[s].moving or o == "sway"  # what a moving car supports
     ],
 )
 def test_same_transitions_as_single_envs(scenario: str, observation: str, plant: str) -> None:

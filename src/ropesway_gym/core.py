@@ -21,7 +21,7 @@ from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import BatchPlant, PlantModel
 from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
-from ropesway_gym.trip import SPEED_SCALE, TripPlant
+from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, TripPlant
 
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
@@ -85,12 +85,15 @@ class RopeSwayCore:
         self.plant: BatchPlant | TripPlant
         if self.moving:
             for name, value, ok, allowed in (
-                ("plant", c.plant, c.plant == "paper", "'paper' with a moving-car scenario (so far)"),
                 ("observation", c.observation, c.observation == "sway", "'sway' with a moving-car scenario"),
                 ("rope_variants", c.rope_variants, c.rope_variants is None, "None with a moving-car scenario"),
             ):
                 require(ok, name, value, allowed, f"scenario={c.scenario_spec.name!r}: ")
-            self.plant = TripPlant(self.params, c.n_modes, c.dt, c.substeps, n)
+            if c.plant == "paper":
+                self.plant = TripModes(self.params, c.n_modes, c.dt, c.substeps, n)
+            else:
+                n_el = DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements
+                self.plant = TripElements(self.params, n_el, c.n_modes, c.dt, c.substeps, n)
             self.sensor_xi = np.asarray(c.positions, dtype=float) / self.params.l
         else:
             self.plant = BatchPlant(self.plant_model, c.dt, c.substeps, n, variants=self.plant_models[1:])

@@ -299,6 +299,17 @@ class MovingElements:
         self._K_up1 = assemble(e_up, (0.5 * (eta_a + eta_b) / d_eta)[:, None, None] * stiff)  # times rho (g - a)
         self._G_up = assemble(e_up, ((eta_b**3 - eta_a**3) / (3 * d_eta**2))[:, None, None] * stiff)  # times L
 
+    def pieces(self) -> tuple[Array, Array, Array]:
+        """The fixed tridiagonal pieces as diagonals, shape (8, 3, N) (sub, main, super; ``sub[0]``, ``super[-1]``
+        unused), in the order ``M_low, M_up, A_up, K_low_g, K_low_cs, K_up0, K_up1, G_up`` (their factors in
+        :meth:`system`), and the grid's fixed parts: the lower nodes' heights and the upper nodes' fractions ``eta``."""
+        out = np.zeros((8, 3, self.n_dof))
+        mats = (self._M_low, self._M_up, self._A_up, self._K_low_g, self._K_low_cs, self._K_up0, self._K_up1,
+                self._G_up)  # fmt: skip
+        for k, X in enumerate(mats):
+            out[k, 0, 1:], out[k, 1], out[k, 2, :-1] = np.diagonal(X, -1), np.diagonal(X), np.diagonal(X, 1)
+        return out, self._z_low.copy(), self._eta.copy()
+
     def nodes(self, l: float) -> Array:
         """Node heights above the car (m) at rope length ``l``."""
         L = l - self.params.l_dp

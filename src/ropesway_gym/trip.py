@@ -1,14 +1,15 @@
-r"""The moving car in the environment: ``n_envs`` ropes of the paper plant, each on its own car trip, stepped
-together in one compiled loop.
+r"""The moving car in the environment: ``n_envs`` ropes, each on its own car trip, stepped together in one compiled
+loop, on either plant.
 
-This is :class:`ropesway_gym.moving.MovingModes` (the Galerkin model with the moving modes
-``psi_j(y / l(t)) / sqrt(l(t))`` and the derived terms of :func:`ropesway_gym.model.galerkin_matrices`) in the
-form :class:`ropesway_gym.core.RopeSwayCore` steps: each sample the damper coefficient is held, and the
-two-stage Gauss-Legendre method of :func:`ropesway_gym.moving.simulate` advances
-``M q'' + (C + U C~) q' + (K + U K~) q = F + U F~`` with the matrices at the stage times. Those matrices are
-fixed integrals (:class:`ropesway_gym.model.ModeIntegrals`) times scalars of ``(l, l', l'', a)`` and the
-mode values at the damper, so a step assembles them from ``O(N^2)`` numbers and solves the ``2 N`` stage
-equations: no Python per step.
+:class:`TripModes` is :class:`ropesway_gym.moving.MovingModes` (the Galerkin model with the moving modes
+``psi_j(y / l(t)) / sqrt(l(t))`` and the derived terms of :func:`ropesway_gym.model.galerkin_matrices`),
+:class:`TripElements` is :class:`ropesway_gym.moving.MovingElements` (linear elements on the grid that follows
+``l(t)``, the damper on a node), both in the form :class:`ropesway_gym.core.RopeSwayCore` steps: each sample the
+damper coefficient is held, and the two-stage Gauss-Legendre method of :func:`ropesway_gym.moving.simulate` advances
+``M x'' + C x' + K x = F`` with the damper's terms and the matrices at the stage times. Those matrices are fixed
+pieces (the mode integrals of :class:`ropesway_gym.model.ModeIntegrals`; the grid's tridiagonal pieces) times
+scalars of ``(l, l', l'', a)``, so a step assembles them without Python and solves the stage equations: a dense
+``2 N`` solve for the modes, a block-tridiagonal one (2 x 2 blocks, O(N)) for the elements.
 
 The building: the machine room moves with the disturbance's first three channels ``(f1, f1', f1'')`` (the roof),
 and the car with the building's mode ``sin(pi h / (2 H))`` at its own height ``h = H - l(t)``, differentiated
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from ropesway_gym.disturbances import Disturbance, DisturbanceBank
 from ropesway_gym.integrator import GL2_A, GL2_C
 from ropesway_gym.model import ModeIntegrals, psi
-from ropesway_gym.moving import CarTrip
+from ropesway_gym.moving import CarTrip, MovingElements
 from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
@@ -67,6 +68,23 @@ def _kinematics(knots: Array, states: Array, jerk: Array, t: Array, out: Array) 
 
 
 @njit(cache=True)
+def _ends(l: float, ld: float, ldd: float, roof: Array, H: float) -> tuple[float, float, float, float, float]:
+    """The car end and the line from the roof motion ``roof = (x, x', x'')``: the car moves with the building's
+    mode at its height ``h = H - l`` (:func:`ropesway_gym.moving.building_ends`); returns ``f2'``, ``f2''`` and
+    ``D = f1 - f2`` with the slope rates of :func:`ropesway_gym.model.line_rates`."""
+    x, xd, xdd = roof[0], roof[1], roof[2]
+    k = math.pi / (2 * H)
+    hd, hdd = -ld, -ldd
+    s, c = math.sin(k * (H - l)), math.cos(k * (H - l))
+    f2 = s * x
+    f2d = k * c * hd * x + s * xd
+    f2dd = -k * k * s * hd * hd * x + k * c * hdd * x + 2 * k * c * hd * xd + s * xdd
+    D, Dd, Ddd = x - f2, xd - f2d, xdd - f2dd
+    nu = ld / l
+    return f2d, f2dd, D, Dd - nu * D, Ddd - 2 * nu * Dd - (ldd / l - 2 * nu * nu) * D
+
+
+@njit(cache=True)
 def _system(
     l: float, ld: float, ldd: float, roof: Array, U: float, con: Array, Q: Array, R: Array, OD: Array, DD: Array,
     P: Array, OP: Array, M_out: Array, C_out: Array, K_out: Array, F_out: Array,
@@ -78,17 +96,7 @@ def _system(
     n = P.size
     a = ldd  # the car's acceleration (CarTrip.kinematics)
     nu = ld / l
-    # The car end: the building's mode at the car's height h = H - l.
-    x, xd, xdd = roof[0], roof[1], roof[2]
-    k = math.pi / (2 * H)
-    hd, hdd = -ld, -ldd
-    s, c = math.sin(k * (H - l)), math.cos(k * (H - l))
-    f2 = s * x
-    f2d = k * c * hd * x + s * xd
-    f2dd = -k * k * s * hd * hd * x + k * c * hdd * x + 2 * k * c * hd * xd + s * xdd
-    D, Dd, Ddd = x - f2, xd - f2d, xdd - f2dd  # line_rates
-    slope_t = Dd - nu * D
-    slope_tt = Ddd - 2 * nu * Dd - (ldd / l - 2 * nu * nu) * D
+    f2d, f2dd, D, slope_t, slope_tt = _ends(l, ld, ldd, roof, H)
     xi_d = (l - l_dp) / l
     sq = math.sqrt(l)
     kT1 = rho / l * (g - a)
@@ -177,18 +185,158 @@ def _run(
         z[b, 1] = v
 
 
-class TripPlant:
-    """``n_envs`` ropes of :class:`~ropesway_gym.moving.MovingModes` (``n_modes`` modes), each with its own car trip,
-    time and disturbance: the part of :class:`ropesway_gym.plant.BatchPlant` the env core uses, for a moving car.
+@njit(cache=True)
+def _element_system(
+    l: float, ld: float, ldd: float, roof: Array, U: float, con: Array, pieces: Array, z_low: Array, eta: Array,
+    d: int, M_out: Array, C_out: Array, K_out: Array, F_out: Array,
+) -> None:  # fmt: skip
+    """The moving grid's tridiagonal ``M, C, K`` (as (3, N) diagonals) and ``F`` at ``(l, l', l'')``: the sums of
+    fixed pieces of :meth:`ropesway_gym.moving.MovingElements.system` and its load."""
+    rho, c_p, g, m_e, M_cs, l_dp, H, relative = con[0], con[1], con[2], con[3], con[4], con[5], con[6], con[7]
+    n = F_out.size
+    a = ldd
+    L, ga = l - l_dp, g - a
+    mu = ld / L
+    T_d = (m_e + rho * l_dp) * ga + 0.5 * M_cs * g
+    kA = rho * ldd / L + c_p * mu
+    for r in range(3):
+        for e in range(n):
+            M0 = pieces[0, r, e] + L * pieces[1, r, e]
+            A = L * pieces[2, r, e]
+            K_T = ga * pieces[3, r, e] + pieces[4, r, e] + T_d / L * pieces[5, r, e] + rho * ga * pieces[6, r, e]
+            M_out[r, e] = rho * M0
+            C_out[r, e] = c_p * M0 - 2 * rho * mu * A
+            K_out[r, e] = K_T - kA * A - rho * mu * mu * L * pieces[7, r, e]
+    C_out[1, d] += U
+    # The load F_i = int N_i [alpha + gamma z] (MovingElements._load), on the nodes at this length.
+    f2d, f2dd, D, slope_t, slope_tt = _ends(l, ld, ldd, roof, H)
+    alpha = -rho * f2dd - c_p * f2d + rho * ga * D / l
+    gamma = -(rho * slope_tt + c_p * slope_t) / l
+    n_low = z_low.size - 1  # the damper's node index among all nodes
+    for i in range(1, n + 1):  # all-node index of interior node i - 1
+        za = z_low[i - 1] if i - 1 <= n_low else l_dp + eta[i - 1 - n_low] * L
+        zi = z_low[i] if i <= n_low else l_dp + eta[i - n_low] * L
+        zb = z_low[i + 1] if i + 1 <= n_low else l_dp + eta[i + 1 - n_low] * L
+        h0, h1 = zi - za, zb - zi
+        F_out[i - 1] = alpha * 0.5 * (h0 + h1) + gamma * (h0 * (za + 2 * zi) + h1 * (2 * zi + zb)) / 6.0
+    ubar_t = f2d + (l_dp / l) * slope_t
+    if relative > 0.5:
+        ubar_t -= f2d
+    F_out[d] -= U * ubar_t
 
-    The state ``z[i] = (q, q')`` holds the moving-mode coefficients (shape ``(n_envs, 2, N)``); :attr:`q`,
-    :attr:`q_dot` are the same. :meth:`energy` is the Lyapunov function of the Galerkin coordinates at the current
-    length, ``V = rho |q'|^2 / 2 + q' K_T q / 2`` with the tension stiffness ``K_T(l, a)`` (eq. lyapunov1-t; at rest
-    the static model's ``V``).
+
+@njit(cache=True)
+def _tri_mv(X: Array, x: Array, i: int) -> float:
+    """Row ``i`` of the tridiagonal ``X`` (diagonals (3, N)) times ``x``."""
+    s = X[1, i] * x[i]
+    if i > 0:
+        s += X[0, i] * x[i - 1]
+    if i < x.size - 1:
+        s += X[2, i] * x[i + 1]
+    return s
+
+
+@njit(cache=True)
+def _run_elements(
+    z: Array, t: Array, U: Array, f: Array, dt: float, substeps: int, knots: Array, states: Array, jerk: Array,
+    con: Array, pieces: Array, z_low: Array, eta: Array, d: int, A: Array, A2: Array, c: Array,
+    bad: NDArray[np.intp],
+) -> None:  # fmt: skip
+    """:func:`_run` for the moving grid: the stage equations, interleaved by node, are block tridiagonal with 2 x 2
+    blocks (``moving._gauss_step``'s banded (3, 3) system), solved by block elimination: O(N) per step."""
+    B, K = U.shape
+    n = z.shape[2]
+    h = dt / substeps
+    Ms = np.empty((2, 3, n))
+    Cs = np.empty((2, 3, n))
+    Ks = np.empty((2, 3, n))
+    Fs = np.empty((2, n))
+    blk = np.empty((3, n, 2, 2))  # sub, diagonal, super blocks per node
+    rhs = np.empty((n, 2))
+    Dinv = np.empty((n, 2, 2))
+    for b in range(B):
+        bad[b] = -1
+        q = z[b, 0].copy()
+        v = z[b, 1].copy()
+        w = np.empty(n)
+        for k in range(K):
+            for m in range(substeps):
+                t0 = t[b] + k * dt + m * h
+                for i in range(2):
+                    l, ld, ldd = _trip_at(knots[b], states[b], jerk[b], t0 + c[i] * h)
+                    roof = f[b, (k * substeps + m) * 2 + i]
+                    _element_system(l, ld, ldd, roof, U[b, k], con[b], pieces, z_low, eta, d, Ms[i], Cs[i], Ks[i],
+                                    Fs[i])  # fmt: skip
+                for i in range(2):
+                    for e in range(n):
+                        w[e] = q[e] + h * c[i] * v[e]
+                    for e in range(n):
+                        rhs[e, i] = Fs[i, e] - _tri_mv(Cs[i], v, e) - _tri_mv(Ks[i], w, e)
+                        for r in range(3):
+                            for j in range(2):
+                                blk[r, e, i, j] = (
+                                    (Ms[i, r, e] if i == j else 0.0) + h * A[i, j] * Cs[i, r, e]
+                                    + h * h * A2[i, j] * Ks[i, r, e]
+                                )  # fmt: skip
+                # Block elimination (Thomas): D_e = B_e - S_e D_{e-1}^-1 P_{e-1}, y_e = r_e - S_e D_{e-1}^-1 y_{e-1}.
+                for e in range(n):
+                    D00, D01, D10, D11 = blk[1, e, 0, 0], blk[1, e, 0, 1], blk[1, e, 1, 0], blk[1, e, 1, 1]
+                    if e > 0:
+                        S00, S01, S10, S11 = blk[0, e, 0, 0], blk[0, e, 0, 1], blk[0, e, 1, 0], blk[0, e, 1, 1]
+                        I = Dinv[e - 1]
+                        G00 = S00 * I[0, 0] + S01 * I[1, 0]
+                        G01 = S00 * I[0, 1] + S01 * I[1, 1]
+                        G10 = S10 * I[0, 0] + S11 * I[1, 0]
+                        G11 = S10 * I[0, 1] + S11 * I[1, 1]
+                        P = blk[2, e - 1]
+                        D00 -= G00 * P[0, 0] + G01 * P[1, 0]
+                        D01 -= G00 * P[0, 1] + G01 * P[1, 1]
+                        D10 -= G10 * P[0, 0] + G11 * P[1, 0]
+                        D11 -= G10 * P[0, 1] + G11 * P[1, 1]
+                        r0, r1 = rhs[e - 1, 0], rhs[e - 1, 1]
+                        rhs[e, 0] -= G00 * r0 + G01 * r1
+                        rhs[e, 1] -= G10 * r0 + G11 * r1
+                    det = D00 * D11 - D01 * D10
+                    Dinv[e, 0, 0], Dinv[e, 0, 1] = D11 / det, -D01 / det
+                    Dinv[e, 1, 0], Dinv[e, 1, 1] = -D10 / det, D00 / det
+                for e in range(n - 1, -1, -1):  # back substitution, in place: rhs[e] becomes (k1_e, k2_e)
+                    r0, r1 = rhs[e, 0], rhs[e, 1]
+                    if e < n - 1:
+                        P = blk[2, e]
+                        r0 -= P[0, 0] * rhs[e + 1, 0] + P[0, 1] * rhs[e + 1, 1]
+                        r1 -= P[1, 0] * rhs[e + 1, 0] + P[1, 1] * rhs[e + 1, 1]
+                    I = Dinv[e]
+                    rhs[e, 0] = I[0, 0] * r0 + I[0, 1] * r1
+                    rhs[e, 1] = I[1, 0] * r0 + I[1, 1] * r1
+                for e in range(n):
+                    k1, k2 = rhs[e, 0], rhs[e, 1]
+                    ka0 = v[e] + h * (A[0, 0] * k1 + A[0, 1] * k2)
+                    ka1 = v[e] + h * (A[1, 0] * k1 + A[1, 1] * k2)
+                    q[e] += 0.5 * h * (ka0 + ka1)
+                    v[e] += 0.5 * h * (k1 + k2)
+            finite = True
+            for e in range(n):
+                if not (math.isfinite(q[e]) and math.isfinite(v[e])):
+                    finite = False
+            if not finite:
+                bad[b] = k
+                break
+        z[b, 0] = q
+        z[b, 1] = v
+
+
+class TripPlant:
+    """``n_envs`` ropes with a moving car, each with its own car trip, time and disturbance: the part of
+    :class:`ropesway_gym.plant.BatchPlant` the env core uses. :class:`TripModes` (the paper plant) and
+    :class:`TripElements` (the converged plant) implement it.
+
+    The state ``z`` has shape ``(n_envs, 2, N)``: the plant's coordinates and their rates. :meth:`energy` is the
+    Lyapunov function of those coordinates at the current length, ``V = x_dot' M x_dot / 2 + x' K_T x / 2`` with the
+    tension stiffness ``K_T(l, a)`` (eq. lyapunov1-t; with the car at rest the static model's ``V``).
 
     Args:
         params: the rope (its ``l`` the nominal length; each trip sets its own).
-        n_modes: Galerkin modes.
+        n_dof: the plant's coordinates.
         dt: sampling time (s); the damper coefficient is held over each sample.
         substeps: Gauss-Legendre steps per sample.
         n_envs: number of ropes.
@@ -196,13 +344,10 @@ class TripPlant:
 
     varied = False
 
-    def __init__(self, params: RopeParams, n_modes: int, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
-        self.params = params
-        self.n_modes = n = int(n_modes)
+    def __init__(self, params: RopeParams, n_dof: int, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
+        self.params = p = params
+        self.n_dof = int(n_dof)
         self.dt, self.substeps, self.n_envs = float(dt), int(substeps), int(n_envs)
-        I = ModeIntegrals.compute(n)
-        self._I = (I.om_p_d, I.om2_d_d, I.om_d_d, I.d_d, I.p, I.p - I.x_p)
-        p = params
         self._con = np.tile(
             [p.rho, p.c_p, p.g, p.m_e / p.n_ropes, p.M_cs / p.n_ropes, p.l_dp, p.H,
              float(p.damper_velocity == "relative")],
@@ -212,17 +357,17 @@ class TripPlant:
         h = self.dt / self.substeps
         self._sub = (np.arange(self.substeps)[:, None] * h + GL2_C * h).reshape(-1)
         self.t = np.zeros(self.n_envs)
-        self.z = np.zeros((self.n_envs, 2, n))
+        self.z = np.zeros((self.n_envs, 2, self.n_dof))
         self.variant = np.zeros(self.n_envs, np.intp)
         self.trips: list[CarTrip] = [CarTrip(p.l, p.l)] * self.n_envs
         self._knots = np.zeros((self.n_envs, 8))
         self._states = np.zeros((self.n_envs, 8, 3))
         self._jerk = np.zeros((self.n_envs, 7))
+        self._kin = np.zeros((self.n_envs, 4))
+        self._kin_t: Array | None = None
         for i in range(self.n_envs):
             self._set_trip(i, self.trips[i])
         self._A2 = GL2_A @ GL2_A
-        self._kin = np.zeros((self.n_envs, 4))
-        self._kin_t: Array | None = None
 
     def _set_trip(self, i: int, trip: CarTrip) -> None:
         self.trips[i] = trip
@@ -232,72 +377,31 @@ class TripPlant:
     def reset(
         self, i: int, q: ArrayLike, q_dot: ArrayLike, disturbance: Disturbance, trip: CarTrip, t: float = 0.0
     ) -> None:
-        """Rope ``i`` to the moving-mode state ``(q, q')`` at time ``t``, with a new disturbance (its first three
-        channels move the machine room) and car trip."""
-        if trip.l0 > self.params.H or trip.l1 > self.params.H or min(trip.l0, trip.l1) <= self.params.l_dp:
+        """Rope ``i`` at time ``t`` to the deflection of the moving-mode coefficients ``(q, q')`` (the car at rest
+        then), with a new disturbance (its first three channels move the machine room) and car trip."""
+        p = self.params
+        if max(trip.l0, trip.l1) > p.H or min(trip.l0, trip.l1) <= 2 * p.l_dp:
             raise ValueError(
-                f"trip={trip!r} is not allowed: its lengths must be in (l_dp, H] = ({self.params.l_dp}, "
-                f"{self.params.H}] m"
+                f"trip={trip!r} is not allowed: its lengths must be in (2 l_dp, H] = ({2 * p.l_dp}, {p.H}] m"
             )
-        n = self.n_modes
+        l, l_dot, _, _ = trip.state(float(t))
+        q, q_dot = np.atleast_1d(np.asarray(q, float)), np.atleast_1d(np.asarray(q_dot, float))
+        if l_dot != 0.0 and (q.any() or q_dot.any()):
+            raise ValueError(f"t={t!r} is not allowed: a rope that starts deflected needs the car at rest then")
         self.z = self.z.copy()
-        self.z[i, 0] = np.broadcast_to(np.asarray(q, float), (n,))
-        self.z[i, 1] = np.broadcast_to(np.asarray(q_dot, float), (n,))
+        self.z[i] = self._from_modes(q, q_dot, float(l))
         self.disturbances.set(i, disturbance)
         self._set_trip(i, trip)
         self.t = self.t.copy()
         self.t[i] = float(t)
 
-    @property
-    def q(self) -> Array:
-        return self.z[:, 0]
-
-    @property
-    def q_dot(self) -> Array:
-        return self.z[:, 1]
-
     def kinematics(self) -> Array:
-        """``(l, l', l'', l''')`` of every rope now, shape ``(n_envs, 4)`` (:meth:`CarTrip.state`, batched)."""
+        """``l, l', l'', l'''`` of every rope now, shape ``(n_envs, 4)`` (:meth:`CarTrip.state`, batched)."""
         if self._kin_t is not self.t:  # once per new time array (each run and reset makes one)
             self._kin = np.empty((self.n_envs, 4))  # a new array: views handed out stay valid
             _kinematics(self._knots, self._states, self._jerk, self.t, self._kin)
             self._kin_t = self.t
         return self._kin
-
-    def basis(self, xi: ArrayLike) -> Array:
-        """The moving modes ``psi_j(xi) / sqrt(l)`` of every rope at span fractions ``xi`` (from the machine room),
-        shape ``(n_envs, N, len(xi))``."""
-        l = self.kinematics()[:, 0]
-        return psi(np.arange(1, self.n_modes + 1), np.atleast_1d(xi))[None] / np.sqrt(l)[:, None, None]
-
-    def sway(self, xi: ArrayLike) -> Array:
-        """The Galerkin part of the sway (relative to the line between the ends, as the static sensors read it) at
-        span fractions ``xi``, shape ``(n_envs, len(xi))``, m."""
-        return np.einsum("bn,bnk->bk", self.q, self.basis(xi))
-
-    def damper_velocity(self) -> Array:
-        """The Galerkin part of the rope's velocity at the damper, which moves with the car:
-        ``phi_d' q' + phi_d_t' q``, ``phi_d_t = (l' / l) chi(xi_d) / sqrt(l)`` (m/s)."""
-        kin = self.kinematics()
-        l, ld = kin[:, 0], kin[:, 1]
-        xi_d = (l - self.params.l_dp) / l
-        j = np.arange(1, self.n_modes + 1)[None, :]
-        P = np.sqrt(2.0) * np.sin(j * np.pi * xi_d[:, None])
-        chi = (1 - xi_d[:, None]) * np.sqrt(2.0) * j * np.pi * np.cos(j * np.pi * xi_d[:, None]) - 0.5 * P
-        sq = np.sqrt(l)[:, None]
-        return np.sum(self.q_dot * P / sq + self.q * (ld / l)[:, None] * chi / sq, axis=1)
-
-    def energy(self) -> Array:
-        """``V = rho |q'|^2 / 2 + q' K_T(l, a) q / 2`` of each rope, J."""
-        p = self.params
-        kin = self.kinematics()
-        l, a = kin[:, 0], kin[:, 2]
-        _, _, OD, DD, _, _ = self._I
-        kT1 = p.rho / l * (p.g - a)
-        kT2 = (p.m_e / p.n_ropes * (p.g - a) + 0.5 * p.M_cs / p.n_ropes * p.g) / l**2
-        q, qd = self.q, self.q_dot
-        strain = kT1 * np.einsum("bi,ij,bj->b", q, OD, q) + kT2 * np.einsum("bi,ij,bj->b", q, DD, q)
-        return 0.5 * p.rho * np.sum(qd * qd, axis=1) + 0.5 * strain
 
     def roof(self) -> Array:
         """The machine room's ``f1`` now (n_envs,), m."""
@@ -311,11 +415,174 @@ class TripPlant:
         f = np.ascontiguousarray(self.disturbances.grid(self.t, K, self.dt, self._sub)[..., :3])
         z = self.z.copy()
         bad = np.empty(self.n_envs, np.intp)
-        Q, R, OD, DD, P, OP = self._I
-        _run(
-            z, self.t, np.ascontiguousarray(U, dtype=float), f, self.dt, self.substeps, self._knots, self._states,
-            self._jerk, self._con, Q, R, OD, DD, P, OP, GL2_A, self._A2, GL2_C, bad,
-        )  # fmt: skip
+        self._advance(z, np.ascontiguousarray(U, dtype=float), f, bad)
         self.z = z
         self.t = self.t + self.dt * np.where(bad < 0, K, bad + 1)
         return bad
+
+    # ---------------------------------------------------------------- each plant's own
+    def _from_modes(self, q: Array, q_dot: Array, l: float) -> Array:
+        raise NotImplementedError
+
+    def _advance(self, z: Array, U: Array, f: Array, bad: NDArray[np.intp]) -> None:
+        raise NotImplementedError
+
+    @property
+    def q(self) -> Array:
+        """The first ``n_modes`` moving-mode coefficients of the deflection, (n_envs, n_modes)."""
+        raise NotImplementedError
+
+    @property
+    def q_dot(self) -> Array:
+        raise NotImplementedError
+
+    def sway(self, xi: ArrayLike) -> Array:
+        """The Galerkin part of the sway (relative to the line between the ends, as the static sensors read it) at
+        span fractions ``xi`` from the machine room, shape ``(n_envs, len(xi))``, m."""
+        raise NotImplementedError
+
+    def damper_velocity(self) -> Array:
+        """The Galerkin part of the rope's velocity at the damper, which moves with the car (n_envs,), m/s."""
+        raise NotImplementedError
+
+    def energy(self) -> Array:
+        """``V`` of each rope (class docstring), J."""
+        raise NotImplementedError
+
+
+class TripModes(TripPlant):
+    """The paper plant with a moving car: :class:`~ropesway_gym.moving.MovingModes` of ``n_modes`` modes; ``z[i] =
+    (q, q')``, the moving-mode coefficients (:class:`TripPlant` for the arguments)."""
+
+    def __init__(self, params: RopeParams, n_modes: int, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
+        super().__init__(params, n_modes, dt, substeps, n_envs)
+        self.n_modes = int(n_modes)
+        I = ModeIntegrals.compute(self.n_modes)
+        self._I = (I.om_p_d, I.om2_d_d, I.om_d_d, I.d_d, I.p, I.p - I.x_p)
+
+    def _from_modes(self, q: Array, q_dot: Array, l: float) -> Array:
+        n = self.n_modes
+        return np.stack([np.broadcast_to(q, (n,)), np.broadcast_to(q_dot, (n,))])
+
+    def _advance(self, z: Array, U: Array, f: Array, bad: NDArray[np.intp]) -> None:
+        Q, R, OD, DD, P, OP = self._I
+        _run(z, self.t, U, f, self.dt, self.substeps, self._knots, self._states, self._jerk, self._con, Q, R, OD, DD,
+             P, OP, GL2_A, self._A2, GL2_C, bad)  # fmt: skip
+
+    @property
+    def q(self) -> Array:
+        return self.z[:, 0]
+
+    @property
+    def q_dot(self) -> Array:
+        return self.z[:, 1]
+
+    def basis(self, xi: ArrayLike) -> Array:
+        """The moving modes ``psi_j(xi) / sqrt(l)`` of every rope at span fractions ``xi`` (from the machine room),
+        shape ``(n_envs, N, len(xi))``."""
+        l = self.kinematics()[:, 0]
+        return psi(np.arange(1, self.n_modes + 1), np.atleast_1d(xi))[None] / np.sqrt(l)[:, None, None]
+
+    def sway(self, xi: ArrayLike) -> Array:
+        return np.einsum("bn,bnk->bk", self.q, self.basis(xi))
+
+    def damper_velocity(self) -> Array:
+        """``phi_d' q' + phi_d_t' q``, ``phi_d_t = (l' / l) chi(xi_d) / sqrt(l)`` (m/s)."""
+        kin = self.kinematics()
+        l, ld = kin[:, 0], kin[:, 1]
+        xi_d = (l - self.params.l_dp) / l
+        j = np.arange(1, self.n_modes + 1)[None, :]
+        P = np.sqrt(2.0) * np.sin(j * np.pi * xi_d[:, None])
+        chi = (1 - xi_d[:, None]) * np.sqrt(2.0) * j * np.pi * np.cos(j * np.pi * xi_d[:, None]) - 0.5 * P
+        sq = np.sqrt(l)[:, None]
+        return np.sum(self.q_dot * P / sq + self.q * (ld / l)[:, None] * chi / sq, axis=1)
+
+    def energy(self) -> Array:
+        """``V = rho |q'|^2 / 2 + q' K_T(l, a) q / 2``, J."""
+        p = self.params
+        kin = self.kinematics()
+        l, a = kin[:, 0], kin[:, 2]
+        _, _, OD, DD, _, _ = self._I
+        kT1 = p.rho / l * (p.g - a)
+        kT2 = (p.m_e / p.n_ropes * (p.g - a) + 0.5 * p.M_cs / p.n_ropes * p.g) / l**2
+        q, qd = self.q, self.q_dot
+        strain = kT1 * np.einsum("bi,ij,bj->b", q, OD, q) + kT2 * np.einsum("bi,ij,bj->b", q, DD, q)
+        return 0.5 * p.rho * np.sum(qd * qd, axis=1) + 0.5 * strain
+
+
+class TripElements(TripPlant):
+    """The converged plant with a moving car: :class:`~ropesway_gym.moving.MovingElements` (``n_elements`` linear
+    elements on the grid that follows ``l(t)``, the damper on a node); ``z[i] = (a, a')``, the deflections at the
+    interior nodes and their rates at the moving nodes. :attr:`q`, :attr:`q_dot` are the projections of the
+    deflection and of the nodal rates on the first ``n_modes`` moving modes (trapezoidal rule on the nodes).
+    :class:`TripPlant` for the other arguments."""
+
+    def __init__(
+        self, params: RopeParams, n_elements: int, n_modes: int, dt: float, substeps: int = 1, n_envs: int = 1
+    ) -> None:
+        self.grid = MovingElements(params, n_elements)
+        super().__init__(params, self.grid.n_dof, dt, substeps, n_envs)
+        self.n_modes = int(n_modes)
+        self._pieces, self._z_low, self._eta = self.grid.pieces()
+        self._d = self.grid.d
+
+    def nodes(self) -> Array:
+        """Every rope's node heights above the car now (n_envs, n_elements + 1), m."""
+        p = self.params
+        L = self.kinematics()[:, 0] - p.l_dp
+        up = p.l_dp + self._eta[None, 1:] * L[:, None]
+        return np.concatenate([np.broadcast_to(self._z_low, (self.n_envs, self._z_low.size)), up], axis=1)
+
+    def _from_modes(self, q: Array, q_dot: Array, l: float) -> Array:
+        xi = 1.0 - self.grid.nodes(l)[1:-1] / l
+        phi = psi(np.arange(1, q.size + 1), xi) / np.sqrt(l)  # (n_q, N)
+        return np.stack([q @ phi, q_dot @ phi])
+
+    def _advance(self, z: Array, U: Array, f: Array, bad: NDArray[np.intp]) -> None:
+        _run_elements(z, self.t, U, f, self.dt, self.substeps, self._knots, self._states, self._jerk, self._con,
+                      self._pieces, self._z_low, self._eta, self._d, GL2_A, self._A2, GL2_C, bad)  # fmt: skip
+
+    def _project(self, x: Array) -> Array:
+        nodes = self.nodes()
+        l = nodes[:, -1]
+        full = np.zeros((self.n_envs, nodes.shape[1]))
+        full[:, 1:-1] = x
+        phi = psi(np.arange(1, self.n_modes + 1), 1.0 - nodes / l[:, None]) / np.sqrt(l)[None, :, None]  # (n_q, B, .)
+        g = full[None] * phi
+        return np.swapaxes(np.sum(0.5 * (g[..., 1:] + g[..., :-1]) * np.diff(nodes)[None], axis=-1), 0, 1)
+
+    @property
+    def q(self) -> Array:
+        return self._project(self.z[:, 0])
+
+    @property
+    def q_dot(self) -> Array:
+        return self._project(self.z[:, 1])
+
+    def sway(self, xi: ArrayLike) -> Array:
+        nodes = self.nodes()
+        heights = (1.0 - np.atleast_1d(np.asarray(xi, float)))[None] * nodes[:, -1:]
+        full = np.zeros_like(nodes)
+        full[:, 1:-1] = self.z[:, 0]
+        return np.stack([np.interp(heights[b], nodes[b], full[b]) for b in range(self.n_envs)])
+
+    def damper_velocity(self) -> Array:
+        """``a_d'``: the damper's node rides with the car, so its rate is the material velocity there (m/s)."""
+        return self.z[:, 1, self._d].copy()
+
+    def energy(self) -> Array:
+        """``V = rho a'' M0 a' / 2 + a' K_T a / 2`` with the grid's ``M0`` and ``K_T`` at the current length, J."""
+        p = self.params
+        kin = self.kinematics()
+        L, ga = kin[:, 0] - p.l_dp, p.g - kin[:, 2]
+        T_d = (p.m_e / p.n_ropes + p.rho * p.l_dp) * ga + 0.5 * p.M_cs / p.n_ropes * p.g
+        P = self._pieces
+        M0 = P[0][None] + L[:, None, None] * P[1][None]  # (B, 3, N)
+        K_T = (ga[:, None, None] * P[3][None] + P[4][None] + (T_d / L)[:, None, None] * P[5][None]
+               + p.rho * ga[:, None, None] * P[6][None])  # fmt: skip
+
+        def quad(X: Array, x: Array) -> Array:  # x' X x for tridiagonal X (B, 3, N)
+            return np.sum(x * (X[:, 1] * x), axis=1) + 2 * np.sum(x[:, 1:] * X[:, 0, 1:] * x[:, :-1], axis=1)
+
+        a, ad = self.z[:, 0], self.z[:, 1]
+        return 0.5 * p.rho * quad(M0, ad) + 0.5 * quad(K_T, a)
