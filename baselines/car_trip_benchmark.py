@@ -6,7 +6,8 @@ Each episode (``ropesway_gym.scenarios._car_trip``) is a 200 s run of the paper 
 swaying building (harmonic or along-wind sway). The env's nominal sensors (+-1 cm, at fixed fractions of the span),
 10 Hz filter and 5-sample delay. Policies: zero; constant dampers, the best of which by RMS sway on the tuning seeds
 (3_100_000+) is "best constant"; control_1_t and control_2_t, whose design model follows ``l(t)``; the agents of
-``--agent NAME=PATH`` (default: the agents trained on car trips shipped in ``agents/*/RopeSway-v0_6``, if any).
+``--agent NAME=PATH`` (default: the agents trained on car trips shipped in ``agents/*/RopeSway-v0_6``, if any); and,
+to show what following the car is worth, both laws with their design model frozen at the nominal 390 m rope.
 The observer laws (clipped LQR, negative stiffness) do not support a moving car yet and are not run.
 
 Scores per episode on the test seeds (3_000_000+): the RMS and the peak of the mid-span sway (the Galerkin part,
@@ -140,6 +141,8 @@ def main(argv: list[str] | None = None) -> None:
     policies.update({f"constant {c / 1e3:g} kN s/m": make_reference("constant", config, damping=c) for c in CONSTANTS})
     policies["control_1_t (follows l)"] = make_reference("lyapunov", config)
     policies["control_2_t (follows l)"] = make_reference("reconstruction", config)
+    policies["control_1_t (frozen at nominal l)"] = make_reference("lyapunov", config, follow_car=False)
+    policies["control_2_t (frozen at nominal l)"] = make_reference("reconstruction", config, follow_car=False)
     policies.update(loaded)
     best_name = f"constant {best / 1e3:g} kN s/m"
     raw = {best_name: episodes(policies[best_name], config, test)}  # the base every row is paired with

@@ -216,6 +216,9 @@ def test_lyapunov_estimate_follows_the_length() -> None:
             chi = (1 - xi_d) * np.sqrt(2) * np.pi * np.cos(np.pi * xi_d) - 0.5 * np.sqrt(2) * np.sin(np.pi * xi_d)
             v_d = v_static + q1 * (l_dot / l) * chi / np.sqrt(l)
             assert s == pytest.approx(v_static * v_d, rel=1e-9)
+    frozen = make_reference("lyapunov", config, follow_car=False)  # the nominal 390 m rope's modes
+    q, _ = frozen.estimate(obs)
+    assert q[0, 0] == pytest.approx(q1 * np.sqrt(config.rope.l / l), rel=1e-9)
 
 
 def test_batched_kinematics_are_the_trips() -> None:

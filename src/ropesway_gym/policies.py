@@ -136,14 +136,17 @@ class ConstantDampingPolicy(ReferencePolicy):
 class _ModalEstimator(ReferencePolicy):
     """Estimates the design modes' ``q, q_dot`` from an observation (module docstring)."""
 
-    def __init__(self, config: Any, design_modes: int = 1, fit_window: int | None = None) -> None:
+    def __init__(
+        self, config: Any, design_modes: int = 1, fit_window: int | None = None, follow_car: bool = True
+    ) -> None:
         super().__init__(config)
         c = self.config
         self.design = RopeModel(c.rope, design_modes)
         self.C_tilde = self.design.C_tilde
         self.n_d = design_modes
-        #: A moving car: the design model follows the length ``l(t)`` read from the observation.
-        self.moving = c.scenario_spec.moving
+        #: A moving car: the design model follows the length ``l(t)`` read from the observation (``follow_car``;
+        #: False keeps the static model of the nominal rope, the ablation that shows what following is worth).
+        self.moving = c.scenario_spec.moving and bool(follow_car)
         if c.observation == "sway":
             n_s = len(c.positions)
             if n_s < design_modes:
@@ -213,11 +216,20 @@ def _saturate(u_max: float, s: Array) -> Array:
 class LyapunovPolicy(_ModalEstimator):
     """Theorem 1, eq. (control_1_t): ``U = u_max s / sqrt(1 + s^2)``, ``s = q_dot' C~ q_dot``.
 
-    ``u_max`` is a gain of the law (the paper's 1e9 N s/m, test 1), not the damper's limit ``c_max``.
+    ``u_max`` is a gain of the law (the paper's 1e9 N s/m, test 1), not the damper's limit ``c_max``. With a moving
+    car (``scenario="car_trip"``) the design model follows the observed ``l(t)`` (:meth:`power`), or, with
+    ``follow_car=False``, stays the nominal rope's.
     """
 
-    def __init__(self, config: Any, u_max: float = 1.0e9, design_modes: int = 1, fit_window: int | None = None) -> None:
-        super().__init__(config, design_modes, fit_window)
+    def __init__(
+        self,
+        config: Any,
+        u_max: float = 1.0e9,
+        design_modes: int = 1,
+        fit_window: int | None = None,
+        follow_car: bool = True,
+    ) -> None:
+        super().__init__(config, design_modes, fit_window, follow_car)
         self.u_max = float(u_max)
 
     def damping_batch(self, obs: Array) -> Array:
@@ -243,8 +255,9 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
         F_tilde_max: float = 1.0,
         design_modes: int = 1,
         fit_window: int | None = None,
+        follow_car: bool = True,
     ) -> None:
-        super().__init__(config, design_modes, fit_window)
+        super().__init__(config, design_modes, fit_window, follow_car)
         self.u_max_p, self.v1_max, self.v2_max = float(u_max_p), float(v1_max), float(v2_max)
         self.F_max, self.F_tilde_max = float(F_max), float(F_tilde_max)
 
