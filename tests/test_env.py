@@ -21,7 +21,15 @@ def make(**kwargs) -> gym.Env:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{}, {"observation": "state"}, {"action_space": "physical"}, {"scenario": "random"}, {"render_mode": "rgb_array"}],
+    [
+        {},
+        {"observation": "state"},
+        {"action_space": "physical"},
+        {"scenario": "random"},
+        {"render_mode": "rgb_array"},
+        {"scenario": "car_trip"},
+        {"scenario": "car_trip", "plant": "converged"},
+    ],
 )
 def test_gymnasium_check_env_without_warnings(kwargs) -> None:
     from gymnasium.utils.env_checker import check_env

@@ -184,6 +184,11 @@ def test_car_trip_refuses_what_it_does_not_support(kwargs: dict, name: str) -> N
         gym.make("RopeSway-v0", scenario="car_trip", **kwargs)
 
 
+def test_rendering_refuses_a_moving_car() -> None:
+    with pytest.raises(ValueError, match="render_mode='rgb_array' is not allowed"):
+        gym.make("RopeSway-v0", scenario="car_trip", render_mode="rgb_array")
+
+
 def test_observer_laws_refuse_a_moving_car() -> None:
     for name in ("clipped_lqr", "negative_stiffness"):
         with pytest.raises(ValueError, match="scenario='car_trip' is not allowed"):
