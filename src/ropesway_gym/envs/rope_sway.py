@@ -157,7 +157,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             render_mode is None or not c.scenario_spec.moving,
             "render_mode",
             render_mode,
-            f"None with scenario={c.scenario_spec.name!r} (the drawing is the static car's; a moving car is not drawn yet)",
+            f"None with scenario={c.scenario_spec.name!r} (a moving car is not drawn yet)",
         )
         #: The batched core with one rope: physics, reward, observation and info.
         self.core = core = RopeSwayCore(c, 1)
