@@ -126,6 +126,24 @@ def _system(
 
 
 @njit(cache=True)
+def _gl_update(q: Array, v: Array, k1: Array, k2: Array, h: float, A: Array) -> None:
+    """The Gauss-Legendre step's update from the stage accelerations ``k1, k2``, in place."""
+    for e in range(q.size):
+        ka0 = v[e] + h * (A[0, 0] * k1[e] + A[0, 1] * k2[e])
+        ka1 = v[e] + h * (A[1, 0] * k1[e] + A[1, 1] * k2[e])
+        q[e] += 0.5 * h * (ka0 + ka1)
+        v[e] += 0.5 * h * (k1[e] + k2[e])
+
+
+@njit(cache=True)
+def _finite(q: Array, v: Array) -> bool:
+    for e in range(q.size):
+        if not (math.isfinite(q[e]) and math.isfinite(v[e])):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _run(
     z: Array, t: Array, U: Array, f: Array, dt: float, substeps: int, knots: Array, states: Array, jerk: Array,
     con: Array, Q: Array, R: Array, OD: Array, DD: Array, P: Array, OP: Array, A: Array, A2: Array, c: Array,
@@ -168,17 +186,9 @@ def _run(
                                     (Ms[i, e, g] if i == j else 0.0) + h * A[i, j] * Cs[i, e, g]
                                     + h * h * A2[i, j] * Ks[i, e, g]
                                 )  # fmt: skip
-                kv = np.linalg.solve(S, r)
-                for e in range(n):
-                    ka0 = v[e] + h * (A[0, 0] * kv[e] + A[0, 1] * kv[n + e])
-                    ka1 = v[e] + h * (A[1, 0] * kv[e] + A[1, 1] * kv[n + e])
-                    q[e] += 0.5 * h * (ka0 + ka1)
-                    v[e] += 0.5 * h * (kv[e] + kv[n + e])
-            finite = True
-            for e in range(n):
-                if not (math.isfinite(q[e]) and math.isfinite(v[e])):
-                    finite = False
-            if not finite:
+                kv: Array = np.linalg.solve(S, r)
+                _gl_update(q, v, kv[:n], kv[n:], h, A)
+            if not _finite(q, v):
                 bad[b] = k
                 break
         z[b, 0] = q
@@ -308,17 +318,8 @@ def _run_elements(
                     I = Dinv[e]
                     rhs[e, 0] = I[0, 0] * r0 + I[0, 1] * r1
                     rhs[e, 1] = I[1, 0] * r0 + I[1, 1] * r1
-                for e in range(n):
-                    k1, k2 = rhs[e, 0], rhs[e, 1]
-                    ka0 = v[e] + h * (A[0, 0] * k1 + A[0, 1] * k2)
-                    ka1 = v[e] + h * (A[1, 0] * k1 + A[1, 1] * k2)
-                    q[e] += 0.5 * h * (ka0 + ka1)
-                    v[e] += 0.5 * h * (k1 + k2)
-            finite = True
-            for e in range(n):
-                if not (math.isfinite(q[e]) and math.isfinite(v[e])):
-                    finite = False
-            if not finite:
+                _gl_update(q, v, rhs[:, 0], rhs[:, 1], h, A)
+            if not _finite(q, v):
                 bad[b] = k
                 break
         z[b, 0] = q
