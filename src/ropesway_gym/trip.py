@@ -186,7 +186,7 @@ def _run(
                                     (Ms[i, e, g] if i == j else 0.0) + h * A[i, j] * Cs[i, e, g]
                                     + h * h * A2[i, j] * Ks[i, e, g]
                                 )  # fmt: skip
-                kv: Array = np.linalg.solve(S, r)
+                kv = np.asarray(np.linalg.solve(S, r), dtype=np.float64)
                 _gl_update(q, v, kv[:n], kv[n:], h, A)
             if not _finite(q, v):
                 bad[b] = k
