@@ -236,14 +236,15 @@ def _element_system(
 
 
 @njit(cache=True)
-def _tri_mv(X: Array, x: Array, i: int) -> float:
-    """Row ``i`` of the tridiagonal ``X`` (diagonals (3, N)) times ``x``."""
-    s = X[1, i] * x[i]
+def _tri_mv(X: Array, s: int, x: Array, i: int) -> float:
+    """Row ``i`` of the tridiagonal ``X[s]`` (diagonals (3, N)) times ``x`` (no array views in the loops: each
+    would cost a reference count)."""
+    out = X[s, 1, i] * x[i]
     if i > 0:
-        s += X[0, i] * x[i - 1]
+        out += X[s, 0, i] * x[i - 1]
     if i < x.size - 1:
-        s += X[2, i] * x[i + 1]
-    return s
+        out += X[s, 2, i] * x[i + 1]
+    return out
 
 
 @njit(cache=True)
@@ -281,7 +282,7 @@ def _run_elements(
                     for e in range(n):
                         w[e] = q[e] + h * c[i] * v[e]
                     for e in range(n):
-                        rhs[e, i] = Fs[i, e] - _tri_mv(Cs[i], v, e) - _tri_mv(Ks[i], w, e)
+                        rhs[e, i] = Fs[i, e] - _tri_mv(Cs, i, v, e) - _tri_mv(Ks, i, w, e)
                         for r in range(3):
                             for j in range(2):
                                 blk[r, e, i, j] = (
@@ -293,16 +294,21 @@ def _run_elements(
                     D00, D01, D10, D11 = blk[1, e, 0, 0], blk[1, e, 0, 1], blk[1, e, 1, 0], blk[1, e, 1, 1]
                     if e > 0:
                         S00, S01, S10, S11 = blk[0, e, 0, 0], blk[0, e, 0, 1], blk[0, e, 1, 0], blk[0, e, 1, 1]
-                        I = Dinv[e - 1]
-                        G00 = S00 * I[0, 0] + S01 * I[1, 0]
-                        G01 = S00 * I[0, 1] + S01 * I[1, 1]
-                        G10 = S10 * I[0, 0] + S11 * I[1, 0]
-                        G11 = S10 * I[0, 1] + S11 * I[1, 1]
-                        P = blk[2, e - 1]
-                        D00 -= G00 * P[0, 0] + G01 * P[1, 0]
-                        D01 -= G00 * P[0, 1] + G01 * P[1, 1]
-                        D10 -= G10 * P[0, 0] + G11 * P[1, 0]
-                        D11 -= G10 * P[0, 1] + G11 * P[1, 1]
+                        I00, I01, I10, I11 = Dinv[e - 1, 0, 0], Dinv[e - 1, 0, 1], Dinv[e - 1, 1, 0], Dinv[e - 1, 1, 1]
+                        G00 = S00 * I00 + S01 * I10
+                        G01 = S00 * I01 + S01 * I11
+                        G10 = S10 * I00 + S11 * I10
+                        G11 = S10 * I01 + S11 * I11
+                        P00, P01, P10, P11 = (
+                            blk[2, e - 1, 0, 0],
+                            blk[2, e - 1, 0, 1],
+                            blk[2, e - 1, 1, 0],
+                            blk[2, e - 1, 1, 1],
+                        )
+                        D00 -= G00 * P00 + G01 * P10
+                        D01 -= G00 * P01 + G01 * P11
+                        D10 -= G10 * P00 + G11 * P10
+                        D11 -= G10 * P01 + G11 * P11
                         r0, r1 = rhs[e - 1, 0], rhs[e - 1, 1]
                         rhs[e, 0] -= G00 * r0 + G01 * r1
                         rhs[e, 1] -= G10 * r0 + G11 * r1
@@ -312,12 +318,10 @@ def _run_elements(
                 for e in range(n - 1, -1, -1):  # back substitution, in place: rhs[e] becomes (k1_e, k2_e)
                     r0, r1 = rhs[e, 0], rhs[e, 1]
                     if e < n - 1:
-                        P = blk[2, e]
-                        r0 -= P[0, 0] * rhs[e + 1, 0] + P[0, 1] * rhs[e + 1, 1]
-                        r1 -= P[1, 0] * rhs[e + 1, 0] + P[1, 1] * rhs[e + 1, 1]
-                    I = Dinv[e]
-                    rhs[e, 0] = I[0, 0] * r0 + I[0, 1] * r1
-                    rhs[e, 1] = I[1, 0] * r0 + I[1, 1] * r1
+                        r0 -= blk[2, e, 0, 0] * rhs[e + 1, 0] + blk[2, e, 0, 1] * rhs[e + 1, 1]
+                        r1 -= blk[2, e, 1, 0] * rhs[e + 1, 0] + blk[2, e, 1, 1] * rhs[e + 1, 1]
+                    rhs[e, 0] = Dinv[e, 0, 0] * r0 + Dinv[e, 0, 1] * r1
+                    rhs[e, 1] = Dinv[e, 1, 0] * r0 + Dinv[e, 1, 1] * r1
                 _gl_update(q, v, rhs[:, 0], rhs[:, 1], h, A)
             if not _finite(q, v):
                 bad[b] = k
