@@ -5,19 +5,20 @@ Each episode (``ropesway_gym.scenarios._car_trip``) is a 200 s run of the paper 
 10-60 s, then travels at 2-8 m/s between two floors on either side of the length where the rope resonates with the
 swaying building (harmonic or along-wind sway). The env's nominal sensors (+-1 cm, at fixed fractions of the span),
 10 Hz filter and 5-sample delay. Policies: zero; constant dampers, the best of which by RMS sway on the tuning seeds
-(3_100_000+) is "best constant"; control_1_t and control_2_t, whose design model follows ``l(t)``; the agents of
-``--agent NAME=PATH`` (default: the agents trained on car trips shipped in ``agents/*/RopeSway-v0_6``, if any); and,
-to show what following the car is worth, both laws with their design model frozen at the nominal 390 m rope.
-The observer laws (clipped LQR, negative stiffness) do not support a moving car yet and are not run.
+(3_100_000+) is "best constant"; control_1_t and control_2_t, whose design model follows ``l(t)``; the observer laws
+(clipped LQR and negative stiffness, tuned on the converged rope's free decay), gain-scheduled over the length
+(``ropesway_gym.policies.SCHEDULE_LENGTHS``); the agents of ``--agent NAME=PATH`` (default: the agents trained on car
+trips shipped in ``agents/*/RopeSway-v0_6``, if any). To show what following the car is worth, the four laws also
+run with their design model frozen at the nominal 390 m rope (``follow_car=False``).
 
 Scores per episode on the test seeds (3_000_000+): the RMS and the peak of the mid-span sway (the Galerkin part,
 relative to the line between the ends, as the sensors read it), and the mean damping applied. Means over episodes
 with Student-t 95% intervals, and each policy's RMS and peak against the best constant's, paired by episode.
 ``--damper-velocity relative`` runs the same with a damper resisting the rope's velocity relative to the car,
-``--plant converged`` on the converged plant (200 elements on the moving grid; about 10 min). Writes
+``--plant converged`` on the converged plant (200 elements on the moving grid; about 30 min). Writes
 ``car_trip_benchmark[_converged][_relative].{md,json}`` to ``--out`` and prints each row as it goes.
 
-    python baselines/car_trip_benchmark.py [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 5 min
+    python baselines/car_trip_benchmark.py [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 10 min
 """
 
 from __future__ import annotations
@@ -143,6 +144,9 @@ def main(argv: list[str] | None = None) -> None:
     policies["control_2_t (follows l)"] = make_reference("reconstruction", config)
     policies["control_1_t (frozen at nominal l)"] = make_reference("lyapunov", config, follow_car=False)
     policies["control_2_t (frozen at nominal l)"] = make_reference("reconstruction", config, follow_car=False)
+    for name, key in (("negative stiffness", "negative_stiffness"), ("clipped LQR", "clipped_lqr")):
+        policies[f"{name} (follows l)"] = make_reference(key, config)
+        policies[f"{name} (frozen at nominal l)"] = make_reference(key, config, follow_car=False)
     policies.update(loaded)
     best_name = f"constant {best / 1e3:g} kN s/m"
     raw = {best_name: episodes(policies[best_name], config, test)}  # the base every row is paired with

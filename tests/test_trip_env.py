@@ -189,10 +189,39 @@ def test_rendering_refuses_a_moving_car() -> None:
         gym.make("RopeSway-v0", scenario="car_trip", render_mode="rgb_array")
 
 
-def test_observer_laws_refuse_a_moving_car() -> None:
-    for name in ("clipped_lqr", "negative_stiffness"):
-        with pytest.raises(ValueError, match="scenario='car_trip' is not allowed"):
-            make_reference(name, EnvConfig(scenario="car_trip"))
+def test_observer_laws_are_scheduled_over_the_length() -> None:
+    """With a moving car the observer laws carry design models at SCHEDULE_LENGTHS: at a length on the grid the
+    model is the static one of that rope (modes' signs fixed, ``beta_j (-1)^(j-1) > 0``), each rope selects the
+    nearest, and over a trip the selection follows ``info["l"]``; ``follow_car=False`` keeps one model."""
+    from ropesway_gym.observer import damper_point_model
+    from ropesway_gym.policies import SCHEDULE_LENGTHS
+
+    config = EnvConfig(scenario="car_trip")
+    pol = make_reference("clipped_lqr", config)
+    lengths, models = pol.schedule
+    np.testing.assert_array_equal(lengths, SCHEDULE_LENGTHS[SCHEDULE_LENGTHS <= P.H])
+    k = 12
+    xi = np.asarray(config.positions) / P.l
+    static = damper_point_model(config.replace(params=replace(config.rope, l=float(lengths[k])),
+                                               sensor_y=tuple(xi * lengths[k])))  # fmt: skip
+    sign = np.sign(models[k].beta / static.beta)
+    np.testing.assert_allclose(models[k].beta, sign * static.beta, rtol=1e-12)
+    np.testing.assert_allclose(models[k].sensors, static.sensors * sign, rtol=1e-12)
+    assert models[k].g == pytest.approx(static.g, rel=1e-12) and np.all(models[k].beta * [1, -1][: models[k].r] > 0)
+    env = gym.make("RopeSway-v0", scenario="car_trip")
+    obs, info = env.reset(seed=4)
+    state, start, chosen = None, np.array([True]), set()
+    for _ in range(1500):
+        action, state = pol.predict(obs[None], state, start)
+        start = np.array([False])
+        nearest = int(np.argmin(np.abs(np.log(info["l"] / lengths))))
+        assert state.k[0] == nearest
+        chosen.add(nearest)
+        obs, _, term, trunc, info = env.step(action[0])
+        assert np.isfinite(info["sway_mid"]) and not term
+    assert len(chosen) > 3  # the trip crossed several of the models' lengths
+    frozen = make_reference("negative_stiffness", config, follow_car=False)
+    assert frozen.schedule is None and frozen.predict(obs)[0].shape == (1,)
 
 
 def test_lyapunov_estimate_follows_the_length() -> None:

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import copy
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
@@ -117,6 +117,21 @@ def damper_point_model(
     )  # fmt: skip
 
 
+def scheduled_models(config: EnvConfig, lengths: Array, n_retained: int | None = None) -> tuple[DamperPointModel, ...]:
+    """The design models of a moving car: :func:`damper_point_model` of the static rope at each of ``lengths`` (m),
+    its sensors at the same fractions of the span as the env's. The modes' signs are fixed so that ``beta_j
+    (-1)^(j-1) > 0`` (the damper near the car), so that modal coordinates at neighbouring lengths describe nearly
+    the same shapes (both plants normalise their modes as ``psi_j(y / l) / sqrt(l)``, the moving modes)."""
+    xi = np.asarray(config.positions, dtype=float) / config.rope.l
+    out = []
+    for l in np.asarray(lengths, dtype=float):
+        c = config.replace(params=replace(config.rope, l=float(l)), sensor_y=tuple(float(v) for v in xi * l))
+        m = damper_point_model(c, n_retained)
+        sign = np.where(m.beta * (-1.0) ** np.arange(m.r) < 0, -1.0, 1.0)
+        out.append(replace(m, beta=m.beta * sign, sensors=m.sensors * sign))
+    return tuple(out)
+
+
 def noise_variance(config: EnvConfig) -> float:
     """Variance of one sensor reading's noise (m^2): ``level^2 / 3`` uniform, ``level^2`` Gaussian; a floor of
     (0.1 mm)^2 for ``noise="none"`` (the observer still weighs its model against the readings)."""
@@ -141,6 +156,10 @@ class DamperObserver:
         process_noise: standard deviation density of the modal accelerations the filter assumes.
         initial_std: standard deviation of each modal state at the start (m^(3/2) and m^(3/2)/s).
         model: the design model, if already made.
+        schedule: a moving car: ``(lengths, models)``, the design models at those rope lengths
+            (:func:`scheduled_models`); each rope uses the one nearest its length, set by :meth:`select` (a
+            frozen-time, gain-scheduled observer: the state is kept across a switch, the moving-mode terms are left
+            out).
     """
 
     def __init__(
@@ -151,30 +170,57 @@ class DamperObserver:
         process_noise: float = 1e-3,
         initial_std: float = 30.0,
         model: DamperPointModel | None = None,
+        schedule: tuple[Array, tuple[DamperPointModel, ...]] | None = None,
     ) -> None:
         require(config.observation == "sway", "observation", config.observation, "'sway' for the observer")
         for name, value in (("process_noise", process_noise), ("initial_std", initial_std)):
             require(is_finite(value) and value > 0, name, value, "a finite number > 0")
         self.config = c = config
-        self.m = m = damper_point_model(c, n_retained) if model is None else model
+        if schedule is None:
+            self.m = m = damper_point_model(c, n_retained) if model is None else model
+            self.lengths = np.array([c.rope.l])
+            self.models: tuple[DamperPointModel, ...] = (m,)
+        else:
+            self.lengths, self.models = np.asarray(schedule[0], dtype=float), tuple(schedule[1])
+            self.m = m = self.models[0]
         self.n_envs = B = int(n_envs)
         n = 2 * m.r + 1
-        self.Qd = _process_covariance(m, c.decision_period, process_noise)
-        self.C = np.hstack([m.sensors, np.zeros((m.sensors.shape[0], m.r + 1))])
-        self.R = noise_variance(c) * np.eye(self.C.shape[0])
-        self.P0 = np.diag(np.concatenate([np.full(2 * m.r, initial_std**2), [(initial_std * m.beta[0]) ** 2]]))
+        #: Each rope's design model (an index into :attr:`models`).
+        self.k = np.zeros(B, np.intp)
+        ms = self.models
+        self._Qd = np.stack([_process_covariance(mk, c.decision_period, process_noise) for mk in ms])
+        self._C = np.stack([np.hstack([mk.sensors, np.zeros((mk.sensors.shape[0], mk.r + 1))]) for mk in ms])
+        self.R = noise_variance(c) * np.eye(self._C.shape[1])
+        self._P0 = np.stack(
+            [
+                np.diag(np.concatenate([np.full(2 * mk.r, initial_std**2), [(initial_std * mk.beta[0]) ** 2]]))
+                for mk in ms
+            ]
+        )
+        self._beta = np.stack([mk.beta for mk in ms])
+        self._g = np.array([mk.g for mk in ms])
         self.actuator = BatchActuator(c.c_max, c.dt, c.delay_steps, c.cutoff_hz, B)
         self.x = np.zeros((B, n))
-        self.P = np.broadcast_to(self.P0, (B, n, n)).copy()
+        self.P = np.broadcast_to(self._P0[0], (B, n, n)).copy()
         self.U = np.zeros(B)  # damping over the last sample
         self.last_cmd = np.zeros(B)  # the commands of the decision under way
-        self._table = transition_table(m, c.dt, c.c_max)  # expm(A(U) dt) on the grid of U
+        self._tables = np.stack([transition_table(mk, c.dt, c.c_max) for mk in ms])  # expm(A(U) dt) on the grid of U
+
+    def select(self, l: Array) -> None:
+        """Each rope's design model: the one made at the length nearest ``l`` (B,) m (in ratio)."""
+        if len(self.models) > 1:
+            self.k = np.argmin(np.abs(np.log(np.asarray(l, dtype=float)[:, None] / self.lengths[None, :])), axis=1)
+
+    @property
+    def g(self) -> Array:
+        """Each rope's model's flexibility at the damper (S1), m/N (B,)."""
+        return self._g[self.k]
 
     # ------------------------------------------------------------------ the estimates
     @property
     def s(self) -> Array:
         """The retained modes' deflection at the damper, ``beta_r' eta_r`` (m)."""
-        return self.x[:, : self.m.r] @ self.m.beta
+        return np.einsum("bi,bi->b", self.x[:, : self.m.r], self._beta[self.k])
 
     @property
     def w_d(self) -> Array:
@@ -184,7 +230,7 @@ class DamperObserver:
     @property
     def v_d(self) -> Array:
         """The damper point's velocity (m/s): ``(s - w_d) / (g U)`` by (S3)."""
-        return (self.s - self.w_d) / (self.m.g * np.maximum(self.U, U_FLOOR))
+        return (self.s - self.w_d) / (self.g * np.maximum(self.U, U_FLOOR))
 
     # ------------------------------------------------------------------ updates
     def reset(self, rows: NDArray[np.bool_], readings: Array) -> None:
@@ -195,7 +241,7 @@ class DamperObserver:
         idx = np.flatnonzero(rows)
         for a in (self.x, self.U, self.last_cmd):
             a[idx] = 0
-        self.P[idx] = self.P0
+        self.P[idx] = self._P0[self.k[idx]]
         self.actuator.reset(idx)
         self.correct(readings, idx)
         self.x[idx, -1] = self.s[idx]  # the damper off: the point moves with the rope
@@ -210,23 +256,23 @@ class DamperObserver:
             E = self._sample(U[:, j])
             Phi = E if Phi is None else E @ Phi
         if Phi is not None:
-            self.P = Phi @ self.P @ np.swapaxes(Phi, 1, 2) + self.Qd
+            self.P = Phi @ self.P @ np.swapaxes(Phi, 1, 2) + self._Qd[self.k]
             self.P = 0.5 * (self.P + np.swapaxes(self.P, 1, 2))
 
     def _sample(self, U: Array) -> Array:
         k = np.rint(np.log10(np.maximum(U, U_FLOOR) / U_FLOOR) * GRID_PER_DECADE).astype(np.int64)
         self.U = U_FLOOR * 10.0 ** (k / GRID_PER_DECADE)  # the damping the model assumes
-        E = self._table[np.minimum(k, len(self._table) - 1)]  # expm(A(U) dt), (B, n, n)
+        E = self._tables[self.k, np.minimum(k, self._tables.shape[1] - 1)]  # expm(A(U) dt), (B, n, n)
         self.x = np.einsum("bij,bj->bi", E, self.x)
         return E
 
     def correct(self, readings: Array, idx: NDArray[np.intp] | None = None) -> None:
         """The Kalman correction of ropes ``idx`` (all if None) with their newest sensor readings (B, n_s)."""
         idx = np.arange(self.n_envs) if idx is None else idx
-        P, C = self.P[idx], self.C
-        S = C @ P @ C.T + self.R  # (b, n_s, n_s)
+        P, C = self.P[idx], self._C[self.k[idx]]  # (b, n, n), (b, n_s, n)
+        S = C @ P @ np.swapaxes(C, 1, 2) + self.R  # (b, n_s, n_s)
         L = np.swapaxes(np.linalg.solve(S, C @ P), 1, 2)  # P C' S^-1, (b, n, n_s)
-        innov = readings[idx] - self.x[idx] @ C.T
+        innov = readings[idx] - np.einsum("bsn,bn->bs", C, self.x[idx])
         x = self.x.copy()
         x[idx] += np.einsum("bij,bj->bi", L, innov)
         self.x = x

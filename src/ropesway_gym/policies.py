@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.model import RopeModel, dpsi, psi
-from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain
+from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain, scheduled_models
 from ropesway_gym.trip import SPEED_SCALE
 
 Array = NDArray[np.float64]
@@ -274,32 +274,49 @@ class ObserverPolicy(ReferencePolicy):
     """Base of the semi-active laws on the estimated state: a :class:`ropesway_gym.observer.DamperObserver` per
     batch, kept as SB3's recurrent ``state``, advanced with the commands given and corrected with each new sensor
     row; the law (:meth:`law`) acts on the state predicted ``lead`` samples ahead (None: the actuator's delay, so
-    the command meets the state it was computed for)."""
+    the command meets the state it was computed for).
+
+    With a moving car the observer and the law are gain-scheduled: design models at :data:`SCHEDULE_LENGTHS`
+    (:func:`ropesway_gym.observer.scheduled_models`), each rope on the one nearest its observed length; with
+    ``follow_car=False`` the nominal rope's model throughout (the ablation)."""
 
     def __init__(
-        self, config: Any, n_retained: int | None = None, process_noise: float = 1e-3, lead: int | None = None
+        self,
+        config: Any,
+        n_retained: int | None = None,
+        process_noise: float = 1e-3,
+        lead: int | None = None,
+        follow_car: bool = True,
     ) -> None:
         super().__init__(config)
         c = self.config
         if c.observation != "sway":
             raise ValueError(f"observation={c.observation!r} is not allowed: this law needs observation='sway'")
-        if c.scenario_spec.moving:
-            raise ValueError(
-                f"scenario={c.scenario_spec.name!r} is not allowed: this law's observer is the static car's (a moving"
-                " car is not supported yet)"
-            )
+        self.moving = c.scenario_spec.moving
         self.design = damper_point_model(c, n_retained)
+        #: A moving car: the design models at :data:`SCHEDULE_LENGTHS`, the observer's and the law's per rope.
+        self.schedule: tuple[Array, tuple[Any, ...]] | None = None
+        if self.moving and follow_car:
+            lengths = np.asarray(SCHEDULE_LENGTHS[SCHEDULE_LENGTHS <= c.rope.H], dtype=np.float64)
+            self.schedule = (lengths, scheduled_models(c, lengths, n_retained))
         self.process_noise = float(process_noise)
         self.lead = c.delay_steps if lead is None else int(lead)
         self.n_s = len(c.positions)
 
     def control(self, obs: Array, state: State, episode_start: NDArray[np.bool_]) -> tuple[Array, State]:
-        readings = obs[:, -1 - self.n_s : -1]
+        end = -3 if self.moving else -1  # a moving car's observation ends with l / H, l' / SPEED_SCALE
+        readings = obs[:, end - self.n_s : end]
         if state is None or not isinstance(state, DamperObserver) or state.n_envs != len(obs):
-            state = DamperObserver(self.config, len(obs), self.design.r, self.process_noise, model=self.design)
+            state = DamperObserver(
+                self.config, len(obs), self.design.r, self.process_noise, model=self.design, schedule=self.schedule
+            )
             episode_start = np.ones(len(obs), bool)
+            if self.moving:
+                state.select(obs[:, -3] * self.config.rope.H)
         else:
             state.advance(state.last_cmd)
+            if self.moving:  # the model of the length now, for the correction and the law
+                state.select(obs[:, -3] * self.config.rope.H)
             going = np.flatnonzero(~episode_start)
             state.correct(readings, going)
         state.reset(episode_start, readings)
@@ -316,6 +333,11 @@ class ObserverPolicy(ReferencePolicy):
     def law(self, est: Any) -> Array:
         """The command (B,) in N s/m from the estimate ``est`` (a :class:`DamperObserver`)."""
         raise NotImplementedError
+
+
+#: Rope lengths the observer laws' design models are made at for a moving car (m): 24 geometric steps of 10% from
+#: 40 m (the shortest trip's floor), so a rope is never more than 5% from its model's length.
+SCHEDULE_LENGTHS = 40.0 * 1.1 ** np.arange(25)
 
 
 def _clip(F: Array, v: Array, c_max: float, bang_bang: bool = False) -> Array:
@@ -342,14 +364,16 @@ class NegativeStiffnessPolicy(ObserverPolicy):
         n_retained: int | None = None,
         process_noise: float = 1e-3,
         lead: int | None = None,
+        follow_car: bool = True,
     ) -> None:
-        super().__init__(config, n_retained, process_noise, lead)
-        self.k = float(k_ratio) / self.design.g
+        super().__init__(config, n_retained, process_noise, lead, follow_car)
+        self.k_ratio = float(k_ratio)
+        self.k = self.k_ratio / self.design.g
         self.c = float(c)
 
     def law(self, est: Any) -> Array:
         v = est.v_d
-        return _clip(self.k * est.w_d - self.c * v, v, self.mapping.c_max)
+        return _clip(self.k_ratio / est.g * est.w_d - self.c * v, v, self.mapping.c_max)
 
 
 class ClippedLQRPolicy(ObserverPolicy):
@@ -367,15 +391,18 @@ class ClippedLQRPolicy(ObserverPolicy):
         n_retained: int | None = None,
         process_noise: float = 1e-3,
         lead: int | None = None,
+        follow_car: bool = True,
     ) -> None:
-        super().__init__(config, n_retained, process_noise, lead)
+        super().__init__(config, n_retained, process_noise, lead, follow_car)
         if clip not in ("continuous", "bang_bang"):
             raise ValueError(f"clip={clip!r} is not allowed: clip must be 'continuous' or 'bang_bang'")
         self.bang_bang = clip == "bang_bang"
         self.K = lqr_gain(self.design, self.config.decision_period, effort)
+        designs = (self.design,) if self.schedule is None else self.schedule[1]
+        self._gains = np.stack([lqr_gain(m, self.config.decision_period, effort) for m in designs])
 
     def law(self, est: Any) -> Array:
-        F = -est.x[:, : 2 * self.design.r] @ self.K
+        F = -np.einsum("bi,bi->b", est.x[:, : 2 * self.design.r], self._gains[est.k])
         return _clip(F, est.v_d, self.mapping.c_max, self.bang_bang)
 
 
