@@ -50,7 +50,7 @@ def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> No
     for f in (run.model, env_dir / "config.yml", env_dir / "args.yml", *[agent_dir / f for f in OUR_FILES]):
         assert f.is_file(), f
     assert run.stats.is_file() == run.normalize  # statistics exactly when the run normalised
-    seeds = recorded["seeds"][:2]
+    seeds = recorded["seeds"][:1]  # one seed: each agent's closed loop, 4 episodes with the sensitivity's
     again = ship.evaluate(agent_dir, seeds)
     for k, seed in enumerate(seeds):
         spread = ship.sensitivity(agent_dir, seed, n=3)

@@ -64,7 +64,8 @@ def test_a_killed_workers_trial_is_retried_once(tmp_path: Path, kind: str) -> No
     url, n = storage_url(tmp_path, kind), 3
     doomed = start("grid", url, tmp_path, n, "--block", "r0")
     deadline = time.time() + 60
-    while not (tmp_path / "r0.log").exists():
+    log = tmp_path / "r0.log"
+    while not (log.exists() and log.read_text().endswith("\n")):  # the start line written, not just the file made
         assert time.time() < deadline and doomed.poll() is None
         time.sleep(0.1)
     os.killpg(doomed.pid, signal.SIGKILL)  # no chance to tell the study anything

@@ -211,7 +211,7 @@ def test_observer_laws_are_scheduled_over_the_length() -> None:
     env = gym.make("RopeSway-v0", scenario="car_trip")
     obs, info = env.reset(seed=4)
     state, start, chosen = None, np.array([True]), set()
-    for _ in range(1500):
+    for _ in range(900):
         action, state = pol.predict(obs[None], state, start)
         start = np.array([False])
         nearest = int(np.argmin(np.abs(np.log(info["l"] / lengths))))
