@@ -108,20 +108,21 @@ def _system(
         ubar_t -= f2d
     fa = -(rho * f2dd + c_p * f2d) + rho * (g - a) * D / l
     fb = -(rho * slope_tt + c_p * slope_t)
+    p_d = np.empty(n)  # psi_j(xi_d) and chi_j(xi_d), once per call (not in the N^2 loop)
+    chi = np.empty(n)
+    for j in range(n):
+        jj = (j + 1) * math.pi
+        p_d[j] = math.sqrt(2.0) * math.sin(jj * xi_d)
+        chi[j] = (1.0 - xi_d) * math.sqrt(2.0) * jj * math.cos(jj * xi_d) - 0.5 * p_d[j]
     for i in range(n):
-        ji = (i + 1) * math.pi
-        p_i = math.sqrt(2.0) * math.sin(ji * xi_d)
-        F_out[i] = sq * (fa * P[i] + fb * OP[i]) - U * p_i / sq * ubar_t
+        F_out[i] = sq * (fa * P[i] + fb * OP[i]) - U * p_d[i] / sq * ubar_t
         for j in range(n):
-            jj = (j + 1) * math.pi
-            p_j = math.sqrt(2.0) * math.sin(jj * xi_d)
-            chi_j = (1.0 - xi_d) * math.sqrt(2.0) * jj * math.cos(jj * xi_d) - 0.5 * p_j
             e = 1.0 if i == j else 0.0
             M_out[i, j] = rho * e
-            C_out[i, j] = rho * nu * (2.0 * Q[i, j] - e) + c_p * e + U * p_i * p_j / l
+            C_out[i, j] = rho * nu * (2.0 * Q[i, j] - e) + c_p * e + U * p_d[i] * p_d[j] / l
             K_out[i, j] = (
                 kT1 * OD[i, j] + kT2 * DD[i, j] + kQ * (Q[i, j] - 0.5 * e) + kN * (0.75 * e - Q[i, j] - R[i, j])
-                + U * nu / l * p_i * chi_j
+                + U * nu / l * p_d[i] * chi[j]
             )  # fmt: skip
 
 
