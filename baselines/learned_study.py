@@ -19,7 +19,10 @@ Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and over
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
 that is complete is skipped; an interrupted one resumes from its newest checkpoint set (``train.py --resume``),
 so the study runs in chunks: run the same command again. ``--budget-scale`` multiplies every budget (a finished
-run then extends).
+run then extends). Each run that finishes is evaluated at once into its record,
+``baselines/results/learned_study_runs/<plant>/<algo>/s<seed>.json`` (``--records``; committed, unlike the run
+directories): a run with a record counts as finished, so a study whose sessions end, or that is spread over
+machines, goes on from the committed records, and the report is regenerated from them.
 
 Evaluation and report (also alone with ``--report-only``): every finished run's ``best_model`` (picked by its
 validation return, seeds 10000+) is scored on held-out episodes (seeds >= 1_000_000) by the task's metric;
@@ -34,7 +37,8 @@ profiles and sample-efficiency curves (validation returns, normalised the same w
                                       [--report-only] [--no-report] [--ship] [--reps 2000] [--out DIR]
 
 ``--ship`` copies the best run (by validation return) of each plant and algorithm to ``agents/<algo>/``
-(:data:`SHIP_AS`) with ``agents/ship.py``.
+(:data:`SHIP_AS`) with ``agents/ship.py``; while training, as each run finishes. A plant with no runs or
+records (runs that predate the records) keeps its last report's analysis, marked as carried over.
 """
 
 from __future__ import annotations
@@ -183,6 +187,47 @@ def best_validation(path: Path) -> float:
     return float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
 
 
+#: Where the study keeps what outlives the machine that trained it (committed): per finished run, its evaluation
+#: (``<records>/<plant>/<algo>/s<seed>.json``: held-out test scores and validation curve), and per plant the
+#: references' (``references.json``). Run directories (``--runs``: models, checkpoints, logs) are not committed; a
+#: run with a record counts as finished, so a study spread over machines or sessions goes on from the records.
+RECORDS = ROOT / "baselines" / "results" / "learned_study_runs"
+
+
+def record_path(records: Path, plant: str, algo: str, seed: int) -> Path:
+    return records / plant / algo / f"s{seed}.json"
+
+
+def read_record(records: Path, plant: str, algo: str, seed: int, scale: float) -> dict[str, Any] | None:
+    """A run's record, if it is of the current evaluation and of at least the run's budget."""
+    f = record_path(records, plant, algo, seed)
+    if not f.exists():
+        return None
+    rec = json.loads(f.read_text())
+    ok = rec.get("version") == EVAL_VERSION and rec.get("steps", 0) >= budget(plant, algo, scale)
+    return dict(rec) if ok else None
+
+
+def finished(args: argparse.Namespace, plant: str, algo: str, seed: int) -> bool:
+    """A run has trained its budget here (``--runs``), or has a record of it (``--records``)."""
+    done = steps_done(run_dir(args.runs, plant, algo, seed)) >= budget(plant, algo, args.budget_scale)
+    return done or read_record(args.records, plant, algo, seed, args.budget_scale) is not None
+
+
+def run_result(args: argparse.Namespace, plant: str, algo: str, seed: int) -> dict[str, Any] | None:
+    """A finished run's evaluation (:func:`evaluate_run` on a run trained here, which also writes its record; else
+    its record), or None for a run not finished."""
+    path = run_dir(args.runs, plant, algo, seed)
+    if steps_done(path) >= budget(plant, algo, args.budget_scale):
+        ev = evaluate_run(path, plant)
+        ev |= {"seed": seed, "path": f"{plant}/{algo}/s{seed}"}
+        f = record_path(args.records, plant, algo, seed)
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(json.dumps(ev, indent=1) + "\n")
+        return ev
+    return read_record(args.records, plant, algo, seed, args.budget_scale)
+
+
 def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
     """Train (or resume) one run; returns its name, wall time and the last lines of its output."""
     cmd, steps = train_command(runs, plant, algo, seed, scale)
@@ -201,21 +246,33 @@ def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tup
 
 
 def train_all(args: argparse.Namespace) -> None:
+    """Train the runs not finished (:func:`finished`), ``--jobs`` at a time. Each run that finishes is evaluated at
+    once and its record written, so a study cut short keeps every finished run; with ``--ship`` the run is shipped
+    when it is its plant and algorithm's best so far."""
     todo = []
     for plant in args.plants:  # seed-major: a study cut short has every algorithm at nearly as many seeds
         for seed in args.seeds:
             for algo in args.algos:
-                if steps_done(run_dir(args.runs, plant, algo, seed)) < budget(plant, algo, args.budget_scale):
+                if not finished(args, plant, algo, seed):
                     todo.append((plant, algo, seed))
     n_all = len(args.plants) * len(args.algos) * len(args.seeds)
     print(f"training: {len(todo)} of {n_all} runs to do, {args.jobs} at a time, in {args.runs}", flush=True)
     t0 = time.perf_counter()
     with ThreadPoolExecutor(args.jobs) as pool:
-        futures = [pool.submit(train_one, args.runs, p, a, s, args.budget_scale) for p, a, s in todo]
+        futures = {pool.submit(train_one, args.runs, p, a, s, args.budget_scale): (p, a, s) for p, a, s in todo}
         for k, fut in enumerate(as_completed(futures), 1):
             name, wall, what = fut.result()
             elapsed = (time.perf_counter() - t0) / 60
             print(f"[{k}/{len(todo)}, {elapsed:.1f} min] {name}: {wall:.0f} s, {what}", flush=True)
+            plant, algo, seed = futures[fut]
+            if what.startswith("done"):
+                ev = run_result(args, plant, algo, seed)
+                assert ev is not None
+                print(
+                    f"  recorded {record_path(args.records, plant, algo, seed)}: {fmt_tests(ev['tests'])}", flush=True
+                )
+                if args.ship:
+                    ship_best(args, [plant], [algo])
 
 
 # ------------------------------------------------------------------------------------------- evaluation
@@ -318,10 +375,10 @@ def passive_name(c: float) -> str:
     return f"best passive ({c / 1e3:.3g} kN s/m)"
 
 
-def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
+def evaluate_references(records: Path, plant: str) -> dict[str, Any]:
     """The references on the same test episodes, and the validation returns of ``zero`` and of the best passive
-    damper (the sample-efficiency curves' 0 and 1); cached in ``<runs>/<plant>/references.json``."""
-    cache = runs / plant / "references.json"
+    damper (the sample-efficiency curves' 0 and 1); kept in ``<records>/<plant>/references.json``."""
+    cache = records / plant / "references.json"
     old = json.loads(cache.read_text()) if cache.exists() else None
     if old is not None and old.get("version") != EVAL_VERSION:
         old = None
@@ -360,7 +417,7 @@ def evaluate_references(runs: Path, plant: str) -> dict[str, Any]:
         },
     }  # fmt: skip
     cache.parent.mkdir(parents=True, exist_ok=True)
-    cache.write_text(json.dumps(result))
+    cache.write_text(json.dumps(result, indent=1) + "\n")
     return result
 
 
@@ -416,16 +473,14 @@ def interval(score_dict: dict[str, Any], func: Any) -> tuple[dict[str, np.ndarra
 
 
 def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, Any]]]:
-    """Every finished run of a plant, evaluated: algorithm -> runs (seed order)."""
+    """Every finished run of a plant, evaluated or from its record: algorithm -> runs (seed order)."""
     out: dict[str, list[dict[str, Any]]] = {}
     for algo in args.algos:
         for seed in args.seeds:
-            path = run_dir(args.runs, plant, algo, seed)
-            if steps_done(path) < budget(plant, algo, args.budget_scale):
-                continue
             t0 = time.perf_counter()
-            ev = evaluate_run(path, plant)
-            ev["seed"], ev["path"] = seed, str(path)
+            ev = run_result(args, plant, algo, seed)
+            if ev is None:
+                continue
             out.setdefault(algo, []).append(ev)
             print(f"  {plant}/{algo}/s{seed}: {fmt_tests(ev['tests'])} ({time.perf_counter() - t0:.0f} s)", flush=True)
     return out
@@ -577,6 +632,12 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         metric, f = METRIC[plant]
         tasks = r["tasks"]
         lines += ["", f"## {plant}", ""]
+        if "carried_from" in r:
+            lines += [
+                f"Carried over from the report of git {r['carried_from']}: these runs predate the committed records "
+                "(`learned_study_runs/`) and their directories are not on the machine that wrote this report.",
+                "",
+            ]
         lines.append("Targets:")
         lines += targets(plant, r, refs)
         lines += ["", f"Metric per test task: {metric}; mean damping in kN s/m.", ""]
@@ -726,10 +787,19 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
         "references": {},
     }
     args.out.mkdir(parents=True, exist_ok=True)
+    previous_file = args.out / "learned_study.json"
+    previous = json.loads(previous_file.read_text()) if previous_file.exists() else {}
     for plant in args.plants:
         print(f"evaluating {plant}", flush=True)
-        refs = evaluate_references(args.runs, plant)
         runs = collect(args, plant)
+        old = previous.get("plants", {}).get(plant, {})
+        if not runs and old.get("algorithms"):
+            # Runs from before the records, whose directories are not on this machine: the last report's numbers.
+            results["plants"][plant] = old | {"carried_from": old.get("carried_from", previous.get("git"))}
+            results["references"][plant] = previous["references"][plant]
+            print(f"  no run of {plant} here: its analysis carried over from git {previous.get('git')}", flush=True)
+            continue
+        refs = evaluate_references(args.records, plant)
         results["references"][plant] = refs
         results["plants"][plant] = analyse(plant, refs, runs)
         if runs:
@@ -748,25 +818,38 @@ SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "build
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6"}  # fmt: skip
 
 
-def ship_best(args: argparse.Namespace) -> None:
+def shipped_seed(dest: Path) -> int | None:
+    """The training seed of the agent shipped in ``dest`` (its ``train_config.yml``), or None."""
+    f = dest / "train_config.yml"
+    if not f.exists():
+        return None
+    seeds = [line.split(":", 1)[1] for line in f.read_text().splitlines() if line.startswith("seed:")]
+    return int(seeds[0]) if seeds else None
+
+
+def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: list[str] | None = None) -> None:
     """Per plant and algorithm, the finished run with the best validation return (not the test score: the test
-    episodes pick nothing), shipped by ``agents/ship.py`` to ``agents/<algo>/<SHIP_AS[plant]>``."""
-    for plant in args.plants:
-        for algo in args.algos:
+    episodes pick nothing), shipped by ``agents/ship.py`` to ``agents/<algo>/<SHIP_AS[plant]>``. Runs are compared
+    by their records; the best must be trained here (its model is in ``--runs``) unless it is the one shipped."""
+    for plant in plants or args.plants:
+        for algo in algos or args.algos:
             best, best_return = None, -np.inf
             for seed in args.seeds:
-                path = run_dir(args.runs, plant, algo, seed)
-                if steps_done(path) < budget(plant, algo, args.budget_scale):
-                    continue
-                r = best_validation(path)
-                if r > best_return:
-                    best, best_return = path, r
+                ev = run_result(args, plant, algo, seed)
+                if ev is not None and max(ev["validation"]["returns"]) > best_return:
+                    best, best_return = seed, max(ev["validation"]["returns"])
             if best is None:
                 print(f"ship: no finished {plant}/{algo} run", flush=True)
                 continue
             dest = ROOT / "agents" / zoo_name(algo) / SHIP_AS[plant]
-            print(f"ship: {best} (best validation return {best_return:.1f}) -> {dest}", flush=True)
-            subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(best), str(dest)], check=True)
+            path = run_dir(args.runs, plant, algo, best)
+            if steps_done(path) < budget(plant, algo, args.budget_scale):
+                ok = shipped_seed(dest) == best
+                what = "it is the one shipped" if ok else f"its model is not in {args.runs}: {dest} kept"
+                print(f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); {what}", flush=True)
+                continue
+            print(f"ship: {path} (best validation return {best_return:.1f}) -> {dest}", flush=True)
+            subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(path), str(dest)], check=True)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -776,6 +859,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
+    ap.add_argument("--records", type=Path, default=RECORDS, help="the runs' and references' evaluations (committed)")
     ap.add_argument("--budget-scale", type=float, default=1.0)
     ap.add_argument("--report-only", action="store_true", help="evaluate finished runs and write the report")
     ap.add_argument("--no-report", action="store_true", help="train only")

@@ -144,3 +144,51 @@ def test_intervals_are_the_same_every_time() -> None:
     np.random.seed(123)  # noqa: NPY002  (whatever the global state was)
     assert np.array_equal(study.interval(x, iqm)[1]["a"], first)
     assert first[0, 1] < first[1, 1]  # a real interval, not a point
+
+
+def test_a_finished_run_leaves_a_record_the_study_goes_on_from(tmp_path: Path, monkeypatch: Any) -> None:
+    """A run trained here is evaluated into its record; with its directory gone (another machine, a new session)
+    the record still counts it finished and gives the same result; a record of a smaller budget or of an older
+    evaluation does not."""
+    args = study.parse_args(["--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "rec"), "--seeds", "2"])
+    steps = study.budget("car_trip", "sac", 1.0)
+    path = study.run_dir(args.runs, "car_trip", "sac", 2)
+    path.mkdir(parents=True)
+    assert not study.finished(args, "car_trip", "sac", 2) and study.run_result(args, "car_trip", "sac", 2) is None
+    (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 60.0}) + "\n")
+    fake = fake_run(2, 0.2, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}
+    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: dict(fake))
+    ev = study.run_result(args, "car_trip", "sac", 2)
+    assert ev is not None and ev["seed"] == 2 and ev["path"] == "car_trip/sac/s2"
+    rec = study.record_path(args.records, "car_trip", "sac", 2)
+    assert json.loads(rec.read_text()) == ev
+    (path / "train_time.txt").unlink()
+    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: pytest.fail("a recorded run is not evaluated again"))
+    assert study.finished(args, "car_trip", "sac", 2) and study.collect(args, "car_trip") == {"sac": [ev]}
+    assert not study.finished(study.parse_args([*sys_args(args), "--budget-scale", "2"]), "car_trip", "sac", 2)
+    rec.write_text(json.dumps(ev | {"version": study.EVAL_VERSION - 1}))
+    assert not study.finished(args, "car_trip", "sac", 2)
+
+
+def sys_args(args: Any) -> list[str]:
+    return ["--runs", str(args.runs), "--records", str(args.records), "--seeds", *map(str, args.seeds)]
+
+
+def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, monkeypatch: Any) -> None:
+    """Runs from before the records: the report carries the plant's last analysis over, says so, and evaluates
+    nothing."""
+    monkeypatch.setattr(study, "REPS", 200)
+    refs = fake_refs()
+    a = study.analyse("decay_1m", refs, {"sac": [fake_run(s, 0.004 + 0.001 * s, 1e5) for s in range(3)]})
+    out = tmp_path / "out"
+    out.mkdir()
+    previous = {"git": "abc1234", "plants": {"decay_1m": a}, "references": {"decay_1m": refs}}
+    (out / "learned_study.json").write_text(json.dumps(previous))
+    monkeypatch.setattr(study, "evaluate_references", lambda *x: pytest.fail("nothing to evaluate"))
+    args = study.parse_args(["--plants", "decay_1m", "--algos", "sac", "--runs", str(tmp_path / "runs"),
+                             "--records", str(tmp_path / "rec"), "--out", str(out)])  # fmt: skip
+    results = study.report_all(args)
+    assert results["plants"]["decay_1m"]["carried_from"] == "abc1234"
+    assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
+    md = (out / "learned_study.md").read_text()
+    assert "Carried over from the report of git abc1234" in md and "| SAC | 3 |" in md
