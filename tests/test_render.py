@@ -188,3 +188,32 @@ def test_bad_render_mode_is_rejected():
 def test_pygame_is_imported_lazily():
     code = "import sys, ropesway_gym, ropesway_gym.rendering; assert 'pygame' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("plant", ["paper", "converged"])
+def test_a_moving_car_is_drawn_at_its_length_with_the_rope_where_its_sway_is(plant):
+    """car_trip: the section is the building's height, the car's top is on the row of y = l(t) (it moves down the
+    frame as the rope lengthens), and the rope crosses mid-span where the plant's sway puts it."""
+    env = make(scenario="car_trip", plant=plant, **({"n_elements": 40} if plant == "converged" else {}))
+    u = env.unwrapped
+    renderer_rows, lengths = [], []
+    for _ in range(2):
+        l = float(u.plant.kinematics()[0, 0])
+        frame = env.render()
+        r = u._renderer
+        assert r.l == pytest.approx(l) and r.car_px == pytest.approx(100 + l / u.params.H * 440)
+        car_row = frame[round(r.car_px) + 2, round(r.x_centre) - 60 : round(r.x_centre) + 60]
+        assert _count(car_row, (60, 110, 160)) > 50  # the car's colour on its top row
+        mid = 0.5 * l
+        f1 = float(u.plant.roof()[0])
+        u_mid = float(u.plant.sway([0.5])[0, 0]) + 0.5 * f1 + 0.5 * float(r.building_offset(l, f1))
+        cols = np.flatnonzero(np.all(frame[round(float(r.y_px(mid)))] == ROPE_RGB, axis=1))
+        assert cols.size > 0 and abs(cols.mean() - float(r.x_px(u_mid))) <= 3
+        renderer_rows.append(r.car_px)
+        lengths.append(l)
+        for _ in range(600):  # 60 s: past the longest wait, into the trip
+            env.step(np.array([0.0], dtype=np.float32))
+    assert abs(lengths[1] - lengths[0]) > 20 and np.sign(renderer_rows[1] - renderer_rows[0]) == np.sign(
+        lengths[1] - lengths[0]
+    )
+    env.close()

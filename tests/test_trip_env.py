@@ -184,11 +184,6 @@ def test_car_trip_refuses_what_it_does_not_support(kwargs: dict, name: str) -> N
         gym.make("RopeSway-v0", scenario="car_trip", **kwargs)
 
 
-def test_rendering_refuses_a_moving_car() -> None:
-    with pytest.raises(ValueError, match="render_mode='rgb_array' is not allowed"):
-        gym.make("RopeSway-v0", scenario="car_trip", render_mode="rgb_array")
-
-
 def test_observer_laws_are_scheduled_over_the_length() -> None:
     """With a moving car the observer laws carry design models at SCHEDULE_LENGTHS: at a length on the grid the
     model is the static one of that rope (modes' signs fixed, ``beta_j (-1)^(j-1) > 0``), each rope selects the

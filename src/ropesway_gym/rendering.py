@@ -5,7 +5,10 @@ with ``pip install "ropesway_gym[render]"``. ``"rgb_array"`` frames are drawn on
 need no display; ``"human"`` opens a window.
 
 The picture is a portrait section of the building, machine room at the top (rope end ``y = 0``) and the
-parked car at the bottom (``y = l``). The rope is drawn at its absolute displacement
+parked car at the bottom (``y = l``). With a moving car (``scenario="car_trip"``) the section is the building's
+height ``H``, the car is drawn at its current ``y = l(t)`` with its length and speed beside it, the shaft goes on
+below it, and the car floor moves with the building's mode at the car's height. The rope is drawn at its absolute
+displacement
 ``u(y) = w(y) + (1 - y / l) f1 + (y / l) f2``; the building's walls move with ``f1 sin(pi (H - y) / (2 H))``,
 which is ``f1`` at the machine room and ``f2`` at the car. Horizontal displacements are exaggerated with a
 fixed scale (``PX_PER_M``, shown by the "1 m" bar), so that +-3 m of sway fills most of the shaft. The
@@ -99,18 +102,20 @@ class RopeRenderer:
         params: the rope's parameters (length ``l``, damper height ``l_dp``, building height ``H``).
         render_mode: ``"rgb_array"`` (frames returned by :meth:`draw`) or ``"human"`` (a window).
         fps: frames per second of the ``"human"`` window's clock.
+        moving: the env's car moves (its plant a :class:`~ropesway_gym.trip.TripPlant`).
 
     Raises:
         gymnasium.error.DependencyNotInstalled: pygame is missing.
     """
 
-    def __init__(self, params: RopeParams, render_mode: str, fps: int) -> None:
+    def __init__(self, params: RopeParams, render_mode: str, fps: int, moving: bool = False) -> None:
         if render_mode not in ("rgb_array", "human"):
             raise ValueError(f"render_mode={render_mode!r} is not allowed: render_mode must be 'rgb_array' or 'human'")
         self.pygame = _import_pygame()
         self.params = params
         self.render_mode = render_mode
         self.fps = int(fps)
+        self.moving = bool(moving)
         self.width, self.height = SCREEN_SIZE
         self.x_centre = self.width / 2.0
         self.surf = self.pygame.Surface(SCREEN_SIZE)
@@ -129,11 +134,21 @@ class RopeRenderer:
             self.small_font = self.pygame.font.Font(None, 17)
         except Exception:  # no SDL_ttf or no default font: draw without text
             self.font = self.small_font = None
-        ys = np.linspace(0.0, params.l, N_ROPE_POINTS)
-        #: Points along the rope (m from the machine room), including the damper's attachment ``y_d``.
-        self.rope_y = np.union1d(ys, [params.y_d])
+        #: The height the section shows below the machine room (m): the rope's, or the building's with a moving car.
+        self.l_view = params.H if self.moving else params.l
+        self.set_length(params.l)
+
+    def set_length(self, l: float) -> None:
+        """Lay the picture out for a rope of length ``l`` (m): the car's row, the points along the rope (m from the
+        machine room, the damper's attachment ``y_d = l - l_dp`` among them) and the exaggeration."""
+        p = self.params
+        self.l = l = float(np.clip(np.nan_to_num(l, nan=p.l), 2 * p.l_dp, self.l_view))
+        #: Screen row of the car's top (``y = l``): the section's bottom row for a parked car.
+        self.car_px = _ROPE_TOP + (l / self.l_view) * (_CAR_TOP - _ROPE_TOP)
+        self.y_d = l - p.l_dp
+        self.rope_y = np.union1d(np.linspace(0.0, l, N_ROPE_POINTS), [self.y_d])
         #: Vertical exaggeration of the horizontal displacements (horizontal over vertical px per m).
-        self.exaggeration = PX_PER_M / ((_CAR_TOP - _DAMPER_BAND - _ROPE_TOP) / params.y_d)
+        self.exaggeration = PX_PER_M / ((self.car_px - _DAMPER_BAND - _ROPE_TOP) / self.y_d)
 
     # ------------------------------------------------------------------ coordinates
     def x_px(self, u: Any) -> Any:
@@ -142,12 +157,14 @@ class RopeRenderer:
         return np.clip(x, -self.width, 2 * self.width)
 
     def y_px(self, y: Any) -> Any:
-        """Screen y of a height ``y`` (m below the machine room), with the damper band exaggerated."""
+        """Screen y of a height ``y`` (m below the machine room), with the damper band exaggerated; below the car (a
+        moving car's shaft) at the section's scale."""
         y = np.asarray(y, dtype=float)
         p = self.params
-        top = _ROPE_TOP + (y / p.y_d) * (_CAR_TOP - _DAMPER_BAND - _ROPE_TOP)
-        bottom = _CAR_TOP - _DAMPER_BAND + (y - p.y_d) / p.l_dp * _DAMPER_BAND
-        return np.where(y <= p.y_d, top, bottom)
+        top = _ROPE_TOP + (y / self.y_d) * (self.car_px - _DAMPER_BAND - _ROPE_TOP)
+        band = self.car_px - _DAMPER_BAND + (y - self.y_d) / p.l_dp * _DAMPER_BAND
+        below = self.car_px + (y - self.l) / max(self.l_view - self.l, 1e-9) * (_CAR_TOP - self.car_px)
+        return np.where(y <= self.y_d, top, np.where(y <= self.l, band, below))
 
     def building_offset(self, y: Any, f1: float) -> Any:
         """Building displacement (m) at ``y`` for a machine-room displacement ``f1``: ``f1 sin(pi (H - y) / (2 H))``."""
@@ -160,9 +177,16 @@ class RopeRenderer:
         pg = self.pygame
         p = self.params
         q = np.nan_to_num(np.asarray(env.plant.q, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-        t = float(env.plant.t)
-        f1 = float(np.nan_to_num(env.plant.disturbance(t)[0]))
-        f2 = f1 * p.f2_ratio
+        if self.moving:
+            l, l_dot = (float(v) for v in env.plant.kinematics()[0, :2])
+            t = float(env.plant.t[0])
+            self.set_length(l)
+            f1 = float(np.nan_to_num(env.plant.roof()[0]))
+            f2 = float(self.building_offset(self.l, f1))
+        else:
+            t = float(env.plant.t)
+            f1 = float(np.nan_to_num(env.plant.disturbance(t)[0]))
+            f2 = f1 * p.f2_ratio
         U = float(np.nan_to_num(env.core.last_U[0]))
         level = float((env.mapping.to_action(U) + 1.0) / 2.0) if U > 0 else 0.0
 
@@ -173,6 +197,9 @@ class RopeRenderer:
         rope_x = self._draw_rope(s, env, q, f1, f2)
         car_x = float(self.x_px(f2))
         self._draw_car(s, car_x)
+        if self.moving:
+            self._text(s, self.small_font, f"l = {self.l:.0f} m", (round(car_x) + 80, round(self.car_px) + 4))
+            self._text(s, self.small_font, f"v = {l_dot:+.1f} m/s", (round(car_x) + 80, round(self.car_px) + 20))
         self._draw_damper(s, car_x, rope_x, level)
         self._draw_header(s, t, U, level)
 
@@ -186,7 +213,9 @@ class RopeRenderer:
 
     def _draw_building(self, s: Any, f1: float) -> None:
         pg = self.pygame
-        ys = np.linspace(0.0, self.params.l, 40)
+        ys = np.linspace(0.0, self.l_view, 40 if not self.moving else 80)
+        if self.moving:  # the car's row and the damper band are corners of the walls' polyline
+            ys = np.union1d(ys, [self.y_d, self.l])
         off = self.building_offset(ys, f1)
         py = self.y_px(ys)
         half = SHAFT_HALF_WIDTH_M
@@ -227,8 +256,11 @@ class RopeRenderer:
 
     def _absolute_sway(self, env: Any, q: NDArray[np.float64], y: Any, f1: float, f2: float) -> Any:
         y = np.asarray(y, dtype=float)
-        w = np.nan_to_num(env.model.sway(q, y), nan=0.0)
-        return w + (1.0 - y / self.params.l) * f1 + (y / self.params.l) * f2
+        if self.moving:
+            w = np.nan_to_num(env.plant.sway(y / self.l)[0], nan=0.0, posinf=0.0, neginf=0.0)
+        else:
+            w = np.nan_to_num(env.model.sway(q, y), nan=0.0)
+        return w + (1.0 - y / self.l) * f1 + (y / self.l) * f2
 
     def _draw_rope(self, s: Any, env: Any, q: NDArray[np.float64], f1: float, f2: float) -> float:
         """Draw the rope; return the screen x of its damper attachment point."""
@@ -239,12 +271,12 @@ class RopeRenderer:
         u = np.clip(u, off - half, off + half)
         points = list(zip(self.x_px(u).tolist(), self.y_px(self.rope_y).tolist(), strict=True))
         self.pygame.draw.lines(s, _ROPE, False, points, 3)
-        return float(self.x_px(u[np.searchsorted(self.rope_y, self.params.y_d)]))
+        return float(self.x_px(u[np.searchsorted(self.rope_y, self.y_d)]))
 
     def _draw_car(self, s: Any, car_x: float) -> None:
         pg = self.pygame
         car = pg.Rect(0, 0, 150, _CAR_HEIGHT)
-        car.midtop = (round(car_x), _CAR_TOP)
+        car.midtop = (round(car_x), round(self.car_px))
         pg.draw.rect(s, _CAR, car, border_radius=3)
         pg.draw.rect(s, _CAR_DARK, car, 2, border_radius=3)
         door = pg.Rect(0, 0, 44, _CAR_HEIGHT - 10)
@@ -259,9 +291,9 @@ class RopeRenderer:
         """A dashpot on a post standing on the car, acting horizontally on the rope at ``y_d``."""
         pg = self.pygame
         colour = damper_colour(level)
-        y_d = round(float(self.y_px(self.params.y_d)))
+        y_d = round(float(self.y_px(self.y_d)))
         post_x = round(car_x) - 56
-        pg.draw.line(s, _CAR_DARK, (post_x, _CAR_TOP), (post_x, y_d - 10), 4)
+        pg.draw.line(s, _CAR_DARK, (post_x, round(self.car_px)), (post_x, y_d - 10), 4)
         size = 8 + round(10 * level)  # the cylinder grows with the damping
         cyl = pg.Rect(0, 0, 30, size)
         cyl.midleft = (post_x, y_d)
@@ -276,17 +308,20 @@ class RopeRenderer:
     def _draw_sensors(self, s: Any, env: Any, q: NDArray[np.float64], f1: float, f2: float) -> None:
         """Laser heads on the left wall at the sensors' heights, each with a beam to the rope."""
         pg = self.pygame
-        ys = np.asarray(env.sensor_y, dtype=float)
+        ys = np.asarray(env.core.sensor_xi * self.l if self.moving else env.sensor_y, dtype=float)
         if ys.size == 0:
             return
         wall_x = self.x_px(self.building_offset(ys, f1) - SHAFT_HALF_WIDTH_M)
         rope_x = self.x_px(self._absolute_sway(env, q, ys, f1, f2))
+        last_label = -np.inf
         for wx, rx, y, y_m in zip(wall_x.tolist(), rope_x.tolist(), self.y_px(ys).tolist(), ys.tolist(), strict=True):
             pg.draw.line(s, _BEAM, (wx + 8, y), (max(rx, wx + 8), y), 1)
             head = pg.Rect(0, 0, 10, 8)
             head.midleft = (round(wx), round(y))
             pg.draw.rect(s, _SENSOR, head)
-            self._text(s, self.small_font, f"y = {y_m:g} m", (round(wx) + 4, round(y) - 5), "bottomleft")
+            if y - last_label >= 14:  # labels that would overlap (a short moving rope) are left out
+                self._text(s, self.small_font, f"y = {y_m:.4g} m", (round(wx) + 4, round(y) - 5), "bottomleft")
+                last_label = y
 
     def _text(
         self, s: Any, font: Any, text: str, pos: tuple[int, int], anchor: str = "topleft", colour: Any = _TEXT

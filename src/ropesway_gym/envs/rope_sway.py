@@ -153,12 +153,6 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             render_mode,
             f"None or one of {self.metadata['render_modes']}",
         )
-        require(
-            render_mode is None or not c.scenario_spec.moving,
-            "render_mode",
-            render_mode,
-            f"None with scenario={c.scenario_spec.name!r} (a moving car is not drawn yet)",
-        )
         #: The batched core with one rope: physics, reward, observation and info.
         self.core = core = RopeSwayCore(c, 1)
         #: The plant: a :class:`RopePlant` (a batch of one), or the core's :class:`TripPlant` with a moving car.
@@ -254,7 +248,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         from ropesway_gym.rendering import RopeRenderer
 
         if self._renderer is None:
-            self._renderer = RopeRenderer(self.params, self.render_mode, self.metadata["render_fps"])
+            self._renderer = RopeRenderer(
+                self.params, self.render_mode, self.metadata["render_fps"], moving=self.core.moving
+            )
         return self._renderer.draw(self)
 
     def close(self) -> None:
