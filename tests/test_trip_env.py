@@ -25,7 +25,7 @@ from ropesway_gym.moving import CarTrip, MovingModes, building_ends, simulate
 from ropesway_gym.params import RopeParams
 from ropesway_gym.policies import make_reference
 from ropesway_gym.scenarios import RESONANT_LENGTHS, get_scenario
-from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes
+from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, damper_modes
 
 P = RopeParams()
 
@@ -276,3 +276,31 @@ def test_car_trip_benchmark_quick(tmp_path) -> None:
     base = res["policies"][f"constant {res['best_constant'] / 1e3:g} kN s/m"]
     assert base["rms_vs_best"][0] == 0.0
     assert "| control_1_t (follows l) |" in (tmp_path / "car_trip_benchmark.md").read_text()
+
+
+@pytest.mark.parametrize("plant_cls", [TripModes, TripElements])
+def test_damper_velocity_is_the_rate_of_the_sway_where_the_damper_rides(plant_cls) -> None:
+    """``damper_velocity()`` (the moving modes' ``phi_d' q' + phi_d_t' q``; the elements' damper node) against the
+    central difference of the simulated Galerkin sway at the point ``l_dp`` above the moving car, steps of h. The
+    difference's error is ``h^2 w''' / 6`` (measured: it falls 4-fold as h halves): 9.8e-7 of the velocity for the
+    modes with h = 1 ms, 2.9e-5 for the 60 elements with h = 0.5 ms (their high modes). The moving-mode term is 3%
+    of the velocity, so leaving it out fails."""
+    trip = CarTrip(300.0, 200.0, t0=0.5)
+    h = 5e-4 if plant_cls is TripElements else 1e-3
+    kw = {"n_elements": 60} if plant_cls is TripElements else {}
+    plant = plant_cls(P, n_modes=3, dt=h, substeps=1, n_envs=1, **kw)
+    plant.reset(0, [0.6, -0.2, 0.1], [0.0, 0.0, 0.0], Harmonic(0.0, 0.1, 0.0), trip)
+    plant.run(np.zeros((1, round(3.0 / h))))  # 2.5 s into the trip: moving down at ~2 m/s, accelerating
+    w_d, v = [], None
+    for k in range(3):
+        l = float(plant.kinematics()[0, 0])
+        w_d.append(float(plant.sway([1.0 - P.l_dp / l])[0, 0]))
+        if k == 1:
+            v, l_dot = float(plant.damper_velocity()[0]), float(plant.kinematics()[0, 1])
+        plant.run(np.zeros((1, 1)))
+    assert abs(l_dot) > 1.0
+    fd = (w_d[2] - w_d[0]) / (2 * h)
+    assert v == pytest.approx(fd, rel=1e-4)
+    if plant_cls is TripModes:
+        phi_d, phi_d_t = damper_modes(plant.kinematics()[0, 0], l_dot, P.l_dp, 3)
+        assert abs(float(np.sum(plant.q * phi_d_t))) > 0.01 * abs(v)

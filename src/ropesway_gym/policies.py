@@ -32,9 +32,9 @@ from numpy.typing import NDArray
 
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.model import RopeModel, dpsi, psi
+from ropesway_gym.model import RopeModel, psi
 from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain, scheduled_models
-from ropesway_gym.trip import SPEED_SCALE
+from ropesway_gym.trip import SPEED_SCALE, damper_modes
 
 Array = NDArray[np.float64]
 #: SB3's recurrent state: whatever a policy with memory keeps between calls (None for the laws here).
@@ -198,13 +198,7 @@ class _ModalEstimator(ReferencePolicy):
         if not self.moving:
             return np.einsum("bi,ij,bj->b", q_dot, self.C_tilde, q_dot)
         assert q is not None and obs is not None
-        p = self.config.rope
-        l, l_dot = self.length(obs), obs[:, -2] * SPEED_SCALE
-        xi_d = (l - p.l_dp) / l
-        j = np.arange(1, self.n_d + 1)
-        P = psi(j, xi_d).T  # (B, n_d)
-        chi = (1 - xi_d)[:, None] * dpsi(j, xi_d).T - 0.5 * P
-        phi_d, phi_d_t = P / np.sqrt(l)[:, None], (l_dot / l)[:, None] * chi / np.sqrt(l)[:, None]
+        phi_d, phi_d_t = damper_modes(self.length(obs), obs[:, -2] * SPEED_SCALE, self.config.rope.l_dp, self.n_d)
         v_d = np.sum(q_dot * phi_d, axis=1)
         return v_d * (v_d + np.sum(q * phi_d_t, axis=1))
 

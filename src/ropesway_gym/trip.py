@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym.disturbances import Disturbance, DisturbanceBank
 from ropesway_gym.integrator import GL2_A, GL2_C
-from ropesway_gym.model import ModeIntegrals, psi
+from ropesway_gym.model import ModeIntegrals, dpsi, psi
 from ropesway_gym.moving import CarTrip, MovingElements
 from ropesway_gym.params import RopeParams
 
@@ -38,6 +38,23 @@ Array = NDArray[np.float64]
 
 #: Scale of ``l'`` in the observation (m/s): high-rise elevators run at up to about 10 m/s.
 SPEED_SCALE = 10.0
+
+
+def damper_modes(l: ArrayLike, l_dot: ArrayLike, l_dp: float, n_modes: int) -> tuple[Array, Array]:
+    """The moving modes at the damper, which rides ``l_dp`` above the car: ``phi_d`` and ``phi_d_t``
+    with the Galerkin velocity there ``v_d = phi_d' q_dot + phi_d_t' q`` (shapes ``(B, n_modes)`` for ``B`` lengths).
+
+    The deflection is ``w = sum_j q_j psi_j(xi) / sqrt(l)`` with ``xi = y / l`` and the damper at ``xi_d = 1 - l_dp /
+    l``; at fixed height above the car, ``d xi_d / dt = l_dp l' / l^2 = (1 - xi_d) l' / l``, and ``d (l^-1/2) / dt =
+    -l' / (2 l^1.5)``, so ``phi_d = psi(xi_d) / sqrt(l)`` and ``phi_d_t = (l' / l) chi(xi_d) / sqrt(l)`` with
+    ``chi = (1 - xi_d) psi'(xi_d) - psi(xi_d) / 2``."""
+    l, l_dot = np.atleast_1d(np.asarray(l, float)), np.atleast_1d(np.asarray(l_dot, float))
+    xi_d = (l - l_dp) / l
+    j = np.arange(1, n_modes + 1)
+    P = psi(j, xi_d).T
+    chi = (1 - xi_d)[:, None] * dpsi(j, xi_d).T - 0.5 * P
+    sq = np.sqrt(l)[:, None]
+    return P / sq, (l_dot / l)[:, None] * chi / sq
 
 
 @njit(cache=True)
@@ -493,15 +510,10 @@ class TripModes(TripPlant):
         return np.einsum("bn,bnk->bk", self.q, self.basis(xi))
 
     def damper_velocity(self) -> Array:
-        """``phi_d' q' + phi_d_t' q``, ``phi_d_t = (l' / l) chi(xi_d) / sqrt(l)`` (m/s)."""
+        """``phi_d' q' + phi_d_t' q`` (:func:`damper_modes`), m/s."""
         kin = self.kinematics()
-        l, ld = kin[:, 0], kin[:, 1]
-        xi_d = (l - self.params.l_dp) / l
-        j = np.arange(1, self.n_modes + 1)[None, :]
-        P = np.sqrt(2.0) * np.sin(j * np.pi * xi_d[:, None])
-        chi = (1 - xi_d[:, None]) * np.sqrt(2.0) * j * np.pi * np.cos(j * np.pi * xi_d[:, None]) - 0.5 * P
-        sq = np.sqrt(l)[:, None]
-        return np.sum(self.q_dot * P / sq + self.q * (ld / l)[:, None] * chi / sq, axis=1)
+        phi_d, phi_d_t = damper_modes(kin[:, 0], kin[:, 1], self.params.l_dp, self.n_modes)
+        return np.sum(self.q_dot * phi_d + self.q * phi_d_t, axis=1)
 
     def energy(self) -> Array:
         """``V = rho |q'|^2 / 2 + q' K_T(l, a) q / 2``, J."""
