@@ -215,19 +215,31 @@ def test_energy_balance_closes_as_the_grids_refine() -> None:
 def test_slow_travel_keeps_the_adiabatic_invariant(l1: float) -> None:
     """A slow trip (0.3 m/s, 90 m) with fixed ends and no damping: ``E`` follows the static first frequency
     ``f_1(l)``, ``E / f_1`` constant (measured spread 0.85% up, while ``E`` grows 25%); going up the sway gains
-    energy, going down it loses it."""
+    energy, going down it loses it. And the sway's instantaneous frequency (one over the time between successive
+    upward zero crossings of ``q_1``, by linear interpolation on 0.04 s samples) is the static ``f_1`` at the length
+    of the period's midpoint: measured within 7.5e-5 (up) and 1.2e-4 (down) while ``f_1`` changes by +22% and -14%."""
     p = replace(P0, H=500.0)
     trip = CarTrip(390.0, l1, v_max=0.3, a_max=0.1, j_max=0.1)
     plant = MovingModes(p, 6)
-    t = np.linspace(0.0, trip.duration, 40)
+    t = np.linspace(0.0, trip.duration, 8000)
     x0 = plant.initial_state(trip.kinematics(0.0), REST, w0, w0_z, still)
     X = simulate(plant, trip, 0.0, x0, t, method="DOP853").x
-    E = np.array([energy(plant, x, trip.kinematics(s), REST) for s, x in zip(t, X, strict=True)])
-    f1 = np.array([RopeModel(replace(p, l=trip.kinematics(s).l), 6).natural_frequencies[0] for s in t])
+    static_f1 = lambda s: RopeModel(replace(p, l=trip.kinematics(s).l), 6).natural_frequencies[0]  # noqa: E731
+    coarse = slice(None, None, 205)
+    E = np.array([energy(plant, x, trip.kinematics(s), REST) for s, x in zip(t[coarse], X[coarse], strict=True)])
+    f1 = np.array([static_f1(s) for s in t[coarse]])
     ratio = E[-1] / E[0]
     assert (ratio > 1.1) if l1 < 390 else (ratio < 0.9)
     assert ratio == pytest.approx(f1[-1] / f1[0], rel=0.02)
     assert (E / f1).max() / (E / f1).min() - 1 < 0.02
+    q1 = X[:, 0]
+    up = np.flatnonzero((q1[:-1] < 0) & (q1[1:] >= 0))
+    crossings = t[up] - q1[up] * (t[up + 1] - t[up]) / (q1[up + 1] - q1[up])
+    mid = 0.5 * (crossings[1:] + crossings[:-1])
+    f_inst = 1.0 / np.diff(crossings)
+    f_static = np.array([static_f1(s) for s in mid])
+    assert len(mid) > 15 and abs(f_static[-1] / f_static[0] - 1) > 0.1
+    assert np.max(np.abs(f_inst / f_static - 1)) < 5e-4
 
 
 def test_gauss_steps_match_an_adaptive_solver() -> None:
