@@ -276,6 +276,21 @@ def test_car_trip_benchmark_quick(tmp_path) -> None:
     base = res["policies"][f"constant {res['best_constant'] / 1e3:g} kN s/m"]
     assert base["rms_vs_best"][0] == 0.0
     assert "| control_1_t (follows l) |" in (tmp_path / "car_trip_benchmark.md").read_text()
+    # --agents-only: the agents' rows again, the references' kept from that json.
+    agents = [k for k in res["policies"] if k.endswith("(car trips)")]
+    assert agents, "the shipped car-trip agents are benchmarked by default"
+    stale = json.loads(json.dumps(res))
+    stale["policies"][agents[0]]["rms"] = [-1.0, -1.0, -1.0]
+    stale["policies"]["zero"]["rms"] = [-2.0, -2.0, -2.0]  # a reference row: kept as it is
+    (tmp_path / "car_trip_benchmark.json").write_text(json.dumps(stale))
+    bench.main(["--quick", "--agents-only", "--out", str(tmp_path)])
+    again = json.loads((tmp_path / "car_trip_benchmark.json").read_text())
+    assert again["policies"][agents[0]] == res["policies"][agents[0]]
+    assert again["policies"]["zero"]["rms"] == [-2.0, -2.0, -2.0] and list(again["policies"]) == list(res["policies"])
+    assert "the references' rows by" in (tmp_path / "car_trip_benchmark.md").read_text()
+    (tmp_path / "car_trip_benchmark.json").write_text(json.dumps(again | {"episodes": 5}))
+    with pytest.raises(SystemExit):  # a json of other episodes: refused
+        bench.main(["--quick", "--agents-only", "--out", str(tmp_path)])
 
 
 @pytest.mark.parametrize("plant_cls", [TripModes, TripElements])
