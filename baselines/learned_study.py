@@ -70,11 +70,12 @@ from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import get_task
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANTS = ("decay_1m", "paper", "building", "building_converged", "car_trip")
+PLANTS = ("decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip")
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
 SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
-    "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "car_trip": {},
+    "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
+    "car_trip": {},
 }  # fmt: skip
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -97,7 +98,8 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-BUDGETS["building"] = BUDGETS["building_converged"] = BUDGETS["car_trip"] = BUDGETS["paper"]
+for _plant in ("building", "building_converged", "building_variants", "car_trip"):
+    BUDGETS[_plant] = BUDGETS["paper"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -111,11 +113,20 @@ BUDGETS["building"] = BUDGETS["building_converged"] = BUDGETS["car_trip"] = BUDG
 #: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
 #: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
 RANDOMISED = {"noise_level_range": [0.005, 0.02], "delay_steps_range": [3, 8]}
+#: ``building_variants`` also randomises the rope (``rope_variants``, one drawn per episode, issue 15): the car's
+#: floor (rope length 200-390 m, so the rope's frequency moves by 40%), the rope's damping (Table 1's 0.0315 and
+#: 0.01 N s/m^2) and the car's mass (2500 and 4500 kg against the nominal 3500): every combination, 16 ropes.
+ROPES_TRAIN = [{"l": l, "c_p": c, "m_e": m} for l in (200.0, 260.0, 320.0, 390.0) for c in (0.01, 0.0315)
+               for m in (2500.0, 4500.0)]  # fmt: skip
+#: Held-out ropes for its tests: between the training ones in every field.
+ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.015, "m_e": 4000.0},
+              {"l": 355.0, "c_p": 0.025, "m_e": 3500.0}]  # fmt: skip
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
     "paper": {"scenario": "random"},
     "building": {"scenario": "building_random", **RANDOMISED},
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
+    "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
     "car_trip": {"scenario": "car_trip", **RANDOMISED},
 }
 #: Validations and checkpoint sets per run.
@@ -287,8 +298,16 @@ BUILDING_TESTS = {
 #: Per scenario plant: its test suite, and the test the targets are read on (in the training range, held out).
 #: The moving car's held-out trips (nominal noise and delay).
 CAR_TESTS = {"car_trip": (1_700_000, 20)}
+#: ``building_variants``: the building suite on the nominal rope, and the training mixture on the held-out ropes.
+VARIANT_TESTS = {"building_random_ropes": (1_800_000, 20), **BUILDING_TESTS}
 SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
-          "building_converged": (BUILDING_TESTS, "building_random"), "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
+          "building_converged": (BUILDING_TESTS, "building_random"),
+          "building_variants": (VARIANT_TESTS, "building_random_ropes"),
+          "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
+#: Test tasks that are not a scenario alone: name -> env kwargs (a task's name is otherwise its scenario).
+TASK_KWARGS: dict[str, dict[str, Any]] = {
+    "building_random_ropes": {"scenario": "building_random", "rope_variants": ROPES_TEST},
+}
 #: train.py's validation set: seeds 10_000 + i, 10 episodes.
 VALIDATION = (10_000, 10)
 #: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
@@ -301,7 +320,11 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
     """The held-out test episodes of a plant: name -> (config, steps, seeds)."""
     if plant in SCENARIO_PLANTS:
         return {
-            name: (EnvConfig(scenario=name, **SCENARIO_PLANTS[plant]), None, list(range(seed, seed + n)))
+            name: (
+                EnvConfig(**TASK_KWARGS.get(name, {"scenario": name}), **SCENARIO_PLANTS[plant]),
+                None,
+                list(range(seed, seed + n)),
+            )
             for name, (seed, n) in SUITES[plant][0].items()
         }
     task = get_task(plant)
@@ -755,6 +778,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "paper"
             else " (2-mode paper plant, the car travelling through resonance)"
             if plant == "car_trip"
+            else " (2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass)"
+            if plant == "building_variants"
             else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
         )
     )
@@ -815,7 +840,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------------- shipping
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
-           "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6"}  # fmt: skip
+           "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
+           "building_variants": "RopeSway-v0_7"}  # fmt: skip
 
 
 def shipped_seed(dest: Path) -> int | None:

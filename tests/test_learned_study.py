@@ -192,3 +192,31 @@ def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, m
     assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
     md = (out / "learned_study.md").read_text()
     assert "Carried over from the report of git abc1234" in md and "| SAC | 3 |" in md
+
+
+def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) -> None:
+    """``building_variants``: trained on the building mixture with the rope randomised over 16 ropes (floor, rope
+    damping, car mass) as well as noise and delay; tested on held-out ropes between the training ones and on the
+    nominal rope, under nominal noise and delay. The references run on the held-out ropes."""
+    from ropesway_gym.config import EnvConfig
+    from ropesway_gym.evaluation import rollout
+    from ropesway_gym.policies import make_reference
+
+    train = load_script("train", "train.py")
+    cmd = study.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
+    kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
+    assert kv == study.TRAIN_ON["building_variants"]
+    config = EnvConfig(**kv)
+    ropes = config.rope_variants
+    assert ropes is not None and len(ropes) == 16 and len({(r.l, r.c_p, r.m_e) for r in ropes}) == 16
+    tests = study.test_tasks("building_variants")
+    assert set(tests) == {"building_random_ropes", "building_random", "building_heldout", "disturbed_ood"}
+    held, _, seeds = tests["building_random_ropes"]
+    assert held.scenario == "building_random" and held.rope_variants is not None and min(seeds) >= 1_000_000
+    train_ropes = {(r.l, r.c_p, r.m_e) for r in ropes}
+    assert not train_ropes & {(r.l, r.c_p, r.m_e) for r in held.rope_variants}
+    for name, (c, _, _) in tests.items():
+        assert c.noise_level_range is None and c.delay_steps_range is None
+        assert (c.rope_variants is None) == (name != "building_random_ropes")
+    r = rollout(make_reference("reconstruction", config), held, seeds[:2], 50, ("sway_mid",))
+    assert np.all(np.isfinite(r.traces["sway_mid"])) and np.any(r.traces["sway_mid"] != 0)
