@@ -12,6 +12,9 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   families (``ropesway_gym.building``): trained on ``building_random`` with the sensor noise level (0.5-2 cm) and
   the actuator delay (3-8 samples) randomised per episode, scored on held-out seeds of ``building_random``, on
   ``building_heldout`` and on ``disturbed_ood``, under the nominal noise and delay.
+- ``building_variants``: the paper plant on ``building_random`` with the rope randomised too (16 ropes,
+  :data:`ROPES_TRAIN`: the car's floor, the rope's damping, the car's mass), scored on held-out ropes
+  (``building_random_ropes``, :data:`ROPES_TEST`) and on the nominal rope's building suite.
 - ``car_trip``: the paper plant with the car travelling through the resonant length (``scenario="car_trip"``,
   ``ropesway_gym.trip``), noise and delay randomised as the building's, scored on held-out trips.
 
