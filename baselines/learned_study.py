@@ -827,11 +827,13 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
             results["references"][plant] = previous["references"][plant]
             print(f"  no run of {plant} here: its analysis carried over from git {previous.get('git')}", flush=True)
             continue
+        if not runs:
+            print(f"  no finished run of {plant}: left out of the report", flush=True)
+            continue
         refs = evaluate_references(args.records, plant)
         results["references"][plant] = refs
         results["plants"][plant] = analyse(plant, refs, runs)
-        if runs:
-            plot(plant, results["plants"][plant], refs, args.out / f"learned_study_{plant}.png")
+        plot(plant, results["plants"][plant], refs, args.out / f"learned_study_{plant}.png")
         for line in targets(plant, results["plants"][plant], refs):
             print(line, flush=True)
     (args.out / "learned_study.json").write_text(json.dumps(results, indent=1))

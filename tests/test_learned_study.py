@@ -176,7 +176,7 @@ def sys_args(args: Any) -> list[str]:
 
 def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, monkeypatch: Any) -> None:
     """Runs from before the records: the report carries the plant's last analysis over, says so, and evaluates
-    nothing."""
+    nothing; a plant with neither runs nor an analysis is left out."""
     monkeypatch.setattr(study, "REPS", 200)
     refs = fake_refs()
     a = study.analyse("decay_1m", refs, {"sac": [fake_run(s, 0.004 + 0.001 * s, 1e5) for s in range(3)]})
@@ -185,9 +185,10 @@ def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, m
     previous = {"git": "abc1234", "plants": {"decay_1m": a}, "references": {"decay_1m": refs}}
     (out / "learned_study.json").write_text(json.dumps(previous))
     monkeypatch.setattr(study, "evaluate_references", lambda *x: pytest.fail("nothing to evaluate"))
-    args = study.parse_args(["--plants", "decay_1m", "--algos", "sac", "--runs", str(tmp_path / "runs"),
+    args = study.parse_args(["--plants", "decay_1m", "paper", "--algos", "sac", "--runs", str(tmp_path / "runs"),
                              "--records", str(tmp_path / "rec"), "--out", str(out)])  # fmt: skip
     results = study.report_all(args)
+    assert list(results["plants"]) == ["decay_1m"]  # paper: neither runs nor an analysis to carry, left out
     assert results["plants"]["decay_1m"]["carried_from"] == "abc1234"
     assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
     md = (out / "learned_study.md").read_text()
