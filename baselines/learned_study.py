@@ -41,7 +41,8 @@ profiles and sample-efficiency curves (validation returns, normalised the same w
 
 ``--ship`` copies the best run (by validation return) of each plant and algorithm to ``agents/<algo>/``
 (:data:`SHIP_AS`) with ``agents/ship.py``; while training, as each run finishes. A plant with no runs or
-records (runs that predate the records) keeps its last report's analysis, marked as carried over.
+records (runs that predate the records) keeps its last report's analysis, marked as carried over, and so do the
+plants a ``--plants`` subset leaves out.
 """
 
 from __future__ import annotations
@@ -836,6 +837,13 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
         plot(plant, results["plants"][plant], refs, args.out / f"learned_study_{plant}.png")
         for line in targets(plant, results["plants"][plant], refs):
             print(line, flush=True)
+    for plant in previous.get("plants", {}):  # plants this call leaves out (``--plants``) keep the last report's
+        if plant not in args.plants and plant in PLANTS:
+            results["plants"][plant] = previous["plants"][plant]
+            results["references"][plant] = previous["references"][plant]
+    order = [p for p in PLANTS if p in results["plants"]]
+    results["plants"] = {p: results["plants"][p] for p in order}
+    results["references"] = {p: results["references"][p] for p in order}
     (args.out / "learned_study.json").write_text(json.dumps(results, indent=1))
     (args.out / "learned_study.md").write_text(report(args, results))
     print(f"wrote {args.out / 'learned_study.md'}", flush=True)

@@ -193,6 +193,9 @@ def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, m
     assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
     md = (out / "learned_study.md").read_text()
     assert "Carried over from the report of git abc1234" in md and "| SAC | 3 |" in md
+    # A call on other plants keeps this one as it is.
+    args.plants = ["paper"]
+    assert study.report_all(args)["plants"]["decay_1m"] == results["plants"]["decay_1m"]
 
 
 def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) -> None:
