@@ -723,6 +723,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
         "clipped LQR": ("C7", "-."),
         "negative stiffness": ("C8", "-."),
     }
+    others = iter([("grey", "--"), ("grey", ":"), ("C9", "--"), ("C9", ":")] * 4)  # the other references, each its own
+    ref_style |= {name: next(others) for name in r["references"] if name not in ref_style}
     # (a) IQM and mean of the normalised score.
     for k, a in enumerate(algos):
         for j, m in enumerate(("iqm", "mean")):
@@ -738,9 +740,22 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
                 capsize=4,
                 label="IQM" if k == 0 and j == 0 else ("mean" if k == 0 else None),
             )
+    # The score axis spans the runs' intervals and every reference scoring above -2 (the strongest ones, however far
+    # above the runs, stay in view); a reference far below (control_2_t at -20 on car trips, many times worse than
+    # no damping) is named in the legend with its score instead of squeezing the runs into a sliver.
+    ends = [v for a in algos for m in ("iqm", "mean") for v in r["algorithms"][a]["score"][m][1:]]
+    ends += [v for v in (float(np.mean(s["score"])) for s in r["references"].values()) if v >= -2.0]
+    x_lo, x_hi = min(-0.5, *ends), max(1.5, *ends)
+    pad = 0.08 * (x_hi - x_lo)
+    x_lo, x_hi = x_lo - pad, x_hi + pad
     for name, s in r["references"].items():
-        c, ls = ref_style.get(name, ("grey", "--"))
-        ax[0].axvline(np.mean(s["score"]), color=c, ls=ls, lw=1.2, label=name)
+        c, ls = ref_style[name]
+        v = float(np.mean(s["score"]))
+        if x_lo <= v <= x_hi:
+            ax[0].axvline(v, color=c, ls=ls, lw=1.2, label=name)
+        else:
+            ax[0].plot([], [], color=c, ls=ls, lw=1.2, label=f"{name}: {v:.1f}, off the axis")
+    ax[0].set_xlim(x_lo, x_hi)
     ax[0].set_yticks(range(len(algos)), [f"{LABEL[a]} ({r['algorithms'][a]['runs']} runs)" for a in algos])
     ax[0].set_xlabel("normalised score (0 = no damping, 1 = best passive where it helps)")
     ax[0].set_title("IQM (filled) and mean (open), 95% bootstrap CI")
@@ -752,9 +767,10 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
         ax[1].plot(taus, p, color=colors[a], lw=2, label=LABEL[a])
         ax[1].fill_between(taus, lo, hi, color=colors[a], alpha=0.15)
     for name, s in r["references"].items():
-        if name != "zero":
-            c, ls = ref_style.get(name, ("grey", "--"))
+        if name != "zero" and x_lo <= np.mean(s["score"]) <= x_hi:
+            c, ls = ref_style[name]
             ax[1].axvline(np.mean(s["score"]), color=c, ls=ls, lw=1.2)
+    ax[1].set_xlim(min(x_lo, taus[0]), max(x_hi, taus[-1]))
     ax[1].set_xlabel("normalised score tau")
     ax[1].set_ylabel("fraction of runs with score > tau")
     ax[1].set_title("performance profile (vertical lines: references)")
@@ -824,17 +840,17 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
         old = previous.get("plants", {}).get(plant, {})
         if not runs and old.get("algorithms"):
             # Runs from before the records, whose directories are not on this machine: the last report's numbers.
-            results["plants"][plant] = old | {"carried_from": old.get("carried_from", previous.get("git"))}
+            origin = old.get("carried_from", old.get("git", previous.get("git")))
+            results["plants"][plant] = old | {"carried_from": origin}
             results["references"][plant] = previous["references"][plant]
-            print(f"  no run of {plant} here: its analysis carried over from git {previous.get('git')}", flush=True)
+            print(f"  no run of {plant} here: its analysis carried over from git {origin}", flush=True)
             continue
         if not runs:
             print(f"  no finished run of {plant}: left out of the report", flush=True)
             continue
         refs = evaluate_references(args.records, plant)
         results["references"][plant] = refs
-        results["plants"][plant] = analyse(plant, refs, runs)
-        plot(plant, results["plants"][plant], refs, args.out / f"learned_study_{plant}.png")
+        results["plants"][plant] = analyse(plant, refs, runs) | {"git": results["git"]}
         for line in targets(plant, results["plants"][plant], refs):
             print(line, flush=True)
     for plant in previous.get("plants", {}):  # plants this call leaves out (``--plants``) keep the last report's
@@ -844,6 +860,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
     order = [p for p in PLANTS if p in results["plants"]]
     results["plants"] = {p: results["plants"][p] for p in order}
     results["references"] = {p: results["references"][p] for p in order}
+    for plant in order:  # every plant's figure from its analysis, the carried and kept ones too
+        plot(plant, results["plants"][plant], results["references"][plant], args.out / f"learned_study_{plant}.png")
     (args.out / "learned_study.json").write_text(json.dumps(results, indent=1))
     (args.out / "learned_study.md").write_text(report(args, results))
     print(f"wrote {args.out / 'learned_study.md'}", flush=True)
