@@ -8,7 +8,7 @@ env_kwargs:
   delay_steps_range:
   - 3
   - 8
-seed: 0
+seed: 1
 n_timesteps: 400000
 hyperparams:
   policy: MlpLstmPolicy

@@ -8,7 +8,7 @@ env_kwargs:
   delay_steps_range:
   - 3
   - 8
-seed: 0
+seed: 4
 n_timesteps: 200000
 hyperparams:
   policy: MlpPolicy

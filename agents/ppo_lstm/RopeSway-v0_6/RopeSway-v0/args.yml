@@ -11,4 +11,4 @@ env_kwargs:
 gym_packages:
 - ropesway_gym
 n_timesteps: 400000
-seed: 0
+seed: 1
