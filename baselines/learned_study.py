@@ -17,6 +17,9 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   (``building_random_ropes``, :data:`ROPES_TEST`) and on the nominal rope's building suite.
 - ``car_trip``: the paper plant with the car travelling through the resonant length (``scenario="car_trip"``,
   ``ropesway_gym.trip``), noise and delay randomised as the building's, scored on held-out trips.
+- ``wind``: the converged rope under sustained wind sway of a building tuned to it, ``c_p = 0`` and low (the tasks
+  ``wind_1200s`` and ``wind_lowcp_1200s``, scored by the steady RMS sway over their last 400 s); trained on 300-s
+  ``wind_random`` episodes of both ropes, noise and delay randomised as the building's.
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -71,16 +74,19 @@ from ropesway_gym.core import plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
 from ropesway_gym.learned import load_agent, zoo_name
 from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import get_task
+from ropesway_gym.tasks import LOW_C_P, get_task
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANTS = ("decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip")
+PLANTS = ("decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind")
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
 SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
     "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
     "car_trip": {},
 }  # fmt: skip
+#: Plants scored on tasks of ``ropesway_gym.tasks`` (each by its own metric), and their tasks: the first is the one
+#: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
+TASK_PLANTS: dict[str, tuple[str, ...]] = {"decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s")}
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
 #: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
@@ -102,7 +108,7 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-for _plant in ("building", "building_converged", "building_variants", "car_trip"):
+for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind"):
     BUDGETS[_plant] = BUDGETS["paper"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
@@ -125,6 +131,10 @@ ROPES_TRAIN = [{"l": l, "c_p": c, "m_e": m} for l in (200.0, 260.0, 320.0, 390.0
 #: Held-out ropes for its tests: between the training ones in every field.
 ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.015, "m_e": 4000.0},
               {"l": 355.0, "c_p": 0.025, "m_e": 3500.0}]  # fmt: skip
+#: ``wind`` trains on its two tasks' ropes (``c_p = 0`` and ``LOW_C_P``, the damper 1 m above the car), on the
+#: ``wind_random`` scenario: the tasks' wind and building, the rope starting anywhere in the range of their steady
+#: sway, in 300-s episodes (the tasks' 1200 s start at rest, and their sway takes ~1200 s to build up).
+WIND_ROPES = [{"c_p": 0.0}, {"c_p": LOW_C_P}]
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
     "paper": {"scenario": "random"},
@@ -132,6 +142,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
     "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
     "car_trip": {"scenario": "car_trip", **RANDOMISED},
+    "wind": {"scenario": "wind_random", "max_episode_steps": 3000, **RANDOMISED, "rope_variants": WIND_ROPES},
 }
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
@@ -148,7 +159,7 @@ def budget(plant: str, algo: str, scale: float) -> int:
 
 def train_env_kwargs(plant: str) -> dict[str, Any]:
     """The env kwargs a plant's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
-    return {**(get_task(plant).make_kwargs() if plant not in SCENARIO_PLANTS else {}), **TRAIN_ON[plant]}
+    return {**(get_task(TASK_PLANTS[plant][0]).make_kwargs() if plant in TASK_PLANTS else {}), **TRAIN_ON[plant]}
 
 
 def sessions(path: Path) -> list[dict[str, Any]]:
@@ -178,7 +189,7 @@ def train_argv(
     hp = study_hyperparams(plant, algo, steps, hyperparams)
     argv = ["--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
     argv += ["--log-dir", str(log_dir), "--run-name", run_name, "--no-progress"]
-    argv += ["--task", plant] if plant not in SCENARIO_PLANTS else []
+    argv += ["--task", TASK_PLANTS[plant][0]] if plant in TASK_PLANTS else []
     argv += [
         "--env-kwargs",
         *(f"{k}={json.dumps(v) if isinstance(v, list) else v}" for k, v in TRAIN_ON[plant].items()),
@@ -293,6 +304,8 @@ def train_all(args: argparse.Namespace) -> None:
 # ------------------------------------------------------------------------------------------- evaluation
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
+#: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
+TASK_TESTS = {"decay_1m": DECAY_TEST, "wind": (1_900_000, 10)}
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
 #: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
@@ -331,8 +344,10 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
             )
             for name, (seed, n) in SUITES[plant][0].items()
         }
-    task = get_task(plant)
-    return {plant: (task.config, task.steps, list(range(DECAY_TEST[0], DECAY_TEST[0] + DECAY_TEST[1])))}
+    seed, n = TASK_TESTS[plant]
+    return {
+        name: (get_task(name).config, get_task(name).steps, list(range(seed, seed + n))) for name in TASK_PLANTS[plant]
+    }
 
 
 def rms_sway(r: Any) -> np.ndarray:
@@ -341,8 +356,8 @@ def rms_sway(r: Any) -> np.ndarray:
 
 
 def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
-    """Per test task, per episode: the task's metric (``zeta_eq`` of a decay; the RMS mid-rope sway on the paper
-    plant), the mean damping (N s/m) and the return."""
+    """Per test task, per episode: the task's metric (``zeta_eq`` of a decay, the steady RMS sway of a wind task; the
+    RMS mid-rope sway of a scenario plant), the mean damping (N s/m)."""
     out: dict[str, dict[str, list[float]]] = {}
     for name, (config, steps, seeds) in test_tasks(plant).items():
         if plant in SCENARIO_PLANTS:
@@ -350,8 +365,7 @@ def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
             value = rms_sway(r)
             damping = np.nanmean(r.traces["damping"], axis=0)
         else:
-            task = get_task(plant)
-            sc = score_task(task, policy, seeds)
+            sc = score_task(get_task(name), policy, seeds)
             value, damping = sc.values, sc.mean_damping
         out[name] = {"value": [float(v) for v in value], "damping": [float(d) for d in damping]}
     return out
@@ -384,13 +398,13 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     on the paper plant (one run each)."""
     ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
     refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
-    if plant in SCENARIO_PLANTS:
+    if plant not in TASK_PLANTS or plant == "wind":
         refs["control_2_t"] = ref("reconstruction")
-    else:
+    if plant in TASK_PLANTS:
         refs["clipped LQR"] = ref("clipped_lqr")
         refs["negative stiffness"] = ref("negative_stiffness")
     refs[passive_name(c_passive)] = ref("constant", damping=c_passive)
-    if plant not in SCENARIO_PLANTS:
+    if plant in TASK_PLANTS:
         for algo in ("ppo", "sac"):
             path = ROOT / "agents" / algo / "RopeSway-v0_1"
             if (path / "RopeSway-v0.zip").exists():
@@ -422,7 +436,8 @@ def evaluate_references(records: Path, plant: str) -> dict[str, Any]:
             rms[c] = float(np.mean(rms_sway(r)))
             ret[c] = float(r.total("reward").mean())
         c_best, c_return = min(rms, key=lambda c: rms[c]), max(ret, key=lambda c: ret[c])
-    else:  # the exact optimum of the converged plant (ConvergedRopeModel.optimal_damper)
+    else:  # the exact optimum of the converged plant's first mode (ConvergedRopeModel.optimal_damper); on the wind
+        # tasks it is also the best constant on their tuning seeds (building_benchmark.md: 8.82 against 8.8 kN s/m)
         c_best = c_return = float(plant_model(val_config).optimal_damper()[0])  # type: ignore[union-attr]
     passive = passive_name(c_best)
     policies = reference_policies(plant, val_config, c_best)
@@ -458,13 +473,25 @@ def mean_of(tests: dict[str, dict[str, list[float]]], key: str = "value") -> np.
     return np.array([np.mean(v[key]) for v in tests.values()])
 
 
+def lower_is_better(plant: str) -> bool:
+    """A plant scored by sway (lower better), not by ``zeta_eq`` (higher better)."""
+    return plant not in TASK_PLANTS or get_task(TASK_PLANTS[plant][0]).metric != "zeta_eq"
+
+
+def strongest(plant: str) -> str:
+    """The classical reference a plant's runs are compared with in the report's P(improvement) column, the
+    strongest on its tests: negative stiffness on the converged rope's tasks (decay: ``benchmark_converged.md``;
+    wind: 36% below the best passive damper, this study's references), control_2_t on the paper plant."""
+    return "negative stiffness" if plant in TASK_PLANTS else "control_2_t"
+
+
 def normalise(plant: str, refs: dict[str, Any], values: np.ndarray) -> np.ndarray:
     """Per test task: 0 = no damping (``zero``), the best passive damper's difference from it the unit, and higher
     always better (``zeta_eq`` up, RMS sway down): the best passive damper scores 1 where it helps, and -1 on a task
     where it is worse than no damping (``disturbed_ood``, ``building_heldout``), so that a policy better than none
     never scores below 0 there."""
     z, p = mean_of(refs["tests"]["zero"]), mean_of(refs["tests"][refs["passive"]])
-    better = -1.0 if plant in SCENARIO_PLANTS else 1.0  # RMS sway: lower is better; zeta_eq: higher
+    better = -1.0 if lower_is_better(plant) else 1.0  # RMS sway: lower is better; zeta_eq: higher
     return better * (values - z) / np.abs(p - z)
 
 
@@ -578,7 +605,8 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-METRIC = {"decay_1m": ("zeta_eq", "{:.5f}")} | {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
+METRIC = {"decay_1m": ("zeta_eq", "{:.5f}"), "wind": ("RMS mid-rope sway over the last third (m)", "{:.3f}")}
+METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
 
 def ci(v: list[float], f: str = "{:.2f}") -> str:
@@ -609,6 +637,25 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             f"{'met' if zl > 1.2 * ns['value'][0] else 'missed'}; the agent's mean damping {u / 1e3:.0f} kN s/m "
             f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
         )
+    elif plant == "wind":  # issue 13: steady RMS sway at least 30% below the best passive damper's
+        for j, task in enumerate(a["tasks"]):
+            p_rms = a["references"][refs["passive"]]["value"][j]
+            ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
+            r_best = min(ref_rms, key=lambda k: ref_rms[k])
+            r_u = a["references"][r_best]["damping"][j]
+            lines.append(
+                f"- {task}: the best reference is {r_best}, {ref_rms[r_best]:.3f} m at {r_u / 1e3:.0f} kN s/m, "
+                f"{100 * (1 - ref_rms[r_best] / p_rms):.0f}% below the best passive damper ({p_rms:.3f} m)"
+            )
+            for name, algo in algos.items():
+                m, lo, hi = algo["value_iqm"][j]
+                u = algo["damping_iqm"][j][0]
+                lines.append(
+                    f"  - {LABEL[name]}: IQM {m:.3f} m [{lo:.3f}, {hi:.3f}] at {u / 1e3:.0f} kN s/m, "
+                    f"{100 * (1 - m / p_rms):.0f}% below the best passive damper; target 30%, intervals apart: "
+                    f"{'met' if hi < 0.7 * p_rms else 'missed'}; {100 * (m / ref_rms[r_best] - 1):+.0f}% against "
+                    f"{r_best}"
+                )
     else:
         test = SUITES[plant][1]
         j = a["tasks"].index(test)
@@ -669,20 +716,15 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         lines += targets(plant, r, refs)
         lines += ["", f"Metric per test task: {metric}; mean damping in kN s/m.", ""]
         head = "| policy | runs | score IQM | score mean | " + " | ".join(f"{t}: IQM" for t in tasks)
-        head += (
-            " | mean U (IQM) | P(> best passive) | P(> "
-            + ("negative stiffness" if plant not in SCENARIO_PLANTS else "control_2_t")
-            + ") |"
-        )
+        head += f" | mean U (IQM) | P(> best passive) | P(> {strongest(plant)}) |"
         lines += [head, "|" + "---|" * (head.count("|") - 1)]
-        strongest = "negative stiffness" if plant not in SCENARIO_PLANTS else "control_2_t"
         for algo, s in r["algorithms"].items():
             vals = " | ".join(ci(v, f) for v in s["value_iqm"])
             u = ", ".join(f"{v[0] / 1e3:.0f}" for v in s["damping_iqm"])
             imp = s["improvement"]
             lines.append(
                 f"| {LABEL[algo]} | {s['runs']} | {ci(s['score']['iqm'])} | {ci(s['score']['mean'])} | {vals} | "
-                f"{u} | {ci(imp[refs['passive']])} | {ci(imp[strongest])} |"
+                f"{u} | {ci(imp[refs['passive']])} | {ci(imp[strongest(plant)])} |"
             )
         for name, s in r["references"].items():
             vals = " | ".join(f.format(v) for v in s["value"])
@@ -800,6 +842,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "car_trip"
             else " (2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass)"
             if plant == "building_variants"
+            else " (converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope)"
+            if plant == "wind"
             else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
         )
     )
@@ -872,7 +916,7 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
-           "building_variants": "RopeSway-v0_7"}  # fmt: skip
+           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind-v0_1"}  # fmt: skip
 
 
 def shipped_seed(dest: Path) -> int | None:

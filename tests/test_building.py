@@ -262,7 +262,7 @@ def test_building_scenarios_draw_what_they_say() -> None:
 
     model = RopeModel(ROPE, 2)
     names = ["wind_along", "wind_across", "quake_records", "quake_long_period", "building_random",
-             "building_heldout", "wind_resonant"]  # fmt: skip
+             "building_heldout", "wind_resonant", "wind_random"]  # fmt: skip
     for name in names:
         a = SCENARIOS[name].draw(model, np.random.default_rng(7))
         b = SCENARIOS[name].draw(model, np.random.default_rng(7))
@@ -274,6 +274,34 @@ def test_building_scenarios_draw_what_they_say() -> None:
             _, _, term, _, info = env.step(np.zeros(1, np.float32))
             assert not term and np.isfinite(info["sway_mid"])
     assert heldout_record("nearfield", 1) and heldout_record("farfield", 8) and not heldout_record("farfield", 7)
+
+
+def test_wind_random_starts_in_the_steady_sways_range_and_keeps_the_wind() -> None:
+    """``wind_random`` (the wind tasks' training): the rope starts with a first-mode sway whose mid-rope amplitude
+    (``sqrt(q^2 + (q_dot / w_1)^2)`` times the mode at mid-rope) is uniform in [0, WIND_START_PEAK], the higher modes
+    within 10% of it; the building is ``wind_resonant``'s, tuned to 0.95-1.05 times the rope's frequency, and sways
+    from the start (no build-up: the synthesis is one period of the stationary response)."""
+    from ropesway_gym.model import RopeModel
+    from ropesway_gym.scenarios import SCENARIOS, WIND_START_PEAK
+
+    model = RopeModel(ROPE, 4)
+    w_1 = 2 * np.pi * model.natural_frequencies[0]
+    phi = abs(float(model.mode_shapes(0.5 * ROPE.l)[0]))
+    amps, early = [], []
+    for seed in range(200):
+        ep = SCENARIOS["wind_random"].draw(model, np.random.default_rng(seed))
+        a = np.hypot(ep.q0[0], ep.q_dot0[0] / w_1) * phi
+        assert np.all(np.abs(ep.q0[1:]) <= 0.1 * abs(a / phi) + 1e-12) and np.all(ep.q_dot0[1:] == 0)
+        amps.append(a)
+        d = ep.disturbance
+        assert isinstance(d, Tabulated)
+        early.append(np.std(d.f1[d.t <= 100.0]) / np.std(d.f1))
+    amps_a = np.array(amps)
+    assert amps_a.max() <= WIND_START_PEAK and amps_a.min() >= 0
+    # uniform on [0, 12]: each third holds 1/3 of 200 draws (+-4.5 binomial standard deviations)
+    counts = np.histogram(amps_a, bins=3, range=(0, WIND_START_PEAK))[0]
+    assert np.all(np.abs(counts - 200 / 3) < 4.5 * np.sqrt(200 * (1 / 3) * (2 / 3)))
+    assert np.median(early) > 0.7  # the first 100 s sway as much as the rest
 
 
 def test_wind_task_scores_steady_rms() -> None:

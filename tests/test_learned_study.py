@@ -224,3 +224,30 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
         assert (c.rope_variants is None) == (name != "building_random_ropes")
     r = rollout(make_reference("reconstruction", config), held, seeds[:2], 50, ("sway_mid",))
     assert np.all(np.isfinite(r.traces["sway_mid"])) and np.any(r.traces["sway_mid"] != 0)
+
+
+def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path) -> None:
+    """``wind``: trained with ``--task wind_1200s`` (the converged rope, damper 1 m above the car) on 300-s
+    ``wind_random`` episodes of both ropes (``c_p = 0`` and ``LOW_C_P``), noise and delay randomised; tested on the
+    two 1200-s wind tasks under nominal noise and delay, scored by sway (lower better)."""
+    from ropesway_gym.config import EnvConfig
+    from ropesway_gym.tasks import LOW_C_P, get_task
+
+    train = load_script("train", "train.py")
+    cmd = study.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
+    assert cmd[cmd.index("--task") + 1] == "wind_1200s"
+    kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
+    assert kv == study.TRAIN_ON["wind"]
+    kwargs = study.train_env_kwargs("wind")
+    assert kwargs.pop("max_episode_steps") == 3000
+    config = EnvConfig(**kwargs)
+    assert config.plant == "converged" and config.n_elements == 200 and config.scenario == "wind_random"
+    assert config.rope_variants is not None and sorted(r.c_p for r in config.rope_variants) == [0.0, LOW_C_P]
+    assert {r.l_dp for r in config.rope_variants} == {1.0} and config.noise_level_range is not None
+    tests = study.test_tasks("wind")
+    assert set(tests) == {"wind_1200s", "wind_lowcp_1200s"}
+    for name, (c, steps, seeds) in tests.items():
+        assert c == get_task(name).config and steps == 12_000 and len(seeds) == 10 and min(seeds) >= 1_000_000
+        assert c.noise_level_range is None and c.delay_steps_range is None and c.rope_variants is None
+    assert study.lower_is_better("wind") and not study.lower_is_better("decay_1m")
+    assert study.strongest("wind") == "negative stiffness"

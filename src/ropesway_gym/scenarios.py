@@ -109,20 +109,27 @@ def _resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(np.zeros(n), np.zeros(n), Harmonic(amplitude=0.2, frequency=0.08))
 
 
-def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
-    """Random initial sway (up to 1.5 m at mid-rope, random phase, a little in higher modes) and, with
-    probabilities 0.2 / 0.4 / 0.4, no disturbance, a harmonic one or a gust, near the first frequency."""
+def _random_sway(model: RopeModel, rng: np.random.Generator, peak: float) -> tuple[Array, Array]:
+    """A random initial sway: first-mode amplitude uniform in ``[0, peak]`` m at mid-rope in a random phase of its
+    free oscillation, the higher modes' coefficients uniform within +-10% of the first's."""
     n = model.n_modes
-    f_1 = float(model.natural_frequencies[0])
-    w_1 = 2 * np.pi * f_1
+    w_1 = 2 * np.pi * float(model.natural_frequencies[0])
     phi_mid = abs(float(model.mode_shapes(0.5 * model.params.l)[0]))
-    amp = rng.uniform(0.0, 1.5) / phi_mid
+    amp = rng.uniform(0.0, peak) / phi_mid
     theta = rng.uniform(0.0, 2 * np.pi)
     q0 = np.zeros(n)
     q_dot0 = np.zeros(n)
     q0[0], q_dot0[0] = amp * np.cos(theta), -amp * w_1 * np.sin(theta)
     if n > 1:
         q0[1:] = rng.uniform(-0.1, 0.1, n - 1) * amp
+    return q0, q_dot0
+
+
+def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Random initial sway (up to 1.5 m at mid-rope, random phase, a little in higher modes) and, with
+    probabilities 0.2 / 0.4 / 0.4, no disturbance, a harmonic one or a gust, near the first frequency."""
+    f_1 = float(model.natural_frequencies[0])
+    q0, q_dot0 = _random_sway(model, rng, 1.5)
     kind = rng.choice(3, p=[0.2, 0.4, 0.4])
     dist: Disturbance
     if kind == 0:
@@ -286,6 +293,21 @@ def _wind_resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(*_at_rest(model), wind_motion(b, model.params, rng.uniform(35.0, 45.0), rng, "along"))
 
 
+#: Peak first-mode sway at mid-rope that ``wind_random`` starts within, m: the range of the steady response to
+#: ``wind_resonant`` (``wind_1200s``' last third: RMS 6.0 m with the best constant damper, 7.6 m undamped; a
+#: narrow-band response's amplitude has an RMS of sqrt(2) times that).
+WIND_START_PEAK = 12.0
+
+
+def _wind_random(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Training for the wind tasks: ``wind_resonant``'s building and wind, the rope starting anywhere in the steady
+    response's range (:func:`_random_sway` up to :data:`WIND_START_PEAK`). From rest the sway takes ~1200 s to
+    build up (``1 / (zeta omega_1)`` with ``c_p = 0`` and the best damper), so short episodes from rest would see
+    only the start of it; started in its range, a 300-s episode sees sway of the size the tasks score."""
+    q0, q_dot0 = _random_sway(model, rng, WIND_START_PEAK)
+    return Episode(q0, q_dot0, _wind_resonant(model, rng).disturbance)
+
+
 # ---------------------------------------------------------------------------------------------- the moving car
 #: Rope lengths the car trips span, m (the car between the 13th and the top floors of Table 1's building).
 TRIP_LENGTHS = (40.0, 390.0)
@@ -395,6 +417,12 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _wind_resonant,
             "along-wind at 35-45 m/s, building tuned to 0.95-1.05 x f_1, damping 2%, rope at rest (long tasks)",
+        ),
+        Scenario(
+            "wind_random",
+            0.0315,
+            _wind_random,
+            "training for the wind tasks: wind_resonant, the rope starting with 0-12 m of first-mode sway at mid-rope",
         ),
         Scenario(
             "car_trip",
