@@ -13,7 +13,8 @@ mid-rope sway over the episode (m), and the mean damping applied (kN s/m).
 Part 2, the converged plant (200 elements): the tasks ``wind_1200s`` (``c_p = 0``) and ``wind_lowcp_1200s``,
 1200 s of along-wind sway of a building tuned to the rope, scored by the RMS mid-rope sway over the last third
 (``metrics.steady_rms``). Policies: zero, a sweep of constant dampers around the exact passive optimum (the best by
-the tuning seeds), control_1_t, control_2_t.
+the tuning seeds), control_1_t, control_2_t, and the observer laws of ``baselines/semi_active.py`` (clipped LQR,
+clipped negative stiffness).
 
 Means over episodes with Student-t 95% intervals. Writes ``building_benchmark.md`` and ``.json`` to ``--out``
 (rewritten after each scenario, so an interrupted run keeps what it measured; scenarios and tasks a run leaves out
@@ -21,7 +22,7 @@ keep their figures from the ``.json`` already there) and prints each figure as i
 relative`` measures the same with a damper resisting the rope's velocity relative to the car (``RopeParams``'s
 option; the paper's PDE (1) is ``absolute``) and writes ``building_benchmark_relative.*``.
 
-    python baselines/building_benchmark.py [--episodes 20] [--task-episodes 5] [--agent NAME=PATH ...] [--quick]
+    python baselines/building_benchmark.py [--episodes 20] [--task-episodes 10] [--agent NAME=PATH ...] [--quick]
 """
 
 from __future__ import annotations
@@ -149,7 +150,7 @@ def write(out: Path, results: dict[str, Any]) -> None:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=20)
-    ap.add_argument("--task-episodes", type=int, default=5)
+    ap.add_argument("--task-episodes", type=int, default=10)
     ap.add_argument("--tune-episodes", type=int, default=10)
     ap.add_argument("--agent", nargs="*", default=None, help="NAME=PATH (default: the shipped paper agents)")
     ap.add_argument("--scenarios", nargs="*", default=list(SCENARIOS), choices=list(SCENARIOS))
@@ -239,6 +240,8 @@ def part2(args: argparse.Namespace, out: Path, results: dict[str, Any], t0: floa
             "best constant": make_reference("constant", cfg, damping=best_t),
             "control_1_t": make_reference("lyapunov", cfg),
             "control_2_t": make_reference("reconstruction", cfg),
+            "clipped LQR": make_reference("clipped_lqr", cfg),
+            "negative stiffness": make_reference("negative_stiffness", cfg),
         }
         res = {}
         for pname, pol in pols.items():

@@ -69,8 +69,7 @@ import torch
 from rliable import library as rly
 from rliable import metrics as rm
 
-from ropesway_gym.config import EnvConfig
-from ropesway_gym.core import plant_model
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
 from ropesway_gym.learned import load_agent, zoo_name
 from ropesway_gym.policies import make_reference

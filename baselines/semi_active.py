@@ -39,9 +39,8 @@ import numpy as np
 
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.actuator import BatchActuator
-from ropesway_gym.config import EnvConfig
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.core import plant_model
 from ropesway_gym.evaluation import score_task
 from ropesway_gym.metrics import envelope_peaks, equivalent_damping, mean_interval
 from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ropesway_gym.config import EnvConfig
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.core import DECAY_FLOOR, RopeSwayCore, plant_model
+from ropesway_gym.core import DECAY_FLOOR, RopeSwayCore
 from ropesway_gym.evaluation import rollout
 from ropesway_gym.policies import make_reference
 

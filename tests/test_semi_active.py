@@ -220,7 +220,7 @@ def test_semi_active_script_runs(tmp_path) -> None:
 def test_design_model_is_the_reduced_statespace_model() -> None:
     """The observer's and the LQR's (S2) is ``statespace.plant_statespace``'s reduced modal model: the same ``A``
     and damper-force column of ``B`` for 3 retained modes."""
-    from ropesway_gym.core import plant_model
+    from ropesway_gym.config import plant_model
     from ropesway_gym.statespace import plant_statespace
 
     m = damper_point_model(DECAY, 3)

@@ -17,6 +17,8 @@ from typing import Any, Literal
 import numpy as np
 
 from ropesway_gym._checks import is_finite, is_int, is_name, require
+from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
 from ropesway_gym.scenarios import Scenario, get_scenario
 from ropesway_gym.sensors import NoiseKind
@@ -247,3 +249,14 @@ class EnvConfig:
         if isinstance(data.get("params"), dict):
             data["params"] = RopeParams(**data["params"])
         return cls(**data)
+
+
+def plant_model(config: EnvConfig, rope: RopeParams | None = None) -> RopeModel | ConvergedRopeModel:
+    """The model the env of ``config`` integrates (for ``rope``, default the config's): the paper's
+    ``n_modes``-mode Galerkin model, or the converged finite-element model of ``n_elements`` (default
+    ``DEFAULT_ELEMENTS``)."""
+    c = config
+    p = c.rope if rope is None else rope
+    if c.plant == "paper":
+        return RopeModel(p, c.n_modes)
+    return ConvergedRopeModel(p, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)

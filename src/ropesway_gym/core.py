@@ -15,10 +15,9 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import require
 from ropesway_gym.actuator import BatchActuator, DampingMapping
-from ropesway_gym.config import EnvConfig
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+from ropesway_gym.config import EnvConfig, plant_model
+from ropesway_gym.converged import DEFAULT_ELEMENTS
 from ropesway_gym.model import RopeModel
-from ropesway_gym.params import RopeParams
 from ropesway_gym.plant import BatchPlant, PlantModel
 from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
 from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, TripPlant
@@ -32,17 +31,6 @@ BLOWUP_ENERGY = 1.0e6
 #: that a rope at rest has a finite rate.
 DECAY_FLOOR = 1.0e-6
 _NOW = np.zeros(1)  # time offset of info["f1"]
-
-
-def plant_model(config: EnvConfig, rope: RopeParams | None = None) -> RopeModel | ConvergedRopeModel:
-    """The model the env of ``config`` integrates (for ``rope``, default the config's): the paper's
-    ``n_modes``-mode Galerkin model, or the converged finite-element model of ``n_elements`` (default
-    ``DEFAULT_ELEMENTS``)."""
-    c = config
-    p = c.rope if rope is None else rope
-    if c.plant == "paper":
-        return RopeModel(p, c.n_modes)
-    return ConvergedRopeModel(p, DEFAULT_ELEMENTS if c.n_elements is None else c.n_elements, c.n_modes)
 
 
 class RopeSwayCore:

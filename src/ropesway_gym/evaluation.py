@@ -27,8 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_int, require
-from ropesway_gym.config import EnvConfig
-from ropesway_gym.core import plant_model
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.metrics import equivalent_damping, steady_amplitude, steady_rms
 from ropesway_gym.tasks import Task

@@ -48,8 +48,7 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require
 from ropesway_gym.actuator import BatchActuator
-from ropesway_gym.config import EnvConfig
-from ropesway_gym.core import plant_model
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.statespace import ModalForm, modal_form, zoh
 
 Array = NDArray[np.float64]
