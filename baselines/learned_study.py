@@ -20,6 +20,8 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
 - ``wind``: the converged rope under sustained wind sway of a building tuned to it, ``c_p = 0`` and low (the tasks
   ``wind_1200s`` and ``wind_lowcp_1200s``, scored by the steady RMS sway over their last 400 s); trained on 300-s
   ``wind_random`` episodes of both ropes, noise and delay randomised as the building's.
+- ``wind_estimate``: the same, the agents observing also what the observer laws act on (``estimate=True``: the
+  Kalman estimates of the damper point and the first mode, :class:`ropesway_gym.observer.ObserverFeatures`).
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -76,7 +78,9 @@ from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import LOW_C_P, get_task
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANTS = ("decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind")
+PLANTS = (
+    "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
+)  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
 SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
@@ -85,7 +89,13 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 }  # fmt: skip
 #: Plants scored on tasks of ``ropesway_gym.tasks`` (each by its own metric), and their tasks: the first is the one
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
-TASK_PLANTS: dict[str, tuple[str, ...]] = {"decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s")}
+TASK_PLANTS: dict[str, tuple[str, ...]] = {
+    "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
+    "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
+}  # fmt: skip
+#: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
+#: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
+TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {"wind_estimate": {"estimate": True}}
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
 #: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
@@ -107,7 +117,7 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind"):
+for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
     BUDGETS[_plant] = BUDGETS["paper"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
@@ -143,6 +153,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     "car_trip": {"scenario": "car_trip", **RANDOMISED},
     "wind": {"scenario": "wind_random", "max_episode_steps": 3000, **RANDOMISED, "rope_variants": WIND_ROPES},
 }
+TRAIN_ON["wind_estimate"] = {**TRAIN_ON["wind"], **TASK_PLANT_KWARGS["wind_estimate"]}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -304,7 +315,7 @@ def train_all(args: argparse.Namespace) -> None:
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
-TASK_TESTS = {"decay_1m": DECAY_TEST, "wind": (1_900_000, 10)}
+TASK_TESTS = {"decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10)}
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
 #: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
@@ -344,8 +355,10 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
             for name, (seed, n) in SUITES[plant][0].items()
         }
     seed, n = TASK_TESTS[plant]
+    kw = TASK_PLANT_KWARGS.get(plant, {})
     return {
-        name: (get_task(name).config, get_task(name).steps, list(range(seed, seed + n))) for name in TASK_PLANTS[plant]
+        name: (get_task(name).config.replace(**kw), get_task(name).steps, list(range(seed, seed + n)))
+        for name in TASK_PLANTS[plant]
     }
 
 
@@ -364,7 +377,7 @@ def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
             value = rms_sway(r)
             damping = np.nanmean(r.traces["damping"], axis=0)
         else:
-            sc = score_task(get_task(name), policy, seeds)
+            sc = score_task(get_task(name), policy, seeds, config)
             value, damping = sc.values, sc.mean_damping
         out[name] = {"value": [float(v) for v in value], "damping": [float(d) for d in damping]}
     return out
@@ -397,7 +410,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     on the paper plant (one run each)."""
     ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
     refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
-    if plant not in TASK_PLANTS or plant == "wind":
+    if plant not in TASK_PLANTS or plant.startswith("wind"):
         refs["control_2_t"] = ref("reconstruction")
     if plant in TASK_PLANTS:
         refs["clipped LQR"] = ref("clipped_lqr")
@@ -411,6 +424,12 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     return refs
 
 
+#: Plants whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
+#: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
+#: references read the observation without them.
+SAME_REFERENCES = {"wind_estimate": "wind"}
+
+
 def passive_name(c: float) -> str:
     return f"best passive ({c / 1e3:.3g} kN s/m)"
 
@@ -418,6 +437,8 @@ def passive_name(c: float) -> str:
 def evaluate_references(records: Path, plant: str) -> dict[str, Any]:
     """The references on the same test episodes, and the validation returns of ``zero`` and of the best passive
     damper (the sample-efficiency curves' 0 and 1); kept in ``<records>/<plant>/references.json``."""
+    if plant in SAME_REFERENCES:  # the same episodes: what the agents see besides changes no reference's trajectory
+        return evaluate_references(records, SAME_REFERENCES[plant])
     cache = records / plant / "references.json"
     old = json.loads(cache.read_text()) if cache.exists() else None
     if old is not None and old.get("version") != EVAL_VERSION:
@@ -604,7 +625,8 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-METRIC = {"decay_1m": ("zeta_eq", "{:.5f}"), "wind": ("RMS mid-rope sway over the last third (m)", "{:.3f}")}
+METRIC = {"decay_1m": ("zeta_eq", "{:.5f}")}
+METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
 
@@ -636,7 +658,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             f"{'met' if zl > 1.2 * ns['value'][0] else 'missed'}; the agent's mean damping {u / 1e3:.0f} kN s/m "
             f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
         )
-    elif plant == "wind":  # issue 13: steady RMS sway at least 30% below the best passive damper's
+    elif plant.startswith("wind"):  # issue 13: steady RMS sway at least 30% below the best passive damper's
         for j, task in enumerate(a["tasks"]):
             p_rms = a["references"][refs["passive"]]["value"][j]
             ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
@@ -843,6 +865,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "building_variants"
             else " (converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope)"
             if plant == "wind"
+            else " (as wind, the agents observing the observer laws' Kalman estimates too)"
+            if plant == "wind_estimate"
             else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
         )
     )
@@ -915,7 +939,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
-           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind-v0_1"}  # fmt: skip
+           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind-v0_1",
+           "wind_estimate": "RopeSway-WindEstimate-v0_1"}  # fmt: skip
 
 
 def shipped_seed(dest: Path) -> int | None:

@@ -251,3 +251,7 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
         assert c.noise_level_range is None and c.delay_steps_range is None and c.rope_variants is None
     assert study.lower_is_better("wind") and not study.lower_is_better("decay_1m")
     assert study.strongest("wind") == "negative stiffness"
+    # wind_estimate: the same tasks and training, the agents observing the observer's estimates in both
+    assert study.TRAIN_ON["wind_estimate"] == {**study.TRAIN_ON["wind"], "estimate": True}
+    for name, (c, _, _) in study.test_tasks("wind_estimate").items():
+        assert c == get_task(name).config.replace(estimate=True)

@@ -63,6 +63,10 @@ class EnvConfig:
             :attr:`rope` always.
         observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
         n_history: sensor readings in the sway observation.
+        estimate: ``observation="sway"`` only: the observation starts with the Kalman observer's estimates
+            (:class:`ropesway_gym.observer.ObserverFeatures`: the damper point's displacement and velocity, the
+            retained modes' deflection there, the first mode's mid-rope sway and velocity, predicted over the
+            actuator's delay), what the observer laws act on, before the sensor history. No moving car.
         ctrl_cost_weight: weight of the effort term of the reward.
         reward: ``"energy"`` (minus the rope's energy in reward units) or ``"decay_rate"`` (the energy's decay
             over the decision as a first-mode damping ratio, in percent; for free decays).
@@ -90,6 +94,7 @@ class EnvConfig:
     rope_variants: tuple[RopeParams, ...] | None = None
     observation: ObservationMode = "sway"
     n_history: int = 8
+    estimate: bool = False
     ctrl_cost_weight: float = 0.1
     reward: RewardKind = "energy"
     max_sway: float = 20.0
@@ -132,6 +137,10 @@ class EnvConfig:
         modes = ("normalized", "physical")
         require(is_name(self.action_space, modes), "action_space", self.action_space, "'normalized' or 'physical'")
         require(is_name(self.observation, ("sway", "state")), "observation", self.observation, "'sway' or 'state'")
+        require(isinstance(self.estimate, bool), "estimate", self.estimate, "True or False")
+        if self.estimate:
+            ok = self.observation == "sway"
+            require(ok, "estimate", self.estimate, "False with observation='state' (the observer reads the sensors)")
         ok = is_name(self.reward, ("energy", "decay_rate"))
         require(ok, "reward", self.reward, "'energy' or 'decay_rate'")
         require(

@@ -18,6 +18,7 @@ from ropesway_gym.actuator import BatchActuator, DampingMapping
 from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.converged import DEFAULT_ELEMENTS
 from ropesway_gym.model import RopeModel
+from ropesway_gym.observer import FEATURES, ObserverFeatures
 from ropesway_gym.plant import BatchPlant, PlantModel
 from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
 from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, TripPlant
@@ -31,6 +32,9 @@ BLOWUP_ENERGY = 1.0e6
 #: that a rope at rest has a finite rate.
 DECAY_FLOOR = 1.0e-6
 _NOW = np.zeros(1)  # time offset of info["f1"]
+#: ``estimate=True``: the features' bound in the observation, times ``max_sway``. The damper point's velocity
+#: reaches 1.2 max_sway (in m of mid-rope sway) on ``wind_random`` when a locked point is released.
+FEATURE_BOUND = 5.0
 
 
 class RopeSwayCore:
@@ -104,6 +108,9 @@ class RopeSwayCore:
         self._phi_mid = np.stack([r[0] for r in rows])  # (K, N)
         self._phi_d = np.stack([r[1] for r in rows])
         self.phi_mid, self.phi_d = self._phi_mid[0], self._phi_d[0]  # the nominal rope's
+        #: ``estimate=True``: the observer whose estimates start the observation (in metres of mid-rope sway).
+        self.features = ObserverFeatures(c, n) if c.estimate else None
+        self.n_features = 0 if self.features is None else len(FEATURES)
         if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
             q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
             w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
@@ -113,7 +120,12 @@ class RopeSwayCore:
         else:
             extra = [1.0, 1.0] if self.moving else []  # l / H, l' / SPEED_SCALE
             self.obs_high = np.concatenate(
-                [np.full(c.n_history * self.sensors.n_sensors, c.max_sway), extra, [1.0]]
+                [
+                    np.full(self.n_features, FEATURE_BOUND * c.max_sway),
+                    np.full(c.n_history * self.sensors.n_sensors, c.max_sway),
+                    extra,
+                    [1.0],
+                ]
             ).astype(np.float32)
         if c.action_space == "normalized":
             self.action_low, self.action_high = np.float32(-1.0), np.float32(1.0)
@@ -185,6 +197,8 @@ class RopeSwayCore:
             with np.errstate(invalid="ignore"):  # a blown-up rope's reward is replaced below
                 gain = self.rate_scale * np.log((energy_before + floor) / (energy + floor))
         reward = np.where(blown, -BLOWUP_ENERGY - c.ctrl_cost_weight, gain - c.ctrl_cost_weight * U_mean / c.c_max)
+        if self.features is not None:
+            self.features.advance(self.U_cmd)
         self.read(np.flatnonzero(active & ~blown))
         return reward, blown, energy
 
@@ -229,7 +243,13 @@ class RopeSwayCore:
         if self.moving:
             kin = self.plant.kinematics()[sel]  # type: ignore[union-attr]
             body = np.concatenate([body, kin[:, :1] / self.params.H, kin[:, 1:2] / SPEED_SCALE], axis=1)
-        self.obs[sel, :-1] = body
+        n_f = self.n_features
+        if self.features is not None:  # the observer reads what the observation holds: float32, clipped
+            readings = body[:, -n_s:].astype(np.float32).astype(np.float64)
+            (self.features.reset if fill else self.features.correct)(idx, readings)
+            bound = FEATURE_BOUND * c.max_sway
+            self.obs[sel, :n_f] = np.clip(self.features.values(idx), -bound, bound)
+        self.obs[sel, n_f:-1] = body
         self.obs[sel, -1] = self.prev_action[sel]
 
     def info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:

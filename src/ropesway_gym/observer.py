@@ -342,3 +342,63 @@ def lqr_gain(m: DamperPointModel, h: float, effort: float, decay: float = 0.0) -
     R = np.array([[effort]])
     P = scipy.linalg.solve_discrete_are(Ad, bd, Q, R)
     return np.linalg.solve(R + bd.T @ P @ bd, bd.T @ P @ Ad).ravel()
+
+
+# ---------------------------------------------------------------------------------------------- as an observation
+#: What :class:`ObserverFeatures` gives, in this order (``EnvConfig(estimate=True)`` puts them first in the
+#: observation).
+FEATURES = ("w_d", "v_d", "s", "a_1", "a_1_dot")
+
+
+class ObserverFeatures:
+    """The observer laws' estimates as observation features (``EnvConfig(estimate=True)``): a
+    :class:`DamperObserver` of the env's ropes, corrected with the readings the observation holds and advanced with
+    the commands the env applies, exactly as :class:`ropesway_gym.policies.ObserverPolicy` runs it, and predicted
+    over the actuator's delay (the state a command given now meets).
+
+    The features, :data:`FEATURES`, are in metres of first-mode sway at mid-rope so that they share the sensors'
+    scale: the damper point's displacement ``w_d``, velocity ``v_d / omega_1`` and the retained modes' deflection
+    there ``s`` (S1)-(S3), each over ``d_1 = |beta_1 / phi_1(l/2)|`` (the damper point's deflection per metre of
+    first-mode sway at mid-rope); and the first mode's sway at mid-rope ``a_1 = phi_1(l/2) eta_1`` and its velocity
+    over ``omega_1``. With the nominal rope's model, noise level and delay (as the observer laws), whatever an
+    episode draws.
+    """
+
+    def __init__(self, config: EnvConfig, n_envs: int) -> None:
+        c = config
+        require(not c.scenario_spec.moving, "scenario", c.scenario_spec.name, "a scenario without a moving car")
+        modal = modal_form(plant_model(c))
+        self.model = m = damper_point_model(c, None, modal)
+        self.observer = DamperObserver(c, n_envs, model=m)
+        self.lead = c.delay_steps
+        self.n_envs = int(n_envs)
+        phi_mid = float(np.ravel(modal.mode_shapes(np.array([0.5 * c.rope.l])))[0])
+        w_1 = float(np.sqrt(m.lam[0] / m.rho))
+        d_1 = abs(float(m.beta[0]) / phi_mid)
+        #: Each feature's divisor of the observer's quantity.
+        self.scale = np.array([d_1, d_1 * w_1, d_1, 1.0 / phi_mid, w_1 / phi_mid])
+
+    def reset(self, idx: NDArray[np.intp], readings: Array) -> None:
+        """Start ropes ``idx`` afresh with their first readings (len(idx), n_s)."""
+        rows = np.zeros(self.n_envs, bool)
+        rows[idx] = True
+        full = np.zeros((self.n_envs, readings.shape[1]))
+        full[idx] = readings
+        self.observer.reset(rows, full)
+
+    def advance(self, U_cmd: Array) -> None:
+        """One decision with the commands ``U_cmd`` (n_envs,) N s/m the env applies."""
+        self.observer.advance(U_cmd)
+
+    def correct(self, idx: NDArray[np.intp], readings: Array) -> None:
+        """Correct ropes ``idx`` with their new readings (len(idx), n_s)."""
+        full = np.zeros((self.n_envs, readings.shape[1]))
+        full[idx] = readings
+        self.observer.correct(full, idx)
+
+    def values(self, idx: NDArray[np.intp]) -> Array:
+        """The features (len(idx), 5) of ropes ``idx``, predicted ``delay_steps`` samples ahead."""
+        est = self.observer.predicted(self.lead) if self.lead > 0 else self.observer
+        r = est.m.r
+        raw = np.stack([est.w_d, est.v_d, est.s, est.x[:, 0], est.x[:, r]], axis=1)[idx]
+        return raw / self.scale

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.model import RopeModel, psi
-from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain, scheduled_models
+from ropesway_gym.observer import FEATURES, DamperObserver, damper_point_model, lqr_gain, scheduled_models
 from ropesway_gym.trip import SPEED_SCALE, damper_modes
 
 Array = NDArray[np.float64]
@@ -177,7 +177,8 @@ class _ModalEstimator(ReferencePolicy):
             n = c.n_modes
             q, q_dot = o[:, : self.n_d], o[:, n : n + self.n_d]
         else:
-            w = o[:, : c.n_history * self.n_s].reshape(len(o), c.n_history, self.n_s)
+            h0 = len(FEATURES) if c.estimate else 0  # the sensor history after the observer's estimates
+            w = o[:, h0 : h0 + c.n_history * self.n_s].reshape(len(o), c.n_history, self.n_s)
             if self.moving:  # the history's lengths differ by at most l' times its span: taken as today's
                 q_hist = (w @ self.inv_xi.T) * np.sqrt(self.length(o))[:, None, None]
             else:

@@ -1,0 +1,85 @@
+"""``EnvConfig(estimate=True)``: the observation starts with the Kalman observer's estimates (``ObserverFeatures``),
+the same ones the observer laws act on, and changes nothing else."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+from ropesway_gym.evaluation import rollout
+from ropesway_gym.observer import FEATURES
+from ropesway_gym.policies import make_reference
+from ropesway_gym.tasks import get_task
+
+WIND = get_task("wind_1200s").config.replace(scenario="wind_random")
+CONFIGS = {"converged, wind_random": WIND, "paper, random": EnvConfig(scenario="random")}
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_the_features_are_the_observer_laws_own_estimates(name: str) -> None:
+    """Driven by clipped negative stiffness, each observation's features equal the law's own observer, advanced with
+    the same commands, corrected with the same readings and predicted over the delay (float32 rounding apart: both
+    do the same float64 operations on the same readings). Wind starts with up to 12 m of sway, so the damper locks
+    and releases and the velocity feature crosses ``max_sway``."""
+    cfg = CONFIGS[name].replace(estimate=True)
+    env = RopeSwayVectorEnv(num_envs=3, max_episode_steps=400, config=cfg)
+    obs, _ = env.reset(seed=5)
+    assert obs.shape == (3, len(FEATURES) + cfg.n_history * len(cfg.positions) + 1)
+    pol = make_reference("negative_stiffness", cfg)
+    feats = env.core.features
+    assert feats is not None
+    state, start, peak = None, np.ones(3, bool), 0.0
+    for _ in range(399):
+        a, state = pol.predict(obs, state, start)
+        ahead = state.predicted(pol.lead)
+        own = np.stack([ahead.w_d, ahead.v_d, ahead.s, ahead.x[:, 0], ahead.x[:, ahead.m.r]], axis=1) / feats.scale
+        np.testing.assert_allclose(obs[:, : len(FEATURES)], own.astype(np.float32), rtol=1e-6, atol=1e-6)
+        peak = max(peak, float(np.abs(own).max()))
+        obs, *_ = env.step(a)
+        start = np.zeros(3, bool)
+    assert peak > 0.1
+
+
+def test_the_features_change_no_trajectory_and_the_references_read_past_them() -> None:
+    """With the features in front, every reference acts as without them: same seeds, same sway, same damping (the
+    Lyapunov laws read the sensor history after the features, the observer laws from the end)."""
+    for law in ("lyapunov", "reconstruction", "negative_stiffness", "clipped_lqr"):
+        runs = [
+            rollout(make_reference(law, c), c, [3, 4], 300, ("sway_mid", "damping"))
+            for c in (WIND, WIND.replace(estimate=True))
+        ]
+        for key in ("sway_mid", "damping"):
+            np.testing.assert_array_equal(runs[0].traces[key], runs[1].traces[key])
+
+
+def test_the_features_estimate_what_they_are_named() -> None:
+    """Without delay (so the prediction is the estimate now), after 50 s of a free decay under a constant damper,
+    ``v_d`` times its scale follows the plant's damper velocity and ``a_1`` the mid-rope sway, each within 10% RMS
+    (measured: 3-7% and 5%; the rest is the modes the observer leaves out). A wrong scale (``omega_1``: a factor
+    2.2 on ``decay_1m``) or a swapped feature fails."""
+    cfg = get_task("decay_1m").config.replace(estimate=True, delay_steps=0)
+    env = RopeSwayVectorEnv(num_envs=1, max_episode_steps=2000, config=cfg)
+    obs, _ = env.reset(seed=0)
+    pol = make_reference("constant", cfg, damping=3e4)
+    feats = env.core.features
+    assert feats is not None
+    v, a = [], []
+    for k in range(1500):
+        act, _ = pol.predict(obs)
+        obs, _, _, _, info = env.step(act)
+        if k >= 500:
+            v.append((obs[0, 1] * feats.scale[1], info["damper_velocity"][0]))
+            a.append((obs[0, 3], info["sway_mid"][0]))
+    for x in (np.array(v), np.array(a)):
+        assert np.sqrt(np.mean((x[:, 0] - x[:, 1]) ** 2) / np.mean(x[:, 1] ** 2)) < 0.1
+
+
+def test_estimate_is_refused_where_there_is_no_observer() -> None:
+    with pytest.raises(ValueError, match="estimate=True"):
+        EnvConfig(estimate=True, observation="state")
+    with pytest.raises(ValueError, match="estimate"):
+        EnvConfig(estimate=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="scenario='car_trip'"):
+        RopeSwayVectorEnv(num_envs=1, scenario="car_trip", estimate=True)
