@@ -970,7 +970,12 @@ def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: 
             path = run_dir(args.runs, plant, algo, best)
             if steps_done(path) < budget(plant, algo, args.budget_scale):
                 ok = shipped_seed(dest) == best
-                what = "it is the one shipped" if ok else f"its model is not in {args.runs}: {dest} kept"
+                what = (
+                    "it is the one shipped"
+                    if ok
+                    else f"its model is not in {args.runs}: "
+                    + (f"{dest} kept" if dest.exists() else "nothing shipped (train it again here: the same command)")
+                )
                 print(f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); {what}", flush=True)
                 continue
             print(f"ship: {path} (best validation return {best_return:.1f}) -> {dest}", flush=True)
