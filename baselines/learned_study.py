@@ -142,7 +142,14 @@ ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.01
               {"l": 355.0, "c_p": 0.025, "m_e": 3500.0}]  # fmt: skip
 #: ``wind`` trains on its two tasks' ropes (``c_p = 0`` and ``LOW_C_P``, the damper 1 m above the car), on the
 #: ``wind_random`` scenario: the tasks' wind and building, the rope starting anywhere in the range of their steady
-#: sway, in 300-s episodes (the tasks' 1200 s start at rest, and their sway takes ~1200 s to build up).
+#: sway, in 300-s episodes (the tasks' 1200 s start at rest, and their sway takes ~1200 s to build up), rewarded
+#: by the energy's decay rate (``reward="decay_rate"``: under forcing the log-energy decrement of each decision, the
+#: damper's dissipation less what the building feeds in, as a damping ratio). With the default reward (minus the
+#: energy) a first PPO run of each plant fell from its first validation, the untrained policy (about the best passive
+#: damper), and stayed below it: on 300-s episodes the energy is set by where the episode starts, and what a
+#: decision changes of it is a small part (validation returns: zero -107k, best passive -83k, negative stiffness
+#: -69k, across episodes +-60k). The decay rate credits each decision with what it does; summed over an episode it
+#: is the log of the energy's ratio, the same on every scale of sway.
 WIND_ROPES = [{"c_p": 0.0}, {"c_p": LOW_C_P}]
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
@@ -151,7 +158,13 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
     "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
     "car_trip": {"scenario": "car_trip", **RANDOMISED},
-    "wind": {"scenario": "wind_random", "max_episode_steps": 3000, **RANDOMISED, "rope_variants": WIND_ROPES},
+    "wind": {
+        "scenario": "wind_random",
+        "max_episode_steps": 3000,
+        "reward": "decay_rate",
+        **RANDOMISED,
+        "rope_variants": WIND_ROPES,
+    },
 }
 TRAIN_ON["wind_estimate"] = {**TRAIN_ON["wind"], **TASK_PLANT_KWARGS["wind_estimate"]}
 #: Validations and checkpoint sets per run.
