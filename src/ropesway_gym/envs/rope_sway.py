@@ -63,6 +63,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     variant instead: the plant's modal states ``(q, q_dot)`` with noise equivalent to +-1 cm of sway
     on each, then the previous action; shape ``(2 n_modes + 1,)``, clipped to the ``q`` of ``max_sway``
     in the first mode at mid-rope (and that times the highest natural angular frequency for ``q_dot``).
+    ``estimate=True`` (sway observation, no moving car) puts five numbers in front of the readings: the Kalman
+    observer's estimates the observer laws act on (:class:`ropesway_gym.observer.ObserverFeatures`: the damper
+    point's displacement, velocity over ``omega_1`` and the retained modes' deflection there, the first mode's
+    mid-rope sway and velocity over ``omega_1``, in m of mid-rope sway, bounded by ``5 max_sway``).
 
     ## Rewards
 
@@ -115,7 +119,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     dicts of ``RopeParams`` fields, e.g. ``({"l": 300.0}, {"l": 390.0, "c_p": 0.01})``: each episode's rope is
     one of them, drawn uniformly, integrated with its own model, its sensors at sensor_y or at its own quarter
     points, ``sway_mid`` at its own middle; the observation bounds, the reward's unit and the reference policies
-    keep the nominal rope), ``observation``, ``n_history`` (8),
+    keep the nominal rope), ``observation``, ``n_history`` (8), ``estimate`` (False),
     ``ctrl_cost_weight`` (0.1), ``reward`` ("energy"), ``max_sway`` (20 m),
     ``render_mode`` ("rgb_array" or "human"). All but ``render_mode`` are the fields of
     :class:`ropesway_gym.config.EnvConfig`, which may be given whole as ``config=`` (keyword arguments then
