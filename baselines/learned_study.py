@@ -972,8 +972,10 @@ def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: 
     for plant in plants or args.plants:
         for algo in algos or args.algos:
             best, best_return = None, -np.inf
-            for seed in args.seeds:
-                ev = run_result(args, plant, algo, seed)
+            for seed in args.seeds:  # by the records; a run trained here without one is evaluated into one first
+                ev = read_record(args.records, plant, algo, seed, args.budget_scale) or run_result(
+                    args, plant, algo, seed
+                )
                 if ev is not None and max(ev["validation"]["returns"]) > best_return:
                     best, best_return = seed, max(ev["validation"]["returns"])
             if best is None:
