@@ -255,3 +255,10 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.TRAIN_ON["wind_estimate"] == {**study.TRAIN_ON["wind"], "estimate": True}
     for name, (c, _, _) in study.test_tasks("wind_estimate").items():
         assert c == get_task(name).config.replace(estimate=True)
+    # decay_estimate: decay_1m's training and test, with the estimates; both keep the plain plants' references
+    assert study.TRAIN_ON["decay_estimate"] == {**study.TRAIN_ON["decay_1m"], "estimate": True}
+    ((c, steps, seeds),) = study.test_tasks("decay_estimate").values()
+    assert (
+        c == get_task("decay_1m").config.replace(estimate=True) and seeds == study.test_tasks("decay_1m")["decay_1m"][2]
+    )
+    assert study.SAME_REFERENCES == {"wind_estimate": "wind", "decay_estimate": "decay_1m"}
