@@ -695,7 +695,8 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
                 u = algo["damping_iqm"][j][0]
                 lines.append(
                     f"  - {LABEL[name]}: IQM {m:.3f} m [{lo:.3f}, {hi:.3f}] at {u / 1e3:.0f} kN s/m, "
-                    f"{100 * (1 - m / p_rms):.0f}% below the best passive damper; target 30%, intervals apart: "
+                    f"{abs(100 * (1 - m / p_rms)):.0f}% {'below' if m <= p_rms else 'above'} the best passive "
+                    "damper; target 30% below, intervals apart: "
                     f"{'met' if hi < 0.7 * p_rms else 'missed'}; {100 * (m / ref_rms[r_best] - 1):+.0f}% against "
                     f"{r_best}"
                 )
