@@ -964,9 +964,10 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
-           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind-v0_1",
-           "wind_estimate": "RopeSway-WindEstimate-v0_1",
-           "decay_estimate": "RopeSway-Decay1mEstimate-v0_1"}  # fmt: skip
+           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
+           "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2"}  # fmt: skip
+#: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
+#: plants that train on one task's env with other observations are told apart by the folder's number.)
 
 
 def shipped_seed(dest: Path) -> int | None:
