@@ -80,6 +80,13 @@ def setting(agent_dir: Path, steps: int | None = None) -> tuple[str, dict[str, A
     return (env_id, kwargs, *config_and_steps(kwargs))
 
 
+def same_env(trained_id: str, env_id: str, env_kwargs: dict[str, Any]) -> bool:
+    """Whether ``env_id`` with ``env_kwargs`` makes the env (config and episode length) ``trained_id`` does."""
+    trained = config_and_steps(make_kwargs(trained_id, env_kwargs))
+    shipped = config_and_steps(make_kwargs(env_id, env_kwargs))
+    return (trained[0].to_dict(), trained[1]) == (shipped[0].to_dict(), shipped[1])
+
+
 def write_zoo_files(agent_dir: Path) -> None:
     """zoo's ``<env id>/config.yml`` and ``<env id>/args.yml`` of an agent folder, from its ``train_config.yml``:
     the hyperparameters without :data:`~ropesway_gym.learned.PROJECT_KEYS` and with the run's env kwargs (zoo's
@@ -92,9 +99,7 @@ def write_zoo_files(agent_dir: Path) -> None:
     env_id = folder_env(agent_dir)
     config = read_zoo_yaml(agent_dir / "train_config.yml")
     env_kwargs = dict(config["env_kwargs"])
-    trained = config_and_steps(make_kwargs(str(config["env"]), env_kwargs))
-    shipped = config_and_steps(make_kwargs(env_id, env_kwargs))
-    if (trained[0].to_dict(), trained[1]) != (shipped[0].to_dict(), shipped[1]):
+    if not same_env(str(config["env"]), env_id, env_kwargs):
         raise ValueError(
             f"dest={str(agent_dir)!r} is not allowed: {env_id} with the run's env kwargs {env_kwargs} is another env "
             f"than the run's {config['env']}"

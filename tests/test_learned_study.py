@@ -268,13 +268,7 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
 def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the
     plant's training kwargs is the env the runs train (``write_zoo_files``' check), and no two plants share one."""
-    from ropesway_gym.evaluation import config_and_steps
-    from ropesway_gym.learned import make_kwargs
-
     ship = load_script("ship", "agents/ship.py")
-    folder = Path("agents") / "ppo" / study.SHIP_AS[plant]
-    env_id = ship.folder_env(folder)
-    kwargs = study.train_env_kwargs(plant)
-    trained, shipped = (config_and_steps(make_kwargs(e, kwargs)) for e in ("RopeSway-v0", env_id))
-    assert (trained[0].to_dict(), trained[1]) == (shipped[0].to_dict(), shipped[1])
-    assert sorted(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1
+    env_id = ship.folder_env(Path("agents") / "ppo" / study.SHIP_AS[plant])
+    assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(plant))
+    assert list(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1
