@@ -124,7 +124,13 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
 }
 for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
     BUDGETS[_plant] = BUDGETS["paper"]
-BUDGETS["decay_estimate"] = BUDGETS["decay_1m"]
+#: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
+#: budgets (first study, git b0cd76d) its RecurrentPPO runs took ~2 min (106-123 s) and its PPO runs 2-6 min against
+#: SAC's 3-9 and TQC's 4-12, and every RecurrentPPO run's validation return was still rising at its last validation
+#: (IQM 2.29x the best passive damper's zeta_eq, the 3x target missed). Runs on the old budgets extend from their
+#: final checkpoint set (``train.py --resume``), which restarts PPO's linear learning-rate schedule at the fraction
+#: of the new budget left.
+BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
