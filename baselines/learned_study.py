@@ -46,9 +46,10 @@ profiles and sample-efficiency curves (validation returns, normalised the same w
                                       [--report-only] [--no-report] [--ship] [--reps 2000] [--out DIR]
 
 ``--ship`` copies the best run (by validation return) of each plant and algorithm to ``agents/<algo>/``
-(:data:`SHIP_AS`) with ``agents/ship.py``; while training, as each run finishes. A plant with no runs or
-records (runs that predate the records) keeps its last report's analysis, marked as carried over, and so do the
-plants a ``--plants`` subset leaves out.
+(:data:`SHIP_AS`) with ``agents/ship.py``; while training, as each run finishes. A best run of which only the
+record is left (its directory on another machine, or lost) is trained again first with ``--retrain``. A plant with
+no runs or records (runs that predate the records) keeps its last report's analysis, marked as carried over, and so
+do the plants a ``--plants`` subset leaves out.
 """
 
 from __future__ import annotations
@@ -985,10 +986,29 @@ def shipped_seed(dest: Path) -> int | None:
     return int(seeds[0]) if seeds else None
 
 
+def retrain(args: argparse.Namespace, plant: str, algo: str, seed: int) -> None:
+    """Train a run whose record is all that is left (``--retrain``), then compare its held-out scores with the
+    record's: on the machine that trained it the same seed gives the same run, unless the run was resumed (a resumed
+    run's envs draw new random streams) or trained on another machine. The record is left as it is until the next
+    report, which evaluates the run trained here into it."""
+    print(f"retrain: {plant}/{algo}/s{seed} (only its record is left), {budget(plant, algo, args.budget_scale)} steps",
+          flush=True)  # fmt: skip
+    name, wall, what = train_one(args.runs, plant, algo, seed, args.budget_scale)
+    print(f"retrain: {name}: {wall:.0f} s, {what}", flush=True)
+    if not what.startswith("done"):
+        return
+    ev = evaluate_run(run_dir(args.runs, plant, algo, seed), plant)
+    rec = json.loads(record_path(args.records, plant, algo, seed).read_text())
+    for task, t in ev["tests"].items():
+        new, old = np.mean(t["value"]), np.mean(rec["tests"][task]["value"])
+        print(f"retrain: {name} {task}: {new:.6g} (record {old:.6g}, {new / old - 1:+.2%})", flush=True)
+
+
 def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: list[str] | None = None) -> None:
     """Per plant and algorithm, the finished run with the best validation return (not the test score: the test
     episodes pick nothing), shipped by ``agents/ship.py`` to ``agents/<algo>/<SHIP_AS[plant]>``. Runs are compared
-    by their records; the best must be trained here (its model is in ``--runs``) unless it is the one shipped."""
+    by their records; the best must be trained here (its model is in ``--runs``) unless it is the one shipped, or
+    ``--retrain`` trains it (:func:`retrain`)."""
     for plant in plants or args.plants:
         for algo in algos or args.algos:
             best, best_return = None, -np.inf
@@ -1003,16 +1023,21 @@ def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: 
                 continue
             dest = ROOT / "agents" / zoo_name(algo) / SHIP_AS[plant]
             path = run_dir(args.runs, plant, algo, best)
-            if steps_done(path) < budget(plant, algo, args.budget_scale):
-                ok = shipped_seed(dest) == best
-                what = (
-                    "it is the one shipped"
-                    if ok
-                    else f"its model is not in {args.runs}: "
-                    + (f"{dest} kept" if dest.exists() else "nothing shipped (train it again here: the same command)")
-                )
-                print(f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); {what}", flush=True)
+            if steps_done(path) < budget(plant, algo, args.budget_scale) and shipped_seed(dest) == best:
+                print(f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}), the one shipped", flush=True)
                 continue
+            if steps_done(path) < budget(plant, algo, args.budget_scale) and not args.retrain:
+                kept = f"{dest} kept" if dest.exists() else "nothing shipped"
+                print(
+                    f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); its model is not in "
+                    f"{args.runs}: {kept} (--retrain trains it again here)",
+                    flush=True,
+                )
+                continue
+            if steps_done(path) < budget(plant, algo, args.budget_scale):
+                retrain(args, plant, algo, best)
+                if steps_done(path) < budget(plant, algo, args.budget_scale):
+                    continue
             print(f"ship: {path} (best validation return {best_return:.1f}) -> {dest}", flush=True)
             subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(path), str(dest)], check=True)
 
@@ -1030,6 +1055,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--no-report", action="store_true", help="train only")
     ap.add_argument("--out", type=Path, default=ROOT / "baselines" / "results")
     ap.add_argument("--ship", action="store_true", help="ship the best run per plant and algorithm (agents/)")
+    ap.add_argument("--retrain", action="store_true", help="with --ship: train a best run that is only a record")
     ap.add_argument("--reps", type=int, default=REPS, help="bootstrap replications of the intervals")
     args = ap.parse_args(argv)
     if args.jobs < 1:

@@ -272,3 +272,36 @@ def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
     env_id = ship.folder_env(Path("agents") / "ppo" / study.SHIP_AS[plant])
     assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(plant))
     assert list(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1
+
+
+def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypatch: Any) -> None:
+    """``--ship``: the best run by validation return is shipped from ``--runs``; when only its record is left it is
+    reported and nothing is trained or shipped, unless ``--retrain``, which trains that seed (and no other), compares
+    its held-out scores with the record's and ships it."""
+    base = ["--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "rec"), "--seeds", "0", "1"]
+    base += ["--plants", "decay_1m", "--algos", "sac"]
+    steps = study.budget("decay_1m", "sac", 1.0)
+    for seed, zeta in ((0, 0.002), (1, 0.004)):  # s1 has the higher validation return
+        rec = study.record_path(tmp_path / "rec", "decay_1m", "sac", seed)
+        rec.parent.mkdir(parents=True, exist_ok=True)
+        rec.write_text(json.dumps(fake_run(seed, zeta, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}))
+    trained: list[int] = []
+    shipped: list[list[str]] = []
+
+    def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
+        trained.append(seed)
+        path = study.run_dir(runs, plant, algo, seed)
+        path.mkdir(parents=True)
+        (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 1.0}) + "\n")
+        return f"{plant}/{algo}/s{seed}", 1.0, "done; validation ..."
+
+    monkeypatch.setattr(study, "train_one", train_one)
+    monkeypatch.setattr(study, "shipped_seed", lambda dest: None)
+    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: fake_run(1, 0.004, 1e4))
+    monkeypatch.setattr(study.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
+    study.ship_best(study.parse_args(base))
+    assert trained == [] and shipped == []
+    study.ship_best(study.parse_args([*base, "--retrain"]))
+    assert trained == [1] and len(shipped) == 1
+    assert shipped[0][-2:] == [str(study.run_dir(tmp_path / "runs", "decay_1m", "sac", 1)),
+                               str(study.ROOT / "agents" / "sac" / study.SHIP_AS["decay_1m"])]  # fmt: skip
