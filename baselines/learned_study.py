@@ -23,6 +23,9 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
 - ``wind_estimate``, ``decay_estimate``: ``wind`` and ``decay_1m``, the agents observing also what the observer laws
   act on (``estimate=True``: the Kalman estimates of the damper point and the first mode,
   :class:`ropesway_gym.observer.ObserverFeatures`).
+- ``decay_residual``: ``decay_estimate`` with the action a residual on the clipped negative-stiffness law those
+  estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
+  action is the law): can learning improve on the best classical reference rather than rediscover it?
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -82,7 +85,7 @@ from ropesway_gym.tasks import LOW_C_P, get_task
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
-    "decay_estimate",
+    "decay_estimate", "decay_residual",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
@@ -95,12 +98,14 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
     "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"), "decay_estimate": ("decay_1m",),
+    "decay_residual": ("decay_1m",),
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
 TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "wind_estimate": {"estimate": True},
     "decay_estimate": {"estimate": True},
+    "decay_residual": {"estimate": True, "residual": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -132,6 +137,9 @@ for _plant in ("building", "building_converged", "building_variants", "car_trip"
 #: final checkpoint set (``train.py --resume``), which restarts PPO's linear learning-rate schedule at the fraction
 #: of the new budget left.
 BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
+#: ``decay_residual``: ``decay_estimate`` with the action a residual on clipped negative stiffness (``residual=True``:
+#: the zero action is that law), the same budgets.
+BUDGETS["decay_residual"] = BUDGETS["decay_estimate"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -179,7 +187,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
         "rope_variants": WIND_ROPES,
     },
 }
-for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m")):
+for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m")):
     TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
@@ -344,6 +352,7 @@ DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {
     "decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "decay_estimate": DECAY_TEST,
+    "decay_residual": DECAY_TEST,
 }  # fmt: skip
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
@@ -456,7 +465,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: Plants whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
-SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m"}
+SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m"}
 
 
 def passive_name(c: float) -> str:
@@ -654,7 +663,7 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-METRIC = {"decay_1m": ("zeta_eq", "{:.5f}"), "decay_estimate": ("zeta_eq", "{:.5f}")}
+METRIC = {p: ("zeta_eq", "{:.5f}") for p in ("decay_1m", "decay_estimate", "decay_residual")}
 METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
@@ -671,7 +680,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
         return ["- no finished runs yet"]
     best = max(algos, key=lambda k: algos[k]["score"]["iqm"][0])
     b = algos[best]
-    if plant in ("decay_1m", "decay_estimate"):
+    if plant in ("decay_1m", "decay_estimate", "decay_residual"):
         zp = a["references"][refs["passive"]]["value"][0]
         ns = a["references"]["negative stiffness"]
         z, zl, zh = b["value_iqm"][0]
@@ -889,6 +898,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "decay_1m"
             else " (as decay_1m, the agents observing the observer laws' Kalman estimates too)"
             if plant == "decay_estimate"
+            else " (as decay_estimate, the action a residual on clipped negative stiffness)"
+            if plant == "decay_residual"
             else " (2-mode paper plant, held-out scenarios)"
             if plant == "paper"
             else " (2-mode paper plant, the car travelling through resonance)"
@@ -972,7 +983,8 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
            "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
-           "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2"}  # fmt: skip
+           "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
+           "decay_residual": "RopeSway-Decay1m-v0_3"}  # fmt: skip
 #: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
 #: plants that train on one task's env with other observations are told apart by the folder's number.)
 

@@ -83,3 +83,42 @@ def test_estimate_is_refused_where_there_is_no_observer() -> None:
         EnvConfig(estimate=1)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="scenario='car_trip'"):
         RopeSwayVectorEnv(num_envs=1, scenario="car_trip", estimate=True)
+
+
+class ConstantResidual:
+    """A policy whose action is ``r`` always (Stable-Baselines3's ``predict``)."""
+
+    def __init__(self, r: float) -> None:
+        self.r = r
+
+    def predict(self, obs: np.ndarray, state: object = None, episode_start: object = None, deterministic: bool = True):
+        return np.full((len(obs), 1), self.r, np.float32), state
+
+
+@pytest.mark.parametrize("task", ["decay_1m", "wind"])
+def test_a_zero_residual_is_the_negative_stiffness_law(task: str) -> None:
+    """``residual=True``: the zero action gives the clipped negative-stiffness law's trajectory exactly (the env's
+    observer is the law's own, and the sum is rounded to float32 as the law's action is); a positive residual damps
+    more than the law, a negative one less, and the trajectory moves."""
+    cfg = WIND if task == "wind" else get_task("decay_1m").config.replace(scenario="free_random")
+    cfg = cfg.replace(estimate=True)
+    keys = ("sway_mid", "damping")
+    law = rollout(make_reference("negative_stiffness", cfg), cfg, [3, 4], 300, keys)
+    res = cfg.replace(residual=True)
+    zero = rollout(ConstantResidual(0.0), res, [3, 4], 300, keys)
+    for key in keys:
+        np.testing.assert_array_equal(zero.traces[key], law.traces[key])
+    u = np.nanmean(law.traces["damping"])
+    assert u > 1e4  # the law locks and releases the damper point
+    more, less = (rollout(ConstantResidual(r), res, [3, 4], 300, keys) for r in (0.25, -0.25))
+    assert np.nanmean(more.traces["damping"]) > 1.2 * u and np.nanmean(less.traces["damping"]) < u / 1.2
+    assert not np.allclose(more.traces["sway_mid"], law.traces["sway_mid"])
+
+
+def test_residual_is_refused_without_the_estimates_or_normalised_actions() -> None:
+    with pytest.raises(ValueError, match=r"residual=True.*estimate=True"):
+        EnvConfig(residual=True)
+    with pytest.raises(ValueError, match=r"residual=True.*normalized"):
+        EnvConfig(residual=True, estimate=True, action_space="physical")
+    with pytest.raises(ValueError, match="residual"):
+        EnvConfig(residual=1, estimate=True)  # type: ignore[arg-type]

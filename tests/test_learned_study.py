@@ -261,7 +261,16 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert (
         c == get_task("decay_1m").config.replace(estimate=True) and seeds == study.test_tasks("decay_1m")["decay_1m"][2]
     )
-    assert study.SAME_REFERENCES == {"wind_estimate": "wind", "decay_estimate": "decay_1m"}
+    # decay_residual: decay_estimate's, the action a residual on negative stiffness
+    assert study.TRAIN_ON["decay_residual"] == {**study.TRAIN_ON["decay_estimate"], "residual": True}
+    ((c, _, seeds),) = study.test_tasks("decay_residual").values()
+    assert c == get_task("decay_1m").config.replace(estimate=True, residual=True)
+    assert seeds == study.test_tasks("decay_1m")["decay_1m"][2]
+    assert study.SAME_REFERENCES == {
+        "wind_estimate": "wind",
+        "decay_estimate": "decay_1m",
+        "decay_residual": "decay_1m",
+    }
 
 
 @pytest.mark.parametrize("plant", sorted(study.SHIP_AS))

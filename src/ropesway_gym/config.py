@@ -67,6 +67,10 @@ class EnvConfig:
             (:class:`ropesway_gym.observer.ObserverFeatures`: the damper point's displacement and velocity, the
             retained modes' deflection there, the first mode's mid-rope sway and velocity, predicted over the
             actuator's delay), what the observer laws act on, before the sensor history. No moving car.
+        residual: ``estimate=True`` and ``action_space="normalized"`` only: the action is a residual on the clipped
+            negative-stiffness law computed from those estimates (:func:`ropesway_gym.observer.negative_stiffness`):
+            the env adds it to that law's action, in normalised units, and clips the sum, so the zero action is the
+            law itself (residual policy learning: Silver et al. 2018, Johannink et al. 2019).
         ctrl_cost_weight: weight of the effort term of the reward.
         reward: ``"energy"`` (minus the rope's energy in reward units) or ``"decay_rate"`` (the energy's decay
             over the decision as a first-mode damping ratio, in percent; for free decays).
@@ -95,6 +99,7 @@ class EnvConfig:
     observation: ObservationMode = "sway"
     n_history: int = 8
     estimate: bool = False
+    residual: bool = False
     ctrl_cost_weight: float = 0.1
     reward: RewardKind = "energy"
     max_sway: float = 20.0
@@ -141,6 +146,10 @@ class EnvConfig:
         if self.estimate:
             ok = self.observation == "sway"
             require(ok, "estimate", self.estimate, "False with observation='state' (the observer reads the sensors)")
+        require(isinstance(self.residual, bool), "residual", self.residual, "True or False")
+        if self.residual:
+            ok = self.estimate and self.action_space == "normalized"
+            require(ok, "residual", self.residual, "False unless estimate=True and action_space='normalized'")
         ok = is_name(self.reward, ("energy", "decay_rate"))
         require(ok, "reward", self.reward, "'energy' or 'decay_rate'")
         require(

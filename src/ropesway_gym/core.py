@@ -172,6 +172,10 @@ class RopeSwayCore:
         finite state and observation and gets the reward ``-BLOWUP_ENERGY - ctrl_cost_weight``."""
         c = self.config
         a = np.clip(actions, self.action_low, self.action_high)
+        if c.residual:  # the action is added to the negative-stiffness law's (float32, as a policy's action)
+            assert self.features is not None
+            base = self.mapping.to_action(self.features.negative_stiffness(c.c_max)).astype(np.float32)
+            a = np.clip(base + a, self.action_low, self.action_high)
         if c.action_space == "normalized":
             U_cmd, prev_action = self.mapping.to_damping(a), a
         else:

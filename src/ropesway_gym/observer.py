@@ -349,6 +349,26 @@ def lqr_gain(m: DamperPointModel, h: float, effort: float, decay: float = 0.0) -
 #: observation).
 FEATURES = ("w_d", "v_d", "s", "a_1", "a_1_dot")
 
+#: The clipped negative-stiffness law's gains, the best of ``baselines/semi_active.py``'s tuning on ``decay_1m``:
+#: ``k = K_RATIO / g`` (a fraction of the stiffness of the segment below the damper) and ``c`` (N s/m).
+NS_K_RATIO, NS_C = 0.99, 1.0e3
+
+
+def clip_force(F: Array, v: Array, c_max: float, bang_bang: bool = False) -> Array:
+    """The damping that gives the desired force ``F`` on the rope at damper velocity ``v`` (``F = -U v``) where that
+    dissipates (``F v < 0``), else 0; ``bang_bang``: ``c_max`` wherever it dissipates."""
+    dissipates = F * v < 0
+    if bang_bang:
+        return np.where(dissipates, c_max, 0.0)
+    return np.where(dissipates, np.minimum(-F / np.where(dissipates, v, 1.0), c_max), 0.0)
+
+
+def negative_stiffness(est: DamperObserver, c_max: float, k_ratio: float = NS_K_RATIO, c: float = NS_C) -> Array:
+    """Clipped negative stiffness on the estimate ``est``: the desired force ``F = (k_ratio / g) w_d - c v_d`` on
+    the damper point (eq. S1), given where it dissipates (:func:`clip_force`); the command (B,) in N s/m."""
+    v = est.v_d
+    return clip_force(k_ratio / est.g * est.w_d - c * v, v, c_max)
+
 
 class ObserverFeatures:
     """The observer laws' estimates as observation features (``EnvConfig(estimate=True)``): a
@@ -395,6 +415,11 @@ class ObserverFeatures:
         full = np.zeros((self.n_envs, readings.shape[1]))
         full[idx] = readings
         self.observer.correct(full, idx)
+
+    def negative_stiffness(self, c_max: float) -> Array:
+        """The clipped negative-stiffness law's command (n_envs,) on the estimates predicted over the delay, as
+        :class:`ropesway_gym.policies.NegativeStiffnessPolicy` gives it with its defaults (``residual=True``)."""
+        return negative_stiffness(self.observer.predicted(self.lead) if self.lead > 0 else self.observer, c_max)
 
     def values(self, idx: NDArray[np.intp]) -> Array:
         """The features (len(idx), 5) of ropes ``idx``, predicted ``delay_steps`` samples ahead."""

@@ -33,7 +33,17 @@ from numpy.typing import NDArray
 from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.model import RopeModel, psi
-from ropesway_gym.observer import FEATURES, DamperObserver, damper_point_model, lqr_gain, scheduled_models
+from ropesway_gym.observer import (
+    FEATURES,
+    NS_C,
+    NS_K_RATIO,
+    DamperObserver,
+    clip_force,
+    damper_point_model,
+    lqr_gain,
+    negative_stiffness,
+    scheduled_models,
+)
 from ropesway_gym.trip import SPEED_SCALE, damper_modes
 
 Array = NDArray[np.float64]
@@ -335,15 +345,6 @@ class ObserverPolicy(ReferencePolicy):
 SCHEDULE_LENGTHS = 40.0 * 1.1 ** np.arange(25)
 
 
-def _clip(F: Array, v: Array, c_max: float, bang_bang: bool = False) -> Array:
-    """The damping that gives the desired force ``F`` on the rope at damper velocity ``v`` (``F = -U v``) where that
-    dissipates (``F v < 0``), else 0; ``bang_bang``: ``c_max`` wherever it dissipates."""
-    dissipates = F * v < 0
-    if bang_bang:
-        return np.where(dissipates, c_max, 0.0)
-    return np.where(dissipates, np.minimum(-F / np.where(dissipates, v, 1.0), c_max), 0.0)
-
-
 class NegativeStiffnessPolicy(ObserverPolicy):
     """Clipped negative stiffness: the desired force ``F = k w_d - c v_d`` on the estimated damper point, ``k =
     k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
@@ -354,8 +355,8 @@ class NegativeStiffnessPolicy(ObserverPolicy):
     def __init__(
         self,
         config: Any,
-        k_ratio: float = 0.99,
-        c: float = 1.0e3,
+        k_ratio: float = NS_K_RATIO,
+        c: float = NS_C,
         n_retained: int | None = None,
         process_noise: float = 1e-3,
         lead: int | None = None,
@@ -367,8 +368,7 @@ class NegativeStiffnessPolicy(ObserverPolicy):
         self.c = float(c)
 
     def law(self, est: Any) -> Array:
-        v = est.v_d
-        return _clip(self.k_ratio / est.g * est.w_d - self.c * v, v, self.mapping.c_max)
+        return negative_stiffness(est, self.mapping.c_max, self.k_ratio, self.c)
 
 
 class ClippedLQRPolicy(ObserverPolicy):
@@ -398,7 +398,7 @@ class ClippedLQRPolicy(ObserverPolicy):
 
     def law(self, est: Any) -> Array:
         F = -np.einsum("bi,bi->b", est.x[:, : 2 * self.design.r], self._gains[est.k])
-        return _clip(F, est.v_d, self.mapping.c_max, self.bang_bang)
+        return clip_force(F, est.v_d, self.mapping.c_max, self.bang_bang)
 
 
 #: The reference policies by name: ``zero`` (damper off), ``constant`` (a passive damper, ``damping=`` N s/m),
