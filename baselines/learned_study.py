@@ -26,6 +26,7 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
 - ``decay_residual``: ``decay_estimate`` with the action a residual on the clipped negative-stiffness law those
   estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
   action is the law): can learning improve on the best classical reference rather than rediscover it?
+- ``decay_long``: ``decay_estimate`` on 600-s training episodes, the task's length (:data:`TRAIN_ON`).
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -85,7 +86,7 @@ from ropesway_gym.tasks import LOW_C_P, get_task
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
-    "decay_estimate", "decay_residual",
+    "decay_estimate", "decay_residual", "decay_long",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
@@ -98,7 +99,7 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
     "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"), "decay_estimate": ("decay_1m",),
-    "decay_residual": ("decay_1m",),
+    "decay_residual": ("decay_1m",), "decay_long": ("decay_1m",),
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
@@ -106,6 +107,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "wind_estimate": {"estimate": True},
     "decay_estimate": {"estimate": True},
     "decay_residual": {"estimate": True, "residual": True},
+    "decay_long": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -139,7 +141,7 @@ for _plant in ("building", "building_converged", "building_variants", "car_trip"
 BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
 #: ``decay_residual``: ``decay_estimate`` with the action a residual on clipped negative stiffness (``residual=True``:
 #: the zero action is that law), the same budgets.
-BUDGETS["decay_residual"] = BUDGETS["decay_estimate"]
+BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_estimate"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -189,6 +191,11 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
 }
 for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m")):
     TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
+#: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
+#: RecurrentPPO of ``decay_estimate`` (s4) matches clipped negative stiffness's energy decay rate over the first
+#: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
+#: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
+TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -352,7 +359,7 @@ DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {
     "decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "decay_estimate": DECAY_TEST,
-    "decay_residual": DECAY_TEST,
+    "decay_residual": DECAY_TEST, "decay_long": DECAY_TEST,
 }  # fmt: skip
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
@@ -465,7 +472,8 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: Plants whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
-SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m"}
+SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m",
+                   "decay_long": "decay_1m"}  # fmt: skip
 
 
 def passive_name(c: float) -> str:
@@ -663,7 +671,9 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-METRIC = {p: ("zeta_eq", "{:.5f}") for p in ("decay_1m", "decay_estimate", "decay_residual")}
+#: The plants scored on ``decay_1m``.
+DECAY_PLANTS = ("decay_1m", "decay_estimate", "decay_residual", "decay_long")
+METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
 METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
@@ -680,7 +690,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
         return ["- no finished runs yet"]
     best = max(algos, key=lambda k: algos[k]["score"]["iqm"][0])
     b = algos[best]
-    if plant in ("decay_1m", "decay_estimate", "decay_residual"):
+    if plant in DECAY_PLANTS:
         zp = a["references"][refs["passive"]]["value"][0]
         ns = a["references"]["negative stiffness"]
         z, zl, zh = b["value_iqm"][0]
@@ -900,6 +910,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "decay_estimate"
             else " (as decay_estimate, the action a residual on clipped negative stiffness)"
             if plant == "decay_residual"
+            else " (as decay_estimate, on 600-s training episodes)"
+            if plant == "decay_long"
             else " (2-mode paper plant, held-out scenarios)"
             if plant == "paper"
             else " (2-mode paper plant, the car travelling through resonance)"
@@ -984,7 +996,7 @@ SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "build
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
            "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
            "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
-           "decay_residual": "RopeSway-Decay1m-v0_3"}  # fmt: skip
+           "decay_residual": "RopeSway-Decay1m-v0_3", "decay_long": "RopeSway-Decay1m-v0_4"}  # fmt: skip
 #: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
 #: plants that train on one task's env with other observations are told apart by the folder's number.)
 

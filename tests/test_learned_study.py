@@ -266,11 +266,16 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     ((c, _, seeds),) = study.test_tasks("decay_residual").values()
     assert c == get_task("decay_1m").config.replace(estimate=True, residual=True)
     assert seeds == study.test_tasks("decay_1m")["decay_1m"][2]
-    assert study.SAME_REFERENCES == {
+    # decay_long: decay_estimate's on the task's 600 s
+    assert study.TRAIN_ON["decay_long"] == {**study.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+    assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
+    same = {
         "wind_estimate": "wind",
         "decay_estimate": "decay_1m",
         "decay_residual": "decay_1m",
+        "decay_long": "decay_1m",
     }
+    assert study.SAME_REFERENCES == same
 
 
 @pytest.mark.parametrize("plant", sorted(study.SHIP_AS))
