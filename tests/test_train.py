@@ -351,3 +351,21 @@ def test_another_env_is_validated_by_evaluate_policy(tmp_path: Path) -> None:
     data = np.load(run_dir / "evaluations.npz")
     assert list(data["timesteps"]) == [128] and data["ep_lengths"].tolist() == [[200, 200]]
     assert (run_dir / "best_model.zip").exists() and (run_dir / "best_vecnormalize.pkl").exists()
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_the_same_seed_trains_the_same_run(tmp_path: Path, algo: str) -> None:
+    """Same seed, same machine, same run: the networks' parameters and the validation returns of two trainings are
+    bit-identical (torch on one thread, as train.py sets it; the study's ``--retrain`` relies on it)."""
+    import torch
+
+    dirs = [run(tmp_path / name, algo, 256, "--seed", "3") for name in ("a", "b")]
+    params = [train.algo_class(algo).load(d / "model.zip").policy.state_dict() for d in dirs]
+    assert params[0].keys() == params[1].keys()
+    for key in params[0]:
+        assert torch.equal(params[0][key], params[1][key]), key
+    ev = [np.load(d / "evaluations.npz")["results"] for d in dirs]
+    np.testing.assert_array_equal(ev[0], ev[1])
+    other = run(tmp_path / "c", algo, 256, "--seed", "4")
+    p4 = train.algo_class(algo).load(other / "model.zip").policy.state_dict()
+    assert any(not torch.equal(params[0][k], p4[k]) for k in p4)  # the seed is what makes them equal
