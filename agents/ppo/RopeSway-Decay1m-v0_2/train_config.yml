@@ -10,8 +10,8 @@ env_kwargs:
   max_episode_steps: 2000
   reward: decay_rate
   estimate: true
-seed: 4
-n_timesteps: 1000000
+seed: 1
+n_timesteps: 2000000
 hyperparams:
   policy: MlpPolicy
   n_timesteps: 5000000
@@ -32,9 +32,9 @@ hyperparams:
     - 64
     - 64
     log_std_init: -0.5
-  eval_freq: 200000
+  eval_freq: 400000
   n_eval_episodes: 10
-  checkpoint_freq: 250000
+  checkpoint_freq: 500000
   vec_env: native
 versions:
   python: 3.11.7

@@ -11,7 +11,7 @@ env_kwargs:
   reward: decay_rate
   estimate: true
 seed: 4
-n_timesteps: 300000
+n_timesteps: 900000
 hyperparams:
   policy: MlpLstmPolicy
   n_timesteps: 5000000
@@ -33,9 +33,9 @@ hyperparams:
     - 64
     lstm_hidden_size: 64
     log_std_init: -0.5
-  eval_freq: 60000
+  eval_freq: 180000
   n_eval_episodes: 10
-  checkpoint_freq: 75000
+  checkpoint_freq: 225000
   vec_env: native
 versions:
   python: 3.11.7

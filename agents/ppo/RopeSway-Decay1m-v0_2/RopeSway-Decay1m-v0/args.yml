@@ -12,5 +12,5 @@ env_kwargs:
   scenario: free_random
 gym_packages:
 - ropesway_gym
-n_timesteps: 1000000
-seed: 4
+n_timesteps: 2000000
+seed: 1

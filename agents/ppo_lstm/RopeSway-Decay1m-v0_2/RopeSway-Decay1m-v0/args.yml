@@ -12,5 +12,5 @@ env_kwargs:
   scenario: free_random
 gym_packages:
 - ropesway_gym
-n_timesteps: 300000
+n_timesteps: 900000
 seed: 4
