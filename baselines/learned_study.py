@@ -26,7 +26,8 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
 - ``decay_residual``: ``decay_estimate`` with the action a residual on the clipped negative-stiffness law those
   estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
   action is the law): can learning improve on the best classical reference rather than rediscover it?
-- ``decay_long``: ``decay_estimate`` on 600-s training episodes, the task's length (:data:`TRAIN_ON`).
+- ``decay_long``, ``decay_residual_long``: ``decay_estimate`` and ``decay_residual`` on 600-s training episodes,
+  the task's length (:data:`TRAIN_ON`).
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -86,7 +87,7 @@ from ropesway_gym.tasks import LOW_C_P, get_task
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
-    "decay_estimate", "decay_residual", "decay_long",
+    "decay_estimate", "decay_residual", "decay_long", "decay_residual_long",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
@@ -99,7 +100,7 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
     "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"), "decay_estimate": ("decay_1m",),
-    "decay_residual": ("decay_1m",), "decay_long": ("decay_1m",),
+    "decay_residual": ("decay_1m",), "decay_long": ("decay_1m",), "decay_residual_long": ("decay_1m",),
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
@@ -108,6 +109,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_estimate": {"estimate": True},
     "decay_residual": {"estimate": True, "residual": True},
     "decay_long": {"estimate": True},
+    "decay_residual_long": {"estimate": True, "residual": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -141,7 +143,7 @@ for _plant in ("building", "building_converged", "building_variants", "car_trip"
 BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
 #: ``decay_residual``: ``decay_estimate`` with the action a residual on clipped negative stiffness (``residual=True``:
 #: the zero action is that law), the same budgets.
-BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_estimate"]
+BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_residual_long"] = BUDGETS["decay_estimate"]
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -196,6 +198,10 @@ for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"),
 #: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
 #: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
 TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+#: ``decay_residual_long``: ``decay_residual`` on 600-s episodes. On 200-s episodes the first run of every algorithm
+#: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
+#: (0.0039-0.0047 against the law's 0.0069).
+TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -359,7 +365,7 @@ DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {
     "decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "decay_estimate": DECAY_TEST,
-    "decay_residual": DECAY_TEST, "decay_long": DECAY_TEST,
+    "decay_residual": DECAY_TEST, "decay_long": DECAY_TEST, "decay_residual_long": DECAY_TEST,
 }  # fmt: skip
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
@@ -473,7 +479,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
 SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m",
-                   "decay_long": "decay_1m"}  # fmt: skip
+                   "decay_long": "decay_1m", "decay_residual_long": "decay_1m"}  # fmt: skip
 
 
 def passive_name(c: float) -> str:
@@ -672,7 +678,7 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 #: The plants scored on ``decay_1m``.
-DECAY_PLANTS = ("decay_1m", "decay_estimate", "decay_residual", "decay_long")
+DECAY_PLANTS = ("decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long")
 METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
 METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
@@ -912,6 +918,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "decay_residual"
             else " (as decay_estimate, on 600-s training episodes)"
             if plant == "decay_long"
+            else " (as decay_residual, on 600-s training episodes)"
+            if plant == "decay_residual_long"
             else " (2-mode paper plant, held-out scenarios)"
             if plant == "paper"
             else " (2-mode paper plant, the car travelling through resonance)"
@@ -996,7 +1004,8 @@ SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "build
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
            "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
            "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
-           "decay_residual": "RopeSway-Decay1m-v0_3", "decay_long": "RopeSway-Decay1m-v0_4"}  # fmt: skip
+           "decay_residual": "RopeSway-Decay1m-v0_3", "decay_long": "RopeSway-Decay1m-v0_4",
+           "decay_residual_long": "RopeSway-Decay1m-v0_5"}  # fmt: skip
 #: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
 #: plants that train on one task's env with other observations are told apart by the folder's number.)
 

@@ -269,12 +269,9 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     # decay_long: decay_estimate's on the task's 600 s
     assert study.TRAIN_ON["decay_long"] == {**study.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
-    same = {
-        "wind_estimate": "wind",
-        "decay_estimate": "decay_1m",
-        "decay_residual": "decay_1m",
-        "decay_long": "decay_1m",
-    }
+    long = {**study.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
+    assert study.TRAIN_ON["decay_residual_long"] == long
+    same = {"wind_estimate": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
     assert study.SAME_REFERENCES == same
 
 
