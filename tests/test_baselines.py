@@ -111,3 +111,18 @@ def test_simulate_is_the_single_env_episode_loop() -> None:
     assert len(got["t"]) == spec.steps + 1 == len(series) and not got["blowup"]
     for key, name in (("t", "t"), ("sway", "sway_mid"), ("U", "damping"), ("U_cmd", "damping_cmd")):
         assert got[key].tolist() == [i[name] for i in series], key
+
+
+def test_decay_objective_runs_a_residual_agent_on_the_residual_env(tmp_path: Path) -> None:
+    """``decay_objective.py`` reads ``residual: true`` from an agent's config (so its actions mean what they meant in
+    training) and nothing from an agent without it; it refuses ``--episodes 0``."""
+    pytest.importorskip("rliable")  # learned_study's
+    obj = load_script("decay_objective", "baselines/decay_objective.py")
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "config.yml").write_text("env_kwargs:\n  estimate: true\n  residual: true\n")
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "plain" / "train_config.yml").write_text("env_kwargs:\n  estimate: true\n")
+    assert obj.agent_kwargs(tmp_path / "res") == {"residual": True}
+    assert obj.agent_kwargs(tmp_path / "plain") == {}
+    with pytest.raises(SystemExit):
+        obj.main(["--episodes", "0"])
