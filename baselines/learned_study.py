@@ -143,7 +143,15 @@ for _plant in ("building", "building_converged", "building_variants", "car_trip"
 BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
 #: ``decay_residual``: ``decay_estimate`` with the action a residual on clipped negative stiffness (``residual=True``:
 #: the zero action is that law), the same budgets.
-BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_residual_long"] = BUDGETS["decay_estimate"]
+BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_estimate"]
+#: ``decay_residual_long``: the same, PPO and RecurrentPPO starting with a small exploration noise about the law
+#: (``log_std_init=-2.5``: a standard deviation of 0.08 in normalised action, a sixth of a decade of damping). With
+#: the yml's -0.5 (0.6, more than a decade) the first PPO run's validation return fell from 2349 at its first
+#: validation to 1792 (the law's: 2517), its best model's ``zeta_eq`` 0.00517 against the law's 0.00693.
+QUIET = {"log_std_init": -2.5}
+BUDGETS["decay_residual_long"] = {
+    **BUDGETS["decay_estimate"], "ppo": (2_000_000, QUIET), "recurrentppo": (900_000, QUIET),
+}  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
