@@ -27,7 +27,8 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
   action is the law): can learning improve on the best classical reference rather than rediscover it?
 - ``decay_long``, ``decay_residual_long``: ``decay_estimate`` and ``decay_residual`` on 600-s training episodes,
-  the task's length (:data:`TRAIN_ON`).
+  the task's length (:data:`TRAIN_ON`); ``decay_residual_gamma``: ``decay_residual_long`` with a discount of 0.999
+  (:data:`BUDGETS`).
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
 recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
@@ -87,7 +88,7 @@ from ropesway_gym.tasks import LOW_C_P, get_task
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
-    "decay_estimate", "decay_residual", "decay_long", "decay_residual_long",
+    "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
@@ -101,6 +102,7 @@ TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
     "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"), "decay_estimate": ("decay_1m",),
     "decay_residual": ("decay_1m",), "decay_long": ("decay_1m",), "decay_residual_long": ("decay_1m",),
+    "decay_residual_gamma": ("decay_1m",),
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
@@ -110,6 +112,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_residual": {"estimate": True, "residual": True},
     "decay_long": {"estimate": True},
     "decay_residual_long": {"estimate": True, "residual": True},
+    "decay_residual_gamma": {"estimate": True, "residual": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -151,6 +154,14 @@ BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_estimate"]
 QUIET = {"log_std_init": -2.5}
 BUDGETS["decay_residual_long"] = {
     **BUDGETS["decay_estimate"], "ppo": (2_000_000, QUIET), "recurrentppo": (900_000, QUIET),
+}  # fmt: skip
+#: ``decay_residual_gamma``: ``decay_residual_long`` with a discount of 0.999 (a horizon of ~1000 decisions, 100 s,
+#: eight periods of the first mode) instead of the yml's 0.99 and 0.995 (one to two periods): on the decay-rate
+#: reward the discounted return is the log-energy decrement over the horizon, so this one asks for the decay over
+#: eight periods. With the shorter horizon every run left the law at once (first validation 1480 against its 2517).
+FAR = {**QUIET, "gamma": 0.999}
+BUDGETS["decay_residual_gamma"] = {
+    **BUDGETS["decay_estimate"], "ppo": (2_000_000, FAR), "recurrentppo": (900_000, FAR),
 }  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
@@ -210,6 +221,7 @@ TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 600
 #: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
 #: (0.0039-0.0047 against the law's 0.0069).
 TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
+TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -374,6 +386,7 @@ DECAY_TEST = (1_000_000, 10)
 TASK_TESTS = {
     "decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "decay_estimate": DECAY_TEST,
     "decay_residual": DECAY_TEST, "decay_long": DECAY_TEST, "decay_residual_long": DECAY_TEST,
+    "decay_residual_gamma": DECAY_TEST,
 }  # fmt: skip
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
@@ -487,7 +500,8 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
 SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m",
-                   "decay_long": "decay_1m", "decay_residual_long": "decay_1m"}  # fmt: skip
+                   "decay_long": "decay_1m", "decay_residual_long": "decay_1m",
+                   "decay_residual_gamma": "decay_1m"}  # fmt: skip
 
 
 def passive_name(c: float) -> str:
@@ -686,7 +700,9 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 #: The plants scored on ``decay_1m``.
-DECAY_PLANTS = ("decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long")
+DECAY_PLANTS = (
+    "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+)  # fmt: skip
 METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
 METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
@@ -928,6 +944,8 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
             if plant == "decay_long"
             else " (as decay_residual, on 600-s training episodes)"
             if plant == "decay_residual_long"
+            else " (as decay_residual_long, discount 0.999)"
+            if plant == "decay_residual_gamma"
             else " (2-mode paper plant, held-out scenarios)"
             if plant == "paper"
             else " (2-mode paper plant, the car travelling through resonance)"
@@ -1013,7 +1031,7 @@ SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "build
            "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
            "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
            "decay_residual": "RopeSway-Decay1m-v0_3", "decay_long": "RopeSway-Decay1m-v0_4",
-           "decay_residual_long": "RopeSway-Decay1m-v0_5"}  # fmt: skip
+           "decay_residual_long": "RopeSway-Decay1m-v0_5", "decay_residual_gamma": "RopeSway-Decay1m-v0_6"}  # fmt: skip
 #: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
 #: plants that train on one task's env with other observations are told apart by the folder's number.)
 
