@@ -1030,8 +1030,11 @@ SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "build
            "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
            "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
            "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
-           "decay_residual": "RopeSway-Decay1m-v0_3", "decay_long": "RopeSway-Decay1m-v0_4",
-           "decay_residual_long": "RopeSway-Decay1m-v0_5", "decay_residual_gamma": "RopeSway-Decay1m-v0_6"}  # fmt: skip
+           "decay_long": "RopeSway-Decay1m-v0_4"}  # fmt: skip
+#: Plants whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
+#: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
+#: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma")
 #: (A folder is named by a registered env, the task's for a task plant (``agents/ship.py`` refuses others): the
 #: plants that train on one task's env with other observations are told apart by the folder's number.)
 
@@ -1069,6 +1072,9 @@ def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: 
     by their records; the best must be trained here (its model is in ``--runs``) unless it is the one shipped, or
     ``--retrain`` trains it (:func:`retrain`)."""
     for plant in plants or args.plants:
+        if plant in NOT_SHIPPED:
+            print(f"ship: {plant}'s agents are not shipped (NOT_SHIPPED)", flush=True)
+            continue
         for algo in algos or args.algos:
             best, best_return = None, -np.inf
             for seed in args.seeds:  # by the records; a run trained here without one is evaluated into one first

@@ -1,0 +1,28 @@
+batch_size: 1024
+clip_range: 0.2
+ent_coef: 0.0
+env_kwargs:
+  estimate: true
+  max_episode_steps: 6000
+  n_elements: 200
+  params:
+    c_p: 0.0
+    l_dp: 1.0
+  plant: converged
+  reward: decay_rate
+  scenario: free_random
+gae_lambda: 0.95
+gamma: 0.995
+learning_rate: lin_3e-4
+n_envs: 64
+n_epochs: 10
+n_steps: 128
+n_timesteps: 5000000
+normalize: true
+policy: MlpLstmPolicy
+policy_kwargs:
+  log_std_init: -0.5
+  lstm_hidden_size: 64
+  net_arch:
+  - 64
+  - 64
