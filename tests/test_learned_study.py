@@ -285,6 +285,11 @@ def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
     assert list(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1
 
 
+def test_every_plant_ships_or_says_why_not() -> None:
+    assert set(study.SHIP_AS) | set(study.NOT_SHIPPED) == set(study.PLANTS)
+    assert not set(study.SHIP_AS) & set(study.NOT_SHIPPED)
+
+
 def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypatch: Any) -> None:
     """``--ship``: the best run by validation return is shipped from ``--runs``; when only its record is left it is
     reported and nothing is trained or shipped, unless ``--retrain``, which trains that seed (and no other), compares
