@@ -14,9 +14,9 @@ from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation import rollout
 from ropesway_gym.metrics import equivalent_damping, steady_amplitude
 from ropesway_gym.model import RopeModel
-from ropesway_gym.observer import DamperObserver, damper_point_model, lqr_gain, zoh
+from ropesway_gym.observer import DamperObserver, clip_force, damper_point_model, lqr_gain, zoh
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import _clip, make_reference
+from ropesway_gym.policies import make_reference
 from ropesway_gym.scenarios import first_frequency
 from ropesway_gym.tasks import TASKS, get_task
 
@@ -177,12 +177,12 @@ def test_lqr_prescribed_decay_rate() -> None:
 def test_clip_only_dissipates() -> None:
     rng = np.random.default_rng(0)
     F, v = rng.normal(size=1000), rng.normal(size=1000)
-    U = _clip(F, v, 5.0)
+    U = clip_force(F, v, 5.0)
     assert (U >= 0).all() and (U <= 5.0).all()
     assert (U[F * v >= 0] == 0).all()
     ok = (F * v < 0) & (-F / v <= 5.0)
     assert np.allclose(-U[ok] * v[ok], F[ok])
-    bang = _clip(F, v, 5.0, bang_bang=True)
+    bang = clip_force(F, v, 5.0, bang_bang=True)
     assert set(np.unique(bang)) == {0.0, 5.0} and (bang[F * v < 0] == 5.0).all()
 
 
