@@ -33,15 +33,14 @@ import learned_study as study
 
 from ropesway_gym.config import plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
-from ropesway_gym.learned import load_agent
+from ropesway_gym.learned import load_agent, run_files
 from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import get_task
 
 
 def agent_kwargs(path: Path) -> dict[str, Any]:
     """The env kwargs an agent was trained with that change what its actions mean (``residual``)."""
-    text = next(iter(path.rglob("*config.yml")), None)
-    return {"residual": True} if text is not None and "residual: true" in text.read_text() else {}
+    return {"residual": True} if run_files(path).env_kwargs.get("residual") else {}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -90,6 +90,11 @@ PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
 )  # fmt: skip
+#: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
+#: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
+DECAY_PLANTS = (
+    "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+)  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
 #: kwargs their test episodes add to the scenario.
 SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
@@ -99,10 +104,8 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 #: Plants scored on tasks of ``ropesway_gym.tasks`` (each by its own metric), and their tasks: the first is the one
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
-    "decay_1m": ("decay_1m",), "wind": ("wind_1200s", "wind_lowcp_1200s"),
-    "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"), "decay_estimate": ("decay_1m",),
-    "decay_residual": ("decay_1m",), "decay_long": ("decay_1m",), "decay_residual_long": ("decay_1m",),
-    "decay_residual_gamma": ("decay_1m",),
+    "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
+    **{p: ("decay_1m",) for p in DECAY_PLANTS},
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
@@ -383,11 +386,7 @@ def train_all(args: argparse.Namespace) -> None:
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
-TASK_TESTS = {
-    "decay_1m": DECAY_TEST, "wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "decay_estimate": DECAY_TEST,
-    "decay_residual": DECAY_TEST, "decay_long": DECAY_TEST, "decay_residual_long": DECAY_TEST,
-    "decay_residual_gamma": DECAY_TEST,
-}  # fmt: skip
+TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), **{p: DECAY_TEST for p in DECAY_PLANTS}}
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
 #: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
@@ -499,9 +498,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: Plants whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
-SAME_REFERENCES = {"wind_estimate": "wind", "decay_estimate": "decay_1m", "decay_residual": "decay_1m",
-                   "decay_long": "decay_1m", "decay_residual_long": "decay_1m",
-                   "decay_residual_gamma": "decay_1m"}  # fmt: skip
+SAME_REFERENCES = {"wind_estimate": "wind", **{p: "decay_1m" for p in DECAY_PLANTS[1:]}}
 
 
 def passive_name(c: float) -> str:
@@ -699,10 +696,6 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
-#: The plants scored on ``decay_1m``.
-DECAY_PLANTS = (
-    "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
-)  # fmt: skip
 METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
 METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
@@ -931,37 +924,28 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
     ax[2].legend(fontsize=9)
     for x in ax:
         x.grid(alpha=0.3)
-    fig.suptitle(
-        f"Learned agents, {plant}"
-        + (
-            " (converged rope, c_p = 0, damper 1 m above the car)"
-            if plant == "decay_1m"
-            else " (as decay_1m, the agents observing the observer laws' Kalman estimates too)"
-            if plant == "decay_estimate"
-            else " (as decay_estimate, the action a residual on clipped negative stiffness)"
-            if plant == "decay_residual"
-            else " (as decay_estimate, on 600-s training episodes)"
-            if plant == "decay_long"
-            else " (as decay_residual, on 600-s training episodes)"
-            if plant == "decay_residual_long"
-            else " (as decay_residual_long, discount 0.999)"
-            if plant == "decay_residual_gamma"
-            else " (2-mode paper plant, held-out scenarios)"
-            if plant == "paper"
-            else " (2-mode paper plant, the car travelling through resonance)"
-            if plant == "car_trip"
-            else " (2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass)"
-            if plant == "building_variants"
-            else " (converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope)"
-            if plant == "wind"
-            else " (as wind, the agents observing the observer laws' Kalman estimates too)"
-            if plant == "wind_estimate"
-            else f" ({'converged' if plant == 'building_converged' else '2-mode paper'} plant, building families)"
-        )
-    )
+    fig.suptitle(f"Learned agents, {plant} ({TITLE[plant]})")
     fig.tight_layout()
     fig.savefig(file, dpi=110)
     plt.close(fig)
+
+
+#: What each plant's figure says it is.
+TITLE = {
+    "decay_1m": "converged rope, c_p = 0, damper 1 m above the car",
+    "decay_estimate": "as decay_1m, the agents observing the observer laws' Kalman estimates too",
+    "decay_residual": "as decay_estimate, the action a residual on clipped negative stiffness",
+    "decay_long": "as decay_estimate, on 600-s training episodes",
+    "decay_residual_long": "as decay_residual, on 600-s training episodes",
+    "decay_residual_gamma": "as decay_residual_long, discount 0.999",
+    "paper": "2-mode paper plant, held-out scenarios",
+    "building": "2-mode paper plant, building families",
+    "building_converged": "converged plant, building families",
+    "building_variants": "2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass",
+    "car_trip": "2-mode paper plant, the car travelling through resonance",
+    "wind": "converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope",
+    "wind_estimate": "as wind, the agents observing the observer laws' Kalman estimates too",
+}
 
 
 def machine() -> str:
@@ -1088,20 +1072,23 @@ def ship_best(args: argparse.Namespace, plants: list[str] | None = None, algos: 
                 continue
             dest = ROOT / "agents" / zoo_name(algo) / SHIP_AS[plant]
             path = run_dir(args.runs, plant, algo, best)
-            if steps_done(path) < budget(plant, algo, args.budget_scale) and shipped_seed(dest) == best:
-                print(f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}), the one shipped", flush=True)
-                continue
-            if steps_done(path) < budget(plant, algo, args.budget_scale) and not args.retrain:
-                kept = f"{dest} kept" if dest.exists() else "nothing shipped"
-                print(
-                    f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); its model is not in "
-                    f"{args.runs}: {kept} (--retrain trains it again here)",
-                    flush=True,
-                )
-                continue
-            if steps_done(path) < budget(plant, algo, args.budget_scale):
+            steps = budget(plant, algo, args.budget_scale)
+            if steps_done(path) < steps:  # only its record is here
+                if shipped_seed(dest) == best:
+                    print(
+                        f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}), the one shipped", flush=True
+                    )
+                    continue
+                if not args.retrain:
+                    kept = f"{dest} kept" if dest.exists() else "nothing shipped"
+                    print(
+                        f"ship: the best {plant}/{algo} run is s{best} ({best_return:.1f}); its model is not in "
+                        f"{args.runs}: {kept} (--retrain trains it again here)",
+                        flush=True,
+                    )
+                    continue
                 retrain(args, plant, algo, best)
-                if steps_done(path) < budget(plant, algo, args.budget_scale):
+                if steps_done(path) < steps:  # the training failed
                     continue
             print(f"ship: {path} (best validation return {best_return:.1f}) -> {dest}", flush=True)
             subprocess.run([sys.executable, str(ROOT / "agents" / "ship.py"), str(path), str(dest)], check=True)

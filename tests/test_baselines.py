@@ -119,9 +119,10 @@ def test_decay_objective_runs_a_residual_agent_on_the_residual_env(tmp_path: Pat
     pytest.importorskip("rliable")  # learned_study's
     obj = load_script("decay_objective", "baselines/decay_objective.py")
     (tmp_path / "res").mkdir()
-    (tmp_path / "res" / "config.yml").write_text("env_kwargs:\n  estimate: true\n  residual: true\n")
+    run = "algo: ppo\nenv: RopeSway-v0\n"  # train.py's config.yml, as load_agent reads it
+    (tmp_path / "res" / "config.yml").write_text(run + "env_kwargs:\n  estimate: true\n  residual: true\n")
     (tmp_path / "plain").mkdir()
-    (tmp_path / "plain" / "train_config.yml").write_text("env_kwargs:\n  estimate: true\n")
+    (tmp_path / "plain" / "config.yml").write_text(run + "env_kwargs:\n  estimate: true\n")
     assert obj.agent_kwargs(tmp_path / "res") == {"residual": True}
     assert obj.agent_kwargs(tmp_path / "plain") == {}
     with pytest.raises(SystemExit):
