@@ -44,7 +44,7 @@ from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.evaluation import rollout, score_task
-from ropesway_gym.metrics import mean_interval
+from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.params import RopeParams
 from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import TASKS

@@ -42,7 +42,7 @@ from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation import rollout
 from ropesway_gym.learned import load_agent, run_files
-from ropesway_gym.metrics import mean_interval
+from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.policies import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]

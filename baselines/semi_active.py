@@ -42,7 +42,8 @@ from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.evaluation import score_task
-from ropesway_gym.metrics import envelope_peaks, equivalent_damping, mean_interval
+from ropesway_gym.experiments.stats import mean_interval
+from ropesway_gym.metrics import envelope_peaks, equivalent_damping
 from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
 from ropesway_gym.policies import make_reference
 from ropesway_gym.statespace import modal_form, plant_statespace, zoh

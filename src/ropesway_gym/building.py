@@ -50,6 +50,9 @@ from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
 WindKind = Literal["along", "across"]
+#: The terrain of the wind: ``(alpha, kappa)``, the mean profile's power-law exponent and Davenport's surface drag
+#: coefficient (:func:`ropesway_gym.wind.along_wind_force_spectrum`).
+Terrain = tuple[float, float]
 
 #: Corner frequency of the high-pass through which ground records are integrated to displacement, Hz.
 F_HIGHPASS = 0.02
@@ -169,17 +172,23 @@ def _ends(
     return Tabulated(t, g + x, g + phi_car * x, periodic=periodic)
 
 
-def force_spectrum(building: BuildingParams, H: float, U_H: float, kind: WindKind, f: ArrayLike) -> Array:
+def force_spectrum(
+    building: BuildingParams, H: float, U_H: float, kind: WindKind, f: ArrayLike, terrain: Terrain | None = None
+) -> Array:
     """The first mode's generalised wind force PSD (N^2/Hz) at ``f`` (Hz) for a building ``H`` m tall in wind of
-    mean roof speed ``U_H``: along-wind buffeting or across-wind shedding (:mod:`ropesway_gym.wind`)."""
+    mean roof speed ``U_H``: along-wind buffeting or across-wind shedding (:mod:`ropesway_gym.wind`). ``terrain``
+    ``(alpha, kappa)``: the mean profile's power-law exponent and Davenport's surface drag coefficient (None: a
+    city centre, :data:`ropesway_gym.wind.ALPHA_CITY` and :data:`~ropesway_gym.wind.KAPPA_CITY`)."""
     from ropesway_gym import wind
+
+    alpha, kappa = (wind.ALPHA_CITY, wind.KAPPA_CITY) if terrain is None else terrain
 
     def phi(z: Array) -> Array:
         return building.phi(z, H)
 
     if kind == "along":
-        return wind.along_wind_force_spectrum(f, U_H, H, phi, building.width, building.drag)
-    return wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, building.lift, building.strouhal)
+        return wind.along_wind_force_spectrum(f, U_H, H, phi, building.width, building.drag, alpha, kappa)
+    return wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, building.lift, building.strouhal, alpha=alpha)
 
 
 def wind_motion(
@@ -190,10 +199,11 @@ def wind_motion(
     kind: WindKind = "along",
     period: float = 3600.0,
     dt: float = 0.1,
+    terrain: Terrain | None = None,
 ) -> Tabulated:
     """The building's sway in wind of mean speed ``U_H`` at the roof (m/s), ``kind`` ``"along"`` (buffeting) or
     ``"across"`` (vortex shedding) in the rope's plane: one period of the stationary response (module docstring),
-    drawn from ``rng``, repeating with ``period`` s."""
+    drawn from ``rng``, repeating with ``period`` s; ``terrain`` as in :func:`force_spectrum`."""
     require(kind in ("along", "across"), "kind", kind, "'along' or 'across'")
     require(is_finite(period) and period > 0, "period", period, "a finite number > 0 s")
     require(is_finite(dt) and 0 < dt <= period / 8, "dt", dt, f"in (0, period / 8 = {period / 8}] s")
@@ -202,9 +212,9 @@ def wind_motion(
     H = rope.H
     if kind == "along":  # smooth in f: computed on a log grid and interpolated (the receptance stays exact)
         grid = np.geomspace(f[1], f[-1], 400)
-        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(force_spectrum(building, H, U_H, kind, grid))))
+        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(force_spectrum(building, H, U_H, kind, grid, terrain))))
     else:
-        S = force_spectrum(building, H, U_H, kind, f[1:])
+        S = force_spectrum(building, H, U_H, kind, f[1:], terrain)
     f_n = building.natural_frequency(H)
     amp = np.abs(receptance(f[1:], f_n, building.damping)) * np.sqrt(2.0 * S / (N * dt)) / building.modal_mass(H)
     spec = np.zeros(f.size, complex)

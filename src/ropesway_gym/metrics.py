@@ -110,16 +110,6 @@ def steady_amplitude(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) ->
     )  # fmt: skip
 
 
-def mean_interval(values: ArrayLike) -> tuple[float, float, float]:
-    """Mean and 95% Student-t interval over episodes or runs (the mean itself for one)."""
-    v = np.asarray(values, dtype=float)
-    m = float(v.mean())
-    if v.size < 2:
-        return m, m, m
-    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return m, m - half, m + half
-
-
 def steady_rms(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) -> float:
     """The RMS of ``x`` (e.g. ``info["sway_mid"]``, m) over the samples with ``t`` in ``window`` (s): the steady
     sway of a rope under sustained random forcing (the building tasks of :mod:`ropesway_gym.tasks`)."""

@@ -293,6 +293,27 @@ def _wind_resonant(model: RopeModel, rng: np.random.Generator) -> Episode:
     return Episode(*_at_rest(model), wind_motion(b, model.params, rng.uniform(35.0, 45.0), rng, "along"))
 
 
+#: ``wind_heldout``'s ranges, all beyond ``wind_resonant``'s (the wind tasks' training family): the building's
+#: frequency over the rope's first, the mean roof wind speed (m/s), and the terrain's profile exponent and
+#: Davenport drag coefficient, smoother or rougher than the city centre (0.3, 0.015) of the training family.
+WIND_HELDOUT_RATIOS = ((0.85, 0.95), (1.05, 1.2))
+WIND_HELDOUT_SPEEDS = ((30.0, 35.0), (45.0, 50.0))
+WIND_HELDOUT_TERRAINS = (((0.16, 0.25), (0.005, 0.01)), ((0.35, 0.45), (0.02, 0.03)))
+
+
+def _wind_heldout(model: RopeModel, rng: np.random.Generator) -> Episode:
+    """Held out of the wind tasks' training and tuning: along-wind buffeting on a building that is not tuned to the
+    rope (0.85-0.95 or 1.05-1.2 times its first frequency, damping 1-3%), at 30-35 or 45-50 m/s, over a terrain
+    smoother (profile exponent 0.16-0.25, Davenport drag coefficient 0.005-0.01) or rougher (0.35-0.45,
+    0.02-0.03) than the city centre of ``wind_resonant``; the rope at rest."""
+    b = _building(model, rng, WIND_HELDOUT_RATIOS, (0.01, 0.03))
+    speeds = WIND_HELDOUT_SPEEDS[int(rng.integers(2))]
+    alphas, kappas = WIND_HELDOUT_TERRAINS[int(rng.integers(2))]
+    terrain = (rng.uniform(*alphas), rng.uniform(*kappas))
+    dist = wind_motion(b, model.params, rng.uniform(*speeds), rng, "along", terrain=terrain)
+    return Episode(*_at_rest(model), dist)
+
+
 #: Peak first-mode sway at mid-rope that ``wind_random`` starts within, m: the range of the steady response to
 #: ``wind_resonant`` (``wind_1200s``' last third: RMS 6.0 m with the best constant damper, 7.6 m undamped; a
 #: narrow-band response's amplitude has an RMS of sqrt(2) times that).
@@ -423,6 +444,12 @@ SCENARIOS: dict[str, Scenario] = {
             0.0315,
             _wind_random,
             "training for the wind tasks: wind_resonant, the rope starting with 0-12 m of first-mode sway at mid-rope",
+        ),
+        Scenario(
+            "wind_heldout",
+            0.0315,
+            _wind_heldout,
+            "held out of the wind tasks: building at 0.85-0.95 or 1.05-1.2 x f_1, 30-35 or 45-50 m/s, other terrains",
         ),
         Scenario(
             "car_trip",

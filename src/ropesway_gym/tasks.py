@@ -14,6 +14,9 @@ damping and a benchmark measures noise. The tasks here take that share away:
 ``wind_1200s``            sustained building sway: along-wind at 35-45 m/s on a building tuned to 0.95-1.05 times
                           the rope's first frequency (scenario ``wind_resonant``), ``c_p = 0``, ``l_dp = 1 m``: 1200 s
 ``wind_lowcp_1200s``      the same with ``c_p = 0.002``
+``wind_heldout_1200s``    held out of the wind tasks' training: along-wind at 30-35 or 45-50 m/s over other terrains
+                          on a building at 0.85-0.95 or 1.05-1.2 times the rope's first frequency (scenario
+                          ``wind_heldout``), ``c_p = 0``, ``l_dp = 1 m``: 1200 s
 ========================  ======================================================================================
 
 All keep the env's defaults otherwise: three laser sensors with +-1 cm uniform noise, the 10 Hz actuator filter,
@@ -128,6 +131,9 @@ TASKS: dict[str, Task] = {
         _task("wind_1200s", "sustained wind sway of a building tuned to the rope, c_p = 0, damper 1 m above the car",
               "wind_resonant", 0.0, 1.0, 1200.0, (800.0, 1200.0)),
         _task("wind_lowcp_1200s", f"the same with c_p = {LOW_C_P}", "wind_resonant", LOW_C_P, 1.0, 1200.0,
+              (800.0, 1200.0)),
+        _task("wind_heldout_1200s", "wind held out of wind_1200s' training: building not tuned to the rope, other"
+              " speeds and terrains, c_p = 0, damper 1 m above the car", "wind_heldout", 0.0, 1.0, 1200.0,
               (800.0, 1200.0)),
     )
 }  # fmt: skip

@@ -1,0 +1,112 @@
+"""The ``ropesway`` command: ``ropesway list`` and ``ropesway bench`` (``ropesway <command> --help`` for each).
+
+Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
+processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def _agent(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"--agent {text!r} is not allowed: give NAME=PATH (a run folder)")
+    return name, path
+
+
+def _common(p: argparse.ArgumentParser, out: str) -> None:
+    p.add_argument("--out", type=Path, default=Path(out), help=f"where results are written (default: {out})")
+    p.add_argument("--quick", action="store_true", help="a smoke run: short episodes, few seeds; ranks nothing")
+    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes (default: 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Print the env ids, the benchmark's tasks, the reference policies and the shipped agents."""
+    import gymnasium as gym
+
+    import ropesway_gym  # noqa: F401  (registers the ids)
+    from ropesway_gym.experiments.bench import AGENTS_DIR, BENCH, CLASSICAL
+    from ropesway_gym.policies import REFERENCES
+
+    print("Env ids (gymnasium.make):")
+    for env_id, spec in gym.registry.items():
+        if env_id.startswith("RopeSway"):
+            kw = ", ".join(f"{k}={v!r}" for k, v in spec.kwargs.items() if k != "params") or "defaults"
+            print(f"  {env_id:28s} {spec.max_episode_steps} decisions; {kw}")
+    print("\nBenchmark tasks (ropesway bench --tasks ...):")
+    for name, b in BENCH.items():
+        print(f"  {name:20s} [{b.model}] {b.task.description}")
+    print("\nReference policies (ropesway_gym.policies.make_reference):")
+    print("  " + ", ".join(REFERENCES) + "  (rows of the benchmark: zero, best passive, " + ", ".join(CLASSICAL) + ")")
+    print(f"\nShipped agents ({AGENTS_DIR}):")
+    if AGENTS_DIR.is_dir():
+        for p in sorted(AGENTS_DIR.glob("*/*_*")):
+            if p.is_dir():
+                print(f"  {p.parent.name}/{p.name}")
+    else:
+        print("  none here (they are in the repository's agents/ folder)")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Run the benchmark of record and write its leaderboard."""
+    from ropesway_gym.experiments import bench
+
+    if args.jobs < 1:
+        raise SystemExit(f"--jobs={args.jobs} is not allowed: give an integer >= 1")
+    if args.report_only:
+        import json
+
+        board = bench.Leaderboard.from_dict(json.loads((args.out / "leaderboard.json").read_text()))
+    else:
+        command = "ropesway bench" + "".join(" " + shlex.quote(a) for a in args.argv)
+        try:
+            board = bench.run(args.tasks, dict(args.agent), args.quick, args.jobs, not args.no_shipped,
+                              progress=not args.no_progress, command=command)  # fmt: skip
+        except ValueError as e:
+            raise SystemExit(str(e)) from None
+    files = board.write(args.out)
+    text = board.markdown()
+    print(text[text.index("## Summary") : text.index("\nTasks: ")])
+    print("Written: " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="ropesway", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("list", help="env ids, benchmark tasks, reference policies, shipped agents")
+    p.set_defaults(func=cmd_list)
+    p = sub.add_parser("bench", help="the benchmark of record: every controller on the tasks that rank them",
+                       description=(__import__("ropesway_gym.experiments.bench", fromlist=["x"]).__doc__ or "")
+                       .split("\n\n")[0])  # fmt: skip
+    _common(p, "ropesway-results")
+    from ropesway_gym.experiments.bench import BENCH
+
+    p.add_argument("--tasks", nargs="+", choices=list(BENCH), default=None, help="a subset of the tasks")
+    p.add_argument("--agent", type=_agent, action="append", default=[], metavar="NAME=PATH",
+                   help="a trained run (train.py's folder or zoo's layout) as a row, on its plant's tasks")  # fmt: skip
+    p.add_argument("--no-shipped", action="store_true", help="without the shipped agents")
+    p.add_argument("--report-only", action="store_true", help="rewrite the report from --out's leaderboard.json")
+    p.set_defaults(func=cmd_bench)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = parser().parse_args(argv)
+    args.argv = argv[1:]
+    result: Any = args.func(args)
+    return int(result or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,618 @@
+"""The benchmark of record (``ropesway bench``): which controller damps the rope best, where controllers differ.
+
+:data:`BENCH` names the tasks. On the paper's 2-mode model (labelled so: the 2-mode model overstates the damper,
+``shared/notes/physics.md``) the paper's two tests and two held-out scenario sets; on the converged rope (200 finite
+elements) the free decay ``decay_1m``, the resonant ``resonant_lowcp_1m``, sustained wind ``wind_1200s``, wind held
+out of the wind agents' training ``wind_heldout_1200s``, the held-out building family and a car trip through
+resonance. Each task is run, one deterministic episode per test seed, by every row of :func:`rows_of`:
+
+* ``zero`` (damper off) and the **best passive damper**, the constant coefficient that scores best on the task's
+  validation seeds (a sweep in quarter decades from 1 kN s/m to ``c_max``, refined around its best; never on test
+  seeds);
+* the paper's ``control_1_t`` and ``control_2_t``; clipped LQR and clipped negative stiffness on the Kalman
+  observer (:mod:`ropesway_gym.observer`, gains tuned on ``decay_1m``);
+* per algorithm, the best shipped agent (``agents/<algo>/<id>_<N>``) of those trained for the task's family, chosen
+  on the validation seeds, run with the observation it was trained with (its ``estimate``, ``n_history``, ...:
+  :data:`INTERFACE`);
+* any user's run given with ``--agent NAME=PATH``, on the tasks of the plant it was trained on.
+
+Scores: the task's metric per episode (:func:`ropesway_gym.evaluation.score_task`): ``zeta_eq`` of a free decay
+(higher is better), the steady amplitude or RMS of a forced rope, the RMS sway of a paper-plant episode (m, lower is
+better); its mean over the test episodes with a 95% Student-t interval; the mean damping applied; and a
+**normalised score**, 0 for ``zero`` and 1 for the best passive damper (D4RL's convention), the interval mapped the
+same way. :func:`run` returns a :class:`Leaderboard`, which writes JSON, Markdown and a figure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ropesway_gym._checks import require
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.experiments.stamp import describe, stamp
+from ropesway_gym.experiments.stats import mean_interval
+from ropesway_gym.tasks import TASKS, Task
+
+#: The repository's shipped agents (``agents/`` beside ``src/``), when the package runs from a checkout.
+AGENTS_DIR = Path(__file__).resolve().parents[3] / "agents"
+#: What an agent sees and how its action maps to damping: the keys of its training env that it is run with on a
+#: task. None of them changes the rope, its excitation, sensors or actuator.
+INTERFACE = ("observation", "n_history", "estimate", "residual", "action_space", "action_decades", "c_max")
+#: Constant dampers of the passive sweep, N s/m: quarter decades from 1 kN s/m to 1 MN s/m.
+SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
+#: The classical rows: label -> (``make_reference`` name, keyword arguments).
+CLASSICAL: dict[str, tuple[str, dict[str, Any]]] = {
+    "control_1_t": ("lyapunov", {}),
+    "control_2_t": ("reconstruction", {}),
+    "clipped LQR": ("clipped_lqr", {}),
+    "negative stiffness": ("negative_stiffness", {}),
+}
+#: Zoo's algorithm folders of the shipped agents, and their labels.
+ALGO_LABELS = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "ppo_lstm": "RecurrentPPO"}
+
+
+@dataclass(frozen=True)
+class BenchTask:
+    """A task of the benchmark of record.
+
+    Attributes:
+        task: the env's arguments, episode length, metric and window (:class:`ropesway_gym.tasks.Task`).
+        model: which rope model, for the tables (``"paper (2 modes)"`` or ``"converged"``).
+        validation: ``(first seed, episodes)`` that tune the passive damper and choose the agents.
+        test: ``(first seed, episodes)`` that are scored. Disjoint from training (seeds from 0) and validation.
+        agents: per algorithm (zoo's folder name), the shipped agents trained for this task's family, as paths
+            under the agents folder; the best on the validation seeds is the algorithm's row.
+        quick: the task shortened for ``--quick`` (a smoke run: its numbers rank nothing).
+    """
+
+    task: Task
+    model: str
+    validation: tuple[int, int]
+    test: tuple[int, int]
+    agents: dict[str, tuple[str, ...]] = field(default_factory=dict, hash=False)
+    quick: Task | None = None
+
+    @property
+    def name(self) -> str:
+        return self.task.name
+
+    @property
+    def higher_is_better(self) -> bool:
+        return self.task.metric == "zeta_eq"
+
+    def seeds(self, which: str, quick: bool = False) -> list[int]:
+        first, n = self.validation if which == "validation" else self.test
+        return list(range(first, first + (min(n, 2 if which == "test" else 1) if quick else n)))
+
+    def run_task(self, quick: bool = False) -> Task:
+        return self.quick if quick and self.quick is not None else self.task
+
+
+def _paper(name: str, description: str, scenario: str, test_seed: int, episodes: int = 20) -> BenchTask:
+    """A task on the paper's 2-mode plant, 2000 decisions (200 s) as the env's default episode, scored by the RMS
+    mid-rope sway over the whole episode."""
+    task = Task(name, description, {"scenario": scenario}, 200.0, "steady_rms", (0.0, 200.0))
+    return BenchTask(task, "paper (2 modes)", (10_000, 5), (test_seed, episodes), PAPER_AGENTS,
+                     task.with_seconds(40.0, (0.0, 40.0)))  # fmt: skip
+
+
+def _converged(name: str, description: str, scenario: str, test_seed: int, episodes: int, agents: Any) -> BenchTask:
+    """A scenario on the converged rope (Table 1's, ``c_p`` the scenario's), 200 s, RMS mid-rope sway."""
+    kwargs = {"scenario": scenario, "plant": "converged", "n_elements": 200}
+    task = Task(name, description, kwargs, 200.0, "steady_rms", (0.0, 200.0))
+    return BenchTask(task, "converged", (10_000, 3), (test_seed, episodes), agents,
+                     task.with_seconds(40.0, (0.0, 40.0)))  # fmt: skip
+
+
+def _shipped(*ids: str, algos: Sequence[str] = tuple(ALGO_LABELS)) -> dict[str, tuple[str, ...]]:
+    return {a: tuple(f"{a}/{i}" for i in ids) for a in algos}
+
+
+PAPER_AGENTS = {**_shipped("RopeSway-v0_1", "RopeSway-v0_3", algos=("ppo", "sac")),
+                **_shipped("RopeSway-v0_3", algos=("tqc", "ppo_lstm"))}  # fmt: skip
+DECAY_AGENTS = {**_shipped("RopeSway-Decay1m-v0_1", "RopeSway-Decay1m-v0_2", algos=("ppo", "sac", "tqc")),
+                "ppo_lstm": _shipped("RopeSway-Decay1m-v0_1", "RopeSway-Decay1m-v0_2", "RopeSway-Decay1m-v0_4",
+                                     algos=("ppo_lstm",))["ppo_lstm"]}  # fmt: skip
+WIND_AGENTS = _shipped("RopeSway-Wind1200s-v0_1", "RopeSway-Wind1200s-v0_2")
+SHORT = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0), "steady_rms": (20.0, 60.0)}
+
+
+def _long(name: str, validation: tuple[int, int], test: tuple[int, int], agents: Any) -> BenchTask:
+    t = TASKS[name]
+    return BenchTask(t, "converged", validation, test, agents, t.with_seconds(60.0, SHORT[t.metric]))
+
+
+#: The benchmark of record, in its tables' order.
+BENCH: dict[str, BenchTask] = {
+    b.name: b
+    for b in (
+        _paper("paper_test1", "paper test 1: free vibration from q(0) = 20, q_dot(0) = 5, c_p = 0", "free_vibration",
+               1_000_000),
+        _paper("paper_test2", "paper test 2: at rest, machine room driven at 0.08 Hz, c_p = 0.0315", "resonant",
+               1_100_000),
+        _paper("paper_disturbed", "held-out seeds: random sway and disturbances of the training range",
+               "disturbed_random", 1_300_000),
+        _paper("paper_ood", "disturbances outside the training range (amplitude and frequency)", "disturbed_ood",
+               1_400_000),
+        _long("decay_1m", (10_000, 2), (1_000_000, 10), DECAY_AGENTS),
+        _long("resonant_lowcp_1m", (10_000, 2), (1_000_000, 5), {}),
+        _long("wind_1200s", (10_000, 3), (1_900_000, 10), WIND_AGENTS),
+        _long("wind_heldout_1200s", (10_000, 3), (2_000_000, 10), WIND_AGENTS),
+        _converged("building_heldout", "held-out buildings, winds and records (Table 1's rope, c_p = 0.0315)",
+                   "building_heldout", 1_600_000, 10, _shipped("RopeSway-v0_5")),
+        _converged("car_trip", "the car travelling through the resonant length (Table 1's rope, c_p = 0.0315)",
+                   "car_trip", 1_700_000, 10, _shipped("RopeSway-v0_6")),
+    )
+}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------- the rows
+@dataclass(frozen=True)
+class Row:
+    """A policy of a task: a classical reference (``kind="reference"``: ``make_reference(name, config, **kwargs)``)
+    or an agent (``kind="agent"``: ``path``, a run folder that :func:`ropesway_gym.learned.load_agent` reads)."""
+
+    label: str
+    kind: str
+    name: str = ""
+    kwargs: dict[str, Any] = field(default_factory=dict, hash=False)
+    path: str = ""
+    note: str = ""
+
+
+def agent_config(config: EnvConfig, path: str | Path) -> EnvConfig:
+    """``config`` with what the agent in ``path`` sees and does (:data:`INTERFACE`) as it was trained."""
+    from ropesway_gym.learned import run_files
+
+    trained = run_files(path).make_kwargs()
+    return config.replace(**{k: trained[k] for k in INTERFACE if k in trained})
+
+
+def agent_plant(path: str | Path) -> str:
+    """The plant an agent was trained on: ``"paper"`` or ``"converged"``."""
+    from ropesway_gym.learned import run_files
+
+    return str(run_files(path).make_kwargs().get("plant", "paper"))
+
+
+def build(row: Row, config: EnvConfig) -> tuple[Any, EnvConfig]:
+    """The policy of ``row`` and the config it runs on (the task's; an agent's with its :data:`INTERFACE`). An
+    agent whose observation does not fit raises ``ValueError`` naming it, before any episode."""
+    from ropesway_gym.policies import make_reference
+
+    if row.kind == "reference":
+        return make_reference(row.name, config, **row.kwargs), config
+    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+    from ropesway_gym.learned import load_agent
+
+    cfg = agent_config(config, row.path)
+    agent = load_agent(row.path)
+    env = RopeSwayVectorEnv(1, config=cfg)
+    want, got = env.single_observation_space.shape, agent.model.observation_space.shape
+    env.close()
+    if want != got:
+        raise ValueError(
+            f"agent {row.label}={row.path!r} is not allowed: it takes observations of shape {got}, and the task's env "
+            f"with its training keys {[k for k in INTERFACE if getattr(cfg, k) != getattr(config, k)]} gives {want}"
+        )
+    return agent, cfg
+
+
+class PerEpisodeDamping:
+    """Constant dampers, one per episode of a batch (N s/m): a passive sweep in one rollout."""
+
+    def __init__(self, config: EnvConfig, dampings: Sequence[float]) -> None:
+        from ropesway_gym.policies import make_reference
+
+        self._policy = make_reference("constant", config, damping=0.0)
+        self.U = np.asarray(dampings, dtype=float)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        return self._policy.action(self.U).reshape(-1, 1), state
+
+
+# ---------------------------------------------------------------------------------------------- the units of work
+def _scores(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Per episode: the task's metric (NaN where the episode cannot be scored, e.g. a blow-up) and the mean damping."""
+    from ropesway_gym.evaluation import score_task
+
+    r = score_task(task, policy, seeds, config)
+    values = np.where(r.terminated, np.nan, r.values)
+    return values, r.mean_damping
+
+
+def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
+    """The best constant damper on the validation seeds: the quarter-decade :data:`SWEEP`, then its best's
+    neighbours at an eighth of a decade, each damper on every validation seed, in one rollout."""
+    task, seeds = b.run_task(quick), b.seeds("validation", quick)
+    cfg = task.config
+    tried: dict[float, float] = {}
+    sign = -1.0 if b.higher_is_better else 1.0  # minimise sign * metric
+
+    def measure(cs: Sequence[float]) -> None:
+        cs = [c for c in cs if c not in tried and 0 < c <= cfg.c_max]
+        if not cs:
+            return
+        v, _ = _scores(task, PerEpisodeDamping(cfg, np.repeat(cs, len(seeds))), list(seeds) * len(cs), cfg)
+        for c, vals in zip(cs, np.asarray(v).reshape(len(cs), len(seeds)), strict=True):
+            tried[c] = float(np.mean(vals))
+
+    measure(SWEEP[::3] if quick else SWEEP)
+    best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
+    if not quick:
+        measure([float(np.round(best * 10**d, 1)) for d in (-0.125, 0.125)])
+        best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
+    return {"c_best": best, "tried": {str(c): v for c, v in sorted(tried.items())}}
+
+
+def _choose(b: BenchTask, algo: str, paths: Sequence[str], quick: bool) -> dict[str, Any]:
+    """The best of an algorithm's shipped agents on the validation seeds (the only one, unmeasured, if one)."""
+    if len(paths) == 1 or quick:
+        return {"path": paths[0], "validation": {}}
+    task, seeds = b.run_task(quick), b.seeds("validation", quick)
+    found = {}
+    for p in paths:
+        policy, cfg = build(Row(p, "agent", path=p), task.config)
+        found[p] = float(np.nanmean(_scores(task, policy, seeds, cfg)[0]))
+    sign = -1.0 if b.higher_is_better else 1.0
+    best = min(found, key=lambda p: sign * found[p] if np.isfinite(found[p]) else np.inf)
+    return {"path": best, "validation": found}
+
+
+def _evaluate(b: BenchTask, row: Row, quick: bool) -> dict[str, Any]:
+    """A row on the task's test seeds: per episode the metric and the mean damping, and the wall time."""
+    t0 = time.perf_counter()
+    task = b.run_task(quick)
+    policy, cfg = build(row, task.config)
+    values, damping = _scores(task, policy, b.seeds("test", quick), cfg)
+    return {"values": values.tolist(), "damping": damping.tolist(), "wall_s": time.perf_counter() - t0}
+
+
+def _init_worker() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+
+
+def _work(kind: str, args: tuple[Any, ...]) -> Any:
+    name, *rest = args
+    b = BENCH_TASKS[name]
+    return {"sweep": _sweep, "choose": _choose, "evaluate": _evaluate}[kind](b, *rest)
+
+
+#: The tasks :func:`_work` finds by name (:data:`BENCH` and those a caller adds, e.g. tests' short ones).
+BENCH_TASKS: dict[str, BenchTask] = dict(BENCH)
+
+
+# ---------------------------------------------------------------------------------------------- the result
+@dataclass
+class Leaderboard:
+    """Per task: its description and each row's scores; writes ``leaderboard.json``, ``.md`` and ``.png``."""
+
+    tasks: dict[str, dict[str, Any]]
+    settings: dict[str, Any]
+    stamp: dict[str, Any]
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"settings": self.settings, "stamp": self.stamp, "wall_s": self.wall_s, "tasks": self.tasks}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Leaderboard:
+        return cls(d["tasks"], d["settings"], d["stamp"], d.get("wall_s", 0.0))
+
+    def headline(self) -> list[tuple[str, str, float, float]]:
+        """Per task: ``(task, best row, its normalised score, the best classical row's)``, the best by metric."""
+        out = []
+        for name, t in self.tasks.items():
+            rows = {k: r for k, r in t["rows"].items() if np.isfinite(r["mean"])}
+            if not rows:
+                continue
+            sign = -1.0 if t["higher_is_better"] else 1.0
+            best = min(rows, key=lambda k: sign * rows[k]["mean"])
+            classical = [k for k, r in rows.items() if r["kind"] == "reference"]
+            best_c = min(classical, key=lambda k: sign * rows[k]["mean"])
+            out.append((name, best, rows[best]["score"], rows[best_c]["score"]))
+        return out
+
+    def markdown(self) -> str:
+        s = self.settings
+        lines = [
+            "# Leaderboard: the benchmark of record",
+            "",
+            f"Made by `{s['command']}` in {self.wall_s:.0f} s on {describe(self.stamp)}."
+            + (" **A quick smoke run: shortened episodes, 2 test seeds; its numbers rank nothing.**" if s["quick"]
+               else ""),
+            "",
+            "Every task runs under the env's sensors (three lasers, +-1 cm uniform noise), its 10 Hz actuator filter and "
+            "5-sample delay, decisions every 0.1 s; one deterministic episode per test seed. **Score**: the "
+            "normalised score, 0 = no damping (`zero`), 1 = the best passive damper (the constant coefficient best on "
+            "the task's validation seeds, never on test seeds); higher is better on every task. Metric: `zeta_eq` "
+            "(equivalent first-mode damping ratio of a free decay, higher is better) or a sway in m (lower is "
+            "better), mean over the test episodes with its 95% Student-t interval; the score's interval is the "
+            "metric's mapped the same way. Agents: per algorithm the best shipped agent trained for the task's "
+            "family, chosen on the validation seeds, run with the observation it was trained with.",
+            "",
+            "## Summary: normalised score per task",
+            "",
+        ]
+        names = list(self.tasks)
+        order = _group_order([r["group"] for t in self.tasks.values() for r in t["rows"].values()])
+        lines.append("| policy | " + " | ".join(f"{n}" for n in names) + " |")
+        lines.append("|---|" + "---|" * len(names))
+        for g in order:
+            cells = []
+            for n in names:
+                rs = [r for r in self.tasks[n]["rows"].values() if r["group"] == g]
+                cells.append(f"{rs[0]['score']:.2f}" if rs and np.isfinite(rs[0]["score"]) else "-")
+            lines.append(f"| {g} | " + " | ".join(cells) + " |")
+        lines += ["", "Tasks: " + "; ".join(f"`{n}` ({t['model']}): {t['description']}" for n, t in
+                                            self.tasks.items()) + ".", ""]  # fmt: skip
+        for n, t in self.tasks.items():
+            unit = "zeta_eq" if t["metric"] == "zeta_eq" else f"{t['metric_label']} (m)"
+            fmt = ".5f" if t["metric"] == "zeta_eq" else ".3f"
+            lines += [
+                f"## {n}",
+                "",
+                f"{t['description']}. Model: {t['model']}; {t['seconds']:g} s episodes, metric over "
+                f"{t['window'][0]:g}-{t['window'][1]:g} s; test seeds {t['test_seeds'][0]}-{t['test_seeds'][-1]} "
+                f"({len(t['test_seeds'])} episodes), validation seeds {t['validation_seeds'][0]}-"
+                f"{t['validation_seeds'][-1]}. Best passive damper: {t['c_passive'] / 1e3:.3g} kN s/m.",
+                "",
+                f"| policy | {unit} [95%] | score [95%] | mean U (kN s/m) | note |",
+                "|---|---|---|---|---|",
+            ]
+            for label, r in t["rows"].items():
+                if not np.isfinite(r["mean"]):
+                    lines.append(f"| {label} | failed | - | - | {r['note']} |")
+                    continue
+                lines.append(
+                    f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {r['score']:.2f} "
+                    f"[{r['score_low']:.2f}, {r['score_high']:.2f}] | {r['mean_damping'] / 1e3:.1f} | {r['note']} |"
+                )
+            lines.append("")
+        return "\n".join(lines)
+
+    def figure(self, path: Path) -> None:
+        """Normalised score per task and row group, as horizontal bars (needs matplotlib)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = list(self.tasks)
+        order = _group_order([r["group"] for t in self.tasks.values() for r in t["rows"].values()])
+        fig, axes = plt.subplots(1, len(names), figsize=(2.0 * len(names) + 2.5, 0.32 * len(order) + 1.6),
+                                 sharey=True, squeeze=False)  # fmt: skip
+        for ax, n in zip(axes[0], names, strict=True):
+            rows = {r["group"]: r for r in self.tasks[n]["rows"].values()}
+            y = np.arange(len(order))
+            s = np.array([rows[g]["score"] if g in rows else np.nan for g in order])
+            lo = np.array([rows[g]["score_low"] if g in rows else np.nan for g in order])
+            hi = np.array([rows[g]["score_high"] if g in rows else np.nan for g in order])
+            ok = np.isfinite(s)
+            ax.barh(y[ok], s[ok], xerr=np.vstack([s[ok] - lo[ok], hi[ok] - s[ok]]), color="0.6", ecolor="0.2")
+            ax.axvline(1.0, color="C3", lw=0.8)
+            ax.axvline(0.0, color="0.3", lw=0.8)
+            ax.set_title(n, fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.set_xlabel("score", fontsize=7)
+        axes[0][0].set_yticks(np.arange(len(order)), order)
+        axes[0][0].invert_yaxis()
+        fig.suptitle("Normalised score (0 = no damping, 1 = best passive damper; red line)", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+
+    def write(self, out: Path, figure: bool = True) -> list[Path]:
+        """Writes ``leaderboard.json`` and ``leaderboard.md`` (and ``leaderboard.png``, if matplotlib is there)."""
+        out.mkdir(parents=True, exist_ok=True)
+        files = [out / "leaderboard.json", out / "leaderboard.md"]
+        files[0].write_text(json.dumps(self.to_dict(), indent=1, default=_json_default) + "\n")
+        files[1].write_text(self.markdown())
+        if figure:
+            try:
+                self.figure(out / "leaderboard.png")
+                files.append(out / "leaderboard.png")
+            except ImportError:
+                pass
+        return files
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    raise TypeError(type(x))
+
+
+GROUPS = ("zero", "best passive", *CLASSICAL)
+
+
+def _group_order(groups: Iterable[str]) -> list[str]:
+    seen = list(dict.fromkeys(groups))
+    return [g for g in GROUPS if g in seen] + [g for g in seen if g not in GROUPS]
+
+
+def row_result(row: Row, group: str, values: Sequence[float], damping: Sequence[float]) -> dict[str, Any]:
+    v = np.asarray(values, dtype=float)
+    ok = v[np.isfinite(v)]
+    m, lo, hi = mean_interval(ok) if ok.size else (np.nan, np.nan, np.nan)
+    note = row.note + (f"; {v.size - ok.size} episodes failed (blow-up)" if ok.size < v.size else "")
+    return {"kind": row.kind, "group": group, "name": row.name, "kwargs": row.kwargs, "path": row.path,
+            "values": v.tolist(), "mean": m, "low": lo, "high": hi,
+            "mean_damping": float(np.mean(damping)), "note": note.strip("; ")}  # fmt: skip
+
+
+def normalise(task: dict[str, Any]) -> None:
+    """Adds each row's normalised score: ``(metric - zero) / (best passive - zero)``, its interval mapped alike."""
+    z, p = task["rows"]["zero"]["mean"], task["rows"][task["passive_label"]]["mean"]
+    span = p - z
+    for r in task["rows"].values():
+        if span == 0 or not np.isfinite(span):
+            r["score"] = r["score_low"] = r["score_high"] = float("nan")
+            continue
+        a, b = (r["low"] - z) / span, (r["high"] - z) / span
+        r["score"], r["score_low"], r["score_high"] = (r["mean"] - z) / span, min(a, b), max(a, b)
+
+
+# ---------------------------------------------------------------------------------------------- the run
+def run(
+    names: Sequence[str] | None = None,
+    agents: dict[str, str] | None = None,
+    quick: bool = False,
+    jobs: int = 1,
+    shipped: bool = True,
+    agents_dir: Path = AGENTS_DIR,
+    progress: bool = True,
+    say: Callable[[str], None] = print,
+    command: str = "ropesway bench",
+) -> Leaderboard:
+    """Run the benchmark of record: the tasks ``names`` of :data:`BENCH_TASKS` (None: all of :data:`BENCH`), the
+    shipped agents (``shipped``, from ``agents_dir``) and the user's ``agents`` (label -> run folder), on ``jobs``
+    processes. Prints each result as it is measured (``say``) under a progress bar (``progress``)."""
+    names = list(BENCH) if names is None else list(names)
+    for n in names:
+        require(n in BENCH_TASKS, "task", n, f"one of {list(BENCH_TASKS)}")
+    agents = dict(agents or {})
+    for label, path in agents.items():
+        require(Path(path).is_dir() or str(path).endswith(".zip"), "agent", f"{label}={path}",
+                "NAME=PATH with PATH a run folder (train.py's or zoo's layout)")  # fmt: skip
+        agent_plant(path)  # reads the run's files now: a bad folder fails before any episode
+    t0 = time.perf_counter()
+    bar = _bar(progress)
+    pool = ProcessPoolExecutor(jobs, initializer=_init_worker) if jobs > 1 else None
+
+    def map_units(units: list[tuple[str, tuple[Any, ...]]], what: str) -> list[Any]:
+        bar.reset(total=len(units))
+        bar.set_description(what)
+        results: list[Any] = [None] * len(units)
+        if pool is None:
+            for i, (kind, args) in enumerate(units):
+                results[i] = _work(kind, args)
+                bar.update()
+                _report(kind, args, results[i], say, bar)
+            return results
+        futures = {pool.submit(_work, kind, args): i for i, (kind, args) in enumerate(units)}
+        for f in as_completed(futures):
+            i = futures[f]
+            results[i] = f.result()
+            bar.update()
+            _report(*units[i], results[i], say, bar)
+        return results
+
+    try:
+        # 1. on the validation seeds: the best passive damper of each task, the best shipped agent per algorithm
+        units: list[tuple[str, tuple[Any, ...]]] = [("sweep", (n, quick)) for n in names]
+        for n in names:
+            if shipped:
+                for algo, paths in BENCH_TASKS[n].agents.items():
+                    there = [str(agents_dir / p) for p in paths if (agents_dir / p).is_dir()]
+                    if there:
+                        units.append(("choose", (n, algo, there, quick)))
+        found = map_units(units, "validation")
+        passive = {u[1][0]: r for u, r in zip(units, found, strict=True) if u[0] == "sweep"}
+        chosen: dict[str, dict[str, Any]] = {}
+        for u, r in zip(units, found, strict=True):
+            if u[0] == "choose":
+                chosen.setdefault(u[1][0], {})[u[1][1]] = r
+        # 2. on the test seeds: every row of every task
+        rows: dict[str, list[tuple[str, Row]]] = {}
+        for n in names:
+            b = BENCH_TASKS[n]
+            c = passive[n]["c_best"]
+            rows[n] = [("zero", Row("zero", "reference", "zero")),
+                       ("best passive", Row(f"best passive ({c / 1e3:.3g} kN s/m)", "reference", "constant",
+                                            {"damping": c}, note="constant, tuned on the validation seeds"))]
+            rows[n] += [(label, Row(label, "reference", ref, kw)) for label, (ref, kw) in CLASSICAL.items()]
+            for algo, r in chosen.get(n, {}).items():
+                rel = Path(r["path"]).relative_to(agents_dir) if agents_dir in Path(r["path"]).parents else r["path"]
+                trained = agent_plant(r["path"])
+                note = f"agents/{rel}" + ("" if trained == b.task.config.plant else f" (trained on the {trained} plant)")
+                rows[n].append((ALGO_LABELS[algo], Row(ALGO_LABELS[algo], "agent", path=r["path"], note=note)))
+            for label, path in agents.items():
+                if agent_plant(path) == b.task.config.plant:
+                    rows[n].append((label, Row(label, "agent", path=str(path), note=f"--agent {path}")))
+        units = [("evaluate", (n, row, quick)) for n in names for _, row in rows[n]]
+        measured = map_units(units, "test")
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.shutdown()
+    tasks: dict[str, dict[str, Any]] = {}
+    it = iter(measured)
+    for n in names:
+        b = BENCH_TASKS[n]
+        task = b.run_task(quick)
+        t: dict[str, Any] = {
+            "description": task.description, "model": b.model, "metric": task.metric,
+            "metric_label": {"zeta_eq": "zeta_eq", "steady_amplitude": "steady amplitude",
+                             "steady_rms": "RMS sway"}[task.metric],
+            "higher_is_better": b.higher_is_better, "seconds": task.seconds, "window": list(task.window),
+            "env_kwargs": task.env_kwargs, "test_seeds": b.seeds("test", quick),
+            "validation_seeds": b.seeds("validation", quick), "c_passive": passive[n]["c_best"],
+            "passive_sweep": passive[n]["tried"], "agents_chosen": chosen.get(n, {}), "rows": {},
+        }  # fmt: skip
+        for group, row in rows[n]:
+            r = next(it)
+            t["rows"][row.label] = {**row_result(row, group, r["values"], r["damping"]), "wall_s": r["wall_s"]}
+            if group == "best passive":
+                t["passive_label"] = row.label
+        normalise(t)
+        tasks[n] = t
+    settings = {"tasks": names, "quick": quick, "jobs": jobs, "shipped": shipped, "agents": agents,
+                "command": command}  # fmt: skip
+    return Leaderboard(tasks, settings, stamp(), time.perf_counter() - t0)
+
+
+def _report(kind: str, args: tuple[Any, ...], r: Any, say: Callable[[str], None], bar: Any) -> None:
+    if kind == "sweep":
+        msg = f"{args[0]}: best passive damper {r['c_best'] / 1e3:.3g} kN s/m on the validation seeds"
+    elif kind == "choose":
+        msg = f"{args[0]}: {ALGO_LABELS[args[1]]} agent {Path(r['path']).name}" + (
+            f" (validation {r['validation'][r['path']]:.4g})" if r["validation"] else "")
+    else:
+        v = np.asarray(r["values"], dtype=float)
+        msg = f"{args[0]}: {args[1].label}: {np.nanmean(v):.5g} (mean of {v.size}), {r['wall_s']:.0f} s"
+    bar.write(msg) if hasattr(bar, "write") else say(msg)
+
+
+class _NoBar:
+    def reset(self, total: int) -> None: ...
+    def set_description(self, s: str) -> None: ...
+    def update(self) -> None: ...
+    def close(self) -> None: ...
+
+    def write(self, s: str) -> None:
+        print(s, flush=True)
+
+
+def _bar(progress: bool) -> Any:
+    if not progress:
+        return _NoBar()
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return _NoBar()
+    return tqdm(total=0, unit="run", dynamic_ncols=True)
+
+
+def with_task(b: BenchTask) -> None:
+    """Add ``b`` to the tasks :func:`run` finds by name (e.g. a shortened task for a test)."""
+    BENCH_TASKS[b.name] = b
+
+
+__all__ = ["BENCH", "BenchTask", "Leaderboard", "Row", "replace", "run"]
