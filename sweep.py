@@ -46,7 +46,7 @@ ROOT = Path(__file__).resolve().parent
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
 
 
-sys.path[:0] = [str(ROOT), str(ROOT / "baselines")]  # the scripts this one drives: train.py, learned_study.py
+sys.path[:0] = [str(ROOT / "baselines")]  # the study this one drives: learned_study.py
 import learned_study as study_spec  # noqa: E402  (its runs: budgets, training distributions, run directories)
 
 
@@ -227,7 +227,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
                   f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
         else:
-            import train
+            from ropesway_gym.rl import training as train
 
             sampler = optuna.samplers.TPESampler(n_startup_trials=8, seed=args.seed + args.worker_id)
             pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)

@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Ship a trained run as an agent folder in rl-baselines3-zoo's layout and record its evaluation on fixed seeds.
 
-    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-v0_1
-    python agents/ship.py --replot agents/sac/RopeSway-v0_1      # redraw learning_curve.png only
+    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-PaperRandom-v0_1
+    python agents/ship.py --replot agents/sac/RopeSway-PaperRandom-v0_1      # redraw learning_curve.png only
 
 The destination is ``agents/<algo>/<env id>_<N>/`` (``agents/README.md`` says which ``N`` is which agent). It
 receives the run's best model (best validation score) as ``<env id>.zip`` with the normalisation statistics saved
@@ -32,7 +32,16 @@ import yaml
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import PROJECT_KEYS, load_agent, make_kwargs, read_zoo_yaml, run_files, zoo_name
+from ropesway_gym.learned import (
+    PROJECT_KEYS,
+    ROPESWAY,
+    is_rope_env,
+    load_agent,
+    make_kwargs,
+    read_zoo_yaml,
+    run_files,
+    zoo_name,
+)
 from ropesway_gym.policies import make_reference
 
 RECORD_SEED = 20_000
@@ -46,15 +55,6 @@ FILES = (
     ("learning_curve.csv", "learning_curve.csv"),
     ("train_time.txt", "train_time.txt"),
 )
-ROPESWAY = "ropesway_gym.envs.rope_sway:RopeSwayEnv"
-
-
-def is_rope_env(env_id: str) -> bool:
-    """Whether ``env_id`` (``module:`` prefix allowed) is a registered RopeSway env."""
-    name = env_id.rpartition(":")[2]
-    return name in gym.registry and gym.spec(name).entry_point == ROPESWAY
-
-
 def folder_env(agent_dir: Path) -> str:
     """The env id an agent folder ``<env id>_<N>`` is named by (a registered RopeSway env)."""
     m = re.fullmatch(r"(.+)_(\d+)", agent_dir.name)
@@ -214,13 +214,50 @@ def plot_curve(agent_dir: Path, references: dict[str, float] | None = None) -> N
     plt.close(fig)
 
 
+def move(src: Path, dest: Path) -> None:
+    """Ship the agent of folder ``src`` again as ``dest``, another env id whose registered kwargs give the same env
+    (``RopeSway-v0_3`` trained with ``scenario="random"`` becomes ``RopeSway-PaperRandom-v0_1``): the model and its
+    statistics renamed, zoo's files written anew, the curve redrawn, ``evaluation.json`` kept, and checked: the
+    first recorded episode must come out the same (to 1e-9)."""
+    old = run_files(src)
+    env_id = folder_env(dest)
+    if dest.parent.name != src.parent.name:
+        raise ValueError(f"dest={str(dest)!r} is not allowed: the agent of {src} goes in {src.parent.name}/")
+    (dest / env_id).mkdir(parents=True, exist_ok=True)
+    for _, name in FILES:
+        if not name.startswith("{env}") and (src / name).exists():
+            shutil.copy(src / name, dest / name)
+    shutil.copy(old.model, dest / f"{env_id}.zip")
+    if old.stats.is_file():
+        shutil.copy(old.stats, dest / env_id / "vecnormalize.pkl")
+    write_zoo_files(dest)
+    recorded = json.loads((src / "evaluation.json").read_text())
+    _, kwargs, _, _ = setting(dest)
+    recorded["env"], recorded["env_kwargs"] = env_id, kwargs
+    again = evaluate(dest, recorded["seeds"][:1])
+    # The model is the same file, so only the env could differ, and another env moves a return by percents: 1e-9
+    # leaves room for the round-off of other floating-point orders (1e-15 measured) and none for another env.
+    if not abs(again["returns"][0] - recorded["returns"][0]) <= 1e-9 * abs(recorded["returns"][0]):
+        raise ValueError(f"{dest}: return {again['returns'][0]!r} against the recorded {recorded['returns'][0]!r}")
+    (dest / "evaluation.json").write_text(json.dumps(recorded, indent=1))
+    plot_curve(dest, recorded.get("validation_returns"))
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run_dir", type=Path, help="a train.py run (or, with --replot, a shipped agent)")
     ap.add_argument("dest", type=Path, nargs="?")
     ap.add_argument("--episodes", type=int, default=5)
     ap.add_argument("--replot", action="store_true", help="redraw a shipped agent's learning_curve.png only")
+    ap.add_argument("--move", action="store_true", help="ship a shipped agent (run_dir) again as dest, another id")
     args = ap.parse_args(argv)
+    if args.move:
+        try:
+            move(args.run_dir, args.dest)
+        except ValueError as e:
+            raise SystemExit(str(e)) from None
+        print(f"moved {args.run_dir} -> {args.dest}")
+        return
     if args.replot:
         recorded = json.loads((args.run_dir / "evaluation.json").read_text())
         plot_curve(args.run_dir, recorded.get("validation_returns"))

@@ -61,8 +61,9 @@ SUITE: dict[str, tuple[str, int]] = {
 HELD_OUT = ("free_random", "disturbed_random", "disturbed_ood")
 VALIDATION = ("random", 10_000)
 #: Shipped agents (``agents/README.md``), trained on the paper plant; and a PPO trained on the converged plant.
-SHIPPED = {"PPO": ROOT / "agents" / "ppo" / f"{ENV_ID}_1", "SAC": ROOT / "agents" / "sac" / f"{ENV_ID}_1"}
-SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / f"{ENV_ID}_2"
+PAPER_RANDOM = "RopeSway-PaperRandom-v0_1"  # the paper plant's training family (ropesway_gym.tasks.FAMILIES)
+SHIPPED = {"PPO": ROOT / "agents" / "ppo" / PAPER_RANDOM, "SAC": ROOT / "agents" / "sac" / PAPER_RANDOM}
+SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / "RopeSway-ConvergedRandom-v0_1"
 SHIPPED_CONVERGED_NAME = "PPO (trained on converged)"
 #: Constant coefficients swept (N s/m): 0.1 decade steps from 1 kN s/m to c_max.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))

@@ -7,8 +7,8 @@ Part 1, the paper plant, 200 s episodes, the env's nominal sensors (+-1 cm), 10 
 outside it), each family alone, and ``disturbed_ood`` (the old scenarios' out-of-range test). Policies: zero; the
 constant dampers of a sweep, the best of which on ``building_random``'s tuning seeds (100000+, not among the test
 seeds) is "best constant"; control_1_t, control_2_t; the agents given by ``--agent NAME=PATH`` (default: the
-shipped paper-plant PPO, SAC and RecurrentPPO of ``agents/*/RopeSway-v0_3``, trained on ``random``). Score: the RMS
-mid-rope sway over the episode (m), and the mean damping applied (kN s/m).
+shipped paper-plant PPO, SAC and RecurrentPPO of ``agents/*/RopeSway-PaperRandom-v0_1``, trained on ``random``).
+Score: the RMS mid-rope sway over the episode (m), and the mean damping applied (kN s/m).
 
 Part 2, the converged plant (200 elements): the tasks ``wind_1200s`` (``c_p = 0``) and ``wind_lowcp_1200s``,
 1200 s of along-wind sway of a building tuned to the rope, scored by the RMS mid-rope sway over the last third
@@ -59,9 +59,9 @@ TEST_SEED = 2_000_000
 TUNE_SEED = 100_000
 CONSTANTS = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
 SHIPPED = {
-    "PPO (random)": "agents/ppo/RopeSway-v0_3",
-    "SAC (random)": "agents/sac/RopeSway-v0_3",
-    "RecurrentPPO (random)": "agents/ppo_lstm/RopeSway-v0_3",
+    "PPO (random)": "agents/ppo/RopeSway-PaperRandom-v0_1",
+    "SAC (random)": "agents/sac/RopeSway-PaperRandom-v0_1",
+    "RecurrentPPO (random)": "agents/ppo_lstm/RopeSway-PaperRandom-v0_1",
 }
 WIND_TASKS = ("wind_1200s", "wind_lowcp_1200s")
 

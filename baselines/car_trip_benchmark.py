@@ -8,7 +8,8 @@ swaying building (harmonic or along-wind sway). The env's nominal sensors (+-1 c
 (3_100_000+) is "best constant"; control_1_t and control_2_t, whose design model follows ``l(t)``; the observer laws
 (clipped LQR and negative stiffness, tuned on the converged rope's free decay), gain-scheduled over the length
 (``ropesway_gym.policies.SCHEDULE_LENGTHS``); the agents of ``--agent NAME=PATH`` (default: the agents trained on car
-trips shipped in ``agents/*/RopeSway-v0_6``, if any). To show what following the car is worth, the four laws also
+trips shipped in ``agents/*/RopeSway-CarTrip-v0_1``, if any). To show what following the car is worth, the four laws
+also
 run with their design model frozen at the nominal 390 m rope (``follow_car=False``).
 
 Scores per episode on the test seeds (3_000_000+): the RMS and the peak of the mid-span sway (the Galerkin part,
@@ -41,14 +42,14 @@ import ropesway_gym  # noqa: F401  (registers the envs)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation import rollout
-from ropesway_gym.learned import load_agent, run_files
 from ropesway_gym.experiments.stats import mean_interval
+from ropesway_gym.learned import load_agent, run_files
 from ropesway_gym.policies import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
 TEST_SEED, TUNE_SEED = 3_000_000, 3_100_000
 CONSTANTS = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
-SHIPPED_AS = "RopeSway-v0_6"  # learned_study.SHIP_AS["car_trip"]
+SHIPPED_AS = "RopeSway-CarTrip-v0_1"  # learned_study.SHIP_AS["car_trip"]
 PLANTS = {"paper": "the 2-mode paper plant", "converged": "the converged plant (200 moving elements)"}
 LABELS = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "ppo_lstm": "RecurrentPPO"}
 

@@ -14,7 +14,7 @@ Policies: the references ``negative_stiffness`` and ``best passive`` (the task's
 agent directories given (``load_agent``; a run directory's ``best_model.zip``, as the study scores it; an agent
 trained with ``residual=True`` is run on the residual env).
 
-    python baselines/decay_objective.py [agents/ppo_lstm/RopeSway-Decay1m-v0_2 ...] [--plant decay_estimate]
+    python baselines/decay_objective.py [agents/ppo_lstm/RopeSway-DecayEstimate-v0_1 ...] [--plant decay_estimate]
                                         [--episodes 4] [--segments 0 50 200 400 600]
 """
 

@@ -83,7 +83,7 @@ from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
 from ropesway_gym.learned import load_agent, zoo_name
 from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import LOW_C_P, get_task
+from ropesway_gym.tasks import FAMILIES, RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
@@ -178,12 +178,10 @@ BUDGETS["decay_residual_gamma"] = {
 #: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
 #: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
 #: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
-RANDOMISED = {"noise_level_range": [0.005, 0.02], "delay_steps_range": [3, 8]}
+# (RANDOMISED, ROPES_TRAIN and WIND_ROPES are the package's: ropesway_gym.tasks, with the training families.)
 #: ``building_variants`` also randomises the rope (``rope_variants``, one drawn per episode, issue 15): the car's
 #: floor (rope length 200-390 m, so the rope's frequency moves by 40%), the rope's damping (Table 1's 0.0315 and
 #: 0.01 N s/m^2) and the car's mass (2500 and 4500 kg against the nominal 3500): every combination, 16 ropes.
-ROPES_TRAIN = [{"l": l, "c_p": c, "m_e": m} for l in (200.0, 260.0, 320.0, 390.0) for c in (0.01, 0.0315)
-               for m in (2500.0, 4500.0)]  # fmt: skip
 #: Held-out ropes for its tests: between the training ones in every field.
 ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.015, "m_e": 4000.0},
               {"l": 355.0, "c_p": 0.025, "m_e": 3500.0}]  # fmt: skip
@@ -197,7 +195,6 @@ ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.01
 #: decision changes of it is a small part (validation returns: zero -107k, best passive -83k, negative stiffness
 #: -69k, across episodes +-60k). The decay rate credits each decision with what it does; summed over an episode it
 #: is the log of the energy's ratio, the same on every scale of sway.
-WIND_ROPES = [{"c_p": 0.0}, {"c_p": LOW_C_P}]
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
     "paper": {"scenario": "random"},
@@ -225,6 +222,12 @@ TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 600
 #: (0.0039-0.0047 against the law's 0.0069).
 TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
 TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
+#: The registered training family (``ropesway_gym.tasks.FAMILIES``) of each shipped plant: its runs train on
+#: exactly that id's env (``tests/test_learned_study.py``), and its best runs ship as ``agents/<algo>/<id>_1``.
+PLANT_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
+                "building_converged": "building_converged", "building_variants": "building_variants",
+                "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
+                "decay_estimate": "decay_estimate", "decay_long": "decay_long"}  # fmt: skip
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -489,7 +492,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     refs[passive_name(c_passive)] = ref("constant", damping=c_passive)
     if plant in TASK_PLANTS:
         for algo in ("ppo", "sac"):
-            path = ROOT / "agents" / algo / "RopeSway-v0_1"
+            path = ROOT / "agents" / algo / "RopeSway-PaperRandom-v0_1"
             if (path / "RopeSway-v0.zip").exists():
                 refs[f"shipped {LABEL[algo]} (paper plant, 1 run)"] = partial(load_agent, path)
     return refs
@@ -1010,11 +1013,7 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------------- shipping
 #: Where the best run of each plant is shipped: ``agents/<zoo's algo name>/<this>`` (``ppo_lstm`` for RecurrentPPO).
-SHIP_AS = {"decay_1m": "RopeSway-Decay1m-v0_1", "paper": "RopeSway-v0_3", "building": "RopeSway-v0_4",
-           "building_converged": "RopeSway-v0_5", "car_trip": "RopeSway-v0_6",
-           "building_variants": "RopeSway-v0_7", "wind": "RopeSway-Wind1200s-v0_1",
-           "wind_estimate": "RopeSway-Wind1200s-v0_2", "decay_estimate": "RopeSway-Decay1m-v0_2",
-           "decay_long": "RopeSway-Decay1m-v0_4"}  # fmt: skip
+SHIP_AS = {plant: FAMILIES[family].gym_id + "_1" for plant, family in PLANT_FAMILY.items()}
 #: Plants whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).

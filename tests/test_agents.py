@@ -63,7 +63,7 @@ def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> No
 def test_sensitivity_measures_a_perturbation(tmp_path: Path) -> None:
     """The tolerance's measurement is not zero by construction: perturbed episodes move, the unperturbed
     copy in the batch does not."""
-    agent_dir = ROOT / "agents" / "ppo" / "RopeSway-v0_1"
+    agent_dir = ROOT / "agents" / "ppo" / "RopeSway-PaperRandom-v0_1"
     spread = ship.sensitivity(agent_dir, 20_000, n=2, steps=300)
     assert all(0 < abs(d) < MAX_RTOL for d in spread["returns"])
 
@@ -75,7 +75,7 @@ def test_evaluate_is_the_single_env_episode_loop() -> None:
 
     from ropesway_gym.learned import load_agent
 
-    agent_dir = ROOT / "agents" / "sac" / "RopeSway-v0_1"
+    agent_dir = ROOT / "agents" / "sac" / "RopeSway-PaperRandom-v0_1"
     got = ship.evaluate(agent_dir, [20_000], steps=300)
     agent = load_agent(agent_dir)
     env = gym.make("RopeSway-v0", scenario="random", max_episode_steps=300)

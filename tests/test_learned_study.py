@@ -48,8 +48,7 @@ def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> No
     parses back are the study's and a valid EnvConfig), and are tested on held-out seeds under nominal noise and
     delay, on their own plant."""
     from ropesway_gym.config import EnvConfig
-
-    train = load_script("train", "train.py")
+    from ropesway_gym.rl import training as train
     for plant in ("building", "building_converged"):
         cmd = study.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
         assert "--task" not in cmd
@@ -205,8 +204,7 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.evaluation import rollout
     from ropesway_gym.policies import make_reference
-
-    train = load_script("train", "train.py")
+    from ropesway_gym.rl import training as train
     cmd = study.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
     assert kv == study.TRAIN_ON["building_variants"]
@@ -231,9 +229,8 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     ``wind_random`` episodes of both ropes (``c_p = 0`` and ``LOW_C_P``), noise and delay randomised; tested on the
     two 1200-s wind tasks under nominal noise and delay, scored by sway (lower better)."""
     from ropesway_gym.config import EnvConfig
+    from ropesway_gym.rl import training as train
     from ropesway_gym.tasks import LOW_C_P, get_task
-
-    train = load_script("train", "train.py")
     cmd = study.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
     assert cmd[cmd.index("--task") + 1] == "wind_1200s"
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
@@ -321,3 +318,15 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
     assert trained == [1] and len(shipped) == 1
     assert shipped[0][-2:] == [str(study.run_dir(tmp_path / "runs", "decay_1m", "sac", 1)),
                                str(study.ROOT / "agents" / "sac" / study.SHIP_AS["decay_1m"])]  # fmt: skip
+
+
+def test_every_shipped_plant_trains_on_its_registered_family() -> None:
+    """A plant's runs train on exactly the env of its family's id (what ``rl_zoo3.train --env <id>`` makes)."""
+    from ropesway_gym.learned import make_kwargs
+    from ropesway_gym.tasks import FAMILIES
+
+    assert set(study.PLANT_FAMILY) == set(study.PLANTS) - set(study.NOT_SHIPPED)
+    for plant, family in study.PLANT_FAMILY.items():
+        f = FAMILIES[family]
+        assert make_kwargs("RopeSway-v0", study.train_env_kwargs(plant)) == f.make_kwargs(), plant
+        assert make_kwargs(f.gym_id, {}) == f.make_kwargs()

@@ -11,14 +11,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
-from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
 import ropesway_gym  # noqa: F401
 from ropesway_gym.learned import SB3Agent, load_agent
+from ropesway_gym.rl import training as train
 
 ROOT = Path(__file__).resolve().parents[1]
-train = load_script("train", "train.py")
 
 TINY = {
     "ppo": [

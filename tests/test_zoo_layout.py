@@ -21,11 +21,13 @@ import yaml
 from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
-from ropesway_gym.learned import ZooLoader, load_agent, normalizes, read_zoo_yaml, run_files
+from ropesway_gym.learned import PROJECT_KEYS, ZooLoader, load_agent, normalizes, read_zoo_yaml, run_files
 
 ROOT = Path(__file__).resolve().parents[1]
 ship = load_script("ship", "agents/ship.py")
 ENV = "RopeSway-v0"
+#: The training family of the shipped paper-plant agents (``ropesway_gym.tasks.FAMILIES["paper_random"]``).
+SHIPPED_ENV = "RopeSway-PaperRandom-v0"
 #: As tests/test_agents.py: the allowed closed-loop deviation, in units of the measured 1-ulp spread.
 SAFETY = 10.0
 #: The unit roundoff of float32.
@@ -61,8 +63,8 @@ def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 # ----------------------------------------------------------------------------- zoo's enjoy on the shipped agents
 def test_zoo_enjoy_runs_the_shipped_ppo_with_its_normalisation(tmp_path: Path) -> None:
-    """``python -m rl_zoo3.enjoy ... -f agents --exp-id 1`` finds the shipped PPO, loads its statistics and prints,
-    for seed 20000, the return ``evaluation.json`` records (without them it is -294.6 against -182.6).
+    """``python -m rl_zoo3.enjoy --env RopeSway-PaperRandom-v0 -f agents --exp-id 1`` finds the shipped PPO of its
+    training family, loads its statistics and prints, for seed 20000, the return ``evaluation.json`` records.
 
     The tolerance adds three bounds. The printed return has 2 decimals (0.005). Enjoy adds the float32 rewards of
     the vector env in float32: each reward rounded once and each of the n sums once, every partial sum at most the
@@ -70,16 +72,17 @@ def test_zoo_enjoy_runs_the_shipped_ppo_with_its_normalisation(tmp_path: Path) -
     (u = 2^-24; 0.022 here). And the closed loop on this machine may differ from the recording's: as in
     tests/test_agents.py, ``SAFETY`` times the change one float32 ulp on the observations makes."""
     pytest.importorskip("rl_zoo3")
-    agent_dir = ROOT / "agents" / "ppo" / f"{ENV}_1"
+    agent_dir = ROOT / "agents" / "ppo" / f"{SHIPPED_ENV}_1"
     recorded = json.loads((agent_dir / "evaluation.json").read_text())
     seed, expected = recorded["seeds"][0], recorded["returns"][0]
     assert seed == ship.RECORD_SEED and expected < 0
     _, _, _, n = ship.setting(agent_dir)
     assert n == 2000
-    out = run(["-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", ENV, "-f", str(ROOT / "agents"), "--gym-packages",
-               "ropesway_gym", "--exp-id", "1", "--deterministic", "--no-render", "-n", str(n), "--seed", str(seed),
+    out = run(["-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", SHIPPED_ENV, "-f", str(ROOT / "agents"),
+               "--gym-packages", "ropesway_gym", "--exp-id", "1", "--deterministic", "--no-render", "-n", str(n),
+               "--seed", str(seed),
                "--num-threads", "1", "--device", "cpu"], tmp_path)  # fmt: skip
-    assert f"Loading {agent_dir / ENV}.zip" in out and "Loading running average" in out, out
+    assert f"Loading {agent_dir / SHIPPED_ENV}.zip" in out and "Loading running average" in out, out
     printed = [float(x) for x in re.findall(r"^Episode Reward: (-?\d+\.\d\d)$", out, re.M)]
     assert len(printed) == 1, out  # exactly one episode of n steps
     closed_loop = SAFETY * max(max(map(abs, ship.sensitivity(agent_dir, seed, n=3)["returns"])), 1e-13)
@@ -223,8 +226,39 @@ def test_ship_refuses_a_folder_of_another_env(tmp_path: Path) -> None:
     """A paper-plant run shipped as RopeSway-Decay1m-v0 would run on the converged rope: refused."""
     dest = tmp_path / "ppo" / "RopeSway-Decay1m-v0_1"
     dest.mkdir(parents=True)
-    shutil.copy(ROOT / "agents" / "ppo" / f"{ENV}_1" / "train_config.yml", dest)
+    shutil.copy(ROOT / "agents" / "ppo" / f"{SHIPPED_ENV}_1" / "train_config.yml", dest)
     with pytest.raises(ValueError, match="another env"):
         ship.write_zoo_files(dest)
     with pytest.raises(ValueError, match="<env id>_<N>"):
         ship.folder_env(tmp_path / "ppo" / "RopeSway-v0")
+
+
+# ----------------------------------------------------------------------------- every agent under its own id
+SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
+HYPERPARAMS = {"ppo": "ppo", "sac": "sac", "tqc": "tqc", "ppo_lstm": "recurrentppo"}
+
+
+@pytest.mark.parametrize("agent_dir", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_shipped_agent_is_what_zoo_trains_on_its_id(agent_dir: Path) -> None:
+    """Each shipped agent is ``_1`` of a training family's id, and was trained on exactly what
+    ``rl_zoo3.train --env <id> -conf agents/hyperparams/<algo>.yml`` trains on: the id's registered kwargs and
+    episode length with its entry's ``env_kwargs`` over them (zoo's rule), with that entry's hyperparameters."""
+    import gymnasium as gym
+
+    from ropesway_gym.tasks import FAMILIES
+
+    env_id, _, n = agent_dir.name.rpartition("_")
+    assert n == "1" and env_id in {f.gym_id for f in FAMILIES.values()}, agent_dir
+    recorded = run_files(agent_dir).make_kwargs()
+    spec = gym.spec(env_id)
+    table = read_zoo_yaml(ROOT / "agents" / "hyperparams" / f"{HYPERPARAMS[agent_dir.parent.name]}.yml")
+    assert env_id in table, f"{env_id} has no entry: zoo would train it on 'default'"
+    entry = dict(table[env_id])
+    zoo_trains = {**spec.kwargs, **(entry.get("env_kwargs") or {}), "max_episode_steps": spec.max_episode_steps}
+    assert recorded == zoo_trains
+    trained = read_zoo_yaml(agent_dir / "train_config.yml")
+    hp = {k: v for k, v in trained["hyperparams"].items() if k not in ("env_kwargs", *PROJECT_KEYS)}
+    hp["n_timesteps"] = trained["n_timesteps"]
+    assert {k: v for k, v in entry.items() if k != "env_kwargs"} == hp
+    run_keys = table["ropesway_gym"][env_id]
+    assert run_keys == {k: trained["hyperparams"][k] for k in PROJECT_KEYS if k in trained["hyperparams"]}

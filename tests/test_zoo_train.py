@@ -9,13 +9,12 @@ from pathlib import Path
 
 import pytest
 import yaml
-from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
 from ropesway_gym.learned import ALGOS, PROJECT_KEYS, read_zoo_yaml, zoo_name
+from ropesway_gym.rl import training as train
 
 ROOT = Path(__file__).resolve().parents[1]
-train = load_script("train", "train.py")
 FILES = sorted((ROOT / "agents" / "hyperparams").glob("*.yml"))
 #: Env steps for one update (or, off-policy, fewer than ``learning_starts``: the model is built, nothing learnt).
 STEPS = {"ppo": 512 * 16, "a2c": 256 * 8, "recurrentppo": 64 * 128, "sac": 64, "td3": 64, "tqc": 64}

@@ -43,6 +43,180 @@ RopeSway-v0:
     net_arch: [64, 64]
     log_std_init: -0.5
 
+# The shipped agents' own entries (agents/README.md): each id's agent was trained with exactly these, and its
+# registered kwargs are the env it was trained on, so `rl_zoo3.train --env <id> -conf <this file>` trains it again
+# (tests/test_zoo_layout.py checks both).
+RopeSway-PaperRandom-v0:
+  # the agent of agents/ppo/RopeSway-PaperRandom-v0_1 (seed 4)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-ConvergedRandom-v0:
+  # the agent of agents/ppo/RopeSway-ConvergedRandom-v0_1 (seed 0)
+  policy: MlpPolicy
+  n_timesteps: 5000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-Building-v0:
+  # the agent of agents/ppo/RopeSway-Building-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-BuildingConverged-v0:
+  # the agent of agents/ppo/RopeSway-BuildingConverged-v0_1 (seed 0)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-CarTrip-v0:
+  # the agent of agents/ppo/RopeSway-CarTrip-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-BuildingVariants-v0:
+  # the agent of agents/ppo/RopeSway-BuildingVariants-v0_1 (seed 0)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-DecayTrain-v0:
+  # the agent of agents/ppo/RopeSway-DecayTrain-v0_1 (seed 3)
+  policy: MlpPolicy
+  n_timesteps: 1000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-DecayEstimate-v0:
+  # the agent of agents/ppo/RopeSway-DecayEstimate-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-WindTrain-v0:
+  # the agent of agents/ppo/RopeSway-WindTrain-v0_1 (seed 3)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+RopeSway-WindEstimate-v0:
+  # the agent of agents/ppo/RopeSway-WindEstimate-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: lin_3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.5
+
 ropesway_gym:
   default: &run
     eval_freq: 100000
@@ -54,3 +228,53 @@ ropesway_gym:
     # Validation every 500k steps (10 points per run): each is 10 episodes x 2000 decisions in a 10-env batch, where
     # a step costs ~0.2 ms of Python whatever the batch; every 250k it was 38% of the env's share of wall time.
     eval_freq: 500000
+  RopeSway-PaperRandom-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-ConvergedRandom-v0:
+    vec_env: native
+    eval_freq: 500000
+    n_eval_episodes: 10
+    checkpoint_freq: 100000
+  RopeSway-Building-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-BuildingConverged-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-CarTrip-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-BuildingVariants-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-DecayTrain-v0:
+    vec_env: native
+    eval_freq: 200000
+    n_eval_episodes: 10
+    checkpoint_freq: 250000
+  RopeSway-DecayEstimate-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-WindTrain-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+  RopeSway-WindEstimate-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000

@@ -25,8 +25,209 @@ RopeSway-v0:
   policy_kwargs:
     net_arch: [256, 256]
 
+# The shipped agents' own entries (agents/README.md): each id's agent was trained with exactly these, and its
+# registered kwargs are the env it was trained on, so `rl_zoo3.train --env <id> -conf <this file>` trains it again
+# (tests/test_zoo_layout.py checks both).
+RopeSway-PaperRandom-v0:
+  # the agent of agents/sac/RopeSway-PaperRandom-v0_1 (seed 0)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 1
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [256, 256]
+RopeSway-Building-v0:
+  # the agent of agents/sac/RopeSway-Building-v0_1 (seed 4)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-BuildingConverged-v0:
+  # the agent of agents/sac/RopeSway-BuildingConverged-v0_1 (seed 3)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-CarTrip-v0:
+  # the agent of agents/sac/RopeSway-CarTrip-v0_1 (seed 4)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-BuildingVariants-v0:
+  # the agent of agents/sac/RopeSway-BuildingVariants-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-DecayTrain-v0:
+  # the agent of agents/sac/RopeSway-DecayTrain-v0_1 (seed 0)
+  policy: MlpPolicy
+  n_timesteps: 150000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-DecayEstimate-v0:
+  # the agent of agents/sac/RopeSway-DecayEstimate-v0_1 (seed 4)
+  policy: MlpPolicy
+  n_timesteps: 150000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-WindTrain-v0:
+  # the agent of agents/sac/RopeSway-WindTrain-v0_1 (seed 1)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+RopeSway-WindEstimate-v0:
+  # the agent of agents/sac/RopeSway-WindEstimate-v0_1 (seed 3)
+  policy: MlpPolicy
+  n_timesteps: 200000
+  n_envs: 8
+  normalize: false
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.005
+  gamma: 0.995
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+
 ropesway_gym:
   default:
     eval_freq: 20000
     n_eval_episodes: 10
     checkpoint_freq: 20000
+  RopeSway-PaperRandom-v0:
+    eval_freq: 20000
+    n_eval_episodes: 10
+    checkpoint_freq: 20000
+  RopeSway-Building-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000
+  RopeSway-BuildingConverged-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000
+  RopeSway-CarTrip-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000
+  RopeSway-BuildingVariants-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000
+  RopeSway-DecayTrain-v0:
+    vec_env: native
+    eval_freq: 30000
+    n_eval_episodes: 10
+    checkpoint_freq: 37500
+  RopeSway-DecayEstimate-v0:
+    vec_env: native
+    eval_freq: 30000
+    n_eval_episodes: 10
+    checkpoint_freq: 37500
+  RopeSway-WindTrain-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000
+  RopeSway-WindEstimate-v0:
+    vec_env: native
+    eval_freq: 40000
+    n_eval_episodes: 10
+    checkpoint_freq: 50000

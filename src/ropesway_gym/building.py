@@ -188,7 +188,8 @@ def force_spectrum(
 
     if kind == "along":
         return wind.along_wind_force_spectrum(f, U_H, H, phi, building.width, building.drag, alpha, kappa)
-    return wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, building.lift, building.strouhal, alpha=alpha)
+    lift, strouhal = building.lift, building.strouhal
+    return wind.across_wind_force_spectrum(f, U_H, H, phi, building.width, lift, strouhal, alpha=alpha)
 
 
 def wind_motion(
@@ -212,7 +213,8 @@ def wind_motion(
     H = rope.H
     if kind == "along":  # smooth in f: computed on a log grid and interpolated (the receptance stays exact)
         grid = np.geomspace(f[1], f[-1], 400)
-        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(force_spectrum(building, H, U_H, kind, grid, terrain))))
+        S_grid = force_spectrum(building, H, U_H, kind, grid, terrain)
+        S = np.exp(np.interp(np.log(f[1:]), np.log(grid), np.log(S_grid)))
     else:
         S = force_spectrum(building, H, U_H, kind, f[1:], terrain)
     f_n = building.natural_frequency(H)

@@ -1,4 +1,4 @@
-"""The ``ropesway`` command: ``ropesway list`` and ``ropesway bench`` (``ropesway <command> --help`` for each).
+"""The ``ropesway`` command: ``list``, ``bench`` and ``train`` (``ropesway <command> --help`` for each).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -97,11 +97,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-shipped", action="store_true", help="without the shipped agents")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from --out's leaderboard.json")
     p.set_defaults(func=cmd_bench)
+    sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["train"]:  # its own parser, shared with python train.py
+        from ropesway_gym.rl.training import main as train
+
+        train(argv[1:])
+        return 0
     args = parser().parse_args(argv)
     args.argv = argv[1:]
     result: Any = args.func(args)

@@ -218,6 +218,20 @@ def make_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
+#: The entry point of every RopeSway id (``RopeSway-v0``, the tasks', the training families').
+ROPESWAY = "ropesway_gym.envs.rope_sway:RopeSwayEnv"
+
+
+def is_rope_env(env_id: str) -> bool:
+    """Whether ``env_id`` (``module:`` prefix allowed) is a registered RopeSway env."""
+    import gymnasium as gym
+
+    import ropesway_gym  # noqa: F401  (registers the envs)
+
+    name = env_id.rpartition(":")[2]
+    return name in gym.registry and gym.spec(name).entry_point == ROPESWAY
+
+
 def _stats_of(model: Path) -> Path:
     """train.py's pairing: ``<prefix>model.zip`` with ``<prefix>vecnormalize.pkl`` (``best_model.zip`` with
     ``best_vecnormalize.pkl``), any other model with ``vecnormalize.pkl`` beside it."""

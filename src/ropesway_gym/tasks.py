@@ -35,6 +35,7 @@ Each task is registered with Gymnasium as ``RopeSway-<Name>-v0`` (``gymnasium.ma
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Literal
@@ -139,22 +140,96 @@ TASKS: dict[str, Task] = {
 }  # fmt: skip
 
 
+# ---------------------------------------------------------------------------------------------- training families
+@dataclass(frozen=True)
+class Family:
+    """A training family: the env an agent is trained on, registered as :attr:`gym_id` with exactly these
+    keyword arguments and episode length, so that ``rl_zoo3.train --env <id>`` trains on what the shipped agents of
+    ``agents/<algo>/<id>_1`` were trained on and ``rl_zoo3.enjoy --env <id>`` runs them on it.
+
+    Attributes:
+        name: the family's key in :data:`FAMILIES`.
+        description: one line.
+        env_kwargs: ``EnvConfig`` arguments, as YAML scalars and lists (as a run's ``config.yml`` records them).
+        steps: decisions per episode (``max_episode_steps``).
+    """
+
+    name: str
+    description: str
+    env_kwargs: dict[str, Any] = field(hash=False)
+    steps: int = 2000
+
+    @property
+    def gym_id(self) -> str:
+        return "RopeSway-" + "".join(w.capitalize() for w in self.name.split("_")) + "-v0"
+
+    @cached_property
+    def config(self) -> EnvConfig:
+        return EnvConfig(**self.env_kwargs)
+
+    def make_kwargs(self) -> dict[str, Any]:
+        """``env_kwargs`` and ``max_episode_steps``: what ``gymnasium.make(gym_id)`` gives the env."""
+        return {**self.env_kwargs, "max_episode_steps": self.steps}
+
+
+#: The building families randomise the sensor noise (0.5-2 cm) and the actuator delay (3-8 samples) per episode.
+RANDOMISED: dict[str, Any] = {"noise_level_range": [0.005, 0.02], "delay_steps_range": [3, 8]}
+#: The rope variants of ``building_variants``: the car's floor (rope length 200-390 m, so the first frequency moves by
+#: 40%), the rope's damping (0.01 and Table 1's 0.0315 N s/m^2), the car's mass (2500 and 4500 kg against 3500).
+ROPES_TRAIN: list[dict[str, float]] = [{"l": l, "c_p": c, "m_e": m} for l in (200.0, 260.0, 320.0, 390.0)
+                                       for c in (0.01, 0.0315) for m in (2500.0, 4500.0)]  # fmt: skip
+#: The wind families' ropes: ``wind_1200s``' and ``wind_lowcp_1200s``'.
+WIND_ROPES: list[dict[str, float]] = [{"c_p": 0.0}, {"c_p": LOW_C_P}]
+_DECAY = {**TASKS["decay_1m"].env_kwargs, "scenario": "free_random", "reward": "decay_rate"}
+_WIND = {**TASKS["wind_1200s"].env_kwargs, "scenario": "wind_random", "reward": "decay_rate", **RANDOMISED,
+         "rope_variants": WIND_ROPES}  # fmt: skip
+
+#: The training families of the shipped agents (``agents/README.md``), each registered as ``RopeSway-<Name>-v0``.
+FAMILIES: dict[str, Family] = {
+    f.name: f
+    for f in (
+        Family("paper_random", "paper plant: random initial sway and none / harmonic / gusty disturbance",
+               {"scenario": "random"}),
+        Family("converged_random", "the same on the converged rope", {"plant": "converged", "scenario": "random"}),
+        Family("building", "paper plant: the building mixture (wind, records, long-period motion), noise and delay "
+               "randomised", {"scenario": "building_random", **RANDOMISED}),
+        Family("building_converged", "the same on the converged rope",
+               {"plant": "converged", "scenario": "building_random", **RANDOMISED}),
+        Family("building_variants", "the building mixture on 16 ropes (floor, rope damping, car mass)",
+               {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN}),
+        Family("car_trip", "paper plant: the car travelling through resonance, noise and delay randomised",
+               {"scenario": "car_trip", **RANDOMISED}),
+        Family("decay_train", "decay_1m's rope from random first-mode sway, rewarded by the decay rate, 200 s",
+               _DECAY),
+        Family("decay_estimate", "decay_train, the observer's estimates in the observation", {**_DECAY,
+               "estimate": True}),
+        Family("decay_long", "decay_estimate on 600-s episodes, the task's length", {**_DECAY, "estimate": True},
+               6000),
+        Family("wind_train", "wind_1200s' wind from 0-12 m of sway, both ropes, noise and delay randomised, 300 s",
+               _WIND, 3000),
+        Family("wind_estimate", "wind_train, the observer's estimates in the observation",
+               {**_WIND, "estimate": True}, 3000),
+    )
+}  # fmt: skip
+
+
 def get_task(name: str) -> Task:
     require(isinstance(name, str) and name in TASKS, "task", name, f"one of {sorted(TASKS)}")
     return TASKS[name]
 
 
 def register_tasks() -> None:
-    """Register every task with Gymnasium as :attr:`Task.gym_id` (done by ``import ropesway_gym``)."""
+    """Register every task and training family with Gymnasium as its ``gym_id`` (done by ``import ropesway_gym``)."""
     from gymnasium.envs.registration import register, registry
 
-    for t in TASKS.values():
-        if t.gym_id in registry:
+    for gym_id, steps, kwargs in [*((t.gym_id, t.steps, t.env_kwargs) for t in TASKS.values()),
+                                  *((f.gym_id, f.steps, f.env_kwargs) for f in FAMILIES.values())]:  # fmt: skip
+        if gym_id in registry:
             continue
         register(
-            id=t.gym_id,
+            id=gym_id,
             entry_point="ropesway_gym.envs.rope_sway:RopeSwayEnv",
             vector_entry_point="ropesway_gym.envs.rope_sway_vector:RopeSwayVectorEnv",
-            max_episode_steps=t.steps,
-            kwargs=dict(t.env_kwargs),
+            max_episode_steps=steps,
+            kwargs=copy.deepcopy(kwargs),
         )

@@ -56,6 +56,9 @@ CLASSICAL: dict[str, tuple[str, dict[str, Any]]] = {
     "clipped LQR": ("clipped_lqr", {}),
     "negative stiffness": ("negative_stiffness", {}),
 }
+#: The active bound's LQR weights tried on the validation seeds: ``(effort, decay rate 1/s)``
+#: (:func:`ropesway_gym.active.active_lqg`).
+ACTIVE_GRID = ((1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05))
 #: Zoo's algorithm folders of the shipped agents, and their labels.
 ALGO_LABELS = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "ppo_lstm": "RecurrentPPO"}
 
@@ -72,6 +75,8 @@ class BenchTask:
         agents: per algorithm (zoo's folder name), the shipped agents trained for this task's family, as paths
             under the agents folder; the best on the validation seeds is the algorithm's row.
         quick: the task shortened for ``--quick`` (a smoke run: its numbers rank nothing).
+        active: whether the active bound (:func:`ropesway_gym.active.active_lqg`) is a row: defined on a free
+            decay of the converged rope.
     """
 
     task: Task
@@ -80,6 +85,7 @@ class BenchTask:
     test: tuple[int, int]
     agents: dict[str, tuple[str, ...]] = field(default_factory=dict, hash=False)
     quick: Task | None = None
+    active: bool = False
 
     @property
     def name(self) -> str:
@@ -117,18 +123,18 @@ def _shipped(*ids: str, algos: Sequence[str] = tuple(ALGO_LABELS)) -> dict[str, 
     return {a: tuple(f"{a}/{i}" for i in ids) for a in algos}
 
 
-PAPER_AGENTS = {**_shipped("RopeSway-v0_1", "RopeSway-v0_3", algos=("ppo", "sac")),
-                **_shipped("RopeSway-v0_3", algos=("tqc", "ppo_lstm"))}  # fmt: skip
-DECAY_AGENTS = {**_shipped("RopeSway-Decay1m-v0_1", "RopeSway-Decay1m-v0_2", algos=("ppo", "sac", "tqc")),
-                "ppo_lstm": _shipped("RopeSway-Decay1m-v0_1", "RopeSway-Decay1m-v0_2", "RopeSway-Decay1m-v0_4",
-                                     algos=("ppo_lstm",))["ppo_lstm"]}  # fmt: skip
-WIND_AGENTS = _shipped("RopeSway-Wind1200s-v0_1", "RopeSway-Wind1200s-v0_2")
+PAPER_AGENTS = _shipped("RopeSway-PaperRandom-v0_1")
+DECAY_AGENTS = {**_shipped("RopeSway-DecayTrain-v0_1", "RopeSway-DecayEstimate-v0_1"),
+                "ppo_lstm": ("ppo_lstm/RopeSway-DecayTrain-v0_1", "ppo_lstm/RopeSway-DecayEstimate-v0_1",
+                             "ppo_lstm/RopeSway-DecayLong-v0_1")}  # fmt: skip
+WIND_AGENTS = _shipped("RopeSway-WindTrain-v0_1", "RopeSway-WindEstimate-v0_1")
 SHORT = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0), "steady_rms": (20.0, 60.0)}
 
 
-def _long(name: str, validation: tuple[int, int], test: tuple[int, int], agents: Any) -> BenchTask:
+def _long(name: str, validation: tuple[int, int], test: tuple[int, int], agents: Any,
+          active: bool = False) -> BenchTask:  # fmt: skip
     t = TASKS[name]
-    return BenchTask(t, "converged", validation, test, agents, t.with_seconds(60.0, SHORT[t.metric]))
+    return BenchTask(t, "converged", validation, test, agents, t.with_seconds(60.0, SHORT[t.metric]), active)
 
 
 #: The benchmark of record, in its tables' order.
@@ -143,14 +149,14 @@ BENCH: dict[str, BenchTask] = {
                "disturbed_random", 1_300_000),
         _paper("paper_ood", "disturbances outside the training range (amplitude and frequency)", "disturbed_ood",
                1_400_000),
-        _long("decay_1m", (10_000, 2), (1_000_000, 10), DECAY_AGENTS),
+        _long("decay_1m", (10_000, 2), (1_000_000, 10), DECAY_AGENTS, active=True),
         _long("resonant_lowcp_1m", (10_000, 2), (1_000_000, 5), {}),
         _long("wind_1200s", (10_000, 3), (1_900_000, 10), WIND_AGENTS),
         _long("wind_heldout_1200s", (10_000, 3), (2_000_000, 10), WIND_AGENTS),
         _converged("building_heldout", "held-out buildings, winds and records (Table 1's rope, c_p = 0.0315)",
-                   "building_heldout", 1_600_000, 10, _shipped("RopeSway-v0_5")),
+                   "building_heldout", 1_600_000, 10, _shipped("RopeSway-BuildingConverged-v0_1")),
         _converged("car_trip", "the car travelling through the resonant length (Table 1's rope, c_p = 0.0315)",
-                   "car_trip", 1_700_000, 10, _shipped("RopeSway-v0_6")),
+                   "car_trip", 1_700_000, 10, _shipped("RopeSway-CarTrip-v0_1")),
     )
 }  # fmt: skip
 
@@ -210,7 +216,7 @@ def build(row: Row, config: EnvConfig) -> tuple[Any, EnvConfig]:
 class PerEpisodeDamping:
     """Constant dampers, one per episode of a batch (N s/m): a passive sweep in one rollout."""
 
-    def __init__(self, config: EnvConfig, dampings: Sequence[float]) -> None:
+    def __init__(self, config: EnvConfig, dampings: Sequence[float] | np.ndarray) -> None:
         from ropesway_gym.policies import make_reference
 
         self._policy = make_reference("constant", config, damping=0.0)
@@ -233,7 +239,7 @@ def _scores(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig) ->
 
 def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
     """The best constant damper on the validation seeds: the quarter-decade :data:`SWEEP`, then its best's
-    neighbours at an eighth of a decade, each damper on every validation seed, in one rollout."""
+    neighbours at an eighth and a sixteenth of a decade, each damper on every validation seed, in one rollout."""
     task, seeds = b.run_task(quick), b.seeds("validation", quick)
     cfg = task.config
     tried: dict[float, float] = {}
@@ -249,9 +255,10 @@ def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
 
     measure(SWEEP[::3] if quick else SWEEP)
     best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
-    if not quick:
-        measure([float(np.round(best * 10**d, 1)) for d in (-0.125, 0.125)])
-        best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
+    if not quick:  # refined to a sixteenth of a decade (1.155x): the optimum is flat, a few % at most left
+        for step in (0.125, 0.0625):
+            measure([float(np.round(best * 10**d, 1)) for d in (-step, step)])
+            best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
     return {"c_best": best, "tried": {str(c): v for c, v in sorted(tried.items())}}
 
 
@@ -269,13 +276,42 @@ def _choose(b: BenchTask, algo: str, paths: Sequence[str], quick: bool) -> dict[
     return {"path": best, "validation": found}
 
 
+def _active(b: BenchTask, quick: bool) -> dict[str, Any]:
+    """The active bound's weights of :data:`ACTIVE_GRID` best on the validation seeds (the first, unmeasured, quick)."""
+    from ropesway_gym.active import active_lqg
+
+    if quick:
+        return {"effort": ACTIVE_GRID[0][0], "decay": ACTIVE_GRID[0][1], "validation": {}}
+    task, seeds = b.run_task(quick), b.seeds("validation", quick)
+    found = {g: float(active_lqg(task, *g, seeds)["mean"]) for g in ACTIVE_GRID}
+    best = max(found, key=lambda g: found[g])
+    return {"effort": best[0], "decay": best[1], "validation": {f"{e:g}, {d:g}/s": v for (e, d), v in found.items()}}
+
+
 def _evaluate(b: BenchTask, row: Row, quick: bool) -> dict[str, Any]:
     """A row on the task's test seeds: per episode the metric and the mean damping, and the wall time."""
     t0 = time.perf_counter()
     task = b.run_task(quick)
+    if row.kind == "active":
+        from ropesway_gym.active import active_lqg
+
+        r = active_lqg(task, row.kwargs["effort"], row.kwargs["decay"], b.seeds("test", quick))
+        nan = [float("nan")] * len(r["per_seed"])
+        return {"values": r["per_seed"], "damping": nan, "wall_s": time.perf_counter() - t0}
     policy, cfg = build(row, task.config)
     values, damping = _scores(task, policy, b.seeds("test", quick), cfg)
     return {"values": values.tolist(), "damping": damping.tolist(), "wall_s": time.perf_counter() - t0}
+
+
+def _loadable(algo: str) -> bool:
+    """Whether the algorithm of zoo's folder name ``algo`` imports (SB3, and sb3-contrib for TQC, RecurrentPPO)."""
+    from ropesway_gym.learned import ZOO_ALGO_NAMES, algo_class
+
+    try:
+        algo_class(ZOO_ALGO_NAMES.get(algo, algo))
+    except (ImportError, ValueError):
+        return False
+    return True
 
 
 def _init_worker() -> None:
@@ -291,7 +327,9 @@ def _init_worker() -> None:
 def _work(kind: str, args: tuple[Any, ...]) -> Any:
     name, *rest = args
     b = BENCH_TASKS[name]
-    return {"sweep": _sweep, "choose": _choose, "evaluate": _evaluate}[kind](b, *rest)
+    units: dict[str, Callable[..., Any]] = {"sweep": _sweep, "choose": _choose, "active": _active,
+                                            "evaluate": _evaluate}  # fmt: skip
+    return units[kind](b, *rest)
 
 
 #: The tasks :func:`_work` finds by name (:data:`BENCH` and those a caller adds, e.g. tests' short ones).
@@ -338,10 +376,10 @@ class Leaderboard:
             + (" **A quick smoke run: shortened episodes, 2 test seeds; its numbers rank nothing.**" if s["quick"]
                else ""),
             "",
-            "Every task runs under the env's sensors (three lasers, +-1 cm uniform noise), its 10 Hz actuator filter and "
-            "5-sample delay, decisions every 0.1 s; one deterministic episode per test seed. **Score**: the "
-            "normalised score, 0 = no damping (`zero`), 1 = the best passive damper (the constant coefficient best on "
-            "the task's validation seeds, never on test seeds); higher is better on every task. Metric: `zeta_eq` "
+            "Every task runs under the env's sensors (three lasers, +-1 cm uniform noise), its 10 Hz actuator filter "
+            "and 5-sample delay, decisions every 0.1 s; one deterministic episode per test seed. **Score**: the "
+            "normalised score, 0 = no damping (`zero`), 1 = the best passive damper (the constant coefficient best "
+            "on the task's validation seeds, never on test seeds); higher is better on every task. Metric: `zeta_eq` "
             "(equivalent first-mode damping ratio of a free decay, higher is better) or a sway in m (lower is "
             "better), mean over the test episodes with its 95% Student-t interval; the score's interval is the "
             "metric's mapped the same way. Agents: per algorithm the best shipped agent trained for the task's "
@@ -371,7 +409,8 @@ class Leaderboard:
                 f"{t['description']}. Model: {t['model']}; {t['seconds']:g} s episodes, metric over "
                 f"{t['window'][0]:g}-{t['window'][1]:g} s; test seeds {t['test_seeds'][0]}-{t['test_seeds'][-1]} "
                 f"({len(t['test_seeds'])} episodes), validation seeds {t['validation_seeds'][0]}-"
-                f"{t['validation_seeds'][-1]}. Best passive damper: {t['c_passive'] / 1e3:.3g} kN s/m.",
+                f"{t['validation_seeds'][-1]}. Best passive damper: {t['c_passive'] / 1e3:.3g} kN s/m."
+                + _span_note(t),
                 "",
                 f"| policy | {unit} [95%] | score [95%] | mean U (kN s/m) | note |",
                 "|---|---|---|---|---|",
@@ -380,9 +419,10 @@ class Leaderboard:
                 if not np.isfinite(r["mean"]):
                     lines.append(f"| {label} | failed | - | - | {r['note']} |")
                     continue
+                u = f"{r['mean_damping'] / 1e3:.1f}" if np.isfinite(r["mean_damping"]) else "-"
                 lines.append(
                     f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {r['score']:.2f} "
-                    f"[{r['score_low']:.2f}, {r['score_high']:.2f}] | {r['mean_damping'] / 1e3:.1f} | {r['note']} |"
+                    f"[{r['score_low']:.2f}, {r['score_high']:.2f}] | {u} | {r['note']} |"
                 )
             lines.append("")
         return "\n".join(lines)
@@ -433,13 +473,27 @@ class Leaderboard:
         return files
 
 
+#: Below this relative gap between ``zero`` and the best passive damper a task's scores are ratios of small
+#: differences, and the tables say so.
+SMALL_SPAN = 0.1
+
+
+def _span_note(t: dict[str, Any]) -> str:
+    z, p = t["rows"]["zero"]["mean"], t["rows"][t["passive_label"]]["mean"]
+    gap = abs(p - z) / abs(z) if z else float("inf")
+    if gap >= SMALL_SPAN:
+        return ""
+    return (f" **The best passive damper moves the metric by only {gap:.1%} from no damping: the scores are ratios "
+            "of small differences, and a large score in either direction is a small change of sway.**")  # fmt: skip
+
+
 def _json_default(x: Any) -> Any:
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
     raise TypeError(type(x))
 
 
-GROUPS = ("zero", "best passive", *CLASSICAL)
+GROUPS = ("zero", "best passive", *CLASSICAL, "active bound")
 
 
 def _group_order(groups: Iterable[str]) -> list[str]:
@@ -517,18 +571,27 @@ def run(
     try:
         # 1. on the validation seeds: the best passive damper of each task, the best shipped agent per algorithm
         units: list[tuple[str, tuple[Any, ...]]] = [("sweep", (n, quick)) for n in names]
+        missing = [a for a in ALGO_LABELS if shipped and not _loadable(a)]
+        if missing:
+            say(f"skipping the shipped {', '.join(ALGO_LABELS[a] for a in missing)} agents: their algorithms do not "
+                'import here (pip install "ropesway_gym[bench]")')  # fmt: skip
         for n in names:
             if shipped:
                 for algo, paths in BENCH_TASKS[n].agents.items():
+                    if algo in missing:
+                        continue
                     there = [str(agents_dir / p) for p in paths if (agents_dir / p).is_dir()]
                     if there:
                         units.append(("choose", (n, algo, there, quick)))
+            if BENCH_TASKS[n].active:
+                units.append(("active", (n, quick)))
         found = map_units(units, "validation")
         passive = {u[1][0]: r for u, r in zip(units, found, strict=True) if u[0] == "sweep"}
         chosen: dict[str, dict[str, Any]] = {}
         for u, r in zip(units, found, strict=True):
             if u[0] == "choose":
                 chosen.setdefault(u[1][0], {})[u[1][1]] = r
+        active = {u[1][0]: r for u, r in zip(units, found, strict=True) if u[0] == "active"}
         # 2. on the test seeds: every row of every task
         rows: dict[str, list[tuple[str, Row]]] = {}
         for n in names:
@@ -538,10 +601,17 @@ def run(
                        ("best passive", Row(f"best passive ({c / 1e3:.3g} kN s/m)", "reference", "constant",
                                             {"damping": c}, note="constant, tuned on the validation seeds"))]
             rows[n] += [(label, Row(label, "reference", ref, kw)) for label, (ref, kw) in CLASSICAL.items()]
+            if n in active:
+                a = active[n]
+                rows[n].append(("active bound", Row(
+                    "active bound", "active", kwargs={"effort": a["effort"], "decay": a["decay"]},
+                    note=f"an unclipped LQG force at the damper point (effort {a['effort']:g}, decay "
+                         f"{a['decay']:g}/s, chosen on the validation seeds); not semi-active")))  # fmt: skip
             for algo, r in chosen.get(n, {}).items():
                 rel = Path(r["path"]).relative_to(agents_dir) if agents_dir in Path(r["path"]).parents else r["path"]
                 trained = agent_plant(r["path"])
-                note = f"agents/{rel}" + ("" if trained == b.task.config.plant else f" (trained on the {trained} plant)")
+                other = "" if trained == b.task.config.plant else f" (trained on the {trained} plant)"
+                note = f"agents/{rel}{other}"
                 rows[n].append((ALGO_LABELS[algo], Row(ALGO_LABELS[algo], "agent", path=r["path"], note=note)))
             for label, path in agents.items():
                 if agent_plant(path) == b.task.config.plant:
@@ -564,6 +634,7 @@ def run(
             "higher_is_better": b.higher_is_better, "seconds": task.seconds, "window": list(task.window),
             "env_kwargs": task.env_kwargs, "test_seeds": b.seeds("test", quick),
             "validation_seeds": b.seeds("validation", quick), "c_passive": passive[n]["c_best"],
+            "active": active.get(n),
             "passive_sweep": passive[n]["tried"], "agents_chosen": chosen.get(n, {}), "rows": {},
         }  # fmt: skip
         for group, row in rows[n]:
@@ -579,7 +650,9 @@ def run(
 
 
 def _report(kind: str, args: tuple[Any, ...], r: Any, say: Callable[[str], None], bar: Any) -> None:
-    if kind == "sweep":
+    if kind == "active":
+        msg = f"{args[0]}: active bound's weights effort {r['effort']:g}, decay {r['decay']:g}/s"
+    elif kind == "sweep":
         msg = f"{args[0]}: best passive damper {r['c_best'] / 1e3:.3g} kN s/m on the validation seeds"
     elif kind == "choose":
         msg = f"{args[0]}: {ALGO_LABELS[args[1]]} agent {Path(r['path']).name}" + (

@@ -1,0 +1,8 @@
+algo: ppo
+env: RopeSway-PaperRandom-v0
+env_kwargs:
+  scenario: random
+gym_packages:
+- ropesway_gym
+n_timesteps: 2000000
+seed: 4

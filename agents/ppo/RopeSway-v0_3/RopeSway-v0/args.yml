@@ -1,8 +1,0 @@
-algo: ppo
-env: RopeSway-v0
-env_kwargs:
-  scenario: random
-gym_packages:
-- ropesway_gym
-n_timesteps: 2000000
-seed: 4

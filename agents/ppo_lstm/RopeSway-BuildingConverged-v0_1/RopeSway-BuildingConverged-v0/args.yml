@@ -1,0 +1,15 @@
+algo: recurrentppo
+env: RopeSway-BuildingConverged-v0
+env_kwargs:
+  delay_steps_range:
+  - 3
+  - 8
+  noise_level_range:
+  - 0.005
+  - 0.02
+  plant: converged
+  scenario: building_random
+gym_packages:
+- ropesway_gym
+n_timesteps: 400000
+seed: 4

@@ -1,8 +1,0 @@
-algo: sac
-env: RopeSway-v0
-env_kwargs:
-  scenario: random
-gym_packages:
-- ropesway_gym
-n_timesteps: 200000
-seed: 3

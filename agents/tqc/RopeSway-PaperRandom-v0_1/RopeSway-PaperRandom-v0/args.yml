@@ -1,0 +1,8 @@
+algo: tqc
+env: RopeSway-PaperRandom-v0
+env_kwargs:
+  scenario: random
+gym_packages:
+- ropesway_gym
+n_timesteps: 120000
+seed: 3

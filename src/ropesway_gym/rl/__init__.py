@@ -1,0 +1,5 @@
+"""Training learned agents: :mod:`~ropesway_gym.rl.training` (``ropesway train``, ``python train.py``).
+
+Imports Stable-Baselines3 and torch when a module of it is imported, not before (``pip install
+"ropesway_gym[rl]"``).
+"""

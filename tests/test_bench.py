@@ -1,0 +1,121 @@
+"""The benchmark of record (``ropesway_gym.experiments.bench``, ``ropesway bench``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ropesway_gym.experiments import bench
+from ropesway_gym.experiments.bench import BENCH, BenchTask, Leaderboard, agent_config, normalise, with_task
+from ropesway_gym.tasks import Task
+
+ROOT = Path(__file__).resolve().parents[1]
+#: A short paper-plant task: 10 s of test 2's forcing, RMS sway, 2 validation and 2 test seeds.
+TINY = BenchTask(Task("tiny", "10 s of paper test 2", {"scenario": "resonant"}, 10.0, "steady_rms", (0.0, 10.0)),
+                 "paper (2 modes)", (10_000, 2), (1_000_000, 2))  # fmt: skip
+with_task(TINY)
+
+
+@pytest.fixture(scope="module")
+def board() -> Leaderboard:
+    return bench.run(["tiny"], shipped=False, progress=False, say=lambda s: None)
+
+
+def test_seeds_of_every_task_are_disjoint_from_validation_and_training() -> None:
+    for b in BENCH.values():
+        val, test = set(b.seeds("validation")), set(b.seeds("test"))
+        assert not val & test, b.name
+        assert min(test) >= 1_000_000 and min(val) >= 10_000, b.name  # training envs start from seed 0
+        assert b.quick is not None and b.quick.seconds < b.task.seconds
+
+
+def test_zero_scores_0_and_the_best_passive_damper_1(board: Leaderboard) -> None:
+    t = board.tasks["tiny"]
+    assert t["rows"]["zero"]["score"] == pytest.approx(0.0, abs=1e-12)
+    assert t["rows"][t["passive_label"]]["score"] == pytest.approx(1.0)
+    assert {r["group"] for r in t["rows"].values()} == {"zero", "best passive", *bench.CLASSICAL}
+    for r in t["rows"].values():
+        assert len(r["values"]) == 2 and r["low"] <= r["mean"] <= r["high"]
+        assert r["score_low"] <= r["score"] <= r["score_high"]
+
+
+def test_the_best_passive_damper_is_the_best_constant_on_the_validation_seeds(board: Leaderboard) -> None:
+    t = board.tasks["tiny"]
+    tried = {float(c): v for c, v in t["passive_sweep"].items()}
+    assert len(tried) >= len(bench.SWEEP)
+    assert min(tried, key=lambda c: tried[c]) == t["c_passive"]  # RMS sway: lower is better
+    # and it is a damper, not the zero policy: test 2's resonance is damped by some constant
+    assert t["rows"][t["passive_label"]]["mean"] < t["rows"]["zero"]["mean"]
+
+
+def test_normalised_score_is_linear_between_zero_and_the_passive_damper() -> None:
+    t = {"passive_label": "p", "rows": {
+        "zero": {"mean": 2.0, "low": 1.9, "high": 2.1},
+        "p": {"mean": 1.0, "low": 0.9, "high": 1.1},
+        "x": {"mean": 0.5, "low": 0.4, "high": 0.6},
+    }}  # fmt: skip
+    normalise(t)
+    x = t["rows"]["x"]
+    assert (x["score"], x["score_low"], x["score_high"]) == pytest.approx((1.5, 1.4, 1.6))
+    assert t["rows"]["zero"]["score_low"] == pytest.approx(-0.1)
+
+
+def test_leaderboard_round_trips_through_json_and_writes_its_files(board: Leaderboard, tmp_path: Path) -> None:
+    files = board.write(tmp_path)
+    assert {f.name for f in files} >= {"leaderboard.json", "leaderboard.md"}
+    again = Leaderboard.from_dict(json.loads((tmp_path / "leaderboard.json").read_text()))
+    assert again.markdown() == board.markdown()
+    md = board.markdown()
+    assert "## tiny" in md and "| negative stiffness |" in md and "normalised score" in md
+
+
+def test_an_agent_runs_with_the_observation_it_was_trained_with() -> None:
+    path = ROOT / "agents" / "ppo" / "RopeSway-DecayEstimate-v0_1"  # trained with estimate=True
+    cfg = agent_config(BENCH["decay_1m"].task.config, path)
+    assert cfg.estimate and not BENCH["decay_1m"].task.config.estimate
+    # the rope, its excitation, sensors and actuator are the task's
+    for k in ("scenario", "plant", "n_elements", "params", "delay_steps", "noise_level", "cutoff_hz"):
+        assert getattr(cfg, k) == getattr(BENCH["decay_1m"].task.config, k)
+
+
+def test_a_bad_agent_is_refused_before_any_episode(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="agent"):
+        bench.run(["tiny"], agents={"mine": str(tmp_path / "nothing")}, shipped=False, progress=False)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="empty"):
+        bench.run(["tiny"], agents={"mine": str(tmp_path / "empty")}, shipped=False, progress=False)
+
+
+def test_unknown_task_is_refused_naming_the_known_ones() -> None:
+    with pytest.raises(ValueError, match="decay_1m"):
+        bench.run(["nope"], progress=False)
+
+
+def test_ropesway_list_names_ids_tasks_and_references(capsys: pytest.CaptureFixture[str]) -> None:
+    from ropesway_gym.cli import main
+
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for word in ("RopeSway-v0", "RopeSway-WindHeldout1200s-v0", "decay_1m", "car_trip", "negative_stiffness"):
+        assert word in out
+
+
+def test_wind_heldout_sways_the_building_over_other_terrains() -> None:
+    from ropesway_gym.building import BuildingParams, force_spectrum
+    from ropesway_gym.config import plant_model
+    from ropesway_gym.scenarios import get_scenario
+    from ropesway_gym.wind import ALPHA_CITY, KAPPA_CITY
+
+    model = plant_model(BENCH["wind_heldout_1200s"].task.config)
+    sc = get_scenario("wind_heldout")
+    rms = [float(np.std(sc.sample(model, np.random.default_rng(s)).disturbance.f1)) for s in range(3)]
+    assert all(0.005 < r < 1.0 for r in rms), rms  # the roof sways by centimetres to decimetres
+    b, f = BuildingParams(frequency=0.08, damping=0.02), np.array([0.05, 0.08, 0.12])
+    city = force_spectrum(b, 400.0, 40.0, "along", f)
+    assert np.array_equal(city, force_spectrum(b, 400.0, 40.0, "along", f, (ALPHA_CITY, KAPPA_CITY)))
+    rough = force_spectrum(b, 400.0, 40.0, "along", f, (0.4, 0.03))
+    # at the same roof speed a rougher terrain's slower profile below the roof outweighs its stronger gusts here
+    assert np.all(np.abs(rough / city - 1.0) > 0.1)
