@@ -126,7 +126,7 @@ def evaluate(agent_dir: Path, seeds: list[int], steps: int | None = None) -> dic
     for seed in seeds:
         r = rollout(agent, config, [seed], n_steps, ("sway_mid",))
         returns.append(float(r.total("reward")[0]))
-        rms.append(float(np.sqrt(r.total("sway_mid", power=2)[0] / r.lengths[0])))
+        rms.append(float(r.rms("sway_mid")[0]))
     return {"env": env_id, "env_kwargs": kwargs, "seeds": seeds, "returns": returns, "rms_sway": rms}
 
 
@@ -159,7 +159,7 @@ def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None
         Nudged(load_agent(agent_dir), np.random.default_rng(seed)), config, [seed] * (n + 1), n_steps, ("sway_mid",)
     )
     total = r.total("reward")
-    rms = np.sqrt(r.total("sway_mid", power=2) / r.lengths)
+    rms = r.rms("sway_mid")
     return {
         "returns": [float(x) for x in (total[1:] - total[0]) / abs(total[0])],
         "rms_sway": [float(x) for x in (rms[1:] - rms[0]) / rms[0]],

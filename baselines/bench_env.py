@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -39,6 +40,7 @@ def main() -> None:
     B = args.n_envs
     for n in modes:
         kwargs = {"scenario": args.scenario, "plant": args.plant, "n_modes": n, "max_episode_steps": args.steps + 10}
+        env: Any
         if B == 1:
             env = gym.make("RopeSway-v0", **kwargs)
         else:

@@ -14,6 +14,8 @@ import tracemalloc
 from collections.abc import Callable
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: one core, no BLAS threads for small products
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -32,7 +34,7 @@ def rate(step: Callable[[], object], n_envs: int, seconds: float) -> float:
     return calls * n_envs / elapsed
 
 
-def single(env_id: str, seconds: float, **kw: object) -> float:
+def single(env_id: str, seconds: float, **kw: Any) -> float:
     env = gym.make(env_id, max_episode_steps=10**9, **kw)
     env.reset(seed=0)
     a = env.action_space.sample()
@@ -66,7 +68,7 @@ def main() -> None:
     sec = 0.15 if args.quick else 1.0
     sizes = [1, 64, 1024] if args.quick else [1, 64, 1024, 4096]
 
-    def rope(n: int, **kw: object) -> gym.vector.VectorEnv:
+    def rope(n: int, **kw: Any) -> gym.vector.VectorEnv:
         return gym.make_vec("RopeSway-v0", num_envs=n, vectorization_mode="vector_entry_point", **kw)
 
     def cartpole(n: int) -> gym.vector.VectorEnv:

@@ -22,8 +22,6 @@ import itertools
 import json
 import multiprocessing as mp
 import os
-import platform
-import subprocess
 import sys
 import textwrap
 import time
@@ -38,13 +36,15 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy import stats
 from tqdm import tqdm
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig, PlantKind
 from ropesway_gym.evaluation import rollout
+from ropesway_gym.experiments.stamp import git_commit as git_rev
+from ropesway_gym.experiments.stamp import machine
+from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.policies import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -144,10 +144,8 @@ def run_episodes(spec: Spec, scenario: str, seed: int, n: int, steps: int, plant
 
 def summarise(values: Sequence[float]) -> dict[str, float]:
     """Mean and the half-width of its 95% confidence interval (Student t)."""
-    x = np.asarray(values, float)
-    n = len(x)
-    half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
-    return {"mean": float(x.mean()), "ci95": half}
+    m, lo, hi = mean_interval(values)
+    return {"mean": m, "ci95": (hi - lo) / 2}
 
 
 Task = tuple[str, Spec, str, int, int, int, str]
@@ -342,23 +340,8 @@ def replot(out: Path, plant: str) -> None:
     print(f"redrew {out / f'{stem}_tradeoff.png'}")
 
 
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        model = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-        cpu = model
-    except (OSError, StopIteration):
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def git_rev() -> str:
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -44,6 +43,7 @@ from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.converged import ConvergedRopeModel
 from ropesway_gym.evaluation import rollout, score_task
+from ropesway_gym.experiments.stamp import machine
 from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.params import RopeParams
 from ropesway_gym.policies import make_reference
@@ -69,10 +69,7 @@ WIND_TASKS = ("wind_1200s", "wind_lowcp_1200s")
 def rms_episodes(policy: Any, config: EnvConfig, seeds: list[int], steps: int) -> tuple[np.ndarray, np.ndarray]:
     """Per episode: RMS mid-rope sway (m) and mean applied damping (N s/m)."""
     run = rollout(policy, config, seeds, steps, keys=("sway_mid", "damping"))
-    alive = run.alive
-    sway = np.where(alive, run.traces["sway_mid"], np.nan)
-    damping = np.where(alive, run.traces["damping"], np.nan)
-    return np.sqrt(np.nanmean(sway**2, axis=0)), np.nanmean(damping, axis=0)
+    return run.rms("sway_mid"), np.nanmean(run.traces["damping"], axis=0)
 
 
 def rope_of(args: argparse.Namespace, scenario: str) -> RopeParams:
@@ -178,7 +175,7 @@ def main(argv: list[str] | None = None) -> None:
         "stem": "building_benchmark" + ("" if args.damper_velocity == "absolute" else f"_{args.damper_velocity}"),
         "damper_velocity": args.damper_velocity,
         "episodes": episodes, "task_episodes": args.task_episodes, "paper": {}, "tasks": {}, "best_constant": None,
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        "machine": machine(),
     }  # fmt: skip
     old = out / f"{results['stem']}.json"
     if old.exists() and not args.quick:  # what this run does not measure keeps its last measurement

@@ -26,6 +26,7 @@ import math
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def main() -> None:
         "down_2": (CarTrip(args.top, 390.0, t0=1.0, v_max=2.0), args.after),
         "up_8": (CarTrip(390.0, args.top, t0=1.0, v_max=8.0), args.after),
     }
-    plants = {
+    plants: dict[str, Any] = {
         "paper (2 modes)": lambda: MovingModes(p, 2),
         f"converged ({args.elements} elements)": lambda: MovingElements(p, args.elements),
     }

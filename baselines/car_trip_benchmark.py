@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -42,6 +41,7 @@ import ropesway_gym  # noqa: F401  (registers the envs)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation import rollout
+from ropesway_gym.experiments.stamp import machine
 from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.learned import load_agent, run_files
 from ropesway_gym.policies import make_reference
@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> None:
         + ("_relative" if args.damper_velocity == "relative" else ""),
         "plant": args.plant,
         "argv": "".join(f" {a}" for a in (sys.argv[1:] if argv is None else argv)),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+        "machine": machine(),
         "episodes": args.episodes, "tune_episodes": args.tune_episodes, "damper_velocity": args.damper_velocity,
         "best_constant": best, "tuning": tuning, "policies": {},
     }  # fmt: skip

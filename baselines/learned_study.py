@@ -62,8 +62,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import subprocess
 import sys
 import time
@@ -81,6 +79,8 @@ from rliable import metrics as rm
 
 from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.evaluation import config_and_steps, rollout, score_task
+from ropesway_gym.experiments.stamp import git_commit as git_rev
+from ropesway_gym.experiments.stamp import machine
 from ropesway_gym.learned import load_agent, zoo_name
 from ropesway_gym.policies import make_reference
 from ropesway_gym.tasks import FAMILIES, RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
@@ -438,7 +438,7 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
 
 def rms_sway(r: Any) -> np.ndarray:
     """Per episode of a :class:`~ropesway_gym.evaluation.Rollout` that recorded ``sway_mid``: its RMS, m."""
-    return np.sqrt(r.total("sway_mid", power=2) / r.lengths)
+    return np.asarray(r.rms("sway_mid"))
 
 
 def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
@@ -951,19 +951,8 @@ TITLE = {
 }
 
 
-def machine() -> str:
-    return (
-        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}"
-    )
 
 
-def git_rev() -> str:
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def report_all(args: argparse.Namespace) -> dict[str, Any]:

@@ -28,7 +28,7 @@ import time
 from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import matplotlib
 
@@ -41,12 +41,13 @@ from scipy.optimize import brentq
 from tqdm import tqdm
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym.config import EnvConfig
+from ropesway_gym.config import EnvConfig, ObservationMode
 from ropesway_gym.disturbances import Harmonic
 from ropesway_gym.evaluation import rollout
+from ropesway_gym.experiments.stamp import cpu_name
 from ropesway_gym.model import BoundaryMotion, RopeModel
-from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import make_reference
+from ropesway_gym.params import DamperVelocity, RopeParams
+from ropesway_gym.policies import LyapunovReconstructionPolicy, make_reference
 from ropesway_gym.scenarios import Episode, Scenario
 
 # ----------------------------------------------------------------------------- the paper's numbers
@@ -78,14 +79,14 @@ class RunSpec:
     policy: str  # a name of ropesway_gym.policies.REFERENCES: zero | constant | lyapunov | reconstruction
     duration: float  # s
     seed: int = 0
-    observation: str = "sway"
+    observation: ObservationMode = "sway"
     dt: float = 0.01
     decision: float = 0.1  # decision period, s (frame_skip = decision / dt)
     l_dp: float = 1.0
     damping: float = 0.0  # N s/m, for the passive damper
     frequency: float | None = None
     f2_ratio: float | None = None  # replaces eq. (BC_relation)'s f2 / f1 when given (a what-if)
-    damper_velocity: str = "absolute"  # RopeParams.damper_velocity: PDE (1) as printed, or "relative" to the car
+    damper_velocity: DamperVelocity = "absolute"  # PDE (1) as printed, or "relative" to the car
 
     @property
     def frame_skip(self) -> int:
@@ -271,7 +272,7 @@ def steady_amplitude(
 def resonance_peak(params: RopeParams, n_modes: int = 2, f2_ratio: float | None = None) -> tuple[float, float]:
     f_n = float(model_for(params, n_modes).natural_frequencies[0])
     fs = np.linspace(0.97 * f_n, 1.03 * f_n, 1201)
-    a = steady_amplitude(params, fs, n_modes, f2_ratio=f2_ratio)
+    a = np.asarray(steady_amplitude(params, fs, n_modes, f2_ratio=f2_ratio))
     i = int(np.argmax(a))
     return float(fs[i]), float(a[i])
 
@@ -450,14 +451,6 @@ def git_state() -> str:
         return "unknown"
 
 
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 # ----------------------------------------------------------------------------- stage 1: the runs to make
@@ -585,7 +578,7 @@ class Study:
         for sd in self.plan.seeds:
             sp = self.plan.S(scen, pol, observation=o, seed=sd)
             if sp in self.M:  # some comparison runs use the first seed only
-                vals.append(fn(sp) if fn is not None else self.M[sp][key])
+                vals.append(fn(sp) if fn is not None else self.M[sp][str(key)])
         return vals
 
     def seedrow(
@@ -753,7 +746,7 @@ def test1_rows(st: Study) -> list[list[str]]:
 
 def test2_rows(st: Study) -> list[list[str]]:
     M, an, z2, f_n, natural = st.M, st.an, st.z2, st.f_n, st.specs.natural
-    rec_pol = make_reference("reconstruction", st.env)
+    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("reconstruction", st.env))
     pasv2 = st.passive[2]
     rows = [
         [
@@ -1043,7 +1036,7 @@ def sweeps_section(st: Study) -> list[str]:
 
 def checks_section(st: Study, figs: list[str]) -> list[str]:
     M, W2, sd0, c2s, c1s = st.M, st.plan.W2, st.plan.seeds[0], st.c2s, st.c1s
-    rec_pol = make_reference("reconstruction", st.env)
+    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("reconstruction", st.env))
     v_sum = rec_pol.v1_max + rec_pol.v2_max
     p2, m1d = RopeParams(c_p=C_P["resonant"]), RopeModel(RopeParams(c_p=C_P["resonant"]), 1)
     w_d = 2 * np.pi * F_DIST

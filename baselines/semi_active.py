@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.quick:
         short = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0)}
         tasks = {n: t.with_seconds(60.0, short[t.metric]) for n, t in tasks.items()}
-    found: dict[str, Any] = {"seeds": args.seeds, "tune_seed": args.tune_seed, "tasks": {}}
+    found = {"seeds": args.seeds, "tune_seed": args.tune_seed, "tasks": {}}
 
     def say(msg: str) -> None:
         print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)

@@ -119,3 +119,12 @@ def test_wind_heldout_sways_the_building_over_other_terrains() -> None:
     rough = force_spectrum(b, 400.0, 40.0, "along", f, (0.4, 0.03))
     # at the same roof speed a rougher terrain's slower profile below the roof outweighs its stronger gusts here
     assert np.all(np.abs(rough / city - 1.0) > 0.1)
+
+
+def test_readme_summary_is_the_committed_leaderboards() -> None:
+    """The README's summary table is regenerated from ``baselines/results/leaderboard.json``, not typed."""
+    board = Leaderboard.from_dict(json.loads((ROOT / "baselines" / "results" / "leaderboard.json").read_text()))
+    text = (ROOT / "README.md").read_text()
+    assert bench.readme_with_summary(text, board) == text
+    assert not board.settings["quick"]
+    assert set(board.tasks) == set(BENCH)

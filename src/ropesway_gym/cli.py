@@ -74,6 +74,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         except ValueError as e:
             raise SystemExit(str(e)) from None
     files = board.write(args.out)
+    if args.readme is not None:
+        args.readme.write_text(bench.readme_with_summary(args.readme.read_text(), board))
+        files.append(args.readme)
     text = board.markdown()
     print(text[text.index("## Summary") : text.index("\nTasks: ")])
     print("Written: " + ", ".join(str(f) for f in files))
@@ -91,11 +94,13 @@ def parser() -> argparse.ArgumentParser:
     _common(p, "ropesway-results")
     from ropesway_gym.experiments.bench import BENCH
 
-    p.add_argument("--tasks", nargs="+", choices=list(BENCH), default=None, help="a subset of the tasks")
+    p.add_argument("--tasks", nargs="+", choices=list(BENCH), default=None, metavar="TASK",
+                   help=f"a subset of the tasks: {', '.join(BENCH)}")
     p.add_argument("--agent", type=_agent, action="append", default=[], metavar="NAME=PATH",
                    help="a trained run (train.py's folder or zoo's layout) as a row, on its plant's tasks")  # fmt: skip
     p.add_argument("--no-shipped", action="store_true", help="without the shipped agents")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from --out's leaderboard.json")
+    p.add_argument("--readme", type=Path, default=None, help="also rewrite the summary block of this README")
     p.set_defaults(func=cmd_bench)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap

@@ -59,6 +59,10 @@ class Rollout:
         """Decisions in each episode."""
         return self.alive.sum(axis=0)
 
+    def rms(self, key: str = "sway_mid") -> NDArray[np.float64]:
+        """Per episode, the root mean square of ``traces[key]`` over its decisions (the RMS sway, m, by default)."""
+        return np.sqrt(self.total(key, power=2) / self.lengths)
+
     def total(self, key: str, power: int = 1, dtype: Any = np.float64) -> NDArray[Any]:
         """Sum of ``traces[key] ** power`` over each episode's decisions, added in order (one after the other,
         in ``dtype``) as an episode loop adds them: the return for ``key="reward"``."""

@@ -351,6 +351,9 @@ class Leaderboard:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Leaderboard:
+        """From :meth:`to_dict`'s form; the scores computed again from the rows' values (:func:`normalise`)."""
+        for t in d["tasks"].values():
+            normalise(t)
         return cls(d["tasks"], d["settings"], d["stamp"], d.get("wall_s", 0.0))
 
     def headline(self) -> list[tuple[str, str, float, float]]:
@@ -367,6 +370,19 @@ class Leaderboard:
             out.append((name, best, rows[best]["score"], rows[best_c]["score"]))
         return out
 
+    def summary(self) -> str:
+        """The summary table: per row group, the normalised score on each task (Markdown)."""
+        names = list(self.tasks)
+        order = _group_order([r["group"] for t in self.tasks.values() for r in t["rows"].values()])
+        lines = ["| policy | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+        for g in order:
+            cells = []
+            for n in names:
+                rs = [r for r in self.tasks[n]["rows"].values() if r["group"] == g]
+                cells.append(_f2(rs[0]["score"]) if rs and np.isfinite(rs[0]["score"]) else "-")
+            lines.append(f"| {g} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
     def markdown(self) -> str:
         s = self.settings
         lines = [
@@ -381,23 +397,15 @@ class Leaderboard:
             "normalised score, 0 = no damping (`zero`), 1 = the best passive damper (the constant coefficient best "
             "on the task's validation seeds, never on test seeds); higher is better on every task. Metric: `zeta_eq` "
             "(equivalent first-mode damping ratio of a free decay, higher is better) or a sway in m (lower is "
-            "better), mean over the test episodes with its 95% Student-t interval; the score's interval is the "
-            "metric's mapped the same way. Agents: per algorithm the best shipped agent trained for the task's "
-            "family, chosen on the validation seeds, run with the observation it was trained with.",
+            "better), mean over the test episodes with its 95% Student-t interval; the score's 95% interval is "
+            "paired by episode against the best passive damper (every row runs the same test seeds). Agents: per "
+            "algorithm the best shipped agent trained for the task's family, chosen on the validation seeds, run with "
+            "the observation it was trained with.",
             "",
             "## Summary: normalised score per task",
             "",
         ]
-        names = list(self.tasks)
-        order = _group_order([r["group"] for t in self.tasks.values() for r in t["rows"].values()])
-        lines.append("| policy | " + " | ".join(f"{n}" for n in names) + " |")
-        lines.append("|---|" + "---|" * len(names))
-        for g in order:
-            cells = []
-            for n in names:
-                rs = [r for r in self.tasks[n]["rows"].values() if r["group"] == g]
-                cells.append(f"{rs[0]['score']:.2f}" if rs and np.isfinite(rs[0]["score"]) else "-")
-            lines.append(f"| {g} | " + " | ".join(cells) + " |")
+        lines.append(self.summary())
         lines += ["", "Tasks: " + "; ".join(f"`{n}` ({t['model']}): {t['description']}" for n, t in
                                             self.tasks.items()) + ".", ""]  # fmt: skip
         for n, t in self.tasks.items():
@@ -421,8 +429,8 @@ class Leaderboard:
                     continue
                 u = f"{r['mean_damping'] / 1e3:.1f}" if np.isfinite(r["mean_damping"]) else "-"
                 lines.append(
-                    f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {r['score']:.2f} "
-                    f"[{r['score_low']:.2f}, {r['score_high']:.2f}] | {u} | {r['note']} |"
+                    f"| {label} | {r['mean']:{fmt}} [{r['low']:{fmt}}, {r['high']:{fmt}}] | {_f2(r['score'])} "
+                    f"[{_f2(r['score_low'])}, {_f2(r['score_high'])}] | {u} | {r['note']} |"
                 )
             lines.append("")
         return "\n".join(lines)
@@ -444,8 +452,16 @@ class Leaderboard:
             s = np.array([rows[g]["score"] if g in rows else np.nan for g in order])
             lo = np.array([rows[g]["score_low"] if g in rows else np.nan for g in order])
             hi = np.array([rows[g]["score_high"] if g in rows else np.nan for g in order])
-            ok = np.isfinite(s)
-            ax.barh(y[ok], s[ok], xerr=np.vstack([s[ok] - lo[ok], hi[ok] - s[ok]]), color="0.6", ecolor="0.2")
+            ok = np.isfinite(s) & np.isfinite(lo) & np.isfinite(hi)
+            err = np.maximum(0.0, np.vstack([s[ok] - lo[ok], hi[ok] - s[ok]]))  # 0 for the reference itself
+            ax.barh(y[ok], s[ok], xerr=err, color="0.6", ecolor="0.2")
+            others = [v for g, v in zip(order, hi, strict=True) if g != "active bound" and np.isfinite(v)]
+            lows = [v for g, v in zip(order, lo, strict=True) if g != "active bound" and np.isfinite(v)]
+            right = max([1.1, *others]) * 1.1
+            ax.set_xlim(min([0.0, *lows]) - 0.05 * right, right)
+            for yi, v in zip(y, s, strict=True):
+                if np.isfinite(v) and v > right:  # the active bound, far beyond: its value at the edge
+                    ax.annotate(f"{v:.0f} ->", (right, yi), ha="right", va="center", fontsize=7)
             ax.axvline(1.0, color="C3", lw=0.8)
             ax.axvline(0.0, color="0.3", lw=0.8)
             ax.set_title(n, fontsize=8)
@@ -487,6 +503,25 @@ def _span_note(t: dict[str, Any]) -> str:
             "of small differences, and a large score in either direction is a small change of sway.**")  # fmt: skip
 
 
+def _f2(x: float) -> str:
+    """Two decimals, without the sign of a rounded-off zero."""
+    return f"{round(x, 2) + 0.0:.2f}"
+
+
+#: The markers of the README's copy of the summary (:func:`readme_with_summary`).
+README_MARKERS = ("<!-- leaderboard summary: made by `ropesway bench --report-only --out baselines/results "
+                  "--readme README.md` -->", "<!-- end of the leaderboard summary -->")  # fmt: skip
+
+
+def readme_with_summary(text: str, board: Leaderboard) -> str:
+    """``text`` (a README) with the block between :data:`README_MARKERS` replaced by ``board``'s summary."""
+    start, end = README_MARKERS
+    require(start in text and end in text, "readme", "without the markers", f"a text holding {start} ... {end}")
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    return f"{head}{start}\n{board.summary()}\n{end}{tail}"
+
+
 def _json_default(x: Any) -> Any:
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
@@ -512,15 +547,27 @@ def row_result(row: Row, group: str, values: Sequence[float], damping: Sequence[
 
 
 def normalise(task: dict[str, Any]) -> None:
-    """Adds each row's normalised score: ``(metric - zero) / (best passive - zero)``, its interval mapped alike."""
-    z, p = task["rows"]["zero"]["mean"], task["rows"][task["passive_label"]]["mean"]
+    """Adds each row's normalised score ``(metric - zero) / (best passive - zero)`` (of the means over episodes),
+    and its 95% interval paired by episode: ``1 + (d +- half) / (best passive - zero)`` for the per-episode
+    differences ``d`` of the row's metric from the best passive damper's (every row runs the same test seeds, so the
+    episodes' own spread, one building or wind against another, cancels). A row with failed episodes is paired on
+    the episodes both have."""
+    passive = task["rows"][task["passive_label"]]
+    z, p = task["rows"]["zero"]["mean"], passive["mean"]
     span = p - z
     for r in task["rows"].values():
         if span == 0 or not np.isfinite(span):
             r["score"] = r["score_low"] = r["score_high"] = float("nan")
             continue
-        a, b = (r["low"] - z) / span, (r["high"] - z) / span
-        r["score"], r["score_low"], r["score_high"] = (r["mean"] - z) / span, min(a, b), max(a, b)
+        r["score"] = (r["mean"] - z) / span
+        d = np.asarray(r["values"], dtype=float) - np.asarray(passive["values"], dtype=float)
+        d = d[np.isfinite(d)]
+        if d.size < 2:
+            r["score_low"] = r["score_high"] = float("nan")
+            continue
+        _, lo, hi = mean_interval(d)
+        a, b = 1 + lo / span, 1 + hi / span
+        r["score_low"], r["score_high"] = min(a, b), max(a, b)
 
 
 # ---------------------------------------------------------------------------------------------- the run

@@ -61,8 +61,13 @@ def stamp() -> dict[str, Any]:
     }
 
 
-def describe(s: dict[str, Any]) -> str:
+def describe(s: dict[str, Any], commit: bool = True) -> str:
     """One line for a report: ``x86_64 (AMD EPYC ...), 2 cores, Python 3.11.7, torch 2.13.0, commit abc1234``."""
     torch = s["versions"].get("torch")
     return (f"{s['machine']} ({s['cpu']}), {s['cores']} cores, Python {s['python']}"
-            + (f", torch {torch}" if torch else "") + f", commit {s['git']}")  # fmt: skip
+            + (f", torch {torch}" if torch else "") + (f", commit {s['git']}" if commit else ""))  # fmt: skip
+
+
+def machine() -> str:
+    """:func:`describe` of this machine without the commit (:func:`git_commit`)."""
+    return describe(stamp(), commit=False)
