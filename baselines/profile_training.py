@@ -6,7 +6,8 @@
 
 Two measurements of the same configuration (``agents/hyperparams/<algo>.yml``, validation runs included):
 
-1. cProfile over ``train.py``: cumulative time inside ``RopeSwayEnv.step/reset`` and
+1. cProfile over ``ropesway train`` (``ropesway_gym.rl.training``): cumulative time inside
+   ``RopeSwayEnv.step/reset`` and
    ``RopeSwayVectorEnv.step/reset`` (the environment), and inside SB3's vec-env layer around it (Monitor,
    VecNormalize, the native-env adapter), against the whole run. The profiler slows Python code more than
    torch's compiled kernels, so this share is an upper bound.
@@ -18,26 +19,16 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import importlib.util
 import pstats
-import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from ropesway_gym.rl import training as train
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def load_train() -> Any:
-    spec = importlib.util.spec_from_file_location("train", ROOT / "train.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["train"] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def env_time(stats: pstats.Stats) -> tuple[float, float]:
@@ -65,7 +56,6 @@ def main(argv: list[str] | None = None) -> None:
     )
     args = ap.parse_args(argv)
     steps = args.timesteps or (500_000 if args.algo == "ppo" else 10_000)
-    train = load_train()
     hp = train.load_hyperparams(args.algo, "RopeSway-v0", train.parse_kv(args.hyperparams, "--hyperparams"))
     n_envs = int(hp.get("n_envs", 1))
     # Validation as often, relative to the run, as in a full run.

@@ -52,15 +52,22 @@ def test_the_best_passive_damper_is_the_best_constant_on_the_validation_seeds(bo
 
 
 def test_normalised_score_is_linear_between_zero_and_the_passive_damper() -> None:
+    """0 for zero, 1 for the passive damper, linear between; the interval is paired by episode: a row that is the
+    passive damper's episodes shifted by a constant has a zero-width interval, however the episodes spread."""
     t = {"passive_label": "p", "rows": {
-        "zero": {"mean": 2.0, "low": 1.9, "high": 2.1},
-        "p": {"mean": 1.0, "low": 0.9, "high": 1.1},
-        "x": {"mean": 0.5, "low": 0.4, "high": 0.6},
+        "zero": {"mean": 2.0, "values": [1.0, 3.0]},
+        "p": {"mean": 1.0, "values": [0.5, 1.5]},
+        "x": {"mean": 0.5, "values": [0.0, 1.0]},
+        "y": {"mean": 0.5, "values": [-0.5, 1.5]},
     }}  # fmt: skip
     normalise(t)
-    x = t["rows"]["x"]
-    assert (x["score"], x["score_low"], x["score_high"]) == pytest.approx((1.5, 1.4, 1.6))
-    assert t["rows"]["zero"]["score_low"] == pytest.approx(-0.1)
+    x, y = t["rows"]["x"], t["rows"]["y"]
+    assert (x["score"], x["score_low"], x["score_high"]) == pytest.approx((1.5, 1.5, 1.5))
+    assert y["score"] == pytest.approx(1.5) and y["score_low"] < 1.5 < y["score_high"]
+    # y - p = [-1, 0]: t_{0.975, 1} sd / sqrt(2) = 12.706 * 0.7071 / 1.4142, over |best passive - zero| = 1
+    half = 12.706 * np.std([-1.0, 0.0], ddof=1) / np.sqrt(2)
+    assert y["score_high"] - 1.5 == pytest.approx(half, rel=1e-4)
+    assert t["rows"]["zero"]["score"] == pytest.approx(0.0)
 
 
 def test_leaderboard_round_trips_through_json_and_writes_its_files(board: Leaderboard, tmp_path: Path) -> None:
