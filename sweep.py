@@ -19,7 +19,7 @@ SQLAlchemy URL, e.g. ``postgresql://user:password@host/db`` (``pip install psyco
 each, with the same ``--storage`` and ``--study-name``: the workers share the trials. ``--workers N`` starts N
 workers on this machine (each trains with one torch thread). An interrupted trial (a killed worker, a lost
 machine) is failed after its heartbeat stops (``--grace`` s) and retried; the retry resumes the run from its
-checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.sweeps``.
+checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.rl.sweeps``.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ import numpy as np
 import optuna
 import torch
 
-from ropesway_gym import sweeps
+from ropesway_gym.rl import sweeps
 
 ROOT = Path(__file__).resolve().parent
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"

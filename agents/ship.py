@@ -31,8 +31,9 @@ import yaml
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import (
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout
+from ropesway_gym.rl.agents import (
     PROJECT_KEYS,
     ROPESWAY,
     is_rope_env,
@@ -42,7 +43,6 @@ from ropesway_gym.learned import (
     run_files,
     zoo_name,
 )
-from ropesway_gym.policies import make_reference
 
 RECORD_SEED = 20_000
 VALIDATION_SEED = 10_000  # train.py's validation set
@@ -69,7 +69,7 @@ def folder_env(agent_dir: Path) -> str:
 def setting(agent_dir: Path, steps: int | None = None) -> tuple[str, dict[str, Any], EnvConfig, int | None]:
     """The agent's training env: its id, the keyword arguments ``gymnasium.make`` gives it (the registered ones
     with the run's over them; ``max_episode_steps=steps`` if given), and these as the configuration and episode
-    length :func:`ropesway_gym.evaluation.rollout` takes."""
+    length :func:`ropesway_gym.evaluation.episodes.rollout` takes."""
     run = run_files(agent_dir)
     env_id = run.env_id
     if not is_rope_env(env_id):
@@ -89,7 +89,7 @@ def same_env(trained_id: str, env_id: str, env_kwargs: dict[str, Any]) -> bool:
 
 def write_zoo_files(agent_dir: Path) -> None:
     """zoo's ``<env id>/config.yml`` and ``<env id>/args.yml`` of an agent folder, from its ``train_config.yml``:
-    the hyperparameters without :data:`~ropesway_gym.learned.PROJECT_KEYS` and with the run's env kwargs (zoo's
+    the hyperparameters without :data:`~ropesway_gym.rl.agents.PROJECT_KEYS` and with the run's env kwargs (zoo's
     enjoy builds the env from these), and the command line's ``algo``, ``env``, ``env_kwargs``, ``seed``,
     ``n_timesteps`` (the steps trained; ``config.yml`` keeps the yml's, as zoo's does) and ``gym_packages``.
 

@@ -26,11 +26,11 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
-from ropesway_gym.model import RopeModel
+from ropesway_gym.excitation.scenarios import SCENARIOS
 from ropesway_gym.params import RopeParams
-from ropesway_gym.reference import hanging_rope_damping_ratio, hanging_rope_eigenvalue
-from ropesway_gym.scenarios import SCENARIOS
+from ropesway_gym.physics.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.pde import hanging_rope_damping_ratio, hanging_rope_eigenvalue
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Search range of the damper coefficient (N s/m); the env's c_max is 1e6.

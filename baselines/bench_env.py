@@ -3,7 +3,8 @@
 Run: ``python baselines/bench_env.py [--modes 2 10 50] [--steps 2000] [--scenario random] [--plant paper]
 [--n-envs 1]``. Prints one markdown row per mode count, timed over ``--steps`` decisions of random actions after a
 warm-up (single process, one core): one env, or with ``--n-envs N`` the native vector env of N ropes (decisions
-counted per rope). ``--scenario car_trip`` times the moving car (``ropesway_gym.trip``); ``--plant converged`` the
+counted per rope). ``--scenario car_trip`` times the moving car (``ropesway_gym.physics.moving_plant``); ``--plant
+converged`` the
 converged plant (``--modes`` is then ignored: 200 elements).
 """
 

@@ -41,11 +41,11 @@ from tqdm import tqdm
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig, PlantKind
-from ropesway_gym.evaluation import rollout
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.experiments.stamp import git_commit as git_rev
 from ropesway_gym.experiments.stamp import machine
-from ropesway_gym.experiments.stats import mean_interval
-from ropesway_gym.policies import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "RopeSway-v0"
@@ -61,7 +61,7 @@ SUITE: dict[str, tuple[str, int]] = {
 HELD_OUT = ("free_random", "disturbed_random", "disturbed_ood")
 VALIDATION = ("random", 10_000)
 #: Shipped agents (``agents/README.md``), trained on the paper plant; and a PPO trained on the converged plant.
-PAPER_RANDOM = "RopeSway-PaperRandom-v0_1"  # the paper plant's training family (ropesway_gym.tasks.FAMILIES)
+PAPER_RANDOM = "RopeSway-PaperRandom-v0_1"  # the paper plant's training family (ropesway_gym.evaluation.tasks.FAMILIES)
 SHIPPED = {"PPO": ROOT / "agents" / "ppo" / PAPER_RANDOM, "SAC": ROOT / "agents" / "sac" / PAPER_RANDOM}
 SHIPPED_CONVERGED = ROOT / "agents" / "ppo" / "RopeSway-ConvergedRandom-v0_1"
 SHIPPED_CONVERGED_NAME = "PPO (trained on converged)"
@@ -83,7 +83,7 @@ Spec = tuple[str, dict[str, Any]]
 
 
 #: The reference policies every run includes, by the names of its rows: a name of
-#: ``ropesway_gym.policies.REFERENCES`` and its keyword arguments.
+#: ``ropesway_gym.control.policies.REFERENCES`` and its keyword arguments.
 BUILT_IN: dict[str, Spec] = {
     "zero": ("zero", {}),
     "lyapunov (control_1_t)": ("lyapunov", {}),
@@ -94,7 +94,7 @@ BUILT_IN: dict[str, Spec] = {
 # ----------------------------------------------------------------------------- running episodes
 def load_learned(path: str) -> Any:
     """A learned agent from a run folder (``train.py``'s or in zoo's layout) or ``algo:model.zip``."""
-    from ropesway_gym.learned import load_agent
+    from ropesway_gym.rl.agents import load_agent
 
     algo, sep, rest = path.partition(":")
     return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
@@ -102,7 +102,7 @@ def load_learned(path: str) -> Any:
 
 def is_shipped(path: Path) -> bool:
     """Whether an agent folder of ``agents/`` holds its model."""
-    from ropesway_gym.learned import run_files
+    from ropesway_gym.rl.agents import run_files
 
     try:
         return run_files(path).model.is_file()
@@ -406,7 +406,7 @@ def check_agents(items: list[str], reserved: list[str]) -> dict[str, str]:
             try:
                 load_learned(path)
             except Exception as e:  # whatever stops it loading: say so now, not after the sweep
-                why = f"PATH {path!r} does not load with ropesway_gym.learned.load_agent: {e}"
+                why = f"PATH {path!r} does not load with ropesway_gym.rl.agents.load_agent: {e}"
         if why:
             raise SystemExit(f"--agent={item!r} is not allowed: {why}")
         agents[name] = path

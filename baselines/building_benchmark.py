@@ -1,5 +1,6 @@
 #!/usr/bin/env python
-"""Every policy on the building families (``ropesway_gym.building``): the rope's ends moved by a building's first
+"""Every policy on the building families (``ropesway_gym.excitation.building``): the rope's ends moved by a
+building's first
 mode under wind, recorded earthquakes and long-period ground motion.
 
 Part 1, the paper plant, 200 s episodes, the env's nominal sensors (+-1 cm), 10 Hz filter and 5-sample delay, on
@@ -41,13 +42,13 @@ import numpy as np
 import ropesway_gym  # noqa: F401  (registers the envs)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.evaluation import rollout, score_task
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import rollout, score_task
+from ropesway_gym.evaluation.stats import mean_interval
+from ropesway_gym.evaluation.tasks import TASKS
 from ropesway_gym.experiments.stamp import machine
-from ropesway_gym.experiments.stats import mean_interval
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import TASKS
+from ropesway_gym.physics.converged import ConvergedRopeModel
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = (
@@ -165,7 +166,7 @@ def main(argv: list[str] | None = None) -> None:
         if getattr(args, name) < 1:
             raise SystemExit(f"--{name.replace('_', '-')}={getattr(args, name)} is not allowed: it must be >= 1")
     out = writable_dir("--out", args.out)
-    from ropesway_gym.learned import load_agent
+    from ropesway_gym.rl.agents import load_agent
 
     specs = SHIPPED if args.agent is None else dict(a.split("=", 1) for a in args.agent)
     agents = {n: load_agent(ROOT / p if not Path(p).is_absolute() else p) for n, p in specs.items()}

@@ -2,15 +2,17 @@
 
 The building sways harmonically at the first natural frequency the rope has at ``--resonant-length`` (static car),
 roof amplitude ``--roof`` m, in the paper's mode shape; the machine room follows the roof and the car floor its own
-height (:func:`ropesway_gym.moving.building_ends`). The rope starts at rest. Cases:
+height (:func:`ropesway_gym.physics.moving_model.building_ends`). The rope starts at rest. Cases:
 
 * ``parked``: the car stands at the resonant length for ``--parked`` s (the static worst case);
 * ``down_8``, ``down_2``: a trip from ``--top`` m of rope (car high in the building) to 390 m (ground floor) at
   8 m/s or 2 m/s (1 m/s^2, 2 m/s^3), which passes through the resonant length, then ``--after`` s at rest;
 * ``up_8``: the same trip upwards.
 
-Each case runs on the paper plant (2 moving modes, :class:`~ropesway_gym.moving.MovingModes`) and on the converged
-plant (linear elements on the moving grid, :class:`~ropesway_gym.moving.MovingElements`) for constant damper
+Each case runs on the paper plant (2 moving modes, :class:`~ropesway_gym.physics.moving_model.MovingModes`) and on
+the converged
+plant (linear elements on the moving grid, :class:`~ropesway_gym.physics.moving_model.MovingElements`) for constant
+damper
 coefficients, and reports the peak deflection at mid-span (m) and the rope length where it happened. Writes
 ``baselines/results/car_trip.{md,json}``.
 
@@ -30,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from ropesway_gym.model import RopeModel
-from ropesway_gym.moving import CarTrip, MovingElements, MovingModes, building_ends, simulate
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.moving_model import CarTrip, MovingElements, MovingModes, building_ends, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

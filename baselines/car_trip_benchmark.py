@@ -1,13 +1,14 @@
 #!/usr/bin/env python
 """Every policy while the car travels through resonance (issue 16): ``RopeSway-v0`` with ``scenario="car_trip"``.
 
-Each episode (``ropesway_gym.scenarios._car_trip``) is a 200 s run of the paper plant in which the car waits
+Each episode (``ropesway_gym.excitation.scenarios._car_trip``) is a 200 s run of the paper plant in which the car waits
 10-60 s, then travels at 2-8 m/s between two floors on either side of the length where the rope resonates with the
 swaying building (harmonic or along-wind sway). The env's nominal sensors (+-1 cm, at fixed fractions of the span),
 10 Hz filter and 5-sample delay. Policies: zero; constant dampers, the best of which by RMS sway on the tuning seeds
 (3_100_000+) is "best constant"; control_1_t and control_2_t, whose design model follows ``l(t)``; the observer laws
 (clipped LQR and negative stiffness, tuned on the converged rope's free decay), gain-scheduled over the length
-(``ropesway_gym.policies.SCHEDULE_LENGTHS``); the agents of ``--agent NAME=PATH`` (default: the agents trained on car
+(``ropesway_gym.control.policies.SCHEDULE_LENGTHS``); the agents of ``--agent NAME=PATH`` (default: the agents
+trained on car
 trips shipped in ``agents/*/RopeSway-CarTrip-v0_1``, if any). To show what following the car is worth, the four laws
 also
 run with their design model frozen at the nominal 390 m rope (``follow_car=False``).
@@ -40,11 +41,11 @@ import numpy as np
 import ropesway_gym  # noqa: F401  (registers the envs)
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.evaluation import rollout
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.experiments.stamp import machine
-from ropesway_gym.experiments.stats import mean_interval
-from ropesway_gym.learned import load_agent, run_files
-from ropesway_gym.policies import make_reference
+from ropesway_gym.rl.agents import load_agent, run_files
 
 ROOT = Path(__file__).resolve().parents[1]
 TEST_SEED, TUNE_SEED = 3_000_000, 3_100_000
@@ -98,7 +99,8 @@ def write(out: Path, res: dict[str, Any]) -> None:
         )
         + f"({res['episodes']} held-out trips; "
         f'{res["machine"]}). `RopeSway-v0`, `scenario="car_trip"`, {PLANTS[res["plant"]]} with the moving car '
-        f"(`ropesway_gym.trip`), 200 s episodes; damper resisting the rope's {res['damper_velocity']} velocity. "
+        f"(`ropesway_gym.physics.moving_plant`), 200 s episodes; damper resisting the rope's "
+        f"{res['damper_velocity']} velocity. "
         "The env's nominal sensors (+-1 cm), 10 Hz filter and 5-sample delay; deterministic policies. Means over "
         "trips [Student-t 95% intervals]; the last two columns are paired by trip against the best constant "
         f"({res['best_constant'] / 1e3:g} kN s/m, the least RMS sway on {res['tune_episodes']} tuning trips).",

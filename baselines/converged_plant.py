@@ -1,5 +1,5 @@
-"""Convergence study of the converged plant (ropesway_gym.converged): how much damping a damper 1 m above the car
-really adds, against model size, and the evidence that the default (200 elements) is converged.
+"""Convergence study of the converged plant (ropesway_gym.physics.converged): how much damping a damper 1 m above the
+car really adds, against model size, and the evidence that the default (200 elements) is converged.
 
 Writes ``baselines/results/converged_plant.md`` and ``converged_plant.png`` (first-mode damping ratio against the
 damping coefficient for the paper's 2-mode plant, sine-mode plants of 10-200 modes, finite-element plants of
@@ -26,11 +26,11 @@ import numpy as np
 from damping_convergence import zeta_1  # this folder is on sys.path when a script in it runs
 
 import ropesway_gym  # noqa: F401
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel, fe_grid
-from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import BatchPlant
-from ropesway_gym.reference import damped_exponentials, hanging_rope_eigenvalue, taut_string_frequency
+from ropesway_gym.physics.converged import DEFAULT_ELEMENTS, ConvergedRopeModel, fe_grid
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.pde import damped_exponentials, hanging_rope_eigenvalue, taut_string_frequency
+from ropesway_gym.physics.plant import BatchPlant
 
 C_GRID = np.geomspace(1e2, 1e6, 41)
 SINE_MODES = (2, 10, 50, 200)

@@ -3,7 +3,7 @@
 Prints two tables (markdown) and writes them to ``baselines/results/damping_convergence.md``:
 
 1. The paper's rope (Table 1, per-rope tension, l_dp = 1 m): first-mode damping ratio zeta_1 of the
-   N-mode model (eigenvalues of ``A(c)`` in ``ropesway_gym.model.RopeModel``) for a constant damper c,
+   N-mode model (eigenvalues of ``A(c)`` in ``ropesway_gym.physics.model.RopeModel``) for a constant damper c,
    maximised over c, and at c = 4e4 N s/m (the paper's peak damping).
 2. A uniform taut string with the same damper position, where the exact answer is known
    (Krenk, J. Appl. Mech. 67, 2000): the complex wavenumber k solves
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from scipy.sparse.linalg import eigs
 
-from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
-from ropesway_gym.reference import taut_string_damping_ratio
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.pde import taut_string_damping_ratio
 
 C_GRID = np.logspace(2, 7, 61)
 

@@ -32,10 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import learned_study as study
 
 from ropesway_gym.config import plant_model
-from ropesway_gym.evaluation import config_and_steps, rollout, score_task
-from ropesway_gym.learned import load_agent, run_files
-from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import get_task
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout, score_task
+from ropesway_gym.evaluation.tasks import get_task
+from ropesway_gym.rl.agents import load_agent, run_files
 
 
 def agent_kwargs(path: Path) -> dict[str, Any]:

@@ -2,7 +2,8 @@
 
 The paper's test-1 start on the converged plant (``c_p = 0``, ``l_dp = 1 m``), with the env's sensors, noise,
 10 Hz filter and 5-sample delay, for ``--seconds`` (600); ``zeta_eq`` of each episode is the decay rate of the
-first mode's envelope (``ropesway_gym.metrics.equivalent_damping``, fitted over ``--window``), against the best
+first mode's envelope (``ropesway_gym.evaluation.metrics.equivalent_damping``, fitted over ``--window``), against the
+best
 passive damper's exact modal ratio. Writes ``baselines/results/decay_rates.md`` (``--out``) and prints it.
 
     python baselines/decay_rates.py [--seeds 0 1 2] [--seconds 600] [--window 50 550]
@@ -18,10 +19,10 @@ import numpy as np
 
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.metrics import equivalent_damping
-from ropesway_gym.policies import make_reference
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.metrics import equivalent_damping
+from ropesway_gym.physics.converged import ConvergedRopeModel
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -5,24 +5,26 @@ precipice"; the ``rliable`` library).
 Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--seeds`` (default 0-4). Plants:
 
 - ``decay_1m``: the converged rope's free decay with ``c_p = 0`` and the damper 1 m above the car
-  (``ropesway_gym.tasks``), where the damper is the only damping; trained with ``train.py --task decay_1m`` on
+  (``ropesway_gym.evaluation.tasks``), where the damper is the only damping; trained with ``train.py --task
+  decay_1m`` on
   random free decays of that rope (:data:`TRAIN_ON`), scored on the task's own episodes.
 - ``paper``: the 2-mode paper plant on the ``random`` scenario, as the shipped agents.
 - ``building`` and ``building_converged``: the paper plant and the converged plant (200 elements) on the building
-  families (``ropesway_gym.building``): trained on ``building_random`` with the sensor noise level (0.5-2 cm) and
+  families (``ropesway_gym.excitation.building``): trained on ``building_random`` with the sensor noise level (0.5-2
+  cm) and
   the actuator delay (3-8 samples) randomised per episode, scored on held-out seeds of ``building_random``, on
   ``building_heldout`` and on ``disturbed_ood``, under the nominal noise and delay.
 - ``building_variants``: the paper plant on ``building_random`` with the rope randomised too (16 ropes,
   :data:`ROPES_TRAIN`: the car's floor, the rope's damping, the car's mass), scored on held-out ropes
   (``building_random_ropes``, :data:`ROPES_TEST`) and on the nominal rope's building suite.
 - ``car_trip``: the paper plant with the car travelling through the resonant length (``scenario="car_trip"``,
-  ``ropesway_gym.trip``), noise and delay randomised as the building's, scored on held-out trips.
+  ``ropesway_gym.physics.moving_plant``), noise and delay randomised as the building's, scored on held-out trips.
 - ``wind``: the converged rope under sustained wind sway of a building tuned to it, ``c_p = 0`` and low (the tasks
   ``wind_1200s`` and ``wind_lowcp_1200s``, scored by the steady RMS sway over their last 400 s); trained on 300-s
   ``wind_random`` episodes of both ropes, noise and delay randomised as the building's.
 - ``wind_estimate``, ``decay_estimate``: ``wind`` and ``decay_1m``, the agents observing also what the observer laws
   act on (``estimate=True``: the Kalman estimates of the damper point and the first mode,
-  :class:`ropesway_gym.observer.ObserverFeatures`).
+  :class:`ropesway_gym.control.observer.ObserverFeatures`).
 - ``decay_residual``: ``decay_estimate`` with the action a residual on the clipped negative-stiffness law those
   estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
   action is the law): can learning improve on the best classical reference rather than rediscover it?
@@ -78,12 +80,12 @@ from rliable import library as rly
 from rliable import metrics as rm
 
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.evaluation import config_and_steps, rollout, score_task
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout, score_task
+from ropesway_gym.evaluation.tasks import FAMILIES, RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
 from ropesway_gym.experiments.stamp import git_commit as git_rev
 from ropesway_gym.experiments.stamp import machine
-from ropesway_gym.learned import load_agent, zoo_name
-from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import FAMILIES, RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
+from ropesway_gym.rl.agents import load_agent, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = (
@@ -95,20 +97,22 @@ PLANTS = (
 DECAY_PLANTS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
 )  # fmt: skip
-#: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.tasks``), and the env
+#: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
+#: the env
 #: kwargs their test episodes add to the scenario.
 SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
     "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
     "car_trip": {},
 }  # fmt: skip
-#: Plants scored on tasks of ``ropesway_gym.tasks`` (each by its own metric), and their tasks: the first is the one
+#: Plants scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
+#: is the one
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
     **{p: ("decay_1m",) for p in DECAY_PLANTS},
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
-#: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.observer``).
+#: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.control.observer``).
 TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "wind_estimate": {"estimate": True},
     "decay_estimate": {"estimate": True},
@@ -178,7 +182,7 @@ BUDGETS["decay_residual_gamma"] = {
 #: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
 #: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
 #: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
-# (RANDOMISED, ROPES_TRAIN and WIND_ROPES are the package's: ropesway_gym.tasks, with the training families.)
+# (RANDOMISED, ROPES_TRAIN and WIND_ROPES are the package's: ropesway_gym.evaluation.tasks, with the training families.)
 #: ``building_variants`` also randomises the rope (``rope_variants``, one drawn per episode, issue 15): the car's
 #: floor (rope length 200-390 m, so the rope's frequency moves by 40%), the rope's damping (Table 1's 0.0315 and
 #: 0.01 N s/m^2) and the car's mass (2500 and 4500 kg against the nominal 3500): every combination, 16 ropes.
@@ -222,7 +226,7 @@ TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 600
 #: (0.0039-0.0047 against the law's 0.0069).
 TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
 TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
-#: The registered training family (``ropesway_gym.tasks.FAMILIES``) of each shipped plant: its runs train on
+#: The registered training family (``ropesway_gym.evaluation.tasks.FAMILIES``) of each shipped plant: its runs train on
 #: exactly that id's env (``tests/test_learned_study.py``), and its best runs ship as ``agents/<algo>/<id>_1``.
 PLANT_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
                 "building_converged": "building_converged", "building_variants": "building_variants",
@@ -437,7 +441,7 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
 
 
 def rms_sway(r: Any) -> np.ndarray:
-    """Per episode of a :class:`~ropesway_gym.evaluation.Rollout` that recorded ``sway_mid``: its RMS, m."""
+    """Per episode of a :class:`~ropesway_gym.evaluation.episodes.Rollout` that recorded ``sway_mid``: its RMS, m."""
     return np.asarray(r.rms("sway_mid"))
 
 

@@ -42,13 +42,13 @@ from tqdm import tqdm
 
 from ropesway_gym._checks import writable_dir
 from ropesway_gym.config import EnvConfig, ObservationMode
-from ropesway_gym.disturbances import Harmonic
-from ropesway_gym.evaluation import rollout
+from ropesway_gym.control.policies import LyapunovReconstructionPolicy, make_reference
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.excitation.scenarios import Episode, Scenario
 from ropesway_gym.experiments.stamp import cpu_name
-from ropesway_gym.model import BoundaryMotion, RopeModel
 from ropesway_gym.params import DamperVelocity, RopeParams
-from ropesway_gym.policies import LyapunovReconstructionPolicy, make_reference
-from ropesway_gym.scenarios import Episode, Scenario
+from ropesway_gym.physics.disturbances import Harmonic
+from ropesway_gym.physics.model import BoundaryMotion, RopeModel
 
 # ----------------------------------------------------------------------------- the paper's numbers
 PAPER = {
@@ -76,7 +76,7 @@ class RunSpec:
     """One episode. ``frequency`` replaces the resonant scenario's 0.08 Hz when given."""
 
     scenario: str
-    policy: str  # a name of ropesway_gym.policies.REFERENCES: zero | constant | lyapunov | reconstruction
+    policy: str  # a name of ropesway_gym.control.policies.REFERENCES: zero | constant | lyapunov | reconstruction
     duration: float  # s
     seed: int = 0
     observation: ObservationMode = "sway"
@@ -97,7 +97,8 @@ class RunSpec:
 
     @property
     def policy_kwargs(self) -> dict[str, float]:
-        """The policy's arguments for ``ropesway_gym.policies.make_reference``, whose defaults are the paper's gains
+        """The policy's arguments for ``ropesway_gym.control.policies.make_reference``, whose defaults are the
+        paper's gains
         (test 1: u_max = 1e9 N s/m; test 2: u_max_p = 1e9, v_1max = v_2max = 1e5 N s/m, F_max = F~_max = 1)."""
         return {"damping": self.damping} if self.policy == "constant" else {}
 

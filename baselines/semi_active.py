@@ -1,12 +1,12 @@
 """Semi-active control of the converged rope against the best classical references, on the tasks where the damper
-matters (``ropesway_gym.tasks``), under the env's sensors, noise, 10 Hz filter and 5-sample delay.
+matters (``ropesway_gym.evaluation.tasks``), under the env's sensors, noise, 10 Hz filter and 5-sample delay.
 
 For each task it runs, with one episode per seed:
 
 - ``zero`` and the best passive damper: the exact optimum (``ConvergedRopeModel.optimal_damper``) and the best of a
   sweep of constant dampers around it, measured;
 - the paper's control_1_t and control_2_t;
-- the laws on the Kalman observer of ``ropesway_gym.observer`` (the reduced modal model with the damper's static
+- the laws on the Kalman observer of ``ropesway_gym.control.observer`` (the reduced modal model with the damper's static
   correction, advanced with the actuator's known delay and lag): clipped-optimal LQR (continuous and bang-bang
   clip) and clipped negative stiffness, each tuned first on ``decay_1m`` with a tuning seed not among ``--seeds``.
 
@@ -37,12 +37,12 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym.active import active_lqg, converged_model
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.evaluation import score_task
-from ropesway_gym.experiments.stats import mean_interval
-from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import TASKS, Task
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import score_task
+from ropesway_gym.evaluation.stats import mean_interval
+from ropesway_gym.evaluation.tasks import TASKS, Task
+from ropesway_gym.experiments.active import active_lqg, converged_model
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -57,7 +57,7 @@ def fingerprint(scenario: str, plant: str) -> dict[str, Any]:
 
 
 def all_fingerprints() -> dict[str, Any]:
-    from ropesway_gym.scenarios import SCENARIOS
+    from ropesway_gym.excitation.scenarios import SCENARIOS
 
     return {f"{s}/{p}": fingerprint(s, p) for s in SCENARIOS for p in ("paper", "converged")}
 

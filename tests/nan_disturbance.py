@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ropesway_gym.disturbances import Disturbance
+from ropesway_gym.physics.disturbances import Disturbance
 
 
 class NaNAfter(Disturbance):

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import optuna
 
-from ropesway_gym import sweeps
+from ropesway_gym.rl import sweeps
 
 BEAT = {"heartbeat": 0.5, "grace": 5.0, "poll": 0.2}
 

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from ropesway_gym.actuator import Actuator, BatchActuator, DampingMapping
-from ropesway_gym.model import RopeModel
+from ropesway_gym.devices.actuator import Actuator, BatchActuator, DampingMapping
+from ropesway_gym.devices.sensors import StateNoise, SwaySensors
 from ropesway_gym.params import RopeParams
-from ropesway_gym.sensors import StateNoise, SwaySensors
+from ropesway_gym.physics.model import RopeModel
 
 
 @given(a=st.floats(-1.0, 1.0), c_max=st.floats(1e2, 1e8), decades=st.floats(0.5, 8.0))

@@ -22,7 +22,7 @@ import pytest
 from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
-from ropesway_gym.learned import run_files, zoo_name
+from ropesway_gym.rl.agents import run_files, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
@@ -73,7 +73,7 @@ def test_evaluate_is_the_single_env_episode_loop() -> None:
     episode loop that recorded the evaluations gives (here 300 decisions of the SAC agent)."""
     import gymnasium as gym
 
-    from ropesway_gym.learned import load_agent
+    from ropesway_gym.rl.agents import load_agent
 
     agent_dir = ROOT / "agents" / "sac" / "RopeSway-PaperRandom-v0_1"
     got = ship.evaluate(agent_dir, [20_000], steps=300)

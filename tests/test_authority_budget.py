@@ -9,7 +9,7 @@ import pytest
 from script_loader import load_script
 
 from ropesway_gym.params import RopeParams
-from ropesway_gym.reference import hanging_rope_eigenvalue
+from ropesway_gym.physics.pde import hanging_rope_eigenvalue
 
 ab = load_script("authority_budget", "baselines/authority_budget.py")
 

@@ -92,7 +92,8 @@ def test_profile_training_prints_shares() -> None:
 
 
 def test_simulate_is_the_single_env_episode_loop() -> None:
-    """A reproduction run (``ropesway_gym.evaluation.rollout`` on one seed) is, bit for bit, the single-env loop it
+    """A reproduction run (``ropesway_gym.evaluation.episodes.rollout`` on one seed) is, bit for bit, the single-env
+    loop it
     replaced: the series at the decision instants, t = 0 included."""
     import gymnasium as gym
 

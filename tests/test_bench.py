@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ropesway_gym.evaluation.tasks import Task
 from ropesway_gym.experiments import bench
 from ropesway_gym.experiments.bench import BENCH, BenchTask, Leaderboard, agent_config, normalise, with_task
-from ropesway_gym.tasks import Task
 
 ROOT = Path(__file__).resolve().parents[1]
 #: A short paper-plant task: 10 s of test 2's forcing, RMS sway, 2 validation and 2 test seeds.
@@ -111,10 +111,10 @@ def test_ropesway_list_names_ids_tasks_and_references(capsys: pytest.CaptureFixt
 
 
 def test_wind_heldout_sways_the_building_over_other_terrains() -> None:
-    from ropesway_gym.building import BuildingParams, force_spectrum
     from ropesway_gym.config import plant_model
-    from ropesway_gym.scenarios import get_scenario
-    from ropesway_gym.wind import ALPHA_CITY, KAPPA_CITY
+    from ropesway_gym.excitation.building import BuildingParams, force_spectrum
+    from ropesway_gym.excitation.scenarios import get_scenario
+    from ropesway_gym.excitation.wind import ALPHA_CITY, KAPPA_CITY
 
     model = plant_model(BENCH["wind_heldout_1200s"].task.config)
     sc = get_scenario("wind_heldout")

@@ -25,8 +25,10 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
 from ropesway_gym import RopeSwayEnv, RopeSwayVectorEnv
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.disturbances import (
+from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.disturbances import (
     Disturbance,
     DisturbanceBank,
     Gust,
@@ -35,11 +37,9 @@ from ropesway_gym.disturbances import (
     Tabulated,
     TwoEnds,
 )
-from ropesway_gym.model import RopeModel, boundary_mixing
-from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import BatchPlant, PlantModel, RopePlant
-from ropesway_gym.reference import solve_deflection
-from ropesway_gym.scenarios import Episode, Scenario
+from ropesway_gym.physics.model import RopeModel, boundary_mixing
+from ropesway_gym.physics.pde import solve_deflection
+from ropesway_gym.physics.plant import BatchPlant, PlantModel, RopePlant
 
 Array = NDArray[np.float64]
 

@@ -24,17 +24,17 @@ import numpy as np
 import pytest
 
 import ropesway_gym  # noqa: F401
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel, fe_grid
-from ropesway_gym.disturbances import Gust, NoDisturbance
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import BatchPlant, RopePlant
-from ropesway_gym.reference import (
+from ropesway_gym.physics.converged import DEFAULT_ELEMENTS, ConvergedRopeModel, fe_grid
+from ropesway_gym.physics.disturbances import Gust, NoDisturbance
+from ropesway_gym.physics.pde import (
     damped_exponentials,
     hanging_rope_eigenvalue,
     solve_deflection,
     taut_string_frequency,
 )
+from ropesway_gym.physics.plant import BatchPlant, RopePlant
 
 T_STRING, RHO, L = 4292.0, 2.11, 390.0
 C_VALUES = (1e2, 1e3, 1e4, 1e5, 1e6)

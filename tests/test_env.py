@@ -245,8 +245,8 @@ def test_observation_history_layout() -> None:
 
 
 def test_custom_scenario_object() -> None:
-    from ropesway_gym.disturbances import Harmonic
-    from ropesway_gym.scenarios import Episode, Scenario
+    from ropesway_gym.excitation.scenarios import Episode, Scenario
+    from ropesway_gym.physics.disturbances import Harmonic
 
     tuned = Scenario(
         "tuned",

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from ropesway_gym.config import EnvConfig
+from ropesway_gym.control.observer import FEATURES
+from ropesway_gym.control.policies import make_reference
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.observer import FEATURES
-from ropesway_gym.policies import make_reference
-from ropesway_gym.tasks import get_task
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.tasks import get_task
 
 WIND = get_task("wind_1200s").config.replace(scenario="wind_random")
 CONFIGS = {"converged, wind_random": WIND, "paper, random": EnvConfig(scenario="random")}

@@ -10,10 +10,10 @@ import pytest
 
 from ropesway_gym import RopeSwayEnv
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.disturbances import NoDisturbance
-from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.policies import ReferencePolicy, make_reference
-from ropesway_gym.scenarios import Episode, Scenario
+from ropesway_gym.control.policies import ReferencePolicy, make_reference
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout
+from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.physics.disturbances import NoDisturbance
 
 
 def single_env_loop(policy: Any, config: EnvConfig, seed: int, steps: int) -> dict[str, list[float]]:

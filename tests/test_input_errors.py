@@ -12,8 +12,8 @@ from nan_disturbance import NaNAfter
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym import RopeParams, RopeSwayEnv, RopeSwayVectorEnv
-from ropesway_gym.disturbances import Gust, Harmonic, NoDisturbance, Sines
-from ropesway_gym.scenarios import Episode, Scenario
+from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.physics.disturbances import Gust, Harmonic, NoDisturbance, Sines
 
 # ---------------------------------------------------------------- 1. scenarios sampling a bad initial state
 

@@ -12,12 +12,12 @@ from nan_disturbance import NaNAfter
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from ropesway_gym.actuator import Actuator
-from ropesway_gym.disturbances import DisturbanceBank, Gust, Harmonic, NoDisturbance
-from ropesway_gym.integrator import ModalGaussLegendre
-from ropesway_gym.model import RopeModel
+from ropesway_gym.devices.actuator import Actuator
 from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import RopePlant
+from ropesway_gym.physics.disturbances import DisturbanceBank, Gust, Harmonic, NoDisturbance
+from ropesway_gym.physics.integrator import ModalGaussLegendre
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.plant import RopePlant
 
 C_MAX = 1.0e6
 DT = 0.01

@@ -202,8 +202,8 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     damping, car mass) as well as noise and delay; tested on held-out ropes between the training ones and on the
     nominal rope, under nominal noise and delay. The references run on the held-out ropes."""
     from ropesway_gym.config import EnvConfig
-    from ropesway_gym.evaluation import rollout
-    from ropesway_gym.policies import make_reference
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import rollout
     from ropesway_gym.rl import training as train
     cmd = study.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
@@ -229,8 +229,8 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     ``wind_random`` episodes of both ropes (``c_p = 0`` and ``LOW_C_P``), noise and delay randomised; tested on the
     two 1200-s wind tasks under nominal noise and delay, scored by sway (lower better)."""
     from ropesway_gym.config import EnvConfig
+    from ropesway_gym.evaluation.tasks import LOW_C_P, get_task
     from ropesway_gym.rl import training as train
-    from ropesway_gym.tasks import LOW_C_P, get_task
     cmd = study.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
     assert cmd[cmd.index("--task") + 1] == "wind_1200s"
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
@@ -322,8 +322,8 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
 
 def test_every_shipped_plant_trains_on_its_registered_family() -> None:
     """A plant's runs train on exactly the env of its family's id (what ``rl_zoo3.train --env <id>`` makes)."""
-    from ropesway_gym.learned import make_kwargs
-    from ropesway_gym.tasks import FAMILIES
+    from ropesway_gym.evaluation.tasks import FAMILIES
+    from ropesway_gym.rl.agents import make_kwargs
 
     assert set(study.PLANT_FAMILY) == set(study.PLANTS) - set(study.NOT_SHIPPED)
     for plant, family in study.PLANT_FAMILY.items():

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.metrics import envelope_peaks, equivalent_damping
-from ropesway_gym.policies import make_reference
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.metrics import envelope_peaks, equivalent_damping
+from ropesway_gym.physics.converged import ConvergedRopeModel
 
 W1 = 2 * np.pi * 0.0777
 

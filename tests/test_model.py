@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 from scipy.special import j0, y0
 
-from ropesway_gym.model import BoundaryMotion, ModeIntegrals, RopeModel, forcing, galerkin_matrices, psi
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.model import BoundaryMotion, ModeIntegrals, RopeModel, forcing, galerkin_matrices, psi
 
 TABLE1 = RopeParams()
 
@@ -168,7 +168,7 @@ def test_K_positive_definite_for_any_rope(rho: float, l: float, m_e: float, frac
 
 
 def test_moving_car_terms_vanish_when_static() -> None:
-    from ropesway_gym.model import Kinematics
+    from ropesway_gym.physics.model import Kinematics
 
     a = galerkin_matrices(TABLE1, 3)
     b = galerkin_matrices(TABLE1, 3, Kinematics(TABLE1.l, 0.0, 0.0, 0.0))

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from scipy.integrate import simpson
 
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.model import BoundaryMotion, Kinematics, RopeModel, galerkin_matrices, psi
-from ropesway_gym.moving import CarTrip, MovingElements, MovingModes, energy, energy_rates, simulate
 from ropesway_gym.params import RopeParams
-from ropesway_gym.reference import solve_moving_pde
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.model import BoundaryMotion, Kinematics, RopeModel, galerkin_matrices, psi
+from ropesway_gym.physics.moving_model import CarTrip, MovingElements, MovingModes, energy, energy_rates, simulate
+from ropesway_gym.physics.pde import solve_moving_pde
 
 P = RopeParams()
 P0 = replace(P, c_p=0.0)
@@ -250,7 +250,7 @@ def test_gauss_steps_match_an_adaptive_solver() -> None:
     p = replace(P, H=402.8)
     trip = _trip()
     roof = lambda t: (0.1 * np.sin(0.6 * t), 0.06 * np.cos(0.6 * t), -0.036 * np.sin(0.6 * t))  # noqa: E731
-    from ropesway_gym.moving import building_ends
+    from ropesway_gym.physics.moving_model import building_ends
 
     ends = building_ends(p, trip, roof)
     t = np.linspace(0.0, 10.0, 11)

@@ -11,8 +11,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PHYSICS = [
-    "params", "model", "integrator", "plant", "disturbances", "sensors", "actuator", "scenarios", "reference",
-    "statespace", "observer", "metrics", "tasks",
+    "params", "physics.model", "physics.integrator", "physics.plant", "physics.disturbances", "devices.sensors",
+    "devices.actuator", "excitation.scenarios", "physics.pde", "physics.statespace", "control.observer",
+    "evaluation.metrics", "evaluation.tasks",
 ]  # fmt: skip
 
 
@@ -56,3 +57,88 @@ def test_readme_agent_loading_example_runs() -> None:
     code = blocks[0] + blocks[1] + "print(action.shape, action.dtype)\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.split("\n")[-2] == "(1,) float32"
+
+
+# ----------------------------------------------------------------------------- the layers
+#: The package's layers, lowest first: a module imports only from its own layer or lower ones (its imports inside
+#: functions too). The package faces (``__init__.py``) are exempt; so is ``ropesway_gym`` itself, which
+#: registers the ids (``rl.agents`` imports it for that).
+LAYERS = (
+    ("_checks", "params"),
+    ("physics",),
+    ("excitation",),
+    ("devices",),
+    ("config",),
+    ("control",),
+    ("envs",),
+    ("evaluation",),
+    ("rl",),
+    ("experiments",),
+    ("cli",),
+)
+
+
+def _layer(dotted: str) -> int | None:
+    parts = dotted.split(".")
+    if parts[0] != "ropesway_gym" or len(parts) == 1:
+        return None
+    for i, names in enumerate(LAYERS):
+        if parts[1] in names:
+            return i
+    raise AssertionError(f"{dotted} is in no layer of LAYERS")
+
+
+def _violations(src: Path) -> list[str]:
+    """Every import, in the modules under ``src`` (a ``ropesway_gym`` folder), of a higher layer than its own."""
+    import ast
+
+    bad = []
+    for path in sorted(src.rglob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        module = ".".join(path.relative_to(src.parent).with_suffix("").parts)
+        own = _layer(module)
+        assert own is not None
+        for node in ast.walk(ast.parse(path.read_text())):
+            names: list[str] = []
+            if isinstance(node, ast.ImportFrom) and node.module == "ropesway_gym":
+                names = [f"ropesway_gym.{a.name}" for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            for n in names:
+                layer = _layer(n)
+                if layer is not None and layer > own:
+                    bad.append(f"{module} (layer {own}) imports {n} (layer {layer})")
+    return bad
+
+
+def test_imports_point_down_the_layers() -> None:
+    bad = _violations(ROOT / "src" / "ropesway_gym")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_layers_check_catches_an_import_up(tmp_path: Path) -> None:
+    (tmp_path / "ropesway_gym" / "physics").mkdir(parents=True)
+    (tmp_path / "ropesway_gym" / "physics" / "model.py").write_text(
+        "def f():\n    from ropesway_gym.control.policies import make_reference\n"
+    )
+    assert _violations(tmp_path / "ropesway_gym") == [
+        "ropesway_gym.physics.model (layer 1) imports ropesway_gym.control.policies (layer 5)"
+    ]
+
+
+def test_module_paths_of_earlier_releases_still_import() -> None:
+    """``from ropesway_gym.policies import make_reference`` and the other paths users call keep working: each old
+    path is the very module that now holds its names."""
+    import importlib
+
+    import ropesway_gym
+
+    for old, new in ropesway_gym.MOVED.items():
+        assert importlib.import_module(f"ropesway_gym.{old}") is importlib.import_module(f"ropesway_gym.{new}"), old
+    from ropesway_gym.evaluation import rollout, score_task  # noqa: F401  (the old module's names)
+    from ropesway_gym.learned import load_agent  # noqa: F401
+    from ropesway_gym.policies import make_reference  # noqa: F401
+    from ropesway_gym.tasks import TASKS  # noqa: F401

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from ropesway_gym.model import RopeModel
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.model import RopeModel
 
 
 @pytest.mark.parametrize(

@@ -44,11 +44,11 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from ropesway_gym.disturbances import Disturbance, Gust, NoDisturbance
-from ropesway_gym.model import BoundaryMotion, RopeModel
 from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import RopePlant
-from ropesway_gym.reference import grid, natural_frequencies, solve_deflection, taut_string_damping_ratio
+from ropesway_gym.physics.disturbances import Disturbance, Gust, NoDisturbance
+from ropesway_gym.physics.model import BoundaryMotion, RopeModel
+from ropesway_gym.physics.pde import grid, natural_frequencies, solve_deflection, taut_string_damping_ratio
+from ropesway_gym.physics.plant import RopePlant
 
 Array = NDArray[np.float64]
 

@@ -11,7 +11,7 @@ from stable_baselines3.common.monitor import Monitor
 import ropesway_gym  # noqa: F401
 from ropesway_gym import RopeParams, RopeSwayEnv
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.policies import (
+from ropesway_gym.control.policies import (
     REFERENCES,
     ClippedLQRPolicy,
     ConstantDampingPolicy,
@@ -219,7 +219,7 @@ def test_batched_predict_equals_row_by_row(observation: str) -> None:
     """A batch (as a vector env gives) is the same law applied to each row, vectorised."""
     import gymnasium as gym
 
-    from ropesway_gym.policies import (
+    from ropesway_gym.control.policies import (
         ConstantDampingPolicy,
         LyapunovPolicy,
         LyapunovReconstructionPolicy,

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.disturbances import NoDisturbance
+from ropesway_gym.devices.actuator import BatchActuator
 from ropesway_gym.envs.rope_sway import RopeSwayEnv
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.scenarios import Episode, Scenario
+from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.physics.disturbances import NoDisturbance
 
 
 def test_per_damper_delays_match_fixed_delays() -> None:
@@ -110,7 +110,7 @@ def test_each_rope_variant_steps_as_an_env_of_that_rope(plant: str) -> None:
 
 
 def test_three_channel_ropes_keep_their_own_ratio_in_a_six_channel_batch() -> None:
-    from ropesway_gym.disturbances import DisturbanceBank, Harmonic, TwoEnds
+    from ropesway_gym.physics.disturbances import DisturbanceBank, Harmonic, TwoEnds
 
     bank = DisturbanceBank(2, f2_ratio=0.1)
     bank.set_f2_ratio(0, 0.3)

@@ -12,9 +12,9 @@ import pytest
 from gymnasium.error import DependencyNotInstalled
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
+from ropesway_gym.control.policies import ConstantDampingPolicy
+from ropesway_gym.envs.rendering import SCREEN_SIZE, RopeRenderer, damper_colour
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import ConstantDampingPolicy
-from ropesway_gym.rendering import SCREEN_SIZE, RopeRenderer, damper_colour
 
 pytest.importorskip("pygame")
 
@@ -186,7 +186,7 @@ def test_bad_render_mode_is_rejected():
 
 
 def test_pygame_is_imported_lazily():
-    code = "import sys, ropesway_gym, ropesway_gym.rendering; assert 'pygame' not in sys.modules"
+    code = "import sys, ropesway_gym, ropesway_gym.envs.rendering; assert 'pygame' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

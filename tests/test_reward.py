@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.core import DECAY_FLOOR, RopeSwayCore
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.policies import make_reference
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.envs.core import DECAY_FLOOR, RopeSwayCore
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.physics.converged import ConvergedRopeModel
 
 DECAY = {"scenario": "free_vibration", "plant": "converged", "n_elements": 50, "params": {"c_p": 0.0, "l_dp": 1.0}}
 

@@ -9,16 +9,16 @@ from script_loader import load_script
 
 import ropesway_gym  # noqa: F401  (registers the tasks)
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.converged import ConvergedRopeModel
+from ropesway_gym.control.observer import DamperObserver, clip_force, damper_point_model, lqr_gain, zoh
+from ropesway_gym.control.policies import make_reference
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.evaluation import rollout
-from ropesway_gym.metrics import equivalent_damping, steady_amplitude
-from ropesway_gym.model import RopeModel
-from ropesway_gym.observer import DamperObserver, clip_force, damper_point_model, lqr_gain, zoh
+from ropesway_gym.evaluation.episodes import rollout
+from ropesway_gym.evaluation.metrics import equivalent_damping, steady_amplitude
+from ropesway_gym.evaluation.tasks import TASKS, get_task
+from ropesway_gym.excitation.scenarios import first_frequency
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import make_reference
-from ropesway_gym.scenarios import first_frequency
-from ropesway_gym.tasks import TASKS, get_task
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.model import RopeModel
 
 DECAY = TASKS["decay_1m"].config
 
@@ -221,7 +221,7 @@ def test_design_model_is_the_reduced_statespace_model() -> None:
     """The observer's and the LQR's (S2) is ``statespace.plant_statespace``'s reduced modal model: the same ``A``
     and damper-force column of ``B`` for 3 retained modes."""
     from ropesway_gym.config import plant_model
-    from ropesway_gym.statespace import plant_statespace
+    from ropesway_gym.physics.statespace import plant_statespace
 
     m = damper_point_model(DECAY, 3)
     A, b = m.continuous()

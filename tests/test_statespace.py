@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.disturbances import Harmonic, NoDisturbance
-from ropesway_gym.model import BoundaryMotion, RopeModel
+from ropesway_gym.devices.sensors import SwaySensors
 from ropesway_gym.params import RopeParams
-from ropesway_gym.plant import BatchPlant
-from ropesway_gym.sensors import SwaySensors
-from ropesway_gym.statespace import StateSpace, modal_form, plant_statespace
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.disturbances import Harmonic, NoDisturbance
+from ropesway_gym.physics.model import BoundaryMotion, RopeModel
+from ropesway_gym.physics.plant import BatchPlant
+from ropesway_gym.physics.statespace import StateSpace, modal_form, plant_statespace
 
 EPS = np.finfo(float).eps
 DT = 0.01  # the env's sample

@@ -1,4 +1,4 @@
-"""Optuna studies shared by worker processes (ropesway_gym.sweeps, sweep.py): every grid run trained exactly once
+"""Optuna studies shared by worker processes (ropesway_gym.rl.sweeps, sweep.py): every grid run trained exactly once
 by two concurrent workers, a killed worker's trial failed and retried, a search stopped at its number of trials;
 SQLite and journal storage alike. The workers are tests/sweep_worker.py (toy runs that log their start and end)."""
 
@@ -17,7 +17,7 @@ from script_loader import load_script
 optuna = pytest.importorskip("optuna")
 from optuna.trial import TrialState  # noqa: E402
 
-from ropesway_gym import sweeps  # noqa: E402
+from ropesway_gym.rl import sweeps  # noqa: E402
 
 WORKER = Path(__file__).with_name("sweep_worker.py")
 STORAGES = ["sqlite", "journal"]

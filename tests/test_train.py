@@ -14,8 +14,8 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 import ropesway_gym  # noqa: F401
-from ropesway_gym.learned import SB3Agent, load_agent
 from ropesway_gym.rl import training as train
+from ropesway_gym.rl.agents import SB3Agent, load_agent
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -316,7 +316,8 @@ def test_load_agent_errors_name_the_parameter(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_validation_gives_the_returns_evaluate_policy_gave(algo: str) -> None:
-    """The validation by ``ropesway_gym.evaluation.rollout`` gives exactly what SB3's EvalCallback gave before: the
+    """The validation by ``ropesway_gym.evaluation.episodes.rollout`` gives exactly what SB3's EvalCallback gave
+    before: the
     float32 returns of ``evaluate_policy`` on the native vector env behind the SB3 adapter and ``VecMonitor``,
     reseeded, normalised with the training env's statistics; every time the same episodes."""
     from stable_baselines3.common.evaluation import evaluate_policy

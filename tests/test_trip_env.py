@@ -1,7 +1,8 @@
 """The moving car in the environment (issue 16): ``scenario="car_trip"``, the compiled trip plant, ``info["l"]`` and
 the reference policies that follow the car.
 
-The plant is checked against :func:`ropesway_gym.moving.simulate` with scipy's DOP853 at tight tolerances (which
+The plant is checked against :func:`ropesway_gym.physics.moving_model.simulate` with scipy's DOP853 at tight
+tolerances (which
 lands on the trip's knots; the env's fixed steps do not). The tolerances are the time-discretisation errors
 measured on this machine (in each docstring) times about 4: discretisation errors of 1e-8 and more, far above
 the floating-point differences between machines (~1e-13) and far below what a wrong term gives (of the order of the
@@ -19,13 +20,13 @@ import pytest
 
 import ropesway_gym  # noqa: F401  (registers RopeSway-v0)
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.disturbances import Harmonic
-from ropesway_gym.model import RopeModel, psi
-from ropesway_gym.moving import CarTrip, MovingModes, building_ends, simulate
+from ropesway_gym.control.policies import make_reference
+from ropesway_gym.excitation.scenarios import RESONANT_LENGTHS, get_scenario
 from ropesway_gym.params import RopeParams
-from ropesway_gym.policies import make_reference
-from ropesway_gym.scenarios import RESONANT_LENGTHS, get_scenario
-from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, damper_modes
+from ropesway_gym.physics.disturbances import Harmonic
+from ropesway_gym.physics.model import RopeModel, psi
+from ropesway_gym.physics.moving_model import CarTrip, MovingModes, building_ends, simulate
+from ropesway_gym.physics.moving_plant import SPEED_SCALE, TripElements, TripModes, damper_modes
 
 P = RopeParams()
 
@@ -63,10 +64,11 @@ def test_trip_plant_matches_an_adaptive_solver(n_modes: int) -> None:
 
 
 def test_element_kernel_is_the_moving_grid_step() -> None:
-    """TripElements' compiled step (block elimination) is :func:`ropesway_gym.moving.simulate`'s Gauss step with its
+    """TripElements' compiled step (block elimination) is :func:`ropesway_gym.physics.moving_model.simulate`'s Gauss
+    step with its
     banded solve, at the same fixed steps, through a trip's knots with the building moving: the same arithmetic
     up to the order of operations (measured 4e-13 of the largest state entry, 40 and 200 elements)."""
-    from ropesway_gym.moving import _gauss_step
+    from ropesway_gym.physics.moving_model import _gauss_step
 
     trip = CarTrip(385.0, 60.0, t0=3.0)
     A, f, ph = 0.1, 0.09, 0.3
@@ -88,8 +90,8 @@ def test_element_kernel_is_the_moving_grid_step() -> None:
 def test_element_plant_at_rest_is_the_converged_plant() -> None:
     """With the car parked at the nominal length the moving grid is the static converged plant's grid: the same
     energy and sine coordinates for the same initial sway (the projections differ by the quadrature, 2e-5)."""
-    from ropesway_gym.converged import ConvergedRopeModel
-    from ropesway_gym.plant import BatchPlant
+    from ropesway_gym.physics.converged import ConvergedRopeModel
+    from ropesway_gym.physics.plant import BatchPlant
 
     q, qd = np.array([0.7, -0.2]), np.array([0.1, 0.05])
     static = BatchPlant(ConvergedRopeModel(P, 200, 2), 0.01)
@@ -188,8 +190,8 @@ def test_observer_laws_are_scheduled_over_the_length() -> None:
     """With a moving car the observer laws carry design models at SCHEDULE_LENGTHS: at a length on the grid the
     model is the static one of that rope (modes' signs fixed, ``beta_j (-1)^(j-1) > 0``), each rope selects the
     nearest, and over a trip the selection follows ``info["l"]``; ``follow_car=False`` keeps one model."""
-    from ropesway_gym.observer import damper_point_model
-    from ropesway_gym.policies import SCHEDULE_LENGTHS
+    from ropesway_gym.control.observer import damper_point_model
+    from ropesway_gym.control.policies import SCHEDULE_LENGTHS
 
     config = EnvConfig(scenario="car_trip")
     pol = make_reference("clipped_lqr", config)

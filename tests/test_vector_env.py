@@ -11,9 +11,9 @@ import pytest
 from nan_disturbance import NaNAfter
 
 import ropesway_gym  # noqa: F401
-from ropesway_gym.disturbances import Disturbance
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.scenarios import SCENARIOS, Episode, Scenario
+from ropesway_gym.excitation.scenarios import SCENARIOS, Episode, Scenario
+from ropesway_gym.physics.disturbances import Disturbance
 
 KEYS = ("sway_mid", "damper_velocity", "damping", "energy", "damping_cmd", "f1", "t")
 
@@ -170,7 +170,7 @@ def test_numerical_blowup_terminates_one_env_without_nan() -> None:
 def test_sb3_adapter_semantics_and_ppo() -> None:
     from stable_baselines3 import PPO
 
-    from ropesway_gym.sb3_vec import SB3VecEnvAdapter
+    from ropesway_gym.rl.vec_env import SB3VecEnvAdapter
 
     env = SB3VecEnvAdapter(RopeSwayVectorEnv(4, max_episode_steps=3, scenario="random"))
     env.seed(11)

@@ -21,12 +21,12 @@ import yaml
 from script_loader import load_script
 
 pytest.importorskip("stable_baselines3")
-from ropesway_gym.learned import PROJECT_KEYS, ZooLoader, load_agent, normalizes, read_zoo_yaml, run_files
+from ropesway_gym.rl.agents import PROJECT_KEYS, ZooLoader, load_agent, normalizes, read_zoo_yaml, run_files
 
 ROOT = Path(__file__).resolve().parents[1]
 ship = load_script("ship", "agents/ship.py")
 ENV = "RopeSway-v0"
-#: The training family of the shipped paper-plant agents (``ropesway_gym.tasks.FAMILIES["paper_random"]``).
+#: The training family of the shipped paper-plant agents (``ropesway_gym.evaluation.tasks.FAMILIES["paper_random"]``).
 SHIPPED_ENV = "RopeSway-PaperRandom-v0"
 #: As tests/test_agents.py: the allowed closed-loop deviation, in units of the measured 1-ulp spread.
 SAFETY = 10.0
@@ -245,7 +245,7 @@ def test_shipped_agent_is_what_zoo_trains_on_its_id(agent_dir: Path) -> None:
     episode length with its entry's ``env_kwargs`` over them (zoo's rule), with that entry's hyperparameters."""
     import gymnasium as gym
 
-    from ropesway_gym.tasks import FAMILIES
+    from ropesway_gym.evaluation.tasks import FAMILIES
 
     env_id, _, n = agent_dir.name.rpartition("_")
     assert n == "1" and env_id in {f.gym_id for f in FAMILIES.values()}, agent_dir

@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 pytest.importorskip("stable_baselines3")
-from ropesway_gym.learned import ALGOS, PROJECT_KEYS, read_zoo_yaml, zoo_name
 from ropesway_gym.rl import training as train
+from ropesway_gym.rl.agents import ALGOS, PROJECT_KEYS, read_zoo_yaml, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 FILES = sorted((ROOT / "agents" / "hyperparams").glob("*.yml"))

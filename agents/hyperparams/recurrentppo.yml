@@ -1,7 +1,7 @@
 # RecurrentPPO (sb3-contrib) hyperparameters in rl-baselines3-zoo's schema (see ppo.yml): one complete entry per
 # env id, `default` for an env with no entry; every key zoo does not read itself goes to the RecurrentPPO
 # constructor. Keys only train.py reads sit under `ropesway_gym`. An LSTM policy: the sensors are noisy and delayed,
-# and the classical answer is a state estimator (ropesway_gym.observer).
+# and the classical answer is a state estimator (ropesway_gym.control.observer).
 default: &default
   policy: MlpLstmPolicy
   n_timesteps: 1000000

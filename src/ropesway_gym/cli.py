@@ -33,8 +33,8 @@ def cmd_list(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import ropesway_gym  # noqa: F401  (registers the ids)
+    from ropesway_gym.control.policies import REFERENCES
     from ropesway_gym.experiments.bench import AGENTS_DIR, BENCH, CLASSICAL
-    from ropesway_gym.policies import REFERENCES
 
     print("Env ids (gymnasium.make):")
     for env_id, spec in gym.registry.items():
@@ -44,7 +44,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     print("\nBenchmark tasks (ropesway bench --tasks ...):")
     for name, b in BENCH.items():
         print(f"  {name:20s} [{b.model}] {b.task.description}")
-    print("\nReference policies (ropesway_gym.policies.make_reference):")
+    print("\nReference policies (ropesway_gym.control.policies.make_reference):")
     print("  " + ", ".join(REFERENCES) + "  (rows of the benchmark: zero, best passive, " + ", ".join(CLASSICAL) + ")")
     print(f"\nShipped agents ({AGENTS_DIR}):")
     if AGENTS_DIR.is_dir():

@@ -17,11 +17,11 @@ from typing import Any, Literal
 import numpy as np
 
 from ropesway_gym._checks import is_finite, is_int, is_name, require
-from ropesway_gym.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
-from ropesway_gym.model import RopeModel
+from ropesway_gym.devices.sensors import NoiseKind
+from ropesway_gym.excitation.scenarios import Scenario, get_scenario
 from ropesway_gym.params import RopeParams
-from ropesway_gym.scenarios import Scenario, get_scenario
-from ropesway_gym.sensors import NoiseKind
+from ropesway_gym.physics.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
+from ropesway_gym.physics.model import RopeModel
 
 PlantKind = Literal["paper", "converged"]
 ActionMode = Literal["normalized", "physical"]
@@ -34,7 +34,7 @@ class EnvConfig:
     """Arguments of ``RopeSway-v0`` (the ``RopeSwayEnv`` docstring says what each does).
 
     Attributes:
-        scenario: a name of :data:`ropesway_gym.scenarios.SCENARIOS` or a :class:`Scenario`.
+        scenario: a name of :data:`ropesway_gym.excitation.scenarios.SCENARIOS` or a :class:`Scenario`.
         params: the rope; None is Table 1 with the scenario's ``c_p`` (:attr:`rope`); a dict of
             :class:`RopeParams` fields is Table 1 with those changed (``{"c_p": 0.0, "l_dp": 3.0}``).
         plant: ``"paper"`` (the ``n_modes``-mode Galerkin plant) or ``"converged"`` (finite elements).
@@ -64,11 +64,12 @@ class EnvConfig:
         observation: ``"sway"`` (sensor history and previous action) or ``"state"`` (the paper's noisy ``q, q_dot``).
         n_history: sensor readings in the sway observation.
         estimate: ``observation="sway"`` only: the observation starts with the Kalman observer's estimates
-            (:class:`ropesway_gym.observer.ObserverFeatures`: the damper point's displacement and velocity, the
+            (:class:`ropesway_gym.control.observer.ObserverFeatures`: the damper point's displacement and velocity, the
             retained modes' deflection there, the first mode's mid-rope sway and velocity, predicted over the
             actuator's delay), what the observer laws act on, before the sensor history. No moving car.
         residual: ``estimate=True`` and ``action_space="normalized"`` only: the action is a residual on the clipped
-            negative-stiffness law computed from those estimates (:func:`ropesway_gym.observer.negative_stiffness`):
+            negative-stiffness law computed from those estimates
+            (:func:`ropesway_gym.control.observer.negative_stiffness`):
             the env adds it to that law's action, in normalised units, and clips the sum, so the zero action is the
             law itself (residual policy learning: Silver et al. 2018, Johannink et al. 2019).
         ctrl_cost_weight: weight of the effort term of the reward.

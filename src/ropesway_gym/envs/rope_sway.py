@@ -11,8 +11,8 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import real_array, require
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.core import BLOWUP_ENERGY, RopeSwayCore, spaces
-from ropesway_gym.plant import BatchPlant, RopePlant
+from ropesway_gym.envs.core import BLOWUP_ENERGY, RopeSwayCore, spaces
+from ropesway_gym.physics.plant import BatchPlant, RopePlant
 
 Array = NDArray[np.float64]
 _FIRST = np.zeros(1, np.intp)
@@ -31,7 +31,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``l_dp`` above the car, can only dissipate: the agent sets its coefficient ``U >= 0`` (N s/m). The
     rope is the Galerkin model ``M q'' + (C + C~ U) q' + K q = F(t) + F~(t) U`` of Benosman,
     "Semi-Active Control of the Sway Dynamics for Elevator Ropes" (arXiv 1501.04317), eq. (ODE_model),
-    with the sign and argument typos of its ``F~`` fixed (see ``ropesway_gym.model``).
+    with the sign and argument typos of its ``F~`` fixed (see ``ropesway_gym.physics.model``).
 
     The plant is sampled every ``dt`` (0.01 s): each sample the actuator applies the damping it was
     commanded ``delay_steps`` (5) samples earlier, through a first-order filter with a ``cutoff_hz``
@@ -64,7 +64,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     on each, then the previous action; shape ``(2 n_modes + 1,)``, clipped to the ``q`` of ``max_sway``
     in the first mode at mid-rope (and that times the highest natural angular frequency for ``q_dot``).
     ``estimate=True`` (sway observation, no moving car) puts five numbers in front of the readings: the Kalman
-    observer's estimates the observer laws act on (:class:`ropesway_gym.observer.ObserverFeatures`: the damper
+    observer's estimates the observer laws act on (:class:`ropesway_gym.control.observer.ObserverFeatures`: the damper
     point's displacement, velocity over ``omega_1`` and the retained modes' deflection there, the first mode's
     mid-rope sway and velocity over ``omega_1``, in m of mid-rope sway, bounded by ``5 max_sway``).
 
@@ -88,10 +88,11 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``q(0) = 20, q_dot(0) = 5`` in the first mode, ``c_p = 0``, no disturbance) or ``"random"`` (random
     initial sway up to 1.5 m and no, harmonic or gusty disturbance near the first frequency); the benchmark's
     held-out ``free_random``, ``disturbed_random``, ``disturbed_ood``; and the building families, where the rope's
-    ends move with the building's first mode under wind or ground motion (``ropesway_gym.building``):
+    ends move with the building's first mode under wind or ground motion (``ropesway_gym.excitation.building``):
     ``wind_along``, ``wind_across``, ``quake_records`` (FEMA P695, the ``ground`` extra), ``quake_long_period``,
     their mixture ``building_random`` for training and ``building_heldout`` outside its ranges, and
-    ``wind_resonant`` (``ropesway_gym.scenarios`` lists them all). The sensor history is filled with the first
+    ``wind_resonant`` (``ropesway_gym.excitation.scenarios`` lists them all). The sensor history is filled with the
+    first
     reading.
 
     ## Episode End
@@ -104,10 +105,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Arguments
 
-    ``scenario`` (a name above or a ``ropesway_gym.scenarios.Scenario`` of your own), ``params`` (a
+    ``scenario`` (a name above or a ``ropesway_gym.excitation.scenarios.Scenario`` of your own), ``params`` (a
     ``RopeParams``; default Table 1 with the scenario's ``c_p``; given, it is used as it is),
     ``plant`` (``"paper"``: the paper's ``n_modes``-mode Galerkin plant; ``"converged"``: the finite-element
-    plant of ``ropesway_gym.converged``, whose response to the damper is converged, with ``n_elements``
+    plant of ``ropesway_gym.physics.converged``, whose response to the damper is converged, with ``n_elements``
     elements, default 200; the same sensors, actuator, disturbances, scenarios, observation, action and reward,
     with ``q, q_dot`` in ``info`` and ``observation="state"`` the rope's coordinates on the first ``n_modes``
     sine modes, and its modal state in ``env.unwrapped.plant.z``), ``n_modes`` (2), ``dt`` (0.01 s),
@@ -249,7 +250,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                 'Calling render without specifying render_mode, e.g. gym.make("RopeSway-v0", render_mode="rgb_array")'
             )
             return None
-        from ropesway_gym.rendering import RopeRenderer
+        from ropesway_gym.envs.rendering import RopeRenderer
 
         if self._renderer is None:
             self._renderer = RopeRenderer(

@@ -1,6 +1,6 @@
 """The experiment layer: what the project measures, written once.
 
-* :mod:`~ropesway_gym.experiments.stats`: means and intervals over episodes (and, with rliable, over runs);
+* :mod:`~ropesway_gym.evaluation.stats`: means and intervals over episodes (and, with rliable, over runs);
 * :mod:`~ropesway_gym.experiments.stamp`: the machine, the versions and the git commit a result was made with;
 * :mod:`~ropesway_gym.experiments.bench`: the benchmark of record (``ropesway bench``): named tasks with their
   validation and test seeds, every classical reference and the best shipped agent per algorithm, one leaderboard.

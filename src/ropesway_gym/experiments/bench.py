@@ -10,13 +10,13 @@ resonance. Each task is run, one deterministic episode per test seed, by every r
   validation seeds (a sweep in quarter decades from 1 kN s/m to ``c_max``, refined around its best; never on test
   seeds);
 * the paper's ``control_1_t`` and ``control_2_t``; clipped LQR and clipped negative stiffness on the Kalman
-  observer (:mod:`ropesway_gym.observer`, gains tuned on ``decay_1m``);
+  observer (:mod:`ropesway_gym.control.observer`, gains tuned on ``decay_1m``);
 * per algorithm, the best shipped agent (``agents/<algo>/<id>_<N>``) of those trained for the task's family, chosen
   on the validation seeds, run with the observation it was trained with (its ``estimate``, ``n_history``, ...:
   :data:`INTERFACE`);
 * any user's run given with ``--agent NAME=PATH``, on the tasks of the plant it was trained on.
 
-Scores: the task's metric per episode (:func:`ropesway_gym.evaluation.score_task`): ``zeta_eq`` of a free decay
+Scores: the task's metric per episode (:func:`ropesway_gym.evaluation.episodes.score_task`): ``zeta_eq`` of a free decay
 (higher is better), the steady amplitude or RMS of a forced rope, the RMS sway of a paper-plant episode (m, lower is
 better); its mean over the test episodes with a 95% Student-t interval; the mean damping applied; and a
 **normalised score**, 0 for ``zero`` and 1 for the best passive damper (D4RL's convention), the interval mapped the
@@ -38,9 +38,9 @@ import numpy as np
 
 from ropesway_gym._checks import require
 from ropesway_gym.config import EnvConfig
+from ropesway_gym.evaluation.stats import mean_interval
+from ropesway_gym.evaluation.tasks import TASKS, Task
 from ropesway_gym.experiments.stamp import describe, stamp
-from ropesway_gym.experiments.stats import mean_interval
-from ropesway_gym.tasks import TASKS, Task
 
 #: The repository's shipped agents (``agents/`` beside ``src/``), when the package runs from a checkout.
 AGENTS_DIR = Path(__file__).resolve().parents[3] / "agents"
@@ -57,7 +57,7 @@ CLASSICAL: dict[str, tuple[str, dict[str, Any]]] = {
     "negative stiffness": ("negative_stiffness", {}),
 }
 #: The active bound's LQR weights tried on the validation seeds: ``(effort, decay rate 1/s)``
-#: (:func:`ropesway_gym.active.active_lqg`).
+#: (:func:`ropesway_gym.experiments.active.active_lqg`).
 ACTIVE_GRID = ((1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05))
 #: Zoo's algorithm folders of the shipped agents, and their labels.
 ALGO_LABELS = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "ppo_lstm": "RecurrentPPO"}
@@ -68,14 +68,15 @@ class BenchTask:
     """A task of the benchmark of record.
 
     Attributes:
-        task: the env's arguments, episode length, metric and window (:class:`ropesway_gym.tasks.Task`).
+        task: the env's arguments, episode length, metric and window (:class:`ropesway_gym.evaluation.tasks.Task`).
         model: which rope model, for the tables (``"paper (2 modes)"`` or ``"converged"``).
         validation: ``(first seed, episodes)`` that tune the passive damper and choose the agents.
         test: ``(first seed, episodes)`` that are scored. Disjoint from training (seeds from 0) and validation.
         agents: per algorithm (zoo's folder name), the shipped agents trained for this task's family, as paths
             under the agents folder; the best on the validation seeds is the algorithm's row.
         quick: the task shortened for ``--quick`` (a smoke run: its numbers rank nothing).
-        active: whether the active bound (:func:`ropesway_gym.active.active_lqg`) is a row: defined on a free
+        active: whether the active bound (:func:`ropesway_gym.experiments.active.active_lqg`) is a row: defined on a
+        free
             decay of the converged rope.
     """
 
@@ -165,7 +166,7 @@ BENCH: dict[str, BenchTask] = {
 @dataclass(frozen=True)
 class Row:
     """A policy of a task: a classical reference (``kind="reference"``: ``make_reference(name, config, **kwargs)``)
-    or an agent (``kind="agent"``: ``path``, a run folder that :func:`ropesway_gym.learned.load_agent` reads)."""
+    or an agent (``kind="agent"``: ``path``, a run folder that :func:`ropesway_gym.rl.agents.load_agent` reads)."""
 
     label: str
     kind: str
@@ -177,7 +178,7 @@ class Row:
 
 def agent_config(config: EnvConfig, path: str | Path) -> EnvConfig:
     """``config`` with what the agent in ``path`` sees and does (:data:`INTERFACE`) as it was trained."""
-    from ropesway_gym.learned import run_files
+    from ropesway_gym.rl.agents import run_files
 
     trained = run_files(path).make_kwargs()
     return config.replace(**{k: trained[k] for k in INTERFACE if k in trained})
@@ -185,7 +186,7 @@ def agent_config(config: EnvConfig, path: str | Path) -> EnvConfig:
 
 def agent_plant(path: str | Path) -> str:
     """The plant an agent was trained on: ``"paper"`` or ``"converged"``."""
-    from ropesway_gym.learned import run_files
+    from ropesway_gym.rl.agents import run_files
 
     return str(run_files(path).make_kwargs().get("plant", "paper"))
 
@@ -193,12 +194,12 @@ def agent_plant(path: str | Path) -> str:
 def build(row: Row, config: EnvConfig) -> tuple[Any, EnvConfig]:
     """The policy of ``row`` and the config it runs on (the task's; an agent's with its :data:`INTERFACE`). An
     agent whose observation does not fit raises ``ValueError`` naming it, before any episode."""
-    from ropesway_gym.policies import make_reference
+    from ropesway_gym.control.policies import make_reference
 
     if row.kind == "reference":
         return make_reference(row.name, config, **row.kwargs), config
     from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-    from ropesway_gym.learned import load_agent
+    from ropesway_gym.rl.agents import load_agent
 
     cfg = agent_config(config, row.path)
     agent = load_agent(row.path)
@@ -217,7 +218,7 @@ class PerEpisodeDamping:
     """Constant dampers, one per episode of a batch (N s/m): a passive sweep in one rollout."""
 
     def __init__(self, config: EnvConfig, dampings: Sequence[float] | np.ndarray) -> None:
-        from ropesway_gym.policies import make_reference
+        from ropesway_gym.control.policies import make_reference
 
         self._policy = make_reference("constant", config, damping=0.0)
         self.U = np.asarray(dampings, dtype=float)
@@ -230,7 +231,7 @@ class PerEpisodeDamping:
 # ---------------------------------------------------------------------------------------------- the units of work
 def _scores(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
     """Per episode: the task's metric (NaN where the episode cannot be scored, e.g. a blow-up) and the mean damping."""
-    from ropesway_gym.evaluation import score_task
+    from ropesway_gym.evaluation.episodes import score_task
 
     r = score_task(task, policy, seeds, config)
     values = np.where(r.terminated, np.nan, r.values)
@@ -278,7 +279,7 @@ def _choose(b: BenchTask, algo: str, paths: Sequence[str], quick: bool) -> dict[
 
 def _active(b: BenchTask, quick: bool) -> dict[str, Any]:
     """The active bound's weights of :data:`ACTIVE_GRID` best on the validation seeds (the first, unmeasured, quick)."""
-    from ropesway_gym.active import active_lqg
+    from ropesway_gym.experiments.active import active_lqg
 
     if quick:
         return {"effort": ACTIVE_GRID[0][0], "decay": ACTIVE_GRID[0][1], "validation": {}}
@@ -293,7 +294,7 @@ def _evaluate(b: BenchTask, row: Row, quick: bool) -> dict[str, Any]:
     t0 = time.perf_counter()
     task = b.run_task(quick)
     if row.kind == "active":
-        from ropesway_gym.active import active_lqg
+        from ropesway_gym.experiments.active import active_lqg
 
         r = active_lqg(task, row.kwargs["effort"], row.kwargs["decay"], b.seeds("test", quick))
         nan = [float("nan")] * len(r["per_seed"])
@@ -305,7 +306,7 @@ def _evaluate(b: BenchTask, row: Row, quick: bool) -> dict[str, Any]:
 
 def _loadable(algo: str) -> bool:
     """Whether the algorithm of zoo's folder name ``algo`` imports (SB3, and sb3-contrib for TQC, RecurrentPPO)."""
-    from ropesway_gym.learned import ZOO_ALGO_NAMES, algo_class
+    from ropesway_gym.rl.agents import ZOO_ALGO_NAMES, algo_class
 
     try:
         algo_class(ZOO_ALGO_NAMES.get(algo, algo))

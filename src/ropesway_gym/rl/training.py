@@ -6,12 +6,13 @@
 (``python train.py ...`` at the repository's top is the same command.) ``--env`` may be any registered id, e.g. a
 training family's (``RopeSway-DecayEstimate-v0``, ``ropesway list``), whose own entry in the yml then applies.
 
-``--task`` trains on a named task of ``ropesway_gym.tasks`` (the converged rope where the damper matters): its
+``--task`` trains on a named task of ``ropesway_gym.evaluation.tasks`` (the converged rope where the damper matters):
+its
 env kwargs and episode length go over the yml's ``env_kwargs``, and ``--env-kwargs`` over those.
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml``, in rl-baselines3-zoo's schema (``rl_zoo3.train -conf``
 reads the same files): the entry keyed by the env id, or ``default`` for an env with no entry (never merged at run
-time, as in zoo), plus the keys only this script reads (:data:`ropesway_gym.learned.PROJECT_KEYS`) from the file's
+time, as in zoo), plus the keys only this script reads (:data:`ropesway_gym.rl.agents.PROJECT_KEYS`) from the file's
 ``ropesway_gym`` entry, keyed the same way. Read with a safe loader; ``policy_kwargs`` is a mapping, not a string
 to evaluate. ``--env-kwargs`` and ``--hyperparams`` values are parsed as YAML scalars or flow collections
 (``n_steps=256``, ``net_arch=[64,64]``), never evaluated.
@@ -69,10 +70,10 @@ from stable_baselines3.common.vec_env import (
 
 import ropesway_gym
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.evaluation import config_and_steps, rollout
-from ropesway_gym.learned import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, algo_class, is_rope_env, make_kwargs
-from ropesway_gym.sb3_vec import SB3VecEnvAdapter
-from ropesway_gym.tasks import TASKS, get_task
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout
+from ropesway_gym.evaluation.tasks import TASKS, get_task
+from ropesway_gym.rl.agents import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, algo_class, is_rope_env, make_kwargs
+from ropesway_gym.rl.vec_env import SB3VecEnvAdapter
 
 #: The repository (this file is ``src/ropesway_gym/rl/training.py`` in it): its ``agents/hyperparams``.
 ROOT = Path(__file__).resolve().parents[3]
@@ -320,9 +321,9 @@ Validate = Callable[[BaseAlgorithm], tuple[list[Any], list[Any]]]
 
 
 def rope_validation(env_kwargs: dict[str, Any], n_episodes: int, seed: int) -> Validate:
-    """Validation on a RopeSway env (``env_kwargs``: all of them, as :func:`ropesway_gym.learned.make_kwargs` gives
+    """Validation on a RopeSway env (``env_kwargs``: all of them, as :func:`ropesway_gym.rl.agents.make_kwargs` gives
     them): ``n_episodes`` episodes from seeds ``seed + i``, stepped together in the native
-    vector env by :func:`ropesway_gym.evaluation.rollout`, deterministic, the observations normalised with the
+    vector env by :func:`ropesway_gym.evaluation.episodes.rollout`, deterministic, the observations normalised with the
     training env's statistics of the moment. Returns are summed in float32, as SB3's ``VecMonitor`` sums them for
     ``evaluate_policy``, which gave these numbers before (``tests/test_train.py`` checks they are the same)."""
     config, steps = config_and_steps(env_kwargs)
@@ -555,7 +556,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--env", default="RopeSway-v0")
     ap.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the yml)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--task", default=None, help="a task of ropesway_gym.tasks (its env kwargs and episode length)")
+    ap.add_argument("--task", default=None,
+                    help="a task of ropesway_gym.evaluation.tasks (its env kwargs and episode length)")  # fmt: skip
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="override entries of the yml")
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="where run folders go (default: runs)")

@@ -14,14 +14,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import require
-from ropesway_gym.actuator import BatchActuator, DampingMapping
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.converged import DEFAULT_ELEMENTS
-from ropesway_gym.model import RopeModel
-from ropesway_gym.observer import FEATURES, ObserverFeatures
-from ropesway_gym.plant import BatchPlant, PlantModel
-from ropesway_gym.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
-from ropesway_gym.trip import SPEED_SCALE, TripElements, TripModes, TripPlant
+from ropesway_gym.control.observer import FEATURES, ObserverFeatures
+from ropesway_gym.devices.actuator import BatchActuator, DampingMapping
+from ropesway_gym.devices.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
+from ropesway_gym.physics.converged import DEFAULT_ELEMENTS
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.moving_plant import SPEED_SCALE, TripElements, TripModes, TripPlant
+from ropesway_gym.physics.plant import BatchPlant, PlantModel
 
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
@@ -58,7 +58,7 @@ class RopeSwayCore:
         #: The paper's Galerkin model: its coordinates ``q`` are the scenarios', the state observation's and
         #: ``info``'s; for ``plant="paper"`` also the plant.
         self.model = RopeModel(self.params, c.n_modes)
-        #: The model the plant integrates and the sensors read (:class:`ropesway_gym.plant.PlantModel`).
+        #: The model the plant integrates and the sensors read (:class:`ropesway_gym.physics.plant.PlantModel`).
         self.plant_model: PlantModel = self.model if c.plant == "paper" else plant_model(c)
         #: ``reward="decay_rate"``: ``100 / (2 omega_1 T)``, T the decision period: a free decay at first-mode damping
         #: ratio zeta loses ``2 zeta omega_1 T`` of its log energy per decision, so the reward is zeta in percent.

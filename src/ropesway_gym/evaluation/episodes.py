@@ -6,11 +6,12 @@
 chosen ``info`` entries and the reward at every decision, and which decisions belong to each episode: an episode
 ends at its termination (a numerical blow-up) or truncation, and what the vector env's autoreset starts after it
 never reaches the traces. The policy is anything with Stable-Baselines3's ``predict``: its ``state`` goes back
-in at the next step and ``episode_start`` is True on the first one (:class:`ropesway_gym.policies.ReferencePolicy`
+in at the next step and ``episode_start`` is True on the first one
+(:class:`ropesway_gym.control.policies.ReferencePolicy`
 documents the hook for a policy with memory). No Stable-Baselines3 here.
 
 >>> from ropesway_gym.config import EnvConfig
->>> from ropesway_gym.policies import make_reference
+>>> from ropesway_gym.control.policies import make_reference
 >>> config = EnvConfig(scenario="free_vibration")
 >>> r = rollout(make_reference("zero", config), config, seeds=[0, 1], steps=5, keys=("sway_mid",))
 >>> r.traces["sway_mid"].shape, bool(r.alive.all()), r.lengths.tolist()
@@ -29,8 +30,8 @@ from numpy.typing import NDArray
 from ropesway_gym._checks import is_int, require
 from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-from ropesway_gym.metrics import equivalent_damping, steady_amplitude, steady_rms
-from ropesway_gym.tasks import Task
+from ropesway_gym.evaluation.metrics import equivalent_damping, steady_amplitude, steady_rms
+from ropesway_gym.evaluation.tasks import Task
 
 Array = NDArray[np.float64]
 
@@ -146,10 +147,11 @@ class TaskScores:
 def score_task(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> TaskScores:
     """One deterministic episode of ``policy`` per seed on ``task`` (or on ``config``, the task's with changes,
     for as many decisions as the task), each scored by the task's metric: a free decay by ``zeta_eq`` of
-    ``info["q"][:, 0]`` over the task's window (:func:`ropesway_gym.metrics.equivalent_damping`, at the plant's
+    ``info["q"][:, 0]`` over the task's window (:func:`ropesway_gym.evaluation.metrics.equivalent_damping`, at the
+    plant's
     first natural frequency), a harmonically forced task by the mid-rope sway's amplitude over the window
-    (:func:`ropesway_gym.metrics.steady_amplitude`), a randomly forced one by its RMS there
-    (:func:`ropesway_gym.metrics.steady_rms`)."""
+    (:func:`ropesway_gym.evaluation.metrics.steady_amplitude`), a randomly forced one by its RMS there
+    (:func:`ropesway_gym.evaluation.metrics.steady_rms`)."""
     cfg = task.config if config is None else config
     run = rollout(policy, cfg, list(seeds), task.steps, keys=("q", "sway_mid", "damping"))
     t = cfg.decision_period * np.arange(1, task.steps + 1)

@@ -21,10 +21,11 @@ damping and a benchmark measures noise. The tasks here take that share away:
 
 All keep the env's defaults otherwise: three laser sensors with +-1 cm uniform noise, the 10 Hz actuator filter,
 the 5-sample delay, decisions every 0.1 s, the converged plant of 200 elements. A free decay is scored by the
-equivalent first-mode damping ratio ``zeta_eq`` of ``info["q"][:, 0]`` (:func:`ropesway_gym.metrics.equivalent_damping`)
+equivalent first-mode damping ratio ``zeta_eq`` of ``info["q"][:, 0]``
+(:func:`ropesway_gym.evaluation.metrics.equivalent_damping`)
 over ``window``; the resonant task by the mid-rope sway's amplitude over ``window``
-(:func:`ropesway_gym.metrics.steady_amplitude`), whose drift says how steady it is; the wind tasks by the RMS
-mid-rope sway over the last third (:func:`ropesway_gym.metrics.steady_rms`), random forcing having no steady
+(:func:`ropesway_gym.evaluation.metrics.steady_amplitude`), whose drift says how steady it is; the wind tasks by the RMS
+mid-rope sway over the last third (:func:`ropesway_gym.evaluation.metrics.steady_rms`), random forcing having no steady
 amplitude. The episode length is
 ``steps`` (``seconds`` / 0.1 s) and may be changed for any of them (``Task.with_seconds``).
 

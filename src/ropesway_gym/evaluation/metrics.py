@@ -112,7 +112,7 @@ def steady_amplitude(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) ->
 
 def steady_rms(t: ArrayLike, x: ArrayLike, window: tuple[float, float]) -> float:
     """The RMS of ``x`` (e.g. ``info["sway_mid"]``, m) over the samples with ``t`` in ``window`` (s): the steady
-    sway of a rope under sustained random forcing (the building tasks of :mod:`ropesway_gym.tasks`)."""
+    sway of a rope under sustained random forcing (the building tasks of :mod:`ropesway_gym.evaluation.tasks`)."""
     lo, hi = window
     require(is_finite(lo) and is_finite(hi) and lo < hi, "window", window, "(t_start, t_end), t_start < t_end")
     t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)

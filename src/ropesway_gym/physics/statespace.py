@@ -7,20 +7,21 @@ python-control).
 The modal form
 --------------
 Both plant models reduce, for the static car, to N oscillators coupled only by the rank-one damper
-(:mod:`ropesway_gym.integrator`):
+(:mod:`ropesway_gym.physics.integrator`):
 
     rho eta'' + c_p eta' + diag(lam) eta + U beta (beta' eta') = (G0 + U G1) f(t),    f = (f1, f1', f1''),   (M)
 
 * the paper's Galerkin model (eq. (ODE_model), ``M q'' + (C + C~ U) q' + K q = F(t) + F~(t) U`` with
   ``M = rho I``, ``C = c_p I``, ``C~ = phi(y_d) phi(y_d)'``): ``K = V diag(lam) V'``, ``eta = V' q``,
   ``beta = V' phi(y_d)``, ``G0 f = V' F``, ``G1 f = V' F~``;
-* the converged finite-element model (:mod:`ropesway_gym.converged`): already modal, ``beta = V' e_d``.
+* the converged finite-element model (:mod:`ropesway_gym.physics.converged`): already modal, ``beta = V' e_d``.
 
 ``f1`` is the machine-room displacement of eq. (BC1), ``f2 = r f1`` follows from eq. (BC_relation), and
 ``U = k_dp`` (N s/m) is the damper coefficient of PDE (1). Units: ``eta`` in m^(3/2) (like ``q``: the deflection
 is ``w = sum_j q_j phi_j`` (eq. discretization_1) with ``phi_j`` in m^(-1/2)), ``lam`` in N/m^2, ``beta`` in m^(-1/2),
 ``G0, G1`` per unit of ``f``. :func:`modal_form` collects them from the plant-model protocol
-(:class:`ropesway_gym.plant.PlantModel`), the same quantities :class:`ropesway_gym.plant.BatchPlant` integrates.
+(:class:`ropesway_gym.physics.plant.PlantModel`), the same quantities :class:`ropesway_gym.physics.plant.BatchPlant`
+integrates.
 
 The damper as an input
 ----------------------
@@ -64,7 +65,7 @@ Modal truncation
 ``n_retained`` keeps the first (lowest) modes: ``A, B, C`` of the truncated model are the first modes' block of
 the full one, exactly (the modes are coupled only through ``beta``, whose entries are kept). Truncating the
 converged plant gives a reduced modal model for control design; it has no static correction, so it overstates the
-damping a damper near the car gives (:mod:`ropesway_gym.converged`, "Size and time step"): check a design on the
+damping a damper near the car gives (:mod:`ropesway_gym.physics.converged`, "Size and time step"): check a design on the
 full model.
 """
 
@@ -81,7 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 from ropesway_gym._checks import is_finite, is_int, require
 
 if TYPE_CHECKING:  # the protocol only: importing plant.py would import numba
-    from ropesway_gym.plant import PlantModel
+    from ropesway_gym.physics.plant import PlantModel
 
 Array = NDArray[np.float64]
 
@@ -90,7 +91,7 @@ DISTURBANCE_NAMES = ("f1", "f1_dot", "f1_ddot")
 
 
 # ---------------------------------------------------------------------------------------------- the modal form
-#: What :func:`modal_form` reads of a model: the plant-model protocol (:class:`ropesway_gym.plant.PlantModel`).
+#: What :func:`modal_form` reads of a model: the plant-model protocol (:class:`ropesway_gym.physics.plant.PlantModel`).
 _PROTOCOL = ("params", "lam", "beta", "from_q", "to_q", "forcing_basis", "mode_shapes", "own")
 
 
@@ -144,7 +145,8 @@ class ModalForm:
 
 def modal_form(model: PlantModel) -> ModalForm:
     """The modal form (M) of ``model`` (module docstring), read through the plant-model protocol
-    (:class:`ropesway_gym.plant.PlantModel`) that :class:`ropesway_gym.plant.BatchPlant` integrates, so the
+    (:class:`ropesway_gym.physics.plant.PlantModel`) that :class:`ropesway_gym.physics.plant.BatchPlant` integrates,
+    so the
     coordinates are the plant's: :class:`RopeModel` (static car; the eigen-coordinates ``eta = V' q`` of ``K``)
     or :class:`ConvergedRopeModel` (modal already). ``G0, G1`` are its ``forcing_basis()``: ``F + F~ U`` per unit
     of ``f``, with ``f2 = r f1`` (eq. (BC_relation)).

@@ -1,23 +1,27 @@
 r"""The moving car in the environment: ``n_envs`` ropes, each on its own car trip, stepped together in one compiled
 loop, on either plant.
 
-:class:`TripModes` is :class:`ropesway_gym.moving.MovingModes` (the Galerkin model with the moving modes
-``psi_j(y / l(t)) / sqrt(l(t))`` and the derived terms of :func:`ropesway_gym.model.galerkin_matrices`),
-:class:`TripElements` is :class:`ropesway_gym.moving.MovingElements` (linear elements on the grid that follows
-``l(t)``, the damper on a node), both in the form :class:`ropesway_gym.core.RopeSwayCore` steps: each sample the
-damper coefficient is held, and the two-stage Gauss-Legendre method of :func:`ropesway_gym.moving.simulate` advances
+:class:`TripModes` is :class:`ropesway_gym.physics.moving_model.MovingModes` (the Galerkin model with the moving modes
+``psi_j(y / l(t)) / sqrt(l(t))`` and the derived terms of :func:`ropesway_gym.physics.model.galerkin_matrices`),
+:class:`TripElements` is :class:`ropesway_gym.physics.moving_model.MovingElements` (linear elements on the grid that
+follows
+``l(t)``, the damper on a node), both in the form :class:`ropesway_gym.envs.core.RopeSwayCore` steps: each sample the
+damper coefficient is held, and the two-stage Gauss-Legendre method of
+:func:`ropesway_gym.physics.moving_model.simulate` advances
 ``M x'' + C x' + K x = F`` with the damper's terms and the matrices at the stage times. Those matrices are fixed
-pieces (the mode integrals of :class:`ropesway_gym.model.ModeIntegrals`; the grid's tridiagonal pieces) times
+pieces (the mode integrals of :class:`ropesway_gym.physics.model.ModeIntegrals`; the grid's tridiagonal pieces) times
 scalars of ``(l, l', l'', a)``, so a step assembles them without Python and solves the stage equations: a dense
 ``2 N`` solve for the modes, a block-tridiagonal one (2 x 2 blocks, O(N)) for the elements.
 
 The building: the machine room moves with the disturbance's first three channels ``(f1, f1', f1'')`` (the roof),
 and the car with the building's mode ``sin(pi h / (2 H))`` at its own height ``h = H - l(t)``, differentiated
-through ``l(t)`` (:func:`ropesway_gym.moving.building_ends`; ground motion is not modelled here, so the car
-scenarios draw wind and harmonic sway, not earthquakes). The car follows a :class:`~ropesway_gym.moving.CarTrip`.
+through ``l(t)`` (:func:`ropesway_gym.physics.moving_model.building_ends`; ground motion is not modelled here, so the
+car
+scenarios draw wind and harmonic sway, not earthquakes). The car follows a
+:class:`~ropesway_gym.physics.moving_model.CarTrip`.
 
 Steps are of fixed length (``dt / substeps``) and do not land on the trip's knots, where the jerk jumps; the
-tests measure what that costs against :func:`~ropesway_gym.moving.simulate`, which does land on them.
+tests measure what that costs against :func:`~ropesway_gym.physics.moving_model.simulate`, which does land on them.
 """
 
 from __future__ import annotations
@@ -28,11 +32,11 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from ropesway_gym.disturbances import Disturbance, DisturbanceBank
-from ropesway_gym.integrator import GL2_A, GL2_C
-from ropesway_gym.model import ModeIntegrals, dpsi, psi
-from ropesway_gym.moving import CarTrip, MovingElements
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.disturbances import Disturbance, DisturbanceBank
+from ropesway_gym.physics.integrator import GL2_A, GL2_C
+from ropesway_gym.physics.model import ModeIntegrals, dpsi, psi
+from ropesway_gym.physics.moving_model import CarTrip, MovingElements
 
 Array = NDArray[np.float64]
 
@@ -87,8 +91,9 @@ def _kinematics(knots: Array, states: Array, jerk: Array, t: Array, out: Array) 
 @njit(cache=True)
 def _ends(l: float, ld: float, ldd: float, roof: Array, H: float) -> tuple[float, float, float, float, float]:
     """The car end and the line from the roof motion ``roof = (x, x', x'')``: the car moves with the building's
-    mode at its height ``h = H - l`` (:func:`ropesway_gym.moving.building_ends`); returns ``f2'``, ``f2''`` and
-    ``D = f1 - f2`` with the slope rates of :func:`ropesway_gym.model.line_rates`."""
+    mode at its height ``h = H - l`` (:func:`ropesway_gym.physics.moving_model.building_ends`); returns ``f2'``,
+    ``f2''`` and
+    ``D = f1 - f2`` with the slope rates of :func:`ropesway_gym.physics.model.line_rates`."""
     x, xd, xdd = roof[0], roof[1], roof[2]
     k = math.pi / (2 * H)
     hd, hdd = -ld, -ldd
@@ -107,8 +112,8 @@ def _system(
     P: Array, OP: Array, M_out: Array, C_out: Array, K_out: Array, F_out: Array,
 ) -> None:  # fmt: skip
     """``M, C + U C~, K + U K~, F + U F~`` of the moving modes at ``(l, l', l'')`` with the roof motion ``roof``
-    (:func:`ropesway_gym.model.galerkin_matrices`, :func:`ropesway_gym.model.forcing`,
-    :func:`ropesway_gym.moving.building_ends`), written into the ``*_out`` arrays."""
+    (:func:`ropesway_gym.physics.model.galerkin_matrices`, :func:`ropesway_gym.physics.model.forcing`,
+    :func:`ropesway_gym.physics.moving_model.building_ends`), written into the ``*_out`` arrays."""
     rho, c_p, g, m_e, M_cs, l_dp, H, relative = con[0], con[1], con[2], con[3], con[4], con[5], con[6], con[7]
     n = P.size
     a = ldd  # the car's acceleration (CarTrip.kinematics)
@@ -219,7 +224,7 @@ def _element_system(
     d: int, M_out: Array, C_out: Array, K_out: Array, F_out: Array,
 ) -> None:  # fmt: skip
     """The moving grid's tridiagonal ``M, C, K`` (as (3, N) diagonals) and ``F`` at ``(l, l', l'')``: the sums of
-    fixed pieces of :meth:`ropesway_gym.moving.MovingElements.system` and its load."""
+    fixed pieces of :meth:`ropesway_gym.physics.moving_model.MovingElements.system` and its load."""
     rho, c_p, g, m_e, M_cs, l_dp, H, relative = con[0], con[1], con[2], con[3], con[4], con[5], con[6], con[7]
     n = F_out.size
     a = ldd
@@ -350,7 +355,7 @@ def _run_elements(
 
 class TripPlant:
     """``n_envs`` ropes with a moving car, each with its own car trip, time and disturbance: the part of
-    :class:`ropesway_gym.plant.BatchPlant` the env core uses. :class:`TripModes` (the paper plant) and
+    :class:`ropesway_gym.physics.plant.BatchPlant` the env core uses. :class:`TripModes` (the paper plant) and
     :class:`TripElements` (the converged plant) implement it.
 
     The state ``z`` has shape ``(n_envs, 2, N)``: the plant's coordinates and their rates. :meth:`energy` is the
@@ -433,7 +438,7 @@ class TripPlant:
     def run(self, U: Array) -> NDArray[np.intp]:
         """Advance ``K = U.shape[1]`` samples, damper ``U[:, k]`` held over sample k. Returns, per rope, the first
         sample after which its state is not finite (-1 if none): that rope stops there, with that state and the time
-        at the end of that sample (as :meth:`ropesway_gym.plant.BatchPlant.run`)."""
+        at the end of that sample (as :meth:`ropesway_gym.physics.plant.BatchPlant.run`)."""
         K = U.shape[1]
         f = np.ascontiguousarray(self.disturbances.grid(self.t, K, self.dt, self._sub)[..., :3])
         z = self.z.copy()
@@ -474,7 +479,8 @@ class TripPlant:
 
 
 class TripModes(TripPlant):
-    """The paper plant with a moving car: :class:`~ropesway_gym.moving.MovingModes` of ``n_modes`` modes; ``z[i] =
+    """The paper plant with a moving car: :class:`~ropesway_gym.physics.moving_model.MovingModes` of ``n_modes``
+    modes; ``z[i] =
     (q, q')``, the moving-mode coefficients (:class:`TripPlant` for the arguments)."""
 
     def __init__(self, params: RopeParams, n_modes: int, dt: float, substeps: int = 1, n_envs: int = 1) -> None:
@@ -529,7 +535,8 @@ class TripModes(TripPlant):
 
 
 class TripElements(TripPlant):
-    """The converged plant with a moving car: :class:`~ropesway_gym.moving.MovingElements` (``n_elements`` linear
+    """The converged plant with a moving car: :class:`~ropesway_gym.physics.moving_model.MovingElements`
+    (``n_elements`` linear
     elements on the grid that follows ``l(t)``, the damper on a node); ``z[i] = (a, a')``, the deflections at the
     interior nodes and their rates at the moving nodes. :attr:`q`, :attr:`q_dot` are the projections of the
     deflection and of the nodal rates on the first ``n_modes`` moving modes (trapezoidal rule on the nodes).

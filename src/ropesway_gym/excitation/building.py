@@ -1,5 +1,6 @@
 r"""The building that moves the rope: its first mode driven by ground acceleration or wind, giving the machine-room
-and car-floor motions ``f1``, ``f2`` of boundary conditions (2) as a :class:`~ropesway_gym.disturbances.Tabulated`
+and car-floor motions ``f1``, ``f2`` of boundary conditions (2) as a
+:class:`~ropesway_gym.physics.disturbances.Tabulated`
 disturbance (compiled, batched splines). numpy, scipy, and numba for the oscillator's recursion.
 
 Model
@@ -29,7 +30,7 @@ eq. (BC_relation) is this model's special case (3 channels); otherwise both ends
 * **Wind** (:func:`wind_motion`): ``x`` is stationary Gaussian, synthesised by FFT over one period ``T`` (3600 s by
   default, the averaging period of wind engineering): ``x = sum_k A_k cos(2 pi k t / T + theta_k)``, ``A_k = |H(f_k)|
   sqrt(2 S_P(f_k) / T) / M*``, random phases, ``H`` the mode's receptance. The record is periodic (periodic splines),
-  so episodes of any length see the same stationary process. Spectra: :mod:`ropesway_gym.wind`.
+  so episodes of any length see the same stationary process. Spectra: :mod:`ropesway_gym.excitation.wind`.
 
 The building is not moved by the rope (a rope of a few tonnes against a building of ``10^8`` kg).
 """
@@ -45,13 +46,13 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, real_array, require
-from ropesway_gym.disturbances import Tabulated
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.disturbances import Tabulated
 
 Array = NDArray[np.float64]
 WindKind = Literal["along", "across"]
 #: The terrain of the wind: ``(alpha, kappa)``, the mean profile's power-law exponent and Davenport's surface drag
-#: coefficient (:func:`ropesway_gym.wind.along_wind_force_spectrum`).
+#: coefficient (:func:`ropesway_gym.excitation.wind.along_wind_force_spectrum`).
 Terrain = tuple[float, float]
 
 #: Corner frequency of the high-pass through which ground records are integrated to displacement, Hz.
@@ -74,7 +75,7 @@ class BuildingParams:
         mass_per_height: mass per unit height, kg/m (5e5: a 50 m x 50 m floor plate at 200 kg/m^3).
         width: width facing the wind, m.
         drag: along-wind drag coefficient.
-        lift: effective RMS across-wind lift coefficient (:mod:`ropesway_gym.wind`).
+        lift: effective RMS across-wind lift coefficient (:mod:`ropesway_gym.excitation.wind`).
         strouhal: Strouhal number of the section (a square: about 0.1).
     """
 
@@ -176,10 +177,12 @@ def force_spectrum(
     building: BuildingParams, H: float, U_H: float, kind: WindKind, f: ArrayLike, terrain: Terrain | None = None
 ) -> Array:
     """The first mode's generalised wind force PSD (N^2/Hz) at ``f`` (Hz) for a building ``H`` m tall in wind of
-    mean roof speed ``U_H``: along-wind buffeting or across-wind shedding (:mod:`ropesway_gym.wind`). ``terrain``
+    mean roof speed ``U_H``: along-wind buffeting or across-wind shedding (:mod:`ropesway_gym.excitation.wind`).
+    ``terrain``
     ``(alpha, kappa)``: the mean profile's power-law exponent and Davenport's surface drag coefficient (None: a
-    city centre, :data:`ropesway_gym.wind.ALPHA_CITY` and :data:`~ropesway_gym.wind.KAPPA_CITY`)."""
-    from ropesway_gym import wind
+    city centre, :data:`ropesway_gym.excitation.wind.ALPHA_CITY` and
+    :data:`~ropesway_gym.excitation.wind.KAPPA_CITY`)."""
+    from ropesway_gym.excitation import wind
 
     alpha, kappa = (wind.ALPHA_CITY, wind.KAPPA_CITY) if terrain is None else terrain
 

@@ -3,7 +3,7 @@ correction, and the actuator's known delay and lag. numpy/scipy.
 
 The design model
 ----------------
-The first ``r`` modes of the plant's modal form (:func:`ropesway_gym.statespace.modal_form`, eq. (M)), plus the
+The first ``r`` modes of the plant's modal form (:func:`ropesway_gym.physics.statespace.modal_form`, eq. (M)), plus the
 static correction of the modes left out, where the damper acts. A point force ``F`` at ``y_d`` deflects the
 modes ``j > r`` quasi-statically by ``F beta_j / lam_j``, so the damper point sits at
 
@@ -23,7 +23,7 @@ lag of the modes' deflection ``s = beta_r' eta_r`` with time constant ``tau = g 
 A weak damper (``tau`` small) moves with the rope, a strong one locks the point and the segment between it and
 the car acts as a spring ``1 / g``; the optimal passive damper is near ``omega_1 g c = 1`` (``omega_1 g c_opt =
 0.99`` on the converged rope). Without (S1) a reduced modal model overstates the damper
-(:mod:`ropesway_gym.converged`), and a law that needs the damper's displacement or velocity cannot be written.
+(:mod:`ropesway_gym.physics.converged`), and a law that needs the damper's displacement or velocity cannot be written.
 
 For a known damping (S2)-(S3) are linear in ``x = (eta_r, eta_r', w_d)``. Each sample ``dt`` the observer
 advances ``x`` by ``expm(A(U) dt)`` for the damping ``U`` the actuator applies over that sample (the commands it
@@ -47,9 +47,9 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require
-from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.statespace import ModalForm, modal_form, zoh
+from ropesway_gym.devices.actuator import BatchActuator
+from ropesway_gym.physics.statespace import ModalForm, modal_form, zoh
 
 Array = NDArray[np.float64]
 
@@ -373,7 +373,8 @@ def negative_stiffness(est: DamperObserver, c_max: float, k_ratio: float = NS_K_
 class ObserverFeatures:
     """The observer laws' estimates as observation features (``EnvConfig(estimate=True)``): a
     :class:`DamperObserver` of the env's ropes, corrected with the readings the observation holds and advanced with
-    the commands the env applies, exactly as :class:`ropesway_gym.policies.ObserverPolicy` runs it, and predicted
+    the commands the env applies, exactly as :class:`ropesway_gym.control.policies.ObserverPolicy` runs it, and
+    predicted
     over the actuator's delay (the state a command given now meets).
 
     The features, :data:`FEATURES`, are in metres of first-mode sway at mid-rope so that they share the sensors'
@@ -418,7 +419,8 @@ class ObserverFeatures:
 
     def negative_stiffness(self, c_max: float) -> Array:
         """The clipped negative-stiffness law's command (n_envs,) on the estimates predicted over the delay, as
-        :class:`ropesway_gym.policies.NegativeStiffnessPolicy` gives it with its defaults (``residual=True``)."""
+        :class:`ropesway_gym.control.policies.NegativeStiffnessPolicy` gives it with its defaults
+        (``residual=True``)."""
         return negative_stiffness(self.observer.predicted(self.lead) if self.lead > 0 else self.observer, c_max)
 
     def values(self, idx: NDArray[np.intp]) -> Array:

@@ -1,7 +1,7 @@
 r"""Wind on a tall building: turbulence spectra and the first mode's generalised force spectra. numpy only.
 
 Two excitations, each a one-sided power spectral density of the generalised force ``P(t) = int_0^H p(z, t) phi(z) dz``
-of the building's first mode (N^2/Hz), which :mod:`ropesway_gym.building` turns into motion:
+of the building's first mode (N^2/Hz), which :mod:`ropesway_gym.excitation.building` turns into motion:
 
 * **Along-wind buffeting** (:func:`along_wind_force_spectrum`), quasi-steady and linearised: the fluctuating drag
   per unit height ``p = rho_a C_D B U(z) u(z, t)``, with the power-law mean profile ``U(z) = U_H (z / H)^alpha``,

@@ -3,9 +3,9 @@
 ``free_vibration`` and ``resonant`` are the paper's two tests (section 4); ``random`` is for training;
 ``free_random``, ``disturbed_random`` (the training distribution split by disturbance, evaluated on held-out
 seeds) and ``disturbed_ood`` (disturbances outside the training range) are for the benchmark; ``resonant_f1``
-drives the rope at its exact first frequency (the tasks of :mod:`ropesway_gym.tasks`).
+drives the rope at its exact first frequency (the tasks of :mod:`ropesway_gym.evaluation.tasks`).
 
-The building families move the rope's ends through the building's first mode (:mod:`ropesway_gym.building`):
+The building families move the rope's ends through the building's first mode (:mod:`ropesway_gym.excitation.building`):
 ``wind_along``, ``wind_across``, ``quake_records`` (FEMA P695 far-field training records; needs the ``ground``
 extra), ``quake_long_period`` and their mixture ``building_random`` are for training (the building's frequency
 0.8-1.25 times the rope's); ``building_heldout`` is the same mixture outside that: the building at 0.6-0.8 or
@@ -13,8 +13,10 @@ extra), ``quake_long_period`` and their mixture ``building_random`` are for trai
 every near-field one (:func:`heldout_record`). ``wind_resonant`` is sustained wind sway near the rope's frequency,
 for long episodes.
 
-``car_trip`` moves the car (:mod:`ropesway_gym.moving`): each episode is a trip through the length at which the
-rope resonates with the swaying building (:func:`_car_trip`); the env then runs :class:`ropesway_gym.trip.TripPlant`.
+``car_trip`` moves the car (:mod:`ropesway_gym.physics.moving_model`): each episode is a trip through the length at
+which the
+rope resonates with the swaying building (:func:`_car_trip`); the env then runs
+:class:`ropesway_gym.physics.moving_plant.TripPlant`.
 """
 
 from __future__ import annotations
@@ -27,11 +29,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import real_array, require
-from ropesway_gym.building import BuildingParams, quake_motion, wind_motion
-from ropesway_gym.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
-from ropesway_gym.model import RopeModel
-from ropesway_gym.moving import CarTrip
+from ropesway_gym.excitation.building import BuildingParams, quake_motion, wind_motion
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.disturbances import Disturbance, Gust, Harmonic, NoDisturbance
+from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.moving_model import CarTrip
 
 Array = NDArray[np.float64]
 
@@ -59,7 +61,7 @@ class Scenario:
         extras: optional packages its episodes need, as ``(module, extra)`` pairs: :meth:`check_extras` (called when
             an env is made) raises an ``ImportError`` naming the extra, rather than a reset deep into training.
         moving: its episodes have a car trip (:attr:`Episode.trip`): the env runs the moving-car plant
-            (:mod:`ropesway_gym.trip`).
+            (:mod:`ropesway_gym.physics.moving_plant`).
     """
 
     name: str
@@ -154,13 +156,13 @@ def _random(model: RopeModel, rng: np.random.Generator) -> Episode:
 
 def first_frequency(model: RopeModel) -> float:
     """The first natural frequency (Hz) of the undamped hanging rope of ``model.params``, exact (Bessel functions,
-    :func:`ropesway_gym.reference.hanging_rope_eigenvalue`): the frequency the converged plant converges to."""
+    :func:`ropesway_gym.physics.pde.hanging_rope_eigenvalue`): the frequency the converged plant converges to."""
     return _first_frequency(replace(model.params, c_p=0.0))
 
 
 @lru_cache(maxsize=64)
 def _first_frequency(p: RopeParams) -> float:
-    from ropesway_gym.reference import hanging_rope_eigenvalue
+    from ropesway_gym.physics.pde import hanging_rope_eigenvalue
 
     guess = 2j * np.pi * float(RopeModel(p, 1).natural_frequencies[0])
     return abs(hanging_rope_eigenvalue(p, 0.0, guess)) / (2 * np.pi)
@@ -245,7 +247,7 @@ def _quake(
 ) -> Episode:
     """A FEMA P695 record (the training records, or the held-out ones), through a drawn building (damping 2-5%),
     scaled to a peak roof displacement in :data:`ROOF_PEAK`; the rope at rest."""
-    from ropesway_gym.ground_motion import RECORD_SETS, fema_records
+    from ropesway_gym.excitation.ground_motion import RECORD_SETS, fema_records
 
     pool = [r for rs in RECORD_SETS for r in fema_records(rs) if heldout_record(rs, r.record_id) == heldout
             and not (rs == "nearfield" and not heldout)]  # fmt: skip
@@ -256,10 +258,11 @@ def _quake(
 
 
 def _long_period(model: RopeModel, rng: np.random.Generator, ratios: tuple[tuple[float, float], ...]) -> Episode:
-    """Long-period ground motion (:func:`ropesway_gym.ground_motion.long_period_acceleration`: predominant period
+    """Long-period ground motion (:func:`ropesway_gym.excitation.ground_motion.long_period_acceleration`: predominant
+    period
     2-10 s, 400-800 s of strong motion) through a drawn building (damping 2-5%), scaled to a peak roof displacement
     in :data:`ROOF_PEAK`; the rope at rest."""
-    from ropesway_gym.ground_motion import long_period_acceleration
+    from ropesway_gym.excitation.ground_motion import long_period_acceleration
 
     b = _building(model, rng, ratios, (0.02, 0.05))
     a = long_period_acceleration(rng, rng.uniform(2.0, 10.0), rng.uniform(400.0, 800.0))
@@ -341,7 +344,8 @@ def _car_trip(model: RopeModel, rng: np.random.Generator) -> Episode:
 
     The resonant length ``l_r`` is uniform in :data:`RESONANT_LENGTHS`, the building's frequency the ``n_modes``
     Galerkin rope's first at ``l_r``. Half the episodes the roof sways harmonically (0.05-0.15 m, random phase), half
-    in along-wind buffeting at 25-45 m/s (building damping 1-3%, :func:`ropesway_gym.building.wind_motion`). The car
+    in along-wind buffeting at 25-45 m/s (building damping 1-3%,
+    :func:`ropesway_gym.excitation.building.wind_motion`). The car
     waits 10-60 s, then travels between a length in ``[40, l_r - 60]`` m and one in ``[l_r + 20, 390]`` m, down or up
     with equal probability, peak speed 2-8 m/s, 1 m/s^2, 2 m/s^3 (:class:`CarTrip`). The rope starts at rest."""
     p = model.params

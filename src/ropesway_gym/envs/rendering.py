@@ -102,7 +102,7 @@ class RopeRenderer:
         params: the rope's parameters (length ``l``, damper height ``l_dp``, building height ``H``).
         render_mode: ``"rgb_array"`` (frames returned by :meth:`draw`) or ``"human"`` (a window).
         fps: frames per second of the ``"human"`` window's clock.
-        moving: the env's car moves (its plant a :class:`~ropesway_gym.trip.TripPlant`).
+        moving: the env's car moves (its plant a :class:`~ropesway_gym.physics.moving_plant.TripPlant`).
 
     Raises:
         gymnasium.error.DependencyNotInstalled: pygame is missing.

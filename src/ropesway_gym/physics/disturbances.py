@@ -5,8 +5,8 @@ A disturbance is an immutable function of time given by its ``channels``: 3, ``c
 end following eq. (BC_relation), ``f2 = f2_ratio f1`` (all the paper's disturbances); or 6, both ends moving
 independently, ``c = (f1, f1', f1'', f2, f2', f2'')`` (e.g. a building model, or a recorded signal of both ends).
 The boundary values are ``b = E c`` with the fixed mixing ``E`` (6 x channels) of
-:func:`ropesway_gym.model.boundary_mixing`: ``[[I3], [f2_ratio I3]]`` or ``I6``. ``d(t)`` returns ``c``,
-``d.boundary(t, f2_ratio)`` returns ``b``. Random disturbances are drawn by :mod:`ropesway_gym.scenarios`.
+:func:`ropesway_gym.physics.model.boundary_mixing`: ``[[I3], [f2_ratio I3]]`` or ``I6``. ``d(t)`` returns ``c``,
+``d.boundary(t, f2_ratio)`` returns ``b``. Random disturbances are drawn by :mod:`ropesway_gym.excitation.scenarios`.
 
 Each end is made of parts the batch evaluates in compiled loops, all environments at once
 (:class:`DisturbanceBank`): sums of sines under an optional envelope (:class:`Sines`; :class:`Harmonic`,
@@ -245,7 +245,8 @@ class Disturbance:
         return tuple(out)
 
     def boundary(self, t: float, f2_ratio: float) -> Array:
-        """The six boundary values ``b = E c`` at ``t`` (:func:`ropesway_gym.model.boundary_mixing`), written out:
+        """The six boundary values ``b = E c`` at ``t`` (:func:`ropesway_gym.physics.model.boundary_mixing`), written
+        out:
         ``(c, f2_ratio c)`` for 3 channels, ``c`` for 6."""
         c = np.asarray(self(t), dtype=float)
         return np.concatenate([c, f2_ratio * c]) if c.size == F1_CHANNELS else c
@@ -335,7 +336,8 @@ class Tabulated(Disturbance):
     and second derivatives. Outside ``[t[0], t[-1]]`` the motion is zero (held at rest: record from and back to
     rest for a continuous forcing), unless ``periodic``: then the record repeats with period ``t[-1] - t[0]``
     (its last samples must equal its first; the splines are periodic, so values and derivatives are continuous
-    across the seam), e.g. one period of a stationary process synthesised by FFT (:mod:`ropesway_gym.building`).
+    across the seam), e.g. one period of a stationary process synthesised by FFT
+    (:mod:`ropesway_gym.excitation.building`).
 
     Without ``f2`` the car follows eq. (BC_relation) (3 channels); with it both ends are as recorded (6).
     Checked when made: ``t`` finite, at least 4 samples, increasing and uniform (spacing equal to 1e-9 of it);

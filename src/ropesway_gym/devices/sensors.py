@@ -12,8 +12,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_name, real_array
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.model import RopeModel
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.model import RopeModel
 
 Array = NDArray[np.float64]
 NoiseKind = Literal["uniform", "gaussian", "none"]

@@ -2,7 +2,7 @@ r"""A converged rope plant: PDE (1) by piecewise-linear finite elements with a n
 
 Why this discretisation
 -----------------------
-The paper's model (:mod:`ropesway_gym.model`) is a Galerkin method with global sine modes. A point damper
+The paper's model (:mod:`ropesway_gym.physics.model`) is a Galerkin method with global sine modes. A point damper
 puts a slope jump into the rope at ``y_d = l - l_dp``, ``T(y_d) [w_y] = U w_t(y_d)``, which sines
 represent only at first order in 1 / N: the 2-mode plant promises ~100 times the damping a real rope
 gets, and 800 modes are still 5% off (physics notes, section 2). Here the same Galerkin (Ritz) method
@@ -30,13 +30,13 @@ Weak form of (1) in the deflection ``w`` of eq. (6) (``w = 0`` at both ends), ``
 
     rho eta'' + c_p eta' + diag(lambda) eta + U beta (beta' eta') = G0 f(t) + U G1 f(t),    beta = V' e_d,
 
-exactly the form :class:`ropesway_gym.integrator.ModalGaussLegendre` integrates at O(N) per step.
+exactly the form :class:`ropesway_gym.physics.integrator.ModalGaussLegendre` integrates at O(N) per step.
 
 Size and time step
 ------------------
 ``n_elements`` (default :data:`DEFAULT_ELEMENTS` = 200, i.e. 199 modes for the 1 m damper) uniform elements
 of ``h ~ l / n_elements``, on ``[0, y_d]`` and ``[y_d, l]`` separately. Measured on the paper's rope against
-the exact Bessel-function solution (:func:`ropesway_gym.reference.hanging_rope_eigenvalue`): first-mode
+the exact Bessel-function solution (:func:`ropesway_gym.physics.pde.hanging_rope_eigenvalue`): first-mode
 damping ratio within 1e-4 relative for every ``U`` in ``[1e2, 1e6]`` N s/m, natural frequencies within
 1.1e-3 up to mode 10 (0.8 Hz) and 4.4e-3 up to mode 20. The highest mode is 21 Hz, ``omega_max dt = 1.3``
 at the 0.01 s sampling: every mode is resolved by the 4th-order Gauss-Legendre step (its phase error there is
@@ -66,8 +66,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
-from ropesway_gym.model import BoundaryMotion, RopeModel, unit_forcing
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.model import BoundaryMotion, RopeModel, unit_forcing
 
 Array = NDArray[np.float64]
 
@@ -183,7 +183,7 @@ class ConvergedRopeModel:
     def forcing_basis(self, channels: int = 3) -> tuple[Array, Array]:
         """``G0, G1`` (N, channels): :meth:`forcing`, already modal, per unit of ``(f1, f1', f1'')`` (the car by eq.
         BC_relation), or of ``(f1, f1', f1'', f2, f2', f2'')`` for 6 channels (the plant-model protocol,
-        :class:`ropesway_gym.plant.PlantModel`; :func:`ropesway_gym.model.unit_forcing`)."""
+        :class:`ropesway_gym.physics.plant.PlantModel`; :func:`ropesway_gym.physics.model.unit_forcing`)."""
         return unit_forcing(self, channels)
 
     def own(self, eta: Array) -> Array:

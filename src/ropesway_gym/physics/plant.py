@@ -8,10 +8,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_int
-from ropesway_gym.disturbances import Disturbance, DisturbanceBank
-from ropesway_gym.integrator import GL2_C, ModalGaussLegendre
-from ropesway_gym.model import BoundaryMotion, RopeModel
 from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.disturbances import Disturbance, DisturbanceBank
+from ropesway_gym.physics.integrator import GL2_C, ModalGaussLegendre
+from ropesway_gym.physics.model import BoundaryMotion, RopeModel
 
 Array = NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 r"""Direct finite-difference solution of PDE (1) for the static car: an independent check of :mod:`model`.
 
-This module exists to validate the Galerkin model of :mod:`ropesway_gym.model` (matrices and forcing
+This module exists to validate the Galerkin model of :mod:`ropesway_gym.physics.model` (matrices and forcing
 of eq. (ODE_model_coefficients), in particular the sign of the damper's boundary-motion term
 ``F~``). It is written from PDE (1) and its boundary conditions (2) alone: it does not use the
 change of coordinates (6), the mode shapes or anything of ``model.py``/``plant.py``, and imports
@@ -75,7 +75,7 @@ from scipy.special import jv, yv
 from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
-#: ``f1(t) -> (f1, f1', f1'')`` in m, m/s, m/s^2, e.g. :class:`ropesway_gym.disturbances.Harmonic`.
+#: ``f1(t) -> (f1, f1', f1'')`` in m, m/s, m/s^2, e.g. :class:`ropesway_gym.physics.disturbances.Harmonic`.
 BoundaryFn = Callable[[float], tuple[float, float, float]]
 ProfileFn = Callable[[Array], ArrayLike]
 

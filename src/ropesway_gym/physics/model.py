@@ -98,9 +98,11 @@ printed terms do not: its ``K`` has ``-c_p nu (int xi psi_i psi_j' + I / 2)`` wh
 ``G(t)``; and its ``F~`` takes the line's velocity at fixed ``y`` (``+ xi_d nu D``) where the damper, moving with
 the car, sees it at fixed ``z`` (``- (1 - xi_d) nu D``). The derived terms are checked against numerical time
 derivatives of the moving modes, an independent finite-difference solution of (M1)
-(:func:`ropesway_gym.reference.solve_moving_pde`), the finite elements on a moving grid
-(:class:`ropesway_gym.moving.MovingElements`), the energy balance (E1) and the adiabatic invariant ``E / omega_1``
-of slow travel (``tests/test_moving_car.py``). :mod:`ropesway_gym.moving` integrates both plants along car trips;
+(:func:`ropesway_gym.physics.pde.solve_moving_pde`), the finite elements on a moving grid
+(:class:`ropesway_gym.physics.moving_model.MovingElements`), the energy balance (E1) and the adiabatic invariant ``E
+/ omega_1``
+of slow travel (``tests/test_moving_car.py``). :mod:`ropesway_gym.physics.moving_model` integrates both plants along
+car trips;
 the environment still runs the static car.
 """
 
@@ -374,7 +376,7 @@ class RopeModel:
         return self._F_basis @ bv, self._F_tilde_basis @ bv
 
     # ------------------------------------------------------------------ the plant-model protocol
-    # (ropesway_gym.plant.PlantModel): the modal form the integrator runs, in the eigen-coordinates of K.
+    # (ropesway_gym.physics.plant.PlantModel): the modal form the integrator runs, in the eigen-coordinates of K.
     @cached_property
     def _eig(self) -> tuple[Array, Array]:
         n = self.n_modes

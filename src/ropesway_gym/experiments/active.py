@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from ropesway_gym.actuator import BatchActuator
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.converged import ConvergedRopeModel
-from ropesway_gym.metrics import envelope_peaks, equivalent_damping
-from ropesway_gym.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
-from ropesway_gym.statespace import modal_form, plant_statespace, zoh
-from ropesway_gym.tasks import Task
+from ropesway_gym.control.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
+from ropesway_gym.devices.actuator import BatchActuator
+from ropesway_gym.evaluation.metrics import envelope_peaks, equivalent_damping
+from ropesway_gym.evaluation.tasks import Task
+from ropesway_gym.physics.converged import ConvergedRopeModel
+from ropesway_gym.physics.statespace import modal_form, plant_statespace, zoh
 
 
 def converged_model(config: EnvConfig) -> ConvergedRopeModel:

@@ -1,5 +1,5 @@
 """Reference policies behind Stable-Baselines3's ``predict``: the paper's two Lyapunov controllers, passive
-baselines, the semi-active laws on the Kalman observer of :mod:`ropesway_gym.observer` (clipped-optimal LQR,
+baselines, the semi-active laws on the Kalman observer of :mod:`ropesway_gym.control.observer` (clipped-optimal LQR,
 bang-bang, clipped negative stiffness), and :data:`REFERENCES`, the one registry the scripts build them from.
 
 Every policy is built from the environment's configuration, an :class:`~ropesway_gym.config.EnvConfig` (or, for
@@ -30,10 +30,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ropesway_gym.actuator import DampingMapping
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.model import RopeModel, psi
-from ropesway_gym.observer import (
+from ropesway_gym.control.observer import (
     FEATURES,
     NS_C,
     NS_K_RATIO,
@@ -44,7 +42,9 @@ from ropesway_gym.observer import (
     negative_stiffness,
     scheduled_models,
 )
-from ropesway_gym.trip import SPEED_SCALE, damper_modes
+from ropesway_gym.devices.actuator import DampingMapping
+from ropesway_gym.physics.model import RopeModel, psi
+from ropesway_gym.physics.moving_plant import SPEED_SCALE, damper_modes
 
 Array = NDArray[np.float64]
 #: SB3's recurrent state: whatever a policy with memory keeps between calls (None for the laws here).
@@ -70,7 +70,7 @@ class ReferencePolicy:
 
     A law with memory overrides :meth:`control` instead: it receives SB3's ``state`` and ``episode_start`` with
     each batch and returns the next state, which ``predict`` hands back (``evaluate_policy`` and
-    :func:`ropesway_gym.evaluation.rollout` pass it in again on the next step).
+    :func:`ropesway_gym.evaluation.episodes.rollout` pass it in again on the next step).
     """
 
     def __init__(self, config: Any) -> None:
@@ -205,7 +205,7 @@ class _ModalEstimator(ReferencePolicy):
         """``s = q_dot' C~ q_dot`` for each row of ``q_dot`` (B, n_d): the damper's velocity squared, the rate at which
         ``U`` takes the energy ``V``. With a moving car (``q`` and ``obs`` given) the damper's velocity is that of
         the moving modes, ``phi_d' q_dot + phi_d_t' q``, so ``s = q_dot' (C~ q_dot + K~ q)`` with ``C~``, ``K~`` of
-        :func:`ropesway_gym.model.galerkin_matrices` at the observed ``l``, ``l'``."""
+        :func:`ropesway_gym.physics.model.galerkin_matrices` at the observed ``l``, ``l'``."""
         if not self.moving:
             return np.einsum("bi,ij,bj->b", q_dot, self.C_tilde, q_dot)
         assert q is not None and obs is not None
@@ -276,13 +276,13 @@ class LyapunovReconstructionPolicy(_ModalEstimator):
 
 
 class ObserverPolicy(ReferencePolicy):
-    """Base of the semi-active laws on the estimated state: a :class:`ropesway_gym.observer.DamperObserver` per
+    """Base of the semi-active laws on the estimated state: a :class:`ropesway_gym.control.observer.DamperObserver` per
     batch, kept as SB3's recurrent ``state``, advanced with the commands given and corrected with each new sensor
     row; the law (:meth:`law`) acts on the state predicted ``lead`` samples ahead (None: the actuator's delay, so
     the command meets the state it was computed for).
 
     With a moving car the observer and the law are gain-scheduled: design models at :data:`SCHEDULE_LENGTHS`
-    (:func:`ropesway_gym.observer.scheduled_models`), each rope on the one nearest its observed length; with
+    (:func:`ropesway_gym.control.observer.scheduled_models`), each rope on the one nearest its observed length; with
     ``follow_car=False`` the nominal rope's model throughout (the ablation)."""
 
     def __init__(
@@ -348,7 +348,8 @@ SCHEDULE_LENGTHS = 40.0 * 1.1 ** np.arange(25)
 class NegativeStiffnessPolicy(ObserverPolicy):
     """Clipped negative stiffness: the desired force ``F = k w_d - c v_d`` on the estimated damper point, ``k =
     k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
-    :mod:`ropesway_gym.observer`, about ``T(l) / l_dp``), given where it dissipates. The default ``k_ratio`` is the
+    :mod:`ropesway_gym.control.observer`, about ``T(l) / l_dp``), given where it dissipates. The default ``k_ratio``
+    is the
     best of ``baselines/semi_active.py``'s tuning on ``decay_1m`` (grid 0.7-0.99, the last three within 2%: the damping
     grows as ``k`` nears the segment's stiffness, and at 1 the point is unrestrained)."""
 
@@ -405,7 +406,7 @@ class ClippedLQRPolicy(ObserverPolicy):
 #: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2), whose defaults are the
 #: paper's gains; ``clipped_lqr`` (clipped-optimal LQR, ``clip="bang_bang"`` for the bang-bang clip) and
 #: ``negative_stiffness`` (clipped negative stiffness), the semi-active laws on the Kalman observer of
-#: :mod:`ropesway_gym.observer`, whose defaults are tuned on the converged rope (``baselines/semi_active.py``).
+#: :mod:`ropesway_gym.control.observer`, whose defaults are tuned on the converged rope (``baselines/semi_active.py``).
 REFERENCES: dict[str, type[ReferencePolicy]] = {
     "zero": ZeroPolicy,
     "constant": ConstantDampingPolicy,

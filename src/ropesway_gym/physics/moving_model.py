@@ -1,6 +1,7 @@
 r"""The moving car: car trips, the rope of time-varying length on both plants, its energy balance.
 
-The derivation is in :mod:`ropesway_gym.model` (section "Moving car"): in the material coordinate ``z = l(t) - y``
+The derivation is in :mod:`ropesway_gym.physics.model` (section "Moving car"): in the material coordinate ``z = l(t)
+- y``
 (height above the car) PDE (1) is the static string (M1) on ``0 < z < l(t)``, whose top end moves through the
 sheave, and its energy obeys the balance (E1). This module holds what that needs beyond the static plants:
 
@@ -31,8 +32,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_banded
 
-from ropesway_gym.converged import fe_grid
-from ropesway_gym.model import (
+from ropesway_gym.params import RopeParams
+from ropesway_gym.physics.converged import fe_grid
+from ropesway_gym.physics.model import (
     BoundaryMotion,
     Kinematics,
     ModeIntegrals,
@@ -42,7 +44,6 @@ from ropesway_gym.model import (
     line_rates,
     psi,
 )
-from ropesway_gym.params import RopeParams
 
 Array = NDArray[np.float64]
 BoundaryFn = Callable[[float], BoundaryMotion]
@@ -157,7 +158,8 @@ class CarTrip:
         return np.where(after[..., None], np.array([self.l1, 0.0, 0.0, 0.0]), out)
 
     def kinematics(self, t: float) -> Kinematics:
-        """The rope's :class:`~ropesway_gym.model.Kinematics` at ``t``; the car's acceleration is ``a = l''``."""
+        """The rope's :class:`~ropesway_gym.physics.model.Kinematics` at ``t``; the car's acceleration is
+        ``a = l''``."""
         l, v, acc, _ = self.state(t)
         return Kinematics(float(l), float(v), float(acc), float(acc))
 
@@ -241,7 +243,7 @@ class MovingModes:
 class MovingElements:
     """The converged plant with a moving car: PDE (M1) by linear finite elements on a grid that follows ``l(t)``.
 
-    The grid is :func:`ropesway_gym.converged.fe_grid`'s at the length ``l_ref``, in heights above the car. The
+    The grid is :func:`ropesway_gym.physics.converged.fe_grid`'s at the length ``l_ref``, in heights above the car. The
     elements between the car and the damper keep their length (they ride with the car, and the damper stays on a
     node); the nodes above the damper keep their fraction ``eta`` of the span ``L = l - l_dp``, so they move at the
     mesh velocity ``w_m = (z - l_dp) mu``, ``mu = l' / L``. The hat functions move with the nodes,
@@ -254,7 +256,7 @@ class MovingElements:
     ``K_T = int T N_i' N_k'``, where ``A0 = int N_i eta N_k_eta deta`` and ``G0 = int eta^2 N_i_eta N_k_eta deta``
     on the stretched span (fixed). The ``rho`` stiffness term is ``rho (B' - G)``, the derivative of ``int N_i u_t``
     less ``int N_i_t u_t``, not ``rho int N_i N_k_tt``: the moving kinks make ``N_tt`` a measure. The forcing is that of
-    :func:`ropesway_gym.model.forcing` with ``N_k`` in place of ``phi_k``; the damper's node has ``N_t = 0``, so
+    :func:`ropesway_gym.physics.model.forcing` with ``N_k`` in place of ``phi_k``; the damper's node has ``N_t = 0``, so
     ``K~ = 0``. ``M0`` of the stretched span scales with ``L``, its ``K_T`` is affine in ``L`` and ``1 / L``: every
     matrix at time ``t`` is a sum of fixed tridiagonal matrices times scalars of ``(l, l', l'', a)``. The state is
     ``x = (a, a')`` (nodal deflections and their rates at the moving nodes).

@@ -14,7 +14,7 @@ r"""Ground acceleration: the FEMA P695 record sets and a stochastic model of lon
   motion estimated for Osaka and Kobe), ``f_f = f_g / 10``, under a smooth envelope: a ``sin^2`` rise, a plateau
   of ``duration`` (6.7 min and more in those estimates) and an exponential decay, tapered to zero. It is
   synthesised by FFT (random phases, spectral representation) and scaled afterwards (``S_0`` only sets units):
-  :mod:`ropesway_gym.building` scales every ground motion to a target roof displacement.
+  :mod:`ropesway_gym.excitation.building` scales every ground motion to a target roof displacement.
 """
 
 from __future__ import annotations
