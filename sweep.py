@@ -40,14 +40,12 @@ import numpy as np
 import optuna
 import torch
 
+from ropesway_gym.experiments import study as study_spec  # the study's runs: budgets, families, run directories
 from ropesway_gym.rl import sweeps
 
 ROOT = Path(__file__).resolve().parent
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
 
-
-sys.path[:0] = [str(ROOT / "baselines")]  # the study this one drives: learned_study.py
-import learned_study as study_spec  # noqa: E402  (its runs: budgets, training distributions, run directories)
 
 
 # ------------------------------------------------------------------------------------------------------ grid

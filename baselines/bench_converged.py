@@ -18,9 +18,9 @@ from typing import Any
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: one core, no BLAS threads for small products
 import gymnasium as gym
 import numpy as np
-from bench_vector import rate  # this folder is on sys.path when a script in it runs
 
 import ropesway_gym  # noqa: F401
+from ropesway_gym.experiments.speed import rate
 
 SIZES = (25, 50, 100, 200, 400, 800, 1600)
 

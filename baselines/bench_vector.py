@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 import tracemalloc
 from collections.abc import Callable
 
@@ -21,17 +20,7 @@ import numpy as np
 
 import ropesway_gym  # noqa: F401
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-
-
-def rate(step: Callable[[], object], n_envs: int, seconds: float) -> float:
-    """Env-steps per second of ``step`` (which advances ``n_envs`` env-steps), timed for about ``seconds``."""
-    for _ in range(3):
-        step()
-    calls, t0 = 0, time.perf_counter()
-    while (elapsed := time.perf_counter() - t0) < seconds:
-        step()
-        calls += 1
-    return calls * n_envs / elapsed
+from ropesway_gym.experiments.speed import rate
 
 
 def single(env_id: str, seconds: float, **kw: Any) -> float:

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from damping_convergence import zeta_1  # this folder is on sys.path when a script in it runs
 
 import ropesway_gym  # noqa: F401
 from ropesway_gym.params import RopeParams
@@ -104,12 +103,12 @@ def main() -> None:
     s_ex = hanging_rope_eigenvalue(p, 0.0, 2j * np.pi * default.natural_frequencies[0])
     for n in SINE_MODES:
         m = RopeModel(p, n)
-        z = np.array([zeta_1(m, c) for c in C_GRID])
+        z = np.array([m.damping_ratio(c) for c in C_GRID])
         curves[f"{n} sine modes" + (" (paper)" if n == 2 else "")] = z
         cb, zb = best(C_GRID, z)
         lines.append(
             f"| sine{' (paper plant)' if n == 2 else ''} | {n} | {cb:.3g} | {zb:.5f} | {zb / zb_ex:.2f} | "
-            f"{zeta_1(m, 4e4):.5f} | {m.natural_frequencies[0]:.5f} | {m.natural_frequencies[-1]:.2f} |"
+            f"{m.damping_ratio(4e4):.5f} | {m.natural_frequencies[0]:.5f} | {m.natural_frequencies[-1]:.2f} |"
         )
         print(lines[-1], flush=True)
     for n in ELEMENTS:

@@ -18,7 +18,6 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from scipy.sparse.linalg import eigs
 
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import RopeModel
@@ -27,20 +26,8 @@ from ropesway_gym.physics.pde import taut_string_damping_ratio
 C_GRID = np.logspace(2, 7, 61)
 
 
-def zeta_1(model: RopeModel, c: float) -> float:
-    """Damping ratio of the eigenvalue pair closest to the first undamped frequency."""
-    w1 = 2 * np.pi * model.natural_frequencies[0]
-    if model.n_modes <= 50:
-        lam = np.linalg.eigvals(model.A(c))
-        lam = lam[lam.imag > 0]
-        pick = lam[np.argmin(np.abs(np.abs(lam) - w1))]
-    else:  # shift-invert about i w1: the eigenvalue nearest the first mode
-        pick = eigs(model.A(c).astype(complex), k=1, sigma=1j * w1, return_eigenvectors=False)[0]
-    return float(-pick.real / abs(pick))
-
-
 def best_zeta(model: RopeModel) -> tuple[float, float]:
-    z = np.array([zeta_1(model, c) for c in C_GRID])
+    z = np.array([model.damping_ratio(c) for c in C_GRID])
     i = int(np.argmax(z))
     return float(z[i]), float(C_GRID[i])
 
@@ -66,7 +53,7 @@ def main() -> None:
     for n in args.modes:
         m = RopeModel(table1, n)
         z, c = best_zeta(m)
-        lines.append(f"| {n} | {z:.4f} | {c:.3g} | {zeta_1(m, 4e4):.4f} |")
+        lines.append(f"| {n} | {z:.4f} | {c:.3g} | {m.damping_ratio(4e4):.4f} |")
         print(lines[-1], flush=True)
 
     # Uniform string: with g -> 0 and m_e g = T the rope's own weight (rho L g) vanishes next to T.

@@ -22,19 +22,16 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import learned_study as study
-
 from ropesway_gym.config import plant_model
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import config_and_steps, rollout, score_task
 from ropesway_gym.evaluation.tasks import get_task
+from ropesway_gym.experiments import study
 from ropesway_gym.rl.agents import load_agent, run_files
 
 

@@ -15,6 +15,7 @@ pytest.importorskip("stable_baselines3")
 from rliable import metrics as rm
 
 study = load_script("learned_study", "baselines/learned_study.py")
+from ropesway_gym.experiments import study as spec  # noqa: E402  (the study's design, in the package)
 
 
 def test_probability_of_improvement_is_rliables() -> None:
@@ -30,16 +31,16 @@ def test_probability_of_improvement_is_rliables() -> None:
 
 
 def test_train_command_resumes_only_a_run_with_checkpoints(tmp_path: Path) -> None:
-    cmd, steps = study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)
+    cmd, steps = spec.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)
     assert steps == study.BUDGETS["decay_1m"]["sac"][0] // 2
     assert cmd[cmd.index("--timesteps") + 1] == str(steps) and cmd[cmd.index("--seed") + 1] == "3"
     assert "--resume" not in cmd
     assert cmd[cmd.index("--task") + 1] == "decay_1m" and "scenario=free_random" in cmd
     hp = cmd[cmd.index("--hyperparams") + 1 :]
-    assert "n_envs=8" in hp and "net_arch=[64, 64]" in hp and f"eval_freq={steps // study.N_VALIDATIONS}" in hp
+    assert "n_envs=8" in hp and "net_arch=[64, 64]" in hp and f"eval_freq={steps // spec.N_VALIDATIONS}" in hp
     (tmp_path / "decay_1m" / "sac" / "s3" / "checkpoints" / "step_100").mkdir(parents=True)
-    assert "--resume" in study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)[0]
-    paper = study.train_command(tmp_path, "paper", "ppo", 0, 1.0)[0]
+    assert "--resume" in spec.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)[0]
+    paper = spec.train_command(tmp_path, "paper", "ppo", 0, 1.0)[0]
     assert "--task" not in paper and paper[paper.index("--env-kwargs") + 1] == "scenario=random"
 
 
@@ -50,10 +51,10 @@ def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> No
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.rl import training as train
     for plant in ("building", "building_converged"):
-        cmd = study.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
+        cmd = spec.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
         assert "--task" not in cmd
         kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-        assert kv == study.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
+        assert kv == spec.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
         tests = study.test_tasks(plant)
         assert set(tests) == {"building_random", "building_heldout", "disturbed_ood"}
         for config, _, seeds in tests.values():
@@ -205,9 +206,9 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     from ropesway_gym.control.policies import make_reference
     from ropesway_gym.evaluation.episodes import rollout
     from ropesway_gym.rl import training as train
-    cmd = study.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
+    cmd = spec.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-    assert kv == study.TRAIN_ON["building_variants"]
+    assert kv == spec.TRAIN_ON["building_variants"]
     config = EnvConfig(**kv)
     ropes = config.rope_variants
     assert ropes is not None and len(ropes) == 16 and len({(r.l, r.c_p, r.m_e) for r in ropes}) == 16
@@ -231,10 +232,10 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.evaluation.tasks import LOW_C_P, get_task
     from ropesway_gym.rl import training as train
-    cmd = study.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
+    cmd = spec.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
     assert cmd[cmd.index("--task") + 1] == "wind_1200s"
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-    assert kv == study.TRAIN_ON["wind"]
+    assert kv == spec.TRAIN_ON["wind"]
     kwargs = study.train_env_kwargs("wind")
     assert kwargs.pop("max_episode_steps") == 3000
     config = EnvConfig(**kwargs)
@@ -249,25 +250,25 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.lower_is_better("wind") and not study.lower_is_better("decay_1m")
     assert study.strongest("wind") == "negative stiffness"
     # wind_estimate: the same tasks and training, the agents observing the observer's estimates in both
-    assert study.TRAIN_ON["wind_estimate"] == {**study.TRAIN_ON["wind"], "estimate": True}
+    assert spec.TRAIN_ON["wind_estimate"] == {**spec.TRAIN_ON["wind"], "estimate": True}
     for name, (c, _, _) in study.test_tasks("wind_estimate").items():
         assert c == get_task(name).config.replace(estimate=True)
     # decay_estimate: decay_1m's training and test, with the estimates; both keep the plain plants' references
-    assert study.TRAIN_ON["decay_estimate"] == {**study.TRAIN_ON["decay_1m"], "estimate": True}
+    assert spec.TRAIN_ON["decay_estimate"] == {**spec.TRAIN_ON["decay_1m"], "estimate": True}
     ((c, steps, seeds),) = study.test_tasks("decay_estimate").values()
     assert (
         c == get_task("decay_1m").config.replace(estimate=True) and seeds == study.test_tasks("decay_1m")["decay_1m"][2]
     )
     # decay_residual: decay_estimate's, the action a residual on negative stiffness
-    assert study.TRAIN_ON["decay_residual"] == {**study.TRAIN_ON["decay_estimate"], "residual": True}
+    assert spec.TRAIN_ON["decay_residual"] == {**spec.TRAIN_ON["decay_estimate"], "residual": True}
     ((c, _, seeds),) = study.test_tasks("decay_residual").values()
     assert c == get_task("decay_1m").config.replace(estimate=True, residual=True)
     assert seeds == study.test_tasks("decay_1m")["decay_1m"][2]
     # decay_long: decay_estimate's on the task's 600 s
-    assert study.TRAIN_ON["decay_long"] == {**study.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+    assert spec.TRAIN_ON["decay_long"] == {**spec.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
-    long = {**study.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
-    assert study.TRAIN_ON["decay_residual_long"] == long
+    long = {**spec.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
+    assert spec.TRAIN_ON["decay_residual_long"] == long
     same = {"wind_estimate": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
     assert study.SAME_REFERENCES == same
 

@@ -138,7 +138,8 @@ def test_module_paths_of_earlier_releases_still_import() -> None:
 
     for old, new in ropesway_gym.MOVED.items():
         assert importlib.import_module(f"ropesway_gym.{old}") is importlib.import_module(f"ropesway_gym.{new}"), old
-    from ropesway_gym.evaluation import rollout, score_task  # noqa: F401  (the old module's names)
     from ropesway_gym.learned import load_agent  # noqa: F401
     from ropesway_gym.policies import make_reference  # noqa: F401
     from ropesway_gym.tasks import TASKS  # noqa: F401
+
+    from ropesway_gym.evaluation import rollout, score_task  # noqa: F401  (the old module's names)

@@ -227,12 +227,7 @@ def _uniform_string() -> RopeParams:
 
 
 def _galerkin_zeta_1(n_modes: int, c: float) -> float:
-    model = RopeModel(_uniform_string(), n_modes)
-    lam = np.linalg.eigvals(model.A(c))
-    lam = lam[lam.imag > 0]
-    w1 = 2 * np.pi * model.natural_frequencies[0]
-    pick = lam[np.argmin(np.abs(np.abs(lam) - w1))]
-    return float(-pick.real / abs(pick))
+    return RopeModel(_uniform_string(), n_modes).damping_ratio(c)
 
 
 def test_krenk_solution_has_its_asymptotic_optimum() -> None:

@@ -365,6 +365,21 @@ class RopeModel:
         """State matrix of the first-order form for a damper coefficient ``U``."""
         return self._A0 + U * self._A1
 
+    def damping_ratio(self, c: float, mode: int = 1) -> float:
+        """Damping ratio ``-Re s / |s|`` of the eigenvalue ``s`` of :meth:`A` with a constant damper ``c`` that is
+        nearest mode ``mode``'s undamped frequency (as ``ConvergedRopeModel.damping_ratio``); above 50 modes by
+        shift-invert about ``i omega`` (scipy)."""
+        w = 2 * np.pi * self.natural_frequencies[mode - 1]
+        if self.n_modes <= 50:
+            lam = np.linalg.eigvals(self.A(c))
+            lam = lam[lam.imag > 0]
+            pick = lam[np.argmin(np.abs(np.abs(lam) - w))]
+        else:
+            from scipy.sparse.linalg import eigs
+
+            pick = eigs(self.A(c).astype(complex), k=1, sigma=1j * w, return_eigenvectors=False)[0]
+        return float(-pick.real / abs(pick))
+
     def b(self, boundary: BoundaryMotion, U: float) -> Array:
         """Input vector ``[0, M^-1 (F + F~ U)]`` of the first-order form."""
         F, F_tilde = self.forcing(boundary)

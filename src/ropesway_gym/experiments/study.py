@@ -1,0 +1,290 @@
+"""The learned-agents study's design: its set-ups ("plants"), their training families and budgets, run folders,
+the training command of one run, and the held-out test episodes; ``baselines/learned_study.py`` trains, evaluates
+and reports the runs, ``sweep.py`` drives the same runs as Optuna trials.
+
+A run is ``ropesway train`` (:mod:`ropesway_gym.rl.training`) with a plant's budget (:data:`BUDGETS`: env steps and
+overrides of the algorithm's yml) in ``<runs>/<plant>/<algo>/s<seed>/``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ropesway_gym.evaluation.tasks import RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
+
+#: The repository (its ``agents/hyperparams`` are the runs' yml; runs start there).
+ROOT = Path(__file__).resolve().parents[3]
+
+PLANTS = (
+    "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
+    "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+)  # fmt: skip
+#: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
+#: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
+DECAY_PLANTS = (
+    "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+)  # fmt: skip
+#: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
+#: the env
+#: kwargs their test episodes add to the scenario.
+SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
+    "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
+    "car_trip": {},
+}  # fmt: skip
+#: Plants scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
+#: is the one
+#: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
+TASK_PLANTS: dict[str, tuple[str, ...]] = {
+    "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
+    **{p: ("decay_1m",) for p in DECAY_PLANTS},
+}  # fmt: skip
+#: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
+#: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.control.observer``).
+TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
+    "wind_estimate": {"estimate": True},
+    "decay_estimate": {"estimate": True},
+    "decay_residual": {"estimate": True, "residual": True},
+    "decay_long": {"estimate": True},
+    "decay_residual_long": {"estimate": True, "residual": True},
+    "decay_residual_gamma": {"estimate": True, "residual": True},
+}
+ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
+
+#: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
+#: takes ~6 min on one core of this 2-core machine: on-policy algorithms by env steps (the native vector env),
+#: off-policy ones by gradient steps (8 native envs, one gradient step per 8 transitions, a [64, 64] network:
+#: 2.9x faster per gradient step than [256, 256] here, TQC 1.9x).
+OFF_POLICY = {"n_envs": 8, "vec_env": "native", "net_arch": [64, 64]}
+BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
+    "decay_1m": {
+        "ppo": (1_000_000, {}),
+        "recurrentppo": (300_000, {}),
+        "sac": (150_000, OFF_POLICY),
+        "tqc": (90_000, OFF_POLICY),
+    },
+    "paper": {
+        "ppo": (2_000_000, {}),
+        "recurrentppo": (400_000, {}),
+        "sac": (200_000, OFF_POLICY),
+        "tqc": (120_000, OFF_POLICY),
+    },
+}
+for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
+    BUDGETS[_plant] = BUDGETS["paper"]
+#: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
+#: budgets (first study, git b0cd76d) its RecurrentPPO runs took ~2 min (106-123 s) and its PPO runs 2-6 min against
+#: SAC's 3-9 and TQC's 4-12, and every RecurrentPPO run's validation return was still rising at its last validation
+#: (IQM 2.29x the best passive damper's zeta_eq, the 3x target missed). Runs on the old budgets extend from their
+#: final checkpoint set (``train.py --resume``), which restarts PPO's linear learning-rate schedule at the fraction
+#: of the new budget left.
+BUDGETS["decay_estimate"] = {**BUDGETS["decay_1m"], "ppo": (2_000_000, {}), "recurrentppo": (900_000, {})}
+#: ``decay_residual``: ``decay_estimate`` with the action a residual on clipped negative stiffness (``residual=True``:
+#: the zero action is that law), the same budgets.
+BUDGETS["decay_residual"] = BUDGETS["decay_long"] = BUDGETS["decay_estimate"]
+#: ``decay_residual_long``: the same, PPO and RecurrentPPO starting with a small exploration noise about the law
+#: (``log_std_init=-2.5``: a standard deviation of 0.08 in normalised action, a sixth of a decade of damping). With
+#: the yml's -0.5 (0.6, more than a decade) the first PPO run's validation return fell from 2349 at its first
+#: validation to 1792 (the law's: 2517), its best model's ``zeta_eq`` 0.00517 against the law's 0.00693.
+QUIET = {"log_std_init": -2.5}
+BUDGETS["decay_residual_long"] = {
+    **BUDGETS["decay_estimate"], "ppo": (2_000_000, QUIET), "recurrentppo": (900_000, QUIET),
+}  # fmt: skip
+#: ``decay_residual_gamma``: ``decay_residual_long`` with a discount of 0.999 (a horizon of ~1000 decisions, 100 s,
+#: eight periods of the first mode) instead of the yml's 0.99 and 0.995 (one to two periods): on the decay-rate
+#: reward the discounted return is the log-energy decrement over the horizon, so this one asks for the decay over
+#: eight periods. With the shorter horizon every run left the law at once (first validation 1480 against its 2517).
+FAR = {**QUIET, "gamma": 0.999}
+BUDGETS["decay_residual_gamma"] = {
+    **BUDGETS["decay_estimate"], "ppo": (2_000_000, FAR), "recurrentppo": (900_000, FAR),
+}  # fmt: skip
+#: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
+#: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
+#: episodes, rewarded by the
+#: energy's decay rate (``reward="decay_rate"``: the damping ratio in percent per decision, whose episode sum is
+#: the mean decay rate the task is scored by). Two first studies (7 and 4 runs) showed why. On the task's own
+#: episodes every env starts from the same state and they advance in step, so each update saw one stage of the
+#: decay only: validation returns fell as training went on. With random starts but the default reward (minus the
+#: energy), returns barely tell dampers apart (validation: zero -1613, best passive -1364, negative stiffness
+#: -1294, across-episode spread +-800); every algorithm's best model was its first validation, the untrained
+#: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
+#: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
+#: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
+# (RANDOMISED, ROPES_TRAIN and WIND_ROPES are the package's: ropesway_gym.evaluation.tasks, with the training families.)
+#: ``building_variants`` also randomises the rope (``rope_variants``, one drawn per episode, issue 15): the car's
+#: floor (rope length 200-390 m, so the rope's frequency moves by 40%), the rope's damping (Table 1's 0.0315 and
+#: 0.01 N s/m^2) and the car's mass (2500 and 4500 kg against the nominal 3500): every combination, 16 ropes.
+#: Held-out ropes for its tests: between the training ones in every field.
+ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.015, "m_e": 4000.0},
+              {"l": 355.0, "c_p": 0.025, "m_e": 3500.0}]  # fmt: skip
+#: ``wind`` trains on its two tasks' ropes (``c_p = 0`` and ``LOW_C_P``, the damper 1 m above the car), on the
+#: ``wind_random`` scenario: the tasks' wind and building, the rope starting anywhere in the range of their steady
+#: sway, in 300-s episodes (the tasks' 1200 s start at rest, and their sway takes ~1200 s to build up), rewarded
+#: by the energy's decay rate (``reward="decay_rate"``: under forcing the log-energy decrement of each decision, the
+#: damper's dissipation less what the building feeds in, as a damping ratio). With the default reward (minus the
+#: energy) a first PPO run of each plant fell from its first validation, the untrained policy (about the best passive
+#: damper), and stayed below it: on 300-s episodes the energy is set by where the episode starts, and what a
+#: decision changes of it is a small part (validation returns: zero -107k, best passive -83k, negative stiffness
+#: -69k, across episodes +-60k). The decay rate credits each decision with what it does; summed over an episode it
+#: is the log of the energy's ratio, the same on every scale of sway.
+TRAIN_ON: dict[str, dict[str, Any]] = {
+    "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
+    "paper": {"scenario": "random"},
+    "building": {"scenario": "building_random", **RANDOMISED},
+    "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
+    "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
+    "car_trip": {"scenario": "car_trip", **RANDOMISED},
+    "wind": {
+        "scenario": "wind_random",
+        "max_episode_steps": 3000,
+        "reward": "decay_rate",
+        **RANDOMISED,
+        "rope_variants": WIND_ROPES,
+    },
+}
+for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m")):
+    TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
+#: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
+#: RecurrentPPO of ``decay_estimate`` (s4) matches clipped negative stiffness's energy decay rate over the first
+#: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
+#: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
+TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+#: ``decay_residual_long``: ``decay_residual`` on 600-s episodes. On 200-s episodes the first run of every algorithm
+#: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
+#: (0.0039-0.0047 against the law's 0.0069).
+TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
+TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
+#: The registered training family (``ropesway_gym.evaluation.tasks.FAMILIES``) of each shipped plant: its runs train on
+#: exactly that id's env (``tests/test_learned_study.py``), and its best runs ship as ``agents/<algo>/<id>_1``.
+PLANT_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
+                "building_converged": "building_converged", "building_variants": "building_variants",
+                "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
+                "decay_estimate": "decay_estimate", "decay_long": "decay_long"}  # fmt: skip
+#: Validations and checkpoint sets per run.
+N_VALIDATIONS, N_CHECKPOINTS = 5, 4
+
+
+def run_dir(runs: Path, plant: str, algo: str, seed: int) -> Path:
+    return runs / plant / algo / f"s{seed}"
+
+
+def budget(plant: str, algo: str, scale: float) -> int:
+    """A run's env steps: its :data:`BUDGETS` entry times ``--budget-scale``."""
+    return round(BUDGETS[plant][algo][0] * scale)
+
+
+def train_env_kwargs(plant: str) -> dict[str, Any]:
+    """The env kwargs a plant's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
+    return {**(get_task(TASK_PLANTS[plant][0]).make_kwargs() if plant in TASK_PLANTS else {}), **TRAIN_ON[plant]}
+
+
+def sessions(path: Path) -> list[dict[str, Any]]:
+    """A run's training sessions, one line of its ``train_time.txt`` each (``from``, ``to`` steps, ``wall_s``)."""
+    f = path / "train_time.txt"
+    return [json.loads(line) for line in f.read_text().splitlines() if line.strip()] if f.exists() else []
+
+
+def steps_done(path: Path) -> int:
+    """Env steps a run has finished (0 if none)."""
+    done = sessions(path)
+    return int(done[-1]["to"]) if done else 0
+
+
+def study_hyperparams(plant: str, algo: str, steps: int, hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """The overrides of ``agents/hyperparams/<algo>.yml`` a run of ``steps`` gets: :data:`BUDGETS`' for ``plant``,
+    ``N_VALIDATIONS`` validations and ``N_CHECKPOINTS`` checkpoint sets, then ``hyperparams``."""
+    return {**BUDGETS[plant][algo][1], "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS,
+            **hyperparams}  # fmt: skip
+
+
+def train_argv(
+    plant: str, algo: str, seed: int, steps: int, log_dir: Path, run_name: str, hyperparams: dict[str, Any]
+) -> list[str]:
+    """``train.py``'s arguments for a run on ``plant``'s study settings (:func:`study_hyperparams`, :data:`TRAIN_ON`)
+    in ``<log_dir>/<algo>/<run_name>``; ``--resume`` when that run has checkpoint sets."""
+    hp = study_hyperparams(plant, algo, steps, hyperparams)
+    argv = ["--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
+    argv += ["--log-dir", str(log_dir), "--run-name", run_name, "--no-progress"]
+    argv += ["--task", TASK_PLANTS[plant][0]] if plant in TASK_PLANTS else []
+    argv += [
+        "--env-kwargs",
+        *(f"{k}={json.dumps(v) if isinstance(v, list) else v}" for k, v in TRAIN_ON[plant].items()),
+    ]
+    argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
+    checkpoints = log_dir / algo / run_name / "checkpoints"
+    if checkpoints.is_dir() and any(checkpoints.glob("step_*")):
+        argv.append("--resume")
+    return argv
+
+
+def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
+    """The ``train.py`` command of one run and its budget in env steps."""
+    steps = budget(plant, algo, scale)
+    argv = train_argv(plant, algo, seed, steps, runs / plant, f"s{seed}", {})
+    return [sys.executable, "-m", "ropesway_gym.rl.training", *argv], steps
+
+
+def best_validation(path: Path) -> float:
+    """A run's best mean validation return (``evaluations.npz``)."""
+    return float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
+
+
+
+def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
+    """Train (or resume) one run; returns its name, wall time and the last lines of its output."""
+    cmd, steps = train_command(runs, plant, algo, seed, scale)
+    path = run_dir(runs, plant, algo, seed)
+    path.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with (path / "study_log.txt").open("a") as log:
+        log.write(" ".join(cmd) + "\n")
+        log.flush()
+        proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    lines = (path / "study_log.txt").read_text().splitlines()
+    status = "done" if proc.returncode == 0 and steps_done(path) >= steps else f"FAILED (exit {proc.returncode})"
+    vals = [line for line in lines if line.startswith("validation")]
+    return f"{plant}/{algo}/s{seed}", wall, f"{status}; {vals[-1] if vals else 'no validation'}"
+
+
+#: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
+DECAY_TEST = (1_000_000, 10)
+#: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
+TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), **{p: DECAY_TEST for p in DECAY_PLANTS}}
+#: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
+PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
+#: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
+BUILDING_TESTS = {
+    "building_random": (1_500_000, 20), "building_heldout": (1_600_000, 20), "disturbed_ood": (1_400_000, 20),
+}  # fmt: skip
+#: Per scenario plant: its test suite, and the test the targets are read on (in the training range, held out).
+#: The moving car's held-out trips (nominal noise and delay).
+CAR_TESTS = {"car_trip": (1_700_000, 20)}
+#: ``building_variants``: the building suite on the nominal rope, and the training mixture on the held-out ropes.
+VARIANT_TESTS = {"building_random_ropes": (1_800_000, 20), **BUILDING_TESTS}
+SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
+          "building_converged": (BUILDING_TESTS, "building_random"),
+          "building_variants": (VARIANT_TESTS, "building_random_ropes"),
+          "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
+#: Test tasks that are not a scenario alone: name -> env kwargs (a task's name is otherwise its scenario).
+TASK_KWARGS: dict[str, dict[str, Any]] = {
+    "building_random_ropes": {"scenario": "building_random", "rope_variants": ROPES_TEST},
+}
+#: train.py's validation set: seeds 10_000 + i, 10 episodes.
+VALIDATION = (10_000, 10)
+#: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
+SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
+#: Bumped when what an evaluation records changes: older ``study_eval.json`` files are recomputed.
+EVAL_VERSION = 1
+
+
+#: Plants whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
+#: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
+#: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma")
