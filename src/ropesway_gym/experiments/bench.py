@@ -4,23 +4,25 @@
 ``shared/notes/physics.md``) the paper's two tests and two held-out scenario sets; on the converged rope (200 finite
 elements) the free decay ``decay_1m``, the resonant ``resonant_lowcp_1m``, sustained wind ``wind_1200s``, wind held
 out of the wind agents' training ``wind_heldout_1200s``, the held-out building family and a car trip through
-resonance. Each task is run, one deterministic episode per test seed, by every row of :func:`rows_of`:
+resonance. Each task is run, one deterministic episode per test seed, by every row:
 
 * ``zero`` (damper off) and the **best passive damper**, the constant coefficient that scores best on the task's
   validation seeds (a sweep in quarter decades from 1 kN s/m to ``c_max``, refined around its best; never on test
   seeds);
 * the paper's ``control_1_t`` and ``control_2_t``; clipped LQR and clipped negative stiffness on the Kalman
-  observer (:mod:`ropesway_gym.control.observer`, gains tuned on ``decay_1m``);
-* per algorithm, the best shipped agent (``agents/<algo>/<id>_<N>``) of those trained for the task's family, chosen
-  on the validation seeds, run with the observation it was trained with (its ``estimate``, ``n_history``, ...:
+  observer (:mod:`ropesway_gym.control.observer`, gains tuned on ``decay_1m``); on ``decay_1m`` the active bound, an
+  unclipped LQG force at the damper point (:mod:`ropesway_gym.experiments.active`);
+* per algorithm, the best shipped agent (``agents/<algo>/<family id>_1``) of those trained for the task's family,
+  chosen on the validation seeds, run with the observation it was trained with (its ``estimate``, ``n_history``, ...:
   :data:`INTERFACE`);
 * any user's run given with ``--agent NAME=PATH``, on the tasks of the plant it was trained on.
 
 Scores: the task's metric per episode (:func:`ropesway_gym.evaluation.episodes.score_task`): ``zeta_eq`` of a free decay
 (higher is better), the steady amplitude or RMS of a forced rope, the RMS sway of a paper-plant episode (m, lower is
 better); its mean over the test episodes with a 95% Student-t interval; the mean damping applied; and a
-**normalised score**, 0 for ``zero`` and 1 for the best passive damper (D4RL's convention), the interval mapped the
-same way. :func:`run` returns a :class:`Leaderboard`, which writes JSON, Markdown and a figure.
+**normalised score**, 0 for ``zero`` and 1 for the best passive damper (D4RL's convention), with a 95% interval paired
+by episode against the best passive damper (:func:`normalise`). :func:`run` returns a :class:`Leaderboard`, which
+writes JSON, Markdown and a figure.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import os
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -356,20 +358,6 @@ class Leaderboard:
         for t in d["tasks"].values():
             normalise(t)
         return cls(d["tasks"], d["settings"], d["stamp"], d.get("wall_s", 0.0))
-
-    def headline(self) -> list[tuple[str, str, float, float]]:
-        """Per task: ``(task, best row, its normalised score, the best classical row's)``, the best by metric."""
-        out = []
-        for name, t in self.tasks.items():
-            rows = {k: r for k, r in t["rows"].items() if np.isfinite(r["mean"])}
-            if not rows:
-                continue
-            sign = -1.0 if t["higher_is_better"] else 1.0
-            best = min(rows, key=lambda k: sign * rows[k]["mean"])
-            classical = [k for k, r in rows.items() if r["kind"] == "reference"]
-            best_c = min(classical, key=lambda k: sign * rows[k]["mean"])
-            out.append((name, best, rows[best]["score"], rows[best_c]["score"]))
-        return out
 
     def summary(self) -> str:
         """The summary table: per row group, the normalised score on each task (Markdown)."""
@@ -736,4 +724,4 @@ def with_task(b: BenchTask) -> None:
     BENCH_TASKS[b.name] = b
 
 
-__all__ = ["BENCH", "BenchTask", "Leaderboard", "Row", "replace", "run"]
+__all__ = ["BENCH", "BenchTask", "Leaderboard", "Row", "run"]
