@@ -135,3 +135,31 @@ def test_readme_summary_is_the_committed_leaderboards() -> None:
     assert bench.readme_with_summary(text, board) == text
     assert not board.settings["quick"]
     assert set(board.tasks) == set(BENCH)
+
+
+def test_an_agent_that_cannot_run_a_task_is_a_row_that_says_why(tmp_path: Path) -> None:
+    """An agent trained with the observer's estimates cannot run a car trip (``estimate=True`` refuses a moving car):
+    the task gets a row saying so, and the run goes on (it used to end there, losing every result)."""
+    trip = BenchTask(Task("tiny_trip", "10 s of a car trip", {"scenario": "car_trip", "plant": "converged",
+                                                               "n_elements": 40}, 10.0, "steady_rms", (0.0, 10.0)),
+                     "converged", (10_000, 2), (1_700_000, 2))  # fmt: skip
+    with_task(trip)
+    agent = ROOT / "agents" / "ppo" / "RopeSway-DecayEstimate-v0_1"
+    said: list[str] = []
+    board = bench.run(["tiny_trip"], agents={"mine": str(agent)}, shipped=False, progress=False, say=said.append)
+    row = board.tasks["tiny_trip"]["rows"]["mine"]
+    assert row["note"].startswith("not run: ") and "moving car" in row["note"] and not np.isfinite(row["mean"])
+    assert any("mine is not run" in s for s in said)
+    assert "| mine | not run |" in board.markdown()
+    assert np.isfinite(board.tasks["tiny_trip"]["rows"]["negative stiffness"]["mean"])
+
+
+def test_a_row_that_fails_is_recorded_and_the_others_are_kept(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(bench.CLASSICAL, "broken law", ("negative_stiffness", {"no_such_gain": 1.0}))
+    said: list[str] = []
+    board = bench.run(["tiny"], shipped=False, progress=False, say=said.append)
+    row = board.tasks["tiny"]["rows"]["broken law"]
+    assert row["note"].startswith("failed: ValueError: no_such_gain=1.0 is not allowed")
+    assert not np.isfinite(row["mean"])
+    assert any("broken law FAILED" in s for s in said)
+    assert np.isfinite(board.tasks["tiny"]["rows"]["negative stiffness"]["mean"])

@@ -81,8 +81,10 @@ def test_estimate_is_refused_where_there_is_no_observer() -> None:
         EnvConfig(estimate=True, observation="state")
     with pytest.raises(ValueError, match="estimate"):
         EnvConfig(estimate=1)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="scenario='car_trip'"):
+    with pytest.raises(ValueError, match=r"estimate=True is not allowed: .*moving car of scenario='car_trip'"):
         RopeSwayVectorEnv(num_envs=1, scenario="car_trip", estimate=True)
+    with pytest.raises(ValueError, match="moving car"):  # refused by the configuration itself, before any env
+        EnvConfig(scenario="car_trip", estimate=True)
 
 
 class ConstantResidual:

@@ -147,6 +147,9 @@ class EnvConfig:
         if self.estimate:
             ok = self.observation == "sway"
             require(ok, "estimate", self.estimate, "False with observation='state' (the observer reads the sensors)")
+            name = self.scenario_spec.name
+            why = f"False with the moving car of scenario='{name}' (the observer's model is the static car's)"
+            require(not self.scenario_spec.moving, "estimate", self.estimate, why)
         require(isinstance(self.residual, bool), "residual", self.residual, "True or False")
         if self.residual:
             ok = self.estimate and self.action_space == "normalized"

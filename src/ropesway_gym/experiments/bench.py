@@ -292,18 +292,37 @@ def _active(b: BenchTask, quick: bool) -> dict[str, Any]:
 
 
 def _evaluate(b: BenchTask, row: Row, quick: bool) -> dict[str, Any]:
-    """A row on the task's test seeds: per episode the metric and the mean damping, and the wall time."""
+    """A row on the task's test seeds: per episode the metric and the mean damping, and the wall time. A row that
+    fails is recorded as failed, with the error, and the other rows' results are kept."""
     t0 = time.perf_counter()
-    task = b.run_task(quick)
-    if row.kind == "active":
-        from ropesway_gym.experiments.active import active_lqg
+    task, seeds = b.run_task(quick), b.seeds("test", quick)
+    nan = [float("nan")] * len(seeds)
+    if row.kind == "skip":
+        return {"values": nan, "damping": nan, "wall_s": 0.0}
+    try:
+        if row.kind == "active":
+            from ropesway_gym.experiments.active import active_lqg
 
-        r = active_lqg(task, row.kwargs["effort"], row.kwargs["decay"], b.seeds("test", quick))
-        nan = [float("nan")] * len(r["per_seed"])
-        return {"values": r["per_seed"], "damping": nan, "wall_s": time.perf_counter() - t0}
-    policy, cfg = build(row, task.config)
-    values, damping = _scores(task, policy, b.seeds("test", quick), cfg)
+            r = active_lqg(task, row.kwargs["effort"], row.kwargs["decay"], seeds)
+            return {"values": r["per_seed"], "damping": nan, "wall_s": time.perf_counter() - t0}
+        policy, cfg = build(row, task.config)
+        values, damping = _scores(task, policy, seeds, cfg)
+    except Exception as e:
+        return {"values": nan, "damping": nan, "wall_s": time.perf_counter() - t0, "error": f"{type(e).__name__}: {e}"}
     return {"values": values.tolist(), "damping": damping.tolist(), "wall_s": time.perf_counter() - t0}
+
+
+def runs_on(path: str | Path, config: EnvConfig) -> str | None:
+    """Why the agent of ``path`` cannot run on ``config`` (another plant, or its training keys refused there, e.g.
+    ``estimate=True`` with a moving car), or None if it can."""
+    trained = agent_plant(path)
+    if trained != config.plant:
+        return f"trained on the {trained} plant"
+    try:
+        agent_config(config, path)
+    except ValueError as e:
+        return str(e)
+    return None
 
 
 def _loadable(algo: str) -> bool:
@@ -414,7 +433,8 @@ class Leaderboard:
             ]
             for label, r in t["rows"].items():
                 if not np.isfinite(r["mean"]):
-                    lines.append(f"| {label} | failed | - | - | {r['note']} |")
+                    what = "not run" if r["note"].startswith("not run") else "failed"
+                    lines.append(f"| {label} | {what} | - | - | {r['note']} |")
                     continue
                 u = f"{r['mean_damping'] / 1e3:.1f}" if np.isfinite(r["mean_damping"]) else "-"
                 lines.append(
@@ -529,7 +549,9 @@ def row_result(row: Row, group: str, values: Sequence[float], damping: Sequence[
     v = np.asarray(values, dtype=float)
     ok = v[np.isfinite(v)]
     m, lo, hi = mean_interval(ok) if ok.size else (np.nan, np.nan, np.nan)
-    note = row.note + (f"; {v.size - ok.size} episodes failed (blow-up)" if ok.size < v.size else "")
+    note = row.note
+    if 0 < ok.size < v.size or (ok.size == 0 and not note):
+        note += f"; {v.size - ok.size} episodes failed (blow-up)"
     return {"kind": row.kind, "group": group, "name": row.name, "kwargs": row.kwargs, "path": row.path,
             "values": v.tolist(), "mean": m, "low": lo, "high": hi,
             "mean_damping": float(np.mean(damping)), "note": note.strip("; ")}  # fmt: skip
@@ -650,8 +672,12 @@ def run(
                 note = f"agents/{rel}{other}"
                 rows[n].append((ALGO_LABELS[algo], Row(ALGO_LABELS[algo], "agent", path=r["path"], note=note)))
             for label, path in agents.items():
-                if agent_plant(path) == b.task.config.plant:
+                why = runs_on(path, b.run_task(quick).config)
+                if why is None:
                     rows[n].append((label, Row(label, "agent", path=str(path), note=f"--agent {path}")))
+                elif agent_plant(path) == b.task.config.plant:  # its plant's task, which it cannot run: say why
+                    say(f"{n}: {label} is not run: {why}")
+                    rows[n].append((label, Row(label, "skip", path=str(path), note=f"not run: {why}")))
         units = [("evaluate", (n, row, quick)) for n in names for _, row in rows[n]]
         measured = map_units(units, "test")
     finally:
@@ -675,6 +701,9 @@ def run(
         }  # fmt: skip
         for group, row in rows[n]:
             r = next(it)
+            if "error" in r:
+                say(f"{n}: {row.label} FAILED: {r['error']}")
+                row = Row(row.label, row.kind, row.name, row.kwargs, row.path, f"failed: {r['error']}")
             t["rows"][row.label] = {**row_result(row, group, r["values"], r["damping"]), "wall_s": r["wall_s"]}
             if group == "best passive":
                 t["passive_label"] = row.label
@@ -695,7 +724,8 @@ def _report(kind: str, args: tuple[Any, ...], r: Any, say: Callable[[str], None]
             f" (validation {r['validation'][r['path']]:.4g})" if r["validation"] else "")
     else:
         v = np.asarray(r["values"], dtype=float)
-        msg = f"{args[0]}: {args[1].label}: {np.nanmean(v):.5g} (mean of {v.size}), {r['wall_s']:.0f} s"
+        mean = f"{np.mean(v[np.isfinite(v)]):.5g}" if np.isfinite(v).any() else "-"
+        msg = f"{args[0]}: {args[1].label}: {mean} (mean of {int(np.isfinite(v).sum())}), {r['wall_s']:.0f} s"
     bar.write(msg) if hasattr(bar, "write") else say(msg)
 
 
