@@ -202,11 +202,6 @@ def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]
     }
 
 
-def rms_sway(r: Any) -> np.ndarray:
-    """Per episode of a :class:`~ropesway_gym.evaluation.episodes.Rollout` that recorded ``sway_mid``: its RMS, m."""
-    return np.asarray(r.rms("sway_mid"))
-
-
 def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
     """Per test task, per episode: the task's metric (``zeta_eq`` of a decay, the steady RMS sway of a wind task; the
     RMS mid-rope sway of a scenario plant), the mean damping (N s/m)."""
@@ -214,7 +209,7 @@ def measure(plant: str, policy: Any) -> dict[str, dict[str, list[float]]]:
     for name, (config, steps, seeds) in test_tasks(plant).items():
         if plant in SCENARIO_PLANTS:
             r = rollout(policy, config, seeds, steps, ("sway_mid", "damping"))
-            value = rms_sway(r)
+            value = r.rms()
             damping = np.nanmean(r.traces["damping"], axis=0)
         else:
             sc = score_task(get_task(name), policy, seeds, config)
@@ -293,7 +288,7 @@ def evaluate_references(records: Path, plant: str) -> dict[str, Any]:
         rms, ret = {}, {}
         for c in SWEEP:
             r = rollout(make_reference("constant", val_config, damping=c), val_config, val_seeds, None, ("sway_mid",))
-            rms[c] = float(np.mean(rms_sway(r)))
+            rms[c] = float(np.mean(r.rms()))
             ret[c] = float(r.total("reward").mean())
         c_best, c_return = min(rms, key=lambda c: rms[c]), max(ret, key=lambda c: ret[c])
     else:  # the exact optimum of the converged plant's first mode (ConvergedRopeModel.optimal_damper); on the wind

@@ -240,13 +240,18 @@ def _scores(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig) ->
     return values, r.mean_damping
 
 
+def _best(scores: dict[Any, float], higher_is_better: bool) -> Any:
+    """The key of the best finite score (the largest, or the smallest for a sway)."""
+    sign = -1.0 if higher_is_better else 1.0
+    return min(scores, key=lambda k: sign * scores[k] if np.isfinite(scores[k]) else np.inf)
+
+
 def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
     """The best constant damper on the validation seeds: the quarter-decade :data:`SWEEP`, then its best's
     neighbours at an eighth and a sixteenth of a decade, each damper on every validation seed, in one rollout."""
     task, seeds = b.run_task(quick), b.seeds("validation", quick)
     cfg = task.config
     tried: dict[float, float] = {}
-    sign = -1.0 if b.higher_is_better else 1.0  # minimise sign * metric
 
     def measure(cs: Sequence[float]) -> None:
         cs = [c for c in cs if c not in tried and 0 < c <= cfg.c_max]
@@ -257,11 +262,11 @@ def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
             tried[c] = float(np.mean(vals))
 
     measure(SWEEP[::3] if quick else SWEEP)
-    best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
+    best = _best(tried, b.higher_is_better)
     if not quick:  # refined to a sixteenth of a decade (1.155x): the optimum is flat, a few % at most left
         for step in (0.125, 0.0625):
             measure([float(np.round(best * 10**d, 1)) for d in (-step, step)])
-            best = min(tried, key=lambda c: sign * tried[c] if np.isfinite(tried[c]) else np.inf)
+            best = _best(tried, b.higher_is_better)
     return {"c_best": best, "tried": {str(c): v for c, v in sorted(tried.items())}}
 
 
@@ -274,8 +279,7 @@ def _choose(b: BenchTask, algo: str, paths: Sequence[str], quick: bool) -> dict[
     for p in paths:
         policy, cfg = build(Row(p, "agent", path=p), task.config)
         found[p] = float(np.nanmean(_scores(task, policy, seeds, cfg)[0]))
-    sign = -1.0 if b.higher_is_better else 1.0
-    best = min(found, key=lambda p: sign * found[p] if np.isfinite(found[p]) else np.inf)
+    best = _best(found, b.higher_is_better)
     return {"path": best, "validation": found}
 
 
