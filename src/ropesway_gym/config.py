@@ -28,6 +28,36 @@ ActionMode = Literal["normalized", "physical"]
 ObservationMode = Literal["sway", "state"]
 RewardKind = Literal["energy", "decay_rate"]
 
+#: The largest value each size or scale of :class:`EnvConfig` may take. Beyond them the env would end in a raw
+#: ``MemoryError``, an infinite reward or physics that means nothing, never in a result:
+#:
+#: - ``c_max`` 1e12 N s/m, a million times the default: the damper is then a clamp. The integrator's round-off
+#:   starts adding energy to a passive rope near 1e20 (paper plant) and blows the converged plant up at 1e18-1e20;
+#: - ``action_decades`` 100: ``c_max 10^D`` must be finite (below 1e308) in any order of the mapping's products for
+#:   every allowed ``c_max`` (1e112 at most), and 100 decades below ``c_max`` is already below any damping;
+#: - ``ctrl_cost_weight`` 1e6 (the blow-up penalty's scale, 1e7 times the default): rewards and returns stay finite;
+#: - ``dt`` 1 s: the first mode's period is 12.8 s, and a coarser sample does not resolve the rope's sway;
+#: - ``substeps`` 1000 Gauss-Legendre steps per sample (the default is 1; more is only time);
+#: - ``frame_skip``, ``delay_steps`` (and ``delay_steps_range``'s high) 10_000 samples, ``n_history`` 1000 readings,
+#:   ``n_modes`` 1000 (the README's largest is 800; building the model takes 5 s), ``n_elements`` 5000 (25 times the
+#:   default; 2 s to build at 2000).
+MAXIMA: dict[str, float] = {
+    "c_max": 1.0e12,
+    "action_decades": 100.0,
+    "ctrl_cost_weight": 1.0e6,
+    "dt": 1.0,
+    "frame_skip": 10_000,
+    "substeps": 1000,
+    "delay_steps": 10_000,
+    "n_history": 1000,
+    "n_modes": 1000,
+    "n_elements": 5000,
+}
+
+
+def _at_most(top: float | None) -> str:
+    return "" if top is None else f" and <= {top:g}"
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -120,20 +150,25 @@ class EnvConfig:
             "a RopeParams, a dict of its fields (the rest Table 1's) or None",
         )
         require(is_name(self.plant, ("paper", "converged")), "plant", self.plant, "'paper' or 'converged'")
+        top = MAXIMA["n_elements"]
         require(
-            self.n_elements is None or (self.plant == "converged" and is_int(self.n_elements, 2)),
+            self.n_elements is None
+            or (self.plant == "converged" and is_int(self.n_elements, 2) and self.n_elements <= top),
             "n_elements",
             self.n_elements,
-            "None, or an integer >= 2 with plant='converged'",
+            f"None, or an integer >= 2 and <= {top} with plant='converged'",
         )
         for name, low in (("n_modes", 1), ("frame_skip", 1), ("substeps", 1), ("delay_steps", 0), ("n_history", 1)):
-            require(is_int(getattr(self, name), low), name, getattr(self, name), f"an integer >= {low}")
+            value, top = getattr(self, name), MAXIMA[name]
+            require(is_int(value, low) and value <= top, name, value, f"an integer >= {low} and <= {top}")
         for name, unit in (("dt", "s"), ("c_max", "N s/m"), ("action_decades", ""), ("max_sway", "m")):
-            value = getattr(self, name)
-            require(is_finite(value) and value > 0, name, value, f"a finite number > 0 {unit}".rstrip())
+            value, limit = getattr(self, name), MAXIMA.get(name)
+            ok = is_finite(value) and value > 0 and (limit is None or value <= limit)
+            require(ok, name, value, f"a finite number > 0{_at_most(limit)} {unit}".rstrip())
         for name, unit in (("noise_level", "m"), ("ctrl_cost_weight", "")):
-            value = getattr(self, name)
-            require(is_finite(value) and value >= 0, name, value, f"a finite number >= 0 {unit}".rstrip())
+            value, limit = getattr(self, name), MAXIMA.get(name)
+            ok = is_finite(value) and value >= 0 and (limit is None or value <= limit)
+            require(ok, name, value, f"a finite number >= 0{_at_most(limit)} {unit}".rstrip())
         require(
             self.cutoff_hz is None or (is_finite(self.cutoff_hz) and self.cutoff_hz > 0),
             "cutoff_hz",
@@ -165,8 +200,10 @@ class EnvConfig:
                 continue
             pair = isinstance(r, (Sequence, np.ndarray)) and not isinstance(r, str) and len(r) == 2
             ok = pair and all((check(v) if check is is_finite else is_int(v, 0)) for v in r)
-            ok = ok and r[0] >= 0 and r[0] <= r[1]
-            require(ok, name, r, f"None or (low, high) with 0 <= low <= high ({unit})")
+            limit = MAXIMA["delay_steps"] if name == "delay_steps_range" else None
+            ok = ok and r[0] >= 0 and r[0] <= r[1] and (limit is None or r[1] <= limit)
+            bound = "" if limit is None else f" <= {limit}"
+            require(ok, name, r, f"None or (low, high) with 0 <= low <= high{bound} ({unit})")
             object.__setattr__(self, name, tuple(float(v) if check is is_finite else int(v) for v in r))
         if self.rope_variants is not None:
             v = self.rope_variants
@@ -247,7 +284,12 @@ class EnvConfig:
 
     # ------------------------------------------------------------------ conversion
     def replace(self, **changes: Any) -> EnvConfig:
-        """A copy with ``changes`` (validated again)."""
+        """A copy with ``changes`` (validated again); a ``TypeError`` naming an unknown one and the known ones."""
+        known = [f.name for f in fields(self)]
+        for key, value in changes.items():
+            if key not in known:
+                raise TypeError(f"{key}={value!r} is not allowed: RopeSway-v0 has no argument {key!r}; its arguments "
+                                f"are {known} (and render_mode, max_episode_steps)")  # fmt: skip
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
