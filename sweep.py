@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import socket
 import subprocess
@@ -45,7 +46,9 @@ from ropesway_gym.rl import sweeps
 
 ROOT = Path(__file__).resolve().parent
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
-
+#: ``--budget-scale``'s range: a run's budget at least ``MIN_STEPS`` env steps (a far shorter run ends before its
+#: first validation, and its trial fails), at most ``MAX_BUDGET_SCALE`` times the study's.
+MIN_STEPS, MAX_BUDGET_SCALE = 10_000, 100.0
 
 
 # ------------------------------------------------------------------------------------------------------ grid
@@ -170,8 +173,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.workers < 1:
         ap.error(f"--workers={args.workers} is not allowed: --workers must be >= 1")
-    if not args.budget_scale > 0:
-        ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be > 0")
+    if not (math.isfinite(args.budget_scale) and 0 < args.budget_scale <= MAX_BUDGET_SCALE):
+        ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be a finite number > 0 and "
+                 f"<= {MAX_BUDGET_SCALE:g}")  # fmt: skip
+    if args.mode in ("grid", "search"):
+        pairs = [(p, a) for p in args.plants for a in args.algos] if args.mode == "grid" else [(args.plant, args.algo)]
+        steps, plant, algo = min((study_spec.budget(p, a, args.budget_scale), p, a) for p, a in pairs)
+        if steps < MIN_STEPS:
+            ap.error(f"--budget-scale={args.budget_scale} is not allowed: it gives {plant}/{algo} {steps} env steps, "
+                     f"and a run needs at least {MIN_STEPS:,}")  # fmt: skip
     if not (args.heartbeat > 0 and args.grace > args.heartbeat):
         ap.error(f"--grace={args.grace} with --heartbeat={args.heartbeat} is not allowed: need grace > heartbeat > 0")
     if args.mode == "search" and args.trials < 1:
@@ -189,7 +199,15 @@ def spawn_workers(argv: list[str], n: int) -> list[subprocess.Popen[bytes]]:
 
 
 def status(args: argparse.Namespace) -> None:
-    study = optuna.load_study(study_name=args.study_name, storage=sweeps.make_storage(args.storage))
+    for prefix in ("sqlite:///", "journal:"):  # a file that is not there holds no study: say so, create nothing
+        if args.storage.startswith(prefix) and not Path(args.storage[len(prefix) :]).is_file():
+            raise SystemExit(f"--storage={args.storage!r} is not allowed: {args.storage[len(prefix) :]} does not exist")
+    storage = sweeps.make_storage(args.storage)
+    try:
+        study = optuna.load_study(study_name=args.study_name, storage=storage)
+    except KeyError:
+        known = optuna.get_all_study_names(storage)
+        raise SystemExit(f"--study-name={args.study_name!r} is not allowed: {args.storage} holds {known}") from None
     trials = study.get_trials(deepcopy=False)
     counts: dict[str, int] = {}
     for t in trials:
@@ -218,12 +236,20 @@ def main(argv: list[str] | None = None) -> None:
     extra = spawn_workers(strip_workers(argv), args.workers - 1)
     try:
         if args.mode == "grid":
+            from ropesway_gym.rl.training import DIE_WITH_PARENT
+
+            # Each run is a train.py child: it dies with this worker (kill -9 too), and its run-folder lock refuses a
+            # second training of the folder while it lives.
+            os.environ[DIE_WITH_PARENT] = str(os.getpid())
             study = sweeps.open_study(args.storage, args.study_name)
             final = sweeps.grid_worker(study, grid_runs(args), grace=args.grace, heartbeat=args.heartbeat,
                                        poll=args.poll)  # fmt: skip
             n = sum(bool(s.get("COMPLETE")) for s in final.values())
             print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
                   f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
+            if n < len(final):  # the others failed their last attempt
+                failed = sorted(r for r, s in final.items() if not s.get("COMPLETE"))
+                raise SystemExit(f"grid {args.study_name!r}: {failed} failed (status: python sweep.py status)")
         else:
             from ropesway_gym.rl import training as train
 

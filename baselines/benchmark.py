@@ -92,12 +92,15 @@ BUILT_IN: dict[str, Spec] = {
 
 
 # ----------------------------------------------------------------------------- running episodes
-def load_learned(path: str) -> Any:
-    """A learned agent from a run folder (``train.py``'s or in zoo's layout) or ``algo:model.zip``."""
+def load_learned(path: str, config: EnvConfig) -> Any:
+    """A learned agent from a run folder (``train.py``'s or in zoo's layout) or ``algo:model.zip``, checked to take
+    the observations of the env of ``config``."""
     from ropesway_gym.rl.agents import load_agent
 
     algo, sep, rest = path.partition(":")
-    return load_agent(rest, algo=algo) if sep and rest.endswith(".zip") else load_agent(path)
+    if sep and rest.endswith(".zip"):
+        return load_agent(rest, algo=algo, config=config)
+    return load_agent(path, config=config)
 
 
 def is_shipped(path: Path) -> bool:
@@ -115,7 +118,7 @@ def run_episodes(spec: Spec, scenario: str, seed: int, n: int, steps: int, plant
     ``spec``: ``("agent", {"path": ...})`` or a reference policy's name and keyword arguments."""
     config = EnvConfig(scenario=scenario, plant=cast(PlantKind, plant))
     kind, kwargs = spec
-    policy = load_learned(kwargs["path"]) if kind == "agent" else make_reference(kind, config, **kwargs)
+    policy = load_learned(kwargs["path"], config) if kind == "agent" else make_reference(kind, config, **kwargs)
     keys = {"sway": "sway_mid", "damping": "damping", "energy": "energy", "v_d": "damper_velocity"}
     r = rollout(policy, config, range(seed, seed + n), steps, tuple(keys.values()))
     rec = {name: r.traces[key] for name, key in keys.items()} | {"reward": r.traces["reward"]}  # NaN after the end
@@ -340,10 +343,6 @@ def replot(out: Path, plant: str) -> None:
     print(f"redrew {out / f'{stem}_tradeoff.png'}")
 
 
-
-
-
-
 def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=20, help="episodes per scenario (default 20)")
@@ -363,11 +362,11 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
     )
     ap.add_argument("--no-progress", action="store_true", help="no progress bars (the per-task lines remain)")
     args = ap.parse_args(argv)
+    for name, v in (("--episodes", args.episodes), ("--steps", args.steps), ("--jobs", args.jobs)):
+        if v < 1:  # checked before --quick replaces them: a bad value is refused, not ignored
+            raise SystemExit(f"{name}={v} is not allowed: {name} must be >= 1")
     if args.quick:
         args.episodes, args.steps = 2, 100
-    for name, v in (("--episodes", args.episodes), ("--steps", args.steps), ("--jobs", args.jobs)):
-        if v < 1:
-            raise SystemExit(f"{name}={v} is not allowed: {name} must be >= 1")
     if args.sweep_episodes is not None and args.sweep_episodes < 1:
         raise SystemExit(f"--sweep-episodes={args.sweep_episodes} is not allowed: --sweep-episodes must be >= 1")
     args.agents = check_agents(args.agent, [] if args.no_shipped else [*SHIPPED, SHIPPED_CONVERGED_NAME])
@@ -385,7 +384,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, Any]]:
 
 def check_agents(items: list[str], reserved: list[str]) -> dict[str, str]:
     """Name -> path of every ``--agent NAME=PATH``, all checked before any episode runs: NAME is not empty, not
-    given twice, not a built-in policy's nor one of ``reserved`` (the shipped agents); PATH exists and loads."""
+    given twice, not a built-in policy's nor one of ``reserved`` (the shipped agents); PATH exists, loads, and takes
+    the suite's observations (those of the default env: the same for every scenario and plant)."""
     agents: dict[str, str] = {}
     for item in items:
         name, sep, path = item.partition("=")
@@ -404,7 +404,7 @@ def check_agents(items: list[str], reserved: list[str]) -> dict[str, str]:
             why = f"PATH {path!r} does not exist"
         else:
             try:
-                load_learned(path)
+                load_learned(path, EnvConfig())
             except Exception as e:  # whatever stops it loading: say so now, not after the sweep
                 why = f"PATH {path!r} does not load with ropesway_gym.rl.agents.load_agent: {e}"
         if why:

@@ -169,7 +169,8 @@ def main(argv: list[str] | None = None) -> None:
     from ropesway_gym.rl.agents import load_agent
 
     specs = SHIPPED if args.agent is None else dict(a.split("=", 1) for a in args.agent)
-    agents = {n: load_agent(ROOT / p if not Path(p).is_absolute() else p) for n, p in specs.items()}
+    seen = EnvConfig(scenario="building_random")  # the observations of every env here
+    agents = {n: load_agent(ROOT / p if not Path(p).is_absolute() else p, config=seen) for n, p in specs.items()}
     episodes, steps = (2, 200) if args.quick else (args.episodes, 2000)
     tune_n = 2 if args.quick else args.tune_episodes
     results: dict[str, Any] = {

@@ -143,9 +143,9 @@ def main(argv: list[str] | None = None) -> None:
         ap.error("--episodes must be >= 2 and --tune-episodes >= 1")
     out = writable_dir("--out", args.out)
     agents = shipped_agents() if args.agent is None else dict(a.split("=", 1) for a in args.agent)
-    loaded = {name: load_agent(path) for name, path in agents.items()}  # checked before any episode runs
     params = {"damper_velocity": args.damper_velocity}
     config = EnvConfig(scenario="car_trip", params=params, plant=args.plant)
+    loaded = {name: load_agent(path, config=config) for name, path in agents.items()}  # before any episode runs
     test = list(range(TEST_SEED, TEST_SEED + args.episodes))
     tune = list(range(TUNE_SEED, TUNE_SEED + args.tune_episodes))
     t0 = time.perf_counter()

@@ -29,7 +29,7 @@ import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -37,6 +37,9 @@ from numpy.typing import NDArray
 from stable_baselines3 import A2C, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
+
+if TYPE_CHECKING:
+    from ropesway_gym.config import EnvConfig
 
 #: The algorithms by name: SB3's A2C, PPO, SAC and TD3, and sb3-contrib's TQC and RecurrentPPO when it is installed
 #: (``pip install "ropesway_gym[contrib]"``; :func:`algo_class` says so when it is not).
@@ -134,8 +137,12 @@ ZooLoader.add_multi_constructor("tag:yaml.org,2002:python/", _python_tag)
 
 
 def read_zoo_yaml(path: Path) -> Any:
-    """A YAML file of zoo's (or ours) read with :class:`ZooLoader`."""
-    return yaml.load(path.read_text(), Loader=ZooLoader)
+    """A YAML file of zoo's (or ours) read with :class:`ZooLoader`; a ``ValueError`` naming the file if it does not
+    read."""
+    try:
+        return yaml.load(path.read_text(), Loader=ZooLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise ValueError(f"{path} does not read as YAML ({type(e).__name__}: {e})") from None
 
 
 def normalizes(value: Any) -> bool:
@@ -200,12 +207,15 @@ class RunFiles:
 
 
 def make_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The keyword arguments ``gymnasium.make(env_id, **env_kwargs)`` gives the env: the registered ones with
-    ``env_kwargs`` over them (one level deep, as Gymnasium merges them), and ``max_episode_steps``, the given one or
-    else the registered one (if any).
+    """The keyword arguments the env of ``env_id`` is made with for ``env_kwargs``: the registered ones with
+    ``env_kwargs`` over them, one level deep as Gymnasium merges them except for ``params``, a dict of rope fields
+    that goes over the registered one (``{"l_dp": 2.0}`` on a task keeps its ``c_p``); and ``max_episode_steps``,
+    the given one or else the registered one (if any).
 
     >>> make_kwargs("RopeSway-Decay1m-v0", {"scenario": "free_random", "max_episode_steps": 2000})["scenario"]
     'free_random'
+    >>> make_kwargs("RopeSway-Decay1m-v0", {"params": {"l_dp": 2.0}})["params"]
+    {'c_p': 0.0, 'l_dp': 2.0}
     """
     import gymnasium as gym
 
@@ -213,6 +223,9 @@ def make_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
 
     spec = gym.spec(env_id.rpartition(":")[2])
     kwargs = {**spec.kwargs, **env_kwargs}
+    registered, given = spec.kwargs.get("params"), env_kwargs.get("params")
+    if isinstance(registered, dict) and isinstance(given, dict):
+        kwargs["params"] = {**registered, **given}
     if "max_episode_steps" not in kwargs and spec.max_episode_steps is not None:
         kwargs["max_episode_steps"] = spec.max_episode_steps
     return kwargs
@@ -336,6 +349,7 @@ def load_agent(
     model_file: str | None = None,
     device: str = "cpu",
     normalize: bool | None = None,
+    config: EnvConfig | None = None,
 ) -> SB3Agent:
     """Load a trained agent: a run folder (``train.py``'s, or in rl-baselines3-zoo's layout; :func:`run_files`)
     or a bare SB3 ``.zip`` (then ``algo`` is required).
@@ -350,6 +364,10 @@ def load_agent(
             ``<prefix>model.zip``, ``vecnormalize.pkl``, or zoo's ``<stem>/vecnormalize.pkl``), with a warning if
             there are none. True: the statistics are required. False: none are loaded (observations go to the
             model unnormalised, as asked: no warning).
+        config: the env the agent is to run on: a ``ValueError`` unless the model takes that env's observations
+            (e.g. an agent trained with ``n_history=4`` on the default env), before any episode runs.
+
+    A model or statistics file that does not load is a ``ValueError`` naming it.
     """
     p = Path(path)
     if p.is_dir():
@@ -388,9 +406,34 @@ def load_agent(
     cls = algo_class(algo)
     if not zip_file.is_file():
         raise ValueError(f"model_file={zip_file.name!r} is not allowed: {zip_file} does not exist")
-    model = cls.load(zip_file, device=device)
+    try:
+        model = cls.load(zip_file, device=device)
+    except Exception as e:  # a truncated or foreign zip fails in many ways
+        raise ValueError(f"{zip_file} does not load as a {algo} model ({type(e).__name__}: {e})") from e
     normalizer = None
     if stats is not None:
-        with stats.open("rb") as f:
-            normalizer = pickle.load(f)  # a VecNormalize without its venv: only its statistics are used
+        try:
+            with stats.open("rb") as f:
+                normalizer = pickle.load(f)  # a VecNormalize without its venv: only its statistics are used
+        except Exception as e:  # a truncated or foreign pickle, likewise
+            raise ValueError(f"{stats} does not load as normalisation statistics ({type(e).__name__}: {e})") from e
+        if not isinstance(normalizer, VecNormalize):
+            raise ValueError(f"{stats} holds a {type(normalizer).__name__}, not a VecNormalize")
+    if config is not None:
+        check_observation(model, config, p)
     return SB3Agent(model, normalizer, name=algo.upper())
+
+
+def check_observation(model: BaseAlgorithm, config: EnvConfig, path: Path) -> None:
+    """A ``ValueError`` naming ``path`` unless ``model`` takes the observations of the env of ``config``."""
+    from ropesway_gym.envs.rope_sway import RopeSwayEnv
+
+    env = RopeSwayEnv(config=config)
+    want, got = env.observation_space.shape, model.observation_space.shape
+    env.close()
+    if want != got:
+        keys = {k: getattr(config, k) for k in ("observation", "n_history", "estimate", "sensor_y")}
+        raise ValueError(
+            f"path={str(path)!r} is not allowed here: its agent takes observations of shape {got}, and the env it is "
+            f"to run on ({keys}) gives {want}. Run it on the env it was trained on (its env_kwargs)"
+        )

@@ -69,7 +69,9 @@ def make_storage(url: str) -> BaseStorage:
             storage = RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}} if sqlite else {})
             break
         except Exception as e:  # sqlalchemy's IntegrityError or OperationalError, by database
-            if attempt == 9 or "Error" not in type(e).__name__:
+            if type(e).__name__ not in ("IntegrityError", "OperationalError"):  # a bad URL, a missing driver: no race
+                raise ValueError(f"storage={url!r} is not allowed: {type(e).__name__}: {e}") from e
+            if attempt == 9:
                 raise
             time.sleep(0.2 * (attempt + 1))
     if sqlite:

@@ -29,6 +29,11 @@ into place when all of its files are written, so a kill at any moment leaves onl
 continues from the newest complete set that loads (it says which, and why it skipped any newer one); a finished
 run resumes from its final set, so ``--resume`` with a larger ``--timesteps`` extends it and without one does
 nothing. An interrupted run loses at most one checkpoint interval (none on Ctrl-C, which saves a set first).
+A set whose manifest is not one (``{}``, ``[]``) is skipped like a truncated zip. ``--resume`` reads the run's own
+``config.yml`` and refuses, naming it, when it is missing or not whole.
+
+One process trains into a run directory at a time: it holds the folder's lock (``.lock``, :class:`RunLock`) while it
+runs, and a second one is refused with the holder's pid.
 """
 
 from __future__ import annotations
@@ -295,6 +300,8 @@ def make_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, ve
         venv = VecMonitor(SB3VecEnvAdapter(RopeSwayVectorEnv(num_envs=n_envs, **kwargs), info_keys=()))
         venv.seed(seed)
         return venv
+    if is_rope_env(env_id) and "params" in env_kwargs:  # a task's rope fields under the run's (gym.make replaces them)
+        env_kwargs = {**env_kwargs, "params": make_kwargs(env_id, env_kwargs)["params"]}
     cls: type[DummyVecEnv] | type[SubprocVecEnv] = DummyVecEnv if vec_env == "dummy" else SubprocVecEnv
     env_id_full = env_id if ":" in env_id or vec_env == "dummy" else f"ropesway_gym:{env_id}"
     return make_vec_env(env_id_full, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls)
@@ -485,6 +492,13 @@ def check_checkpoint(path: Path, needs: tuple[str, ...]) -> int:
         manifest = json.loads((path / "manifest.json").read_text())
     except (OSError, ValueError) as e:
         raise CheckpointError(f"{path / 'manifest.json'}: {e}") from None
+    files = manifest.get("files") if isinstance(manifest, dict) else None
+    ok = isinstance(files, dict) and all(isinstance(k, str) and _integer(v) for k, v in files.items())
+    if not (ok and _integer(manifest.get("num_timesteps"))):
+        raise CheckpointError(
+            f"{path / 'manifest.json'}: {manifest!r} is not a manifest: it must be a mapping with num_timesteps (an "
+            "integer) and files (file name -> size in bytes)"
+        )
     for name in needs:
         if name not in manifest["files"]:
             raise CheckpointError(f"{path} has no {name}, which this run needs")
@@ -549,6 +563,63 @@ def save_final(model: BaseAlgorithm, run_dir: Path) -> None:
     os.replace(partial / "model.zip", run_dir / "model.zip")
 
 
+# ---------------------------------------------------------------------- one process per run folder
+class RunLock:
+    """An exclusive lock on a run folder (``<run_dir>/.lock``, ``fcntl.flock``) for as long as the ``with`` block
+    runs, or the process lives: a second training run into the same folder (two ``train.py --run-name same``, or a
+    sweep's retry while the first attempt still trains) is refused, naming the folder and the holder's pid. The
+    lock file stays; the kernel drops the lock when its holder ends, however it ends (``kill -9`` too)."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.file = run_dir / ".lock"
+        self.fd: int | None = None
+
+    def __enter__(self) -> RunLock:
+        import fcntl
+
+        self.file.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.file, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise SystemExit(
+                f"{self.file.parent} is in use: another training run (pid {holder}) holds {self.file}. Wait for it to "
+                "end, or train under another --run-name"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self.fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # releases the lock
+            self.fd = None
+
+
+#: Set to a process id, this run ends when that process (its parent) does: ``sweep.py`` sets it for the training
+#: runs its workers start, so a worker killed with ``kill -9`` leaves no orphan training on (Linux: a parent-death
+#: signal; elsewhere nothing).
+DIE_WITH_PARENT = "ROPESWAY_DIE_WITH_PARENT"
+
+
+def die_with_parent() -> None:
+    """If :data:`DIE_WITH_PARENT` names another process, have the kernel send SIGTERM when this one's parent ends
+    (``prctl(PR_SET_PDEATHSIG)``); if the parent is already not that process (it ended), end now."""
+    parent = os.environ.get(DIE_WITH_PARENT)
+    if not parent or parent == str(os.getpid()) or not sys.platform.startswith("linux"):
+        return  # not asked, asked by this very process (training in it), or not Linux
+    import ctypes
+    import signal
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    if str(os.getppid()) != parent:  # it ended before the signal was asked for
+        raise SystemExit(f"{DIE_WITH_PARENT}={parent}: that process has ended (parent is now {os.getppid()})")
+
+
 # ---------------------------------------------------------------------- entry point
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ropesway train", description=(__doc__ or "").split("\n\n")[0])
@@ -585,8 +656,8 @@ def resolve(args: argparse.Namespace, run_dir: Path) -> tuple[dict[str, Any], di
     command line's overrides; every value checked before anything is built."""
     overrides = parse_kv(args.hyperparams, "--hyperparams")
     env_overrides = parse_kv(args.env_kwargs, "--env-kwargs")
-    if args.resume and (run_dir / "config.yml").exists():  # the run's own configuration, then any overrides
-        saved = read_yaml((run_dir / "config.yml").read_text())
+    if args.resume:  # the run's own configuration, then any overrides
+        saved = saved_config(args, run_dir)
         hp = with_overrides(saved["hyperparams"], overrides)
         env_kwargs = {**saved["env_kwargs"], **env_overrides}
         total = int(args.timesteps if args.timesteps is not None else saved["n_timesteps"])
@@ -598,6 +669,28 @@ def resolve(args: argparse.Namespace, run_dir: Path) -> tuple[dict[str, Any], di
     check_run_keys(hp)
     check_algo_kwargs(ALGOS[args.algo], algo_kwargs(hp))
     return hp, env_kwargs, total
+
+
+def saved_config(args: argparse.Namespace, run_dir: Path) -> dict[str, Any]:
+    """The run's ``config.yml``, for ``--resume``: ``SystemExit`` naming the file if it is missing, unreadable or
+    not a whole configuration (the yml's defaults would resume another run), or if it is another algorithm's or
+    env's run."""
+    file = run_dir / "config.yml"
+    if not file.is_file():
+        raise SystemExit(f"--resume: {file} does not exist: without the run's configuration it cannot be resumed as "
+                         "it was trained (restore the file, or train anew under another --run-name)")  # fmt: skip
+    try:
+        saved = read_yaml(file.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise SystemExit(f"--resume: {file} does not read ({type(e).__name__}: {e})") from None
+    parts = {"hyperparams": dict, "env_kwargs": dict, "n_timesteps": int, "algo": str, "env": str}
+    bad = [k for k, t in parts.items() if not isinstance(saved, dict) or not isinstance(saved.get(k), t)]
+    if bad:
+        raise SystemExit(f"--resume: {file} is not a run's configuration: it lacks {bad}")
+    for key, given in (("algo", args.algo), ("env", args.env)):
+        if saved[key] != given:
+            raise SystemExit(f"--{key}={given!r} is not allowed with --resume: {file} is a run of {key}={saved[key]!r}")
+    return saved
 
 
 def build_env(args: argparse.Namespace, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str) -> VecEnv:
@@ -642,11 +735,29 @@ def main(argv: list[str] | None = None, on_validation: OnValidation | None = Non
     is told every validation's (env steps, mean return) and stops training by returning False (a pruned Optuna
     trial, in ``sweep.py``): the run then ends as a finished one would, at the steps it reached."""
     args = parse_args(argv)
+    die_with_parent()
     run_dir = args.log_dir / args.algo / (args.run_name or f"{args.task or args.env}_s{args.seed}")
     ckpt_dir = run_dir / "checkpoints"
-    if not args.resume and checkpoint_sets(ckpt_dir):
-        raise SystemExit(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")
+    if args.resume and not checkpoint_sets(ckpt_dir):
+        raise SystemExit(f"--resume: no checkpoint set (step_<N>/) in {ckpt_dir}")
     hp, env_kwargs, total = resolve(args, run_dir)
+    with RunLock(run_dir):  # from here on this process alone writes into run_dir
+        if not args.resume and checkpoint_sets(ckpt_dir):
+            raise SystemExit(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")
+        return _train(args, argv, run_dir, hp, env_kwargs, total, on_validation)
+
+
+def _train(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    run_dir: Path,
+    hp: dict[str, Any],
+    env_kwargs: dict[str, Any],
+    total: int,
+    on_validation: OnValidation | None,
+) -> Path:
+    """:func:`main`'s training, with the run folder locked."""
+    ckpt_dir = run_dir / "checkpoints"
     n_envs, vec_env, gamma = int(hp.get("n_envs", 1)), str(hp.get("vec_env", "dummy")), float(hp.get("gamma", 0.99))
     torch.set_num_threads(args.threads)
     Algo = ALGOS[args.algo]

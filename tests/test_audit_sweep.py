@@ -1,0 +1,67 @@
+"""The audit of issue 29, sweep.py: --budget-scale in range, status on a study or file that is not there, a bad
+storage URL refused at once, a grid whose runs failed exits non-zero."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from script_loader import load_script
+
+optuna = pytest.importorskip("optuna")
+from ropesway_gym.rl import sweeps  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def sweep():  # type: ignore[no-untyped-def]
+    return load_script("sweep", "sweep.py")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["grid", "--budget-scale", "inf"], "--budget-scale=inf is not allowed: --budget-scale must be a finite"),
+        (["grid", "--budget-scale", "1e-9"], "--budget-scale=1e-09 is not allowed: it gives building/ppo 0 env steps"),
+        (["search", "--algo", "ppo", "--budget-scale", "1e-3"], "it gives decay_1m/ppo"),
+        (["grid", "--budget-scale", "1000"], "must be a finite number > 0 and <= 100"),
+    ],
+)
+def test_budget_scale_is_refused_out_of_range(
+    sweep, argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Weak spot: --budget-scale inf or 1e-9 was accepted, every trial failed, and the command exited 0."""
+    with pytest.raises(SystemExit):
+        sweep.parse_args(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_status_of_a_missing_file_creates_nothing(sweep, tmp_path: Path) -> None:
+    """Weak spot: status on a missing path created the folder and an empty database."""
+    db = tmp_path / "no" / "optuna.db"
+    with pytest.raises(SystemExit, match=rf"--storage='sqlite:///{db}' is not allowed: {db} does not exist"):
+        sweep.main(["status", "--storage", f"sqlite:///{db}"])
+    assert not (tmp_path / "no").exists()
+
+
+def test_status_of_an_unknown_study_lists_the_known_ones(sweep, tmp_path: Path) -> None:
+    """Weak spot: status on an unknown study was a raw KeyError."""
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    optuna.create_study(study_name="mine", storage=sweeps.make_storage(url))
+    with pytest.raises(SystemExit, match=r"--study-name='nope' is not allowed: .* holds \['mine'\]"):
+        sweep.main(["status", "--storage", url, "--study-name", "nope"])
+
+
+def test_a_bad_storage_url_is_refused_at_once() -> None:
+    """Weak spot: a bogus storage URL took 16 s (ten retries) to fail."""
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"storage='nosuch://host/db' is not allowed: NoSuchModuleError"):
+        sweeps.make_storage("nosuch://host/db")
+    assert time.perf_counter() - t0 < 5
+
+
+def test_a_grid_whose_runs_failed_exits_non_zero(sweep, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(sweep.sweeps, "grid_worker", lambda *a, **k: {"paper/ppo/s0": {"FAIL": 3}})
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    with pytest.raises(SystemExit, match=r"\['paper/ppo/s0'\] failed"):
+        sweep.main(["grid", "--storage", url, "--plants", "paper", "--algos", "ppo", "--seeds", "0"])
