@@ -10,6 +10,7 @@ coordinates (precomputed rows), ``info["q"]`` by an (N, n_q) product.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import time
@@ -31,6 +32,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--num-envs", type=int, default=64)
     args = ap.parse_args()
+    if not (math.isfinite(args.seconds) and args.seconds > 0) or args.num_envs < 1:
+        ap.error(f"--seconds={args.seconds} --num-envs={args.num_envs} is not allowed: need seconds > 0, num-envs >= 1")
     seconds = 0.3 if args.quick else args.seconds
     sizes = [s for s in SIZES if s <= 200] if args.quick else list(SIZES)
     n = args.num_envs

@@ -29,8 +29,9 @@ def main() -> None:
     ap.add_argument("--plant", choices=("paper", "converged"), default="paper")
     ap.add_argument("--n-envs", type=int, default=1)
     args = ap.parse_args()
-    if args.n_envs < 1:
-        ap.error(f"--n-envs={args.n_envs} is not allowed: --n-envs must be >= 1")
+    for name, v in (("--n-envs", args.n_envs), ("--steps", args.steps), *(("--modes", m) for m in args.modes)):
+        if v < 1:
+            ap.error(f"{name}={v} is not allowed: {name} must be >= 1")
     print(
         f"# RopeSway-v0 throughput ({platform.processor() or platform.machine()}, Python {platform.python_version()}): "
         f"scenario={args.scenario}, plant={args.plant}, {args.n_envs} env(s)"

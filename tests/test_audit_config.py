@@ -63,3 +63,10 @@ def test_an_unknown_keyword_lists_the_known_ones() -> None:
     """Weak spot: an unknown keyword was a TypeError that listed no allowed keys."""
     with pytest.raises(TypeError, match=r"n_histroy=4 is not allowed: .*'n_history'"):
         gym.make("RopeSway-v0", n_histroy=4)
+
+
+def test_plant_paper_on_a_converged_task_says_what_to_pass() -> None:
+    """Weak spot: RopeSway-Decay1m-v0 with plant='paper' blamed n_elements=200, which the user never passed."""
+    with pytest.raises(ValueError, match=r"n_elements=200 is not allowed: .*\(plant='paper' given: pass n_elements=No"):
+        gym.make("RopeSway-Decay1m-v0", plant="paper")
+    assert gym.make("RopeSway-Decay1m-v0", plant="paper", n_elements=None).unwrapped.config.plant == "paper"

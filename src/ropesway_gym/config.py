@@ -151,12 +151,14 @@ class EnvConfig:
         )
         require(is_name(self.plant, ("paper", "converged")), "plant", self.plant, "'paper' or 'converged'")
         top = MAXIMA["n_elements"]
+        paper = self.plant != "converged"  # e.g. plant='paper' on a task registered with n_elements
+        why = f" (plant={self.plant!r} given: pass n_elements=None with it)" if paper else ""
         require(
             self.n_elements is None
             or (self.plant == "converged" and is_int(self.n_elements, 2) and self.n_elements <= top),
             "n_elements",
             self.n_elements,
-            f"None, or an integer >= 2 and <= {top} with plant='converged'",
+            f"None, or an integer >= 2 and <= {top} with plant='converged'{why}",
         )
         for name, low in (("n_modes", 1), ("frame_skip", 1), ("substeps", 1), ("delay_steps", 0), ("n_history", 1)):
             value, top = getattr(self, name), MAXIMA[name]
