@@ -210,3 +210,38 @@ def test_params_on_a_registered_id_go_over_its_params(vec_env: str) -> None:
     rope = env.get_attr("params")[0] if vec_env == "dummy" else env.venv.env.config.rope  # type: ignore[attr-defined]
     env.close()
     assert (rope.c_p, rope.l_dp) == (0.0, 2.0)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--hyperparams", "net_arch=abc"], "net_arch='abc' is not allowed: net_arch must be a list of layer sizes"),
+        (["--hyperparams", "net_arch=[64,x]"], "net_arch=\\[64, 'x'\\] is not allowed"),
+        (["--hyperparams", "normalize={nope: 1}"], "normalize={'nope': 1} is not allowed: .*; not \\['nope'\\]"),
+        (["--env", "NoSuchEnv-v0"], "--env='NoSuchEnv-v0' is not allowed: --env must be a registered id"),
+    ],
+)
+def test_bad_training_settings_are_named_before_anything_is_built(
+    tmp_path: Path, extra: list[str], message: str
+) -> None:
+    """Weak spots: net_arch=abc was reported as '...: empty' after a dump of every hyperparameter; normalize={nope: 1}
+    and --env NoSuchEnv-v0 ended in tracebacks."""
+    with pytest.raises(SystemExit, match=f"^{message}"):
+        train.main(["--algo", "ppo", "--log-dir", str(tmp_path), "--no-progress", "--timesteps", "64", *extra])
+    assert not list(tmp_path.rglob("config.yml"))
+
+
+def test_resume_with_a_history_that_does_not_load_names_it(fresh: tuple[Path, Path]) -> None:
+    """Weak spot: an empty evaluations.npz crashed resume."""
+    log_dir, run_dir = fresh
+    (run_dir / "evaluations.npz").write_bytes(b"")
+    with pytest.raises(SystemExit, match=rf"--resume: {run_dir / 'evaluations.npz'} does not load"):
+        run(log_dir, "ppo", 384, "--resume")
+
+
+def test_resume_with_env_kwargs_that_change_the_observation_blames_them(fresh: tuple[Path, Path]) -> None:
+    """Weak spot: incompatible --env-kwargs on resume blamed the (intact) checkpoints."""
+    log_dir, run_dir = fresh
+    with pytest.raises(SystemExit, match=r"--resume: the env is not the one .* --env-kwargs must not change"):
+        run(log_dir, "ppo", 384, "--resume", "--env-kwargs", "n_history=4")
+    assert len(_sets(run_dir)) == 2

@@ -174,6 +174,11 @@ def check_run_keys(hp: dict[str, Any]) -> None:
             raise _refuse(key, hp[key], "an integer >= 1")
     if "normalize" in hp and not isinstance(hp["normalize"], (bool, dict)):
         raise _refuse("normalize", hp["normalize"], "true, false or a mapping of VecNormalize arguments")
+    if isinstance(hp.get("normalize"), dict):
+        known = [p for p in inspect.signature(VecNormalize.__init__).parameters if p not in ("self", "venv")]
+        unknown = sorted(set(hp["normalize"]) - set(known))
+        if unknown:
+            raise _refuse("normalize", hp["normalize"], f"a mapping of VecNormalize's arguments {known}; not {unknown}")
     if not isinstance(hp.get("env_kwargs") or {}, dict):
         raise _refuse("env_kwargs", hp["env_kwargs"], "a mapping")
     if hp.get("noise_type") not in (None, "normal"):
@@ -255,6 +260,7 @@ def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
         if name not in allowed:
             raise SystemExit(f"activation_fn={name!r} is not allowed: activation_fn must be one of {sorted(allowed)}")
         pk["activation_fn"] = allowed[name]
+    check_policy_kwargs(pk)
     if pk:
         kw["policy_kwargs"] = pk
     for key in SCHEDULES:  # zoo's "lin_<value>": linear decay from value to 0
@@ -267,6 +273,26 @@ def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
                 raise _refuse(key, kw[key], "lin_<number > 0>")
             kw[key] = linear_schedule(initial)
     return kw
+
+
+def _sizes(x: Any) -> bool:
+    return isinstance(x, list) and all(_integer(n) and n >= 1 for n in x)
+
+
+def check_policy_kwargs(pk: dict[str, Any]) -> None:
+    """The ``policy_kwargs`` SB3 would otherwise refuse deep in torch: ``net_arch`` a list of layer sizes (or
+    ``{pi: [...], vf: [...]}``, ``{pi: [...], qf: [...]}``), ``lstm_hidden_size`` and ``n_quantiles`` integers >= 1,
+    ``log_std_init`` a finite number."""
+    if "net_arch" in pk:
+        arch = pk["net_arch"]
+        ok = _sizes(arch) or (isinstance(arch, dict) and bool(arch) and all(_sizes(v) for v in arch.values()))
+        if not ok:
+            raise _refuse("net_arch", arch, "a list of layer sizes, e.g. [64, 64], or {pi: [64, 64], vf: [64, 64]}")
+    for key in ("lstm_hidden_size", "n_quantiles"):
+        if key in pk and not (_integer(pk[key]) and pk[key] >= 1):
+            raise _refuse(key, pk[key], "an integer >= 1")
+    if "log_std_init" in pk and not _number(pk["log_std_init"]):
+        raise _refuse("log_std_init", pk["log_std_init"], "a finite number")
 
 
 def action_noise(hp: dict[str, Any], env: VecEnv) -> dict[str, Any]:
@@ -387,7 +413,12 @@ class ValidationCallback(BaseCallback):
         self.best_mean_reward, self.last_mean_reward = -np.inf, -np.inf
         history = run_dir / "evaluations.npz"
         if resume_step is not None and history.exists():  # keep the evaluations up to the checkpoint
-            data = np.load(history)
+            try:
+                with np.load(history) as f:
+                    data = {k: f[k] for k in ("timesteps", "results", "ep_lengths")}
+            except (OSError, EOFError, ValueError, KeyError) as e:
+                raise SystemExit(f"--resume: {history} does not load ({type(e).__name__}: {e}): move it away to "
+                                 "resume with the validation history started anew") from None  # fmt: skip
             keep = data["timesteps"] <= resume_step
             self.evaluations_timesteps = list(data["timesteps"][keep])
             self.evaluations_results = [list(r) for r in data["results"][keep]]
@@ -538,6 +569,11 @@ def load_checkpoint(
         model = algo.load(path / "model.zip", env=venv, device="cpu", tensorboard_log=str(run_dir / "tb"))
         if isinstance(model, OffPolicyAlgorithm):
             model.load_replay_buffer(path / "replay_buffer.pkl")
+    except (ValueError, AssertionError) as e:  # SB3's and VecNormalize's checks of the env's spaces among them
+        if "spaces do not match" in str(e) or "spaces must have the same shape" in str(e):  # not the run's env
+            raise SystemExit(f"--resume: the env is not the one {run_dir} was trained on ({e}): --env-kwargs must "
+                             "not change what the agent sees or does") from None  # fmt: skip
+        raise CheckpointError(f"{path}: {type(e).__name__}: {e}") from e
     except Exception as e:  # a truncated zip or pickle fails in many ways: any of them disqualifies the set
         raise CheckpointError(f"{path}: {type(e).__name__}: {e}") from e
     return model, venv
@@ -644,6 +680,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         algo_class(args.algo)
     except ValueError as e:
         raise SystemExit(f"--algo: {e}") from None
+    if args.env.rpartition(":")[2] not in gym.registry and ":" not in args.env:
+        ropes = sorted(k for k in gym.registry if is_rope_env(k))
+        raise SystemExit(f"--env={args.env!r} is not allowed: --env must be a registered id, e.g. one of {ropes}")
     if args.task is not None and args.task not in TASKS:
         raise SystemExit(f"--task={args.task!r} is not allowed: --task must be one of {sorted(TASKS)}")
     if args.threads < 1:
