@@ -245,3 +245,24 @@ def test_resume_with_env_kwargs_that_change_the_observation_blames_them(fresh: t
     with pytest.raises(SystemExit, match=r"--resume: the env is not the one .* --env-kwargs must not change"):
         run(log_dir, "ppo", 384, "--resume", "--env-kwargs", "n_history=4")
     assert len(_sets(run_dir)) == 2
+
+
+@pytest.mark.parametrize(
+    ("file", "content", "message"),
+    [
+        ("vecnormalize.pkl", b"\x80\x04garbage", r"vecnormalize.pkl does not load as normalisation statistics"),
+        ("model.zip", b"PK\x03\x04 not a zip", r"model.zip does not load as a ppo model"),
+        ("config.yml", b"algo: [unclosed", r"config.yml does not read as YAML"),
+        ("config.yml", b"", r"its config.yml has no algo"),
+    ],
+)
+def test_load_agent_names_the_file_that_does_not_load(
+    fresh: tuple[Path, Path], file: str, content: bytes, message: str
+) -> None:
+    """Weak spot: a corrupt vecnormalize.pkl, bad YAML or an empty config.yml gave raw errors that named no file."""
+    from ropesway_gym.rl.agents import load_agent
+
+    _, run_dir = fresh
+    (run_dir / file).write_bytes(content)
+    with pytest.raises(ValueError, match=rf"{run_dir}.*{message}"):
+        load_agent(run_dir)
