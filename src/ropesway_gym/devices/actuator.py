@@ -11,10 +11,11 @@ with ``alpha = exp(-2 pi cutoff_hz dt)``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_int
@@ -40,18 +41,47 @@ class DampingMapping:
         if not (is_finite(self.decades) and self.decades > 0):
             raise ValueError(f"decades={self.decades!r} is not allowed: decades must be a finite number > 0")
 
+    @property
+    def k(self) -> float:
+        """``decades ln 10``."""
+        return self.decades * math.log(10.0)
+
+    @property
+    def expm1_k(self) -> float:
+        """``10^decades - 1``, as ``expm1(k)`` (the C library's, as the compiled decision's)."""
+        return math.expm1(self.k)
+
     def to_damping(self, action: ArrayLike) -> Array:
         """Normalised action(s) in [-1, 1] to damping coefficient(s) in N s/m (clipped to the range)."""
-        s = 0.5 * (np.clip(np.asarray(action, dtype=float), -1.0, 1.0) + 1.0)
-        U = self.c_max * np.expm1(self.decades * np.log(10.0) * s) / np.expm1(self.decades * np.log(10.0))
-        return np.clip(U, 0.0, self.c_max)  # round-off can put a = 1 a few ulps above c_max
+        return _to_damping(np.asarray(action, dtype=float), self.c_max, self.k, self.expm1_k)  # type: ignore[no-any-return]
 
     def to_action(self, damping: ArrayLike) -> Array:
         """Damping coefficient(s) in N s/m to normalised action(s) (clipped to [0, c_max] first)."""
-        U = np.clip(np.asarray(damping, dtype=float), 0.0, self.c_max)
-        k = self.decades * np.log(10.0)
-        s = np.log1p(U / self.c_max * np.expm1(k)) / k
-        return 2.0 * s - 1.0
+        return _to_action(np.asarray(damping, dtype=float), self.c_max, self.k, self.expm1_k)  # type: ignore[no-any-return]
+
+
+@njit(cache=True)
+def damping_of(a: float, c_max: float, k: float, expm1_k: float) -> float:
+    """:meth:`DampingMapping.to_damping` of one action (``k``, ``expm1_k`` the mapping's)."""
+    s = 0.5 * (min(max(a, -1.0), 1.0) + 1.0)
+    return min(max(c_max * np.expm1(k * s) / expm1_k, 0.0), c_max)  # round-off can put a = 1 ulps above c_max
+
+
+@njit(cache=True)
+def action_of(U: float, c_max: float, k: float, expm1_k: float) -> float:
+    """:meth:`DampingMapping.to_action` of one damping."""
+    U = min(max(U, 0.0), c_max)
+    return 2.0 * (np.log1p(U / c_max * expm1_k) / k) - 1.0
+
+
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def _to_damping(a: float, c_max: float, k: float, expm1_k: float) -> float:
+    return damping_of(a, c_max, k, expm1_k)
+
+
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def _to_action(U: float, c_max: float, k: float, expm1_k: float) -> float:
+    return action_of(U, c_max, k, expm1_k)
 
 
 class BatchActuator:
@@ -94,8 +124,7 @@ class BatchActuator:
         self.max_delay = self.delay_steps if max_delay is None else int(max_delay)
         #: Each damper's delay, samples.
         self.delays = np.full(self.n_envs, self.delay_steps, dtype=np.intp)
-        self._line = np.zeros((self.n_envs, self.max_delay))
-        self._head = 0
+        self._line = np.zeros((self.n_envs, self.max_delay))  # each damper's last commands, oldest first
         #: Damping applied over the last sample (N s/m), shape (n_envs,).
         self.U = np.zeros(self.n_envs)
 
@@ -117,21 +146,31 @@ class BatchActuator:
     def run(self, U_cmd: Array, n: int) -> Array:
         """Take the same commands (n_envs,) for ``n`` samples and return the damping applied over each,
         (n_envs, n): ``n`` calls of :meth:`step` in one."""
-        cmd = np.broadcast_to(np.asarray(U_cmd, dtype=float)[:, None], (self.n_envs, n))
-        D = self.max_delay
-        if D:  # the line's samples, oldest first, then the new commands
-            line = self._line if self._head == 0 else np.roll(self._line, -self._head, axis=1)
-            queue = np.concatenate([line, cmd], axis=1)
-            if D == self.delay_steps and bool(np.all(self.delays == D)):
-                delayed = queue[:, :n]
-            else:  # damper i reads the command of delays[i] samples ago
-                delayed = np.take_along_axis(queue, (D - self.delays)[:, None] + np.arange(n), axis=1)
-            self._line, self._head = queue[:, n:], 0
+        cmd = np.asarray(U_cmd, dtype=float)
+        if self.max_delay:
+            delayed = _delay(self._line, self.delays, cmd, n)
         else:
-            delayed = cmd
-        U = _lag(self.U, np.ascontiguousarray(delayed), self.alpha, self.low, self.c_max)
-        self.U = U[:, -1].copy()
+            delayed = np.ascontiguousarray(np.broadcast_to(cmd[:, None], (self.n_envs, n)))
+        U = _lag(self.U, delayed, self.alpha, self.low, self.c_max)
+        self.U[:] = U[:, -1]  # in place: the env's compiled decision holds this array
         return U
+
+
+@njit(cache=True)
+def _delay(line: Array, delays: NDArray[np.intp], cmd: Array, n: int) -> Array:
+    """The delayed commands (B, n) of ``n`` samples of the same commands ``cmd`` (B,), damper ``i`` reading the
+    command of ``delays[i]`` samples ago from its line ``line[i]`` (the last ``D`` samples' commands, oldest
+    first), which then holds the last ``D`` samples' commands (updated in place)."""
+    B, D = line.shape
+    out = np.empty((B, n))
+    for i in range(B):
+        first = D - delays[i]  # the queue (line, then n commands): sample k reads queue[first + k]
+        for k in range(n):
+            j = first + k
+            out[i, k] = line[i, j] if j < D else cmd[i]
+        for j in range(D):  # the line <- queue[n:]; queue[n + j] is read before line[n + j] is written
+            line[i, j] = line[i, n + j] if n + j < D else cmd[i]
+    return out
 
 
 @njit(cache=True)

@@ -6,6 +6,7 @@ environments draw through :class:`NoiseBuffer`, one generator per environment, e
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, Literal
 
 import numpy as np
@@ -14,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from ropesway_gym._checks import is_finite, is_name, real_array
 from ropesway_gym.physics.converged import ConvergedRopeModel
 from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.plant import dot_rows
 
 Array = NDArray[np.float64]
 NoiseKind = Literal["uniform", "gaussian", "none"]
@@ -88,7 +90,7 @@ class SwaySensors:
     def measure_batch(self, q: Array, u: Array, level: Array | None = None) -> Array:
         """Readings (B, n_sensors) for states ``q`` (B, N), from standard draws ``u`` (B, n_sensors), at the
         sensors' noise level or at per-row ``level`` (B, 1), m."""
-        return q @ self.Phi.T + scale_noise(u, self.noise, self.noise_level if level is None else level)
+        return dot_rows(q, self.Phi.T) + scale_noise(u, self.noise, self.noise_level if level is None else level)
 
 
 class StateNoise:
@@ -132,7 +134,7 @@ class NoiseBuffer:
         self.kind, self.size, self.block = kind, int(size), max(1, int(block))
         self.active = kind != "none" and self.size > 0
         self.rngs: list[np.random.Generator | None] = [None] * n_envs
-        self._saved: list[dict[str, Any] | None] = [None] * n_envs
+        self._saved: list[Mapping[str, Any] | None] = [None] * n_envs
         self._buf = np.zeros((n_envs, self.block if self.active else 0, self.size))
         self._pos = np.full(n_envs, self.block)
 
@@ -151,17 +153,21 @@ class NoiseBuffer:
         self._saved[i] = None
         self._pos[i] = self.block
 
+    def fill(self, i: int) -> None:
+        """Draw environment ``i``'s next block (its buffer used up)."""
+        rng = self.rngs[i]
+        assert rng is not None, "NoiseBuffer.fill before attach"
+        if self.block > 1:
+            self._saved[i] = rng.bit_generator.state
+        self._buf[i] = standard_noise(rng, self.kind, (self.block, self.size))
+        self._pos[i] = 0
+
     def take(self, index: NDArray[np.intp]) -> Array:
         """The next decision's draws (len(index), size) for environments ``index``."""
         if not self.active:
             return np.zeros((len(index), self.size))
         for i in index[self._pos[index] >= self.block]:
-            rng = self.rngs[i]
-            assert rng is not None, "NoiseBuffer.take before attach"
-            if self.block > 1:
-                self._saved[i] = rng.bit_generator.state
-            self._buf[i] = standard_noise(rng, self.kind, (self.block, self.size))
-            self._pos[i] = 0
+            self.fill(int(i))
         out = self._buf[index, self._pos[index]]
         self._pos[index] += 1
         return out

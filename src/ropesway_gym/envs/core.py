@@ -18,10 +18,11 @@ from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.control.observer import FEATURES, ObserverFeatures
 from ropesway_gym.devices.actuator import BatchActuator, DampingMapping
 from ropesway_gym.devices.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
+from ropesway_gym.envs.decision import CompiledDecision, decay_gains, supports
 from ropesway_gym.physics.converged import DEFAULT_ELEMENTS
 from ropesway_gym.physics.model import RopeModel
 from ropesway_gym.physics.moving_plant import SPEED_SCALE, TripElements, TripModes, TripPlant
-from ropesway_gym.physics.plant import BatchPlant, PlantModel
+from ropesway_gym.physics.plant import BatchPlant, PlantModel, dot_rows
 
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
@@ -35,6 +36,8 @@ _NOW = np.zeros(1)  # time offset of info["f1"]
 #: ``estimate=True``: the features' bound in the observation, times ``max_sway``. The damper point's velocity
 #: reaches 1.2 max_sway (in m of mid-rope sway) on ``wind_random`` when a locked point is released.
 FEATURE_BOUND = 5.0
+#: Noise values buffered per rope by the envs (:class:`NoiseBuffer`): the values drawn do not depend on it.
+NOISE_BUFFER_VALUES = 1024
 
 
 class RopeSwayCore:
@@ -108,6 +111,8 @@ class RopeSwayCore:
         self._phi_mid = np.stack([r[0] for r in rows])  # (K, N)
         self._phi_d = np.stack([r[1] for r in rows])
         self.phi_mid, self.phi_d = self._phi_mid[0], self._phi_d[0]  # the nominal rope's
+        own = self.plant_model.own(np.eye(self.plant_model.n_modes))  # own(eta) = eta @ own, None: the identity
+        self._own = None if np.array_equal(own, np.eye(own.shape[0])) else np.ascontiguousarray(own)
         #: ``estimate=True``: the observer whose estimates start the observation (in metres of mid-rope sway).
         self.features = ObserverFeatures(c, n) if c.estimate else None
         self.n_features = 0 if self.features is None else len(FEATURES)
@@ -142,6 +147,8 @@ class RopeSwayCore:
         self.U_cmd = np.zeros(n)
         self.last_U = np.zeros(n)
         self._all = np.arange(n)
+        #: The compiled decision (:mod:`ropesway_gym.envs.decision`) if the configuration allows it, else None.
+        self.compiled = CompiledDecision(self) if supports(self) else None
 
     # ------------------------------------------------------------------ episodes
     def reset_env(self, i: int, rng: np.random.Generator) -> None:
@@ -163,6 +170,8 @@ class RopeSwayCore:
         self.noise.attach(i, rng)
         self.prev_action[i] = -1.0
         self.U_cmd[i] = self.last_U[i] = 0.0
+        if self.compiled is not None:
+            self.compiled.dirty, self.compiled.fresh = True, False
 
     def step(self, actions: Array, active: NDArray[np.bool_]) -> tuple[Array, NDArray[np.bool_], Array]:
         """One decision of every rope with ``actions`` (n_envs,) (real, finite; clipped to the action space here);
@@ -170,6 +179,13 @@ class RopeSwayCore:
 
         A rope that blows up (non-finite state, or energy above ``BLOWUP_ENERGY`` reward units) keeps its last
         finite state and observation and gets the reward ``-BLOWUP_ENERGY - ctrl_cost_weight``."""
+        cd = self.compiled
+        if cd is not None:
+            if cd.dirty:
+                cd.refresh()
+            if cd.ready:
+                return cd.step(actions, active)
+            cd.fresh = False
         c = self.config
         a = np.clip(actions, self.action_low, self.action_high)
         if c.residual:  # the action is added to the negative-stiffness law's (float32, as a policy's action)
@@ -180,14 +196,14 @@ class RopeSwayCore:
             U_cmd, prev_action = self.mapping.to_damping(a), a
         else:
             U_cmd, prev_action = a, self.mapping.to_action(a)
-        self.U_cmd = np.where(active, U_cmd, 0.0)
-        self.prev_action = np.where(active, prev_action, self.prev_action)
+        self.U_cmd[:] = np.where(active, U_cmd, 0.0)  # in place: the compiled decision holds these arrays
+        self.prev_action[:] = np.where(active, prev_action, self.prev_action)
         plant, z_before = self.plant, self.plant.z
         energy_before = plant.energy() if c.reward == "decay_rate" else None
         U_k = self.actuator.run(self.U_cmd, c.frame_skip)
         bad = plant.run(U_k)  # a blown-up rope stops after the period where it became non-finite
         blown = bad >= 0
-        self.last_U = U_k[self._all, bad]  # the last period's, or that one's
+        self.last_U[:] = U_k[self._all, bad]  # the last period's, or that one's
         if blown.any():  # keep the last finite state
             plant.z = np.where(blown[:, None, None], z_before, plant.z)
         energy = plant.energy()
@@ -199,7 +215,7 @@ class RopeSwayCore:
         else:  # the log-energy decrement of the decision, as a damping ratio in percent
             floor = DECAY_FLOOR * ref
             with np.errstate(invalid="ignore"):  # a blown-up rope's reward is replaced below
-                gain = self.rate_scale * np.log((energy_before + floor) / (energy + floor))
+                gain = decay_gains(energy_before, energy, floor, self.rate_scale)
         reward = np.where(blown, -BLOWUP_ENERGY - c.ctrl_cost_weight, gain - c.ctrl_cost_weight * U_mean / c.c_max)
         if self.features is not None:
             self.features.advance(self.U_cmd)
@@ -223,8 +239,9 @@ class RopeSwayCore:
             w = self.plant.sway(self.sensor_xi)[sel] + scale_noise(
                 u[:, :n_s], c.noise, c.noise_level if level is None else level
             )
-        elif not self.plant.varied:
-            w = self.sensors.measure_batch(self.plant_model.own(z[:, 0]), u[:, :n_s], level)
+        elif not self.plant.varied:  # own(eta) as the compiled decision forms it
+            own = z[:, 0] if self._own is None else dot_rows(z[:, 0], self._own)
+            w = self.sensors.measure_batch(own, u[:, :n_s], level)
         else:  # each rope through its own model's sensor rows
             w = np.empty((idx.size, n_s))
             var = self.plant.variant[idx]
@@ -263,6 +280,21 @@ class RopeSwayCore:
         are the moving-mode coefficients."""
         plant = self.plant
         z = plant.z
+        cd = self.compiled
+        if cd is not None and cd.fresh:  # the numbers of the compiled step
+            nums = cd.info
+            return {
+                "t": nums[:, 0].copy(),
+                "q": cd.q.copy(),
+                "q_dot": cd.q_dot.copy(),
+                "sway_mid": nums[:, 1].copy(),
+                "damper_velocity": nums[:, 2].copy(),
+                "damping": nums[:, 3].copy(),
+                "damping_cmd": nums[:, 4].copy(),
+                "energy": nums[:, 5].copy() if energy is None else energy,
+                "f1": nums[:, 6].copy(),
+                "numerical_blowup": blowup,
+            }
         if isinstance(plant, TripPlant):
             kin = plant.kinematics()
             return {

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from math import isfinite
 from typing import Any
 
 import gymnasium as gym
@@ -11,7 +12,7 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import real_array, require
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.envs.core import BLOWUP_ENERGY, RopeSwayCore, spaces
+from ropesway_gym.envs.core import BLOWUP_ENERGY, NOISE_BUFFER_VALUES, RopeSwayCore, spaces
 from ropesway_gym.physics.plant import BatchPlant, RopePlant
 
 Array = NDArray[np.float64]
@@ -159,7 +160,7 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             f"None or one of {self.metadata['render_modes']}",
         )
         #: The batched core with one rope: physics, reward, observation and info.
-        self.core = core = RopeSwayCore(c, 1)
+        self.core = core = RopeSwayCore(c, 1, NOISE_BUFFER_VALUES)
         #: The plant: a :class:`RopePlant` (a batch of one), or the core's :class:`TripPlant` with a moving car.
         self.plant: Any = core.plant
         if isinstance(core.plant, BatchPlant):
@@ -232,7 +233,10 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def step(self, action: NDArray[np.float32]) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if self._reset_needed is not None:
             raise ResetNeeded(self._reset_needed)
-        a = real_array("action", action, (1,))
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f" and isfinite(action[0]):
+            a = action.astype(np.float64)  # the common case, checked in fewer steps
+        else:
+            a = real_array("action", action, (1,))
         reward, blown, energy = self.core.step(a, _ACTIVE)
         blowup = bool(blown[0])
         if blowup:
@@ -265,6 +269,21 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:
         """The core's info of the one rope, as Python scalars (``q``, ``q_dot`` as arrays)."""
+        cd = self.core.compiled
+        if cd is not None and cd.fresh:  # the numbers of the compiled step, as the core's info gives them
+            t, sway_mid, damper_velocity, damping, damping_cmd, e, f1 = cd.info[0].tolist()
+            return {
+                "t": t,
+                "q": cd.q[0].copy(),
+                "q_dot": cd.q_dot[0].copy(),
+                "sway_mid": sway_mid,
+                "damper_velocity": damper_velocity,
+                "damping": damping,
+                "damping_cmd": damping_cmd,
+                "energy": e if energy is None else float(energy[0]),
+                "f1": f1,
+                "numerical_blowup": bool(blowup[0]),
+            }
         info = self.core.info(blowup, energy)
         return {
             k: float(v[0]) if k in _SCALARS else v[0] if k in ("q", "q_dot") else bool(v[0]) for k, v in info.items()

@@ -13,13 +13,12 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_int, real_array, require
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.envs.core import RopeSwayCore, spaces
+from ropesway_gym.envs.core import NOISE_BUFFER_VALUES, RopeSwayCore, spaces
 from ropesway_gym.envs.rope_sway import check_options
 
 Array = NDArray[np.float64]
 
 #: Upper bound on the noise values buffered per environment (see :class:`ropesway_gym.devices.sensors.NoiseBuffer`).
-NOISE_BUFFER_VALUES = 1024
 
 
 class RopeSwayVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[Any]]):

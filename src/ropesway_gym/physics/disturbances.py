@@ -421,7 +421,7 @@ class _SinesRows:
         self.duration = np.ones(n_envs)
         self.enveloped = np.zeros(n_envs, bool)
         #: ``exp(i w dt)``, ``exp(i w sub)`` of :meth:`grid`, by ``(dt, sub)``, for the current disturbances.
-        self._rotations: dict[tuple[float, bytes], tuple[NDArray[np.complex128], NDArray[np.complex128]]] = {}
+        self._rotations: dict[tuple[float, bytes], tuple[Array, NDArray[np.complex128], NDArray[np.complex128]]] = {}
 
     def set(self, i: int, s: Sines) -> None:
         k = s.amplitudes.size
@@ -434,12 +434,17 @@ class _SinesRows:
         self.start[i], self.duration[i], self.enveloped[i] = s.start, s.duration, s.enveloped
         self._rotations = {}
 
-    def grid(self, t0: Array, n: int, dt: float, sub: Array) -> Array:
-        w = 2 * np.pi * self.nu
+    def rotations(self, dt: float, sub: Array) -> tuple[Array, NDArray[np.complex128], NDArray[np.complex128]]:
+        """``w = 2 pi nu`` and the rotations ``exp(i w dt)``, ``exp(i w sub)`` of :func:`_sines` (cached until the
+        next :meth:`set`)."""
         key = (float(dt), sub.tobytes())
-        if key not in self._rotations:  # until the next set()
-            self._rotations[key] = (np.exp(1j * w * dt), np.exp(1j * w[:, None, :] * sub[None, :, None]))
-        rot, R = self._rotations[key]
+        if key not in self._rotations:
+            w = 2 * np.pi * self.nu
+            self._rotations[key] = (w, np.exp(1j * w * dt), np.exp(1j * w[:, None, :] * sub[None, :, None]))
+        return self._rotations[key]
+
+    def grid(self, t0: Array, n: int, dt: float, sub: Array) -> Array:
+        w, rot, R = self.rotations(dt, sub)
         return _sines(self.a, w, self.phi, t0, n, dt, sub, rot, R, self.start, self.duration, self.enveloped)
 
     def __call__(self, t: Array) -> Array:

@@ -191,6 +191,8 @@ def _run(
                         e2[n] = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
                     for r in range(nx):
                         x = X[r]
+                        if x == 0.0:  # adds nothing (an input at rest, the damper off): skipped
+                            continue
                         for n in range(N):
                             e1[n] += x * W[r, n]
                             e2[n] += x * W[r, N + n]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any, Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_int
@@ -14,6 +15,23 @@ from ropesway_gym.physics.integrator import GL2_C, ModalGaussLegendre
 from ropesway_gym.physics.model import BoundaryMotion, RopeModel
 
 Array = NDArray[np.float64]
+
+
+@njit(cache=True)
+def dot_rows(x: Array, M: Array) -> Array:
+    """``x @ M`` for ``x`` (B, N) and ``M`` (N, K), each sum in order from ``0.0``: the products the env reads the
+    plant through (sensors, ``q``, the info), the same numbers in its numpy path and its compiled decision
+    (:mod:`ropesway_gym.envs.decision`), where a BLAS product would order them its own way."""
+    B, N = x.shape
+    K = M.shape[1]
+    out = np.empty((B, K))
+    for b in range(B):
+        for k in range(K):
+            acc = 0.0
+            for n in range(N):
+                acc += x[b, n] * M[n, k]
+            out[b, k] = acc
+    return out
 
 
 class PlantModel(Protocol):
@@ -141,7 +159,7 @@ class BatchPlant:
     def per_rope(self, x: Array, table: Array) -> Array:
         """``x[i] @ table[variant[i]]`` for every rope (``x @ table[0]`` when there are no variants)."""
         if not self.varied:
-            return x @ table[0]
+            return dot_rows(x, table[0])
         return np.einsum("bn,bnm->bm", x, table[self.variant])
 
     @property
