@@ -102,25 +102,32 @@ def test_the_lock_is_held_by_another_process_until_it_ends(tmp_path: Path) -> No
         pass
 
 
-CHILD = "from ropesway_gym.rl.training import die_with_parent; import time; die_with_parent(); time.sleep(60)"
+CHILD = (
+    "import sys, time; from ropesway_gym.rl.training import die_with_parent\n"
+    "die_with_parent(); open(sys.argv[1], 'w').close(); time.sleep(60)"
+)
 PARENT = (
     "import os, subprocess, sys, time\n"
     "env = {**os.environ, sys.argv[1]: str(os.getpid())}\n"
-    "child = subprocess.Popen([sys.executable, '-c', sys.argv[2]], env=env)\n"
-    "print(child.pid, flush=True); time.sleep(60)"
+    "child = subprocess.Popen([sys.executable, '-c', sys.argv[2], sys.argv[3]], env=env)\n"
+    "print(child.pid, flush=True); time.sleep(120)"
 )
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a parent-death signal is Linux's")
-def test_a_training_child_dies_with_its_killed_parent() -> None:
+def test_a_training_child_dies_with_its_killed_parent(tmp_path: Path) -> None:
     """Bug 5: a sweep worker killed with kill -9 left its train.py child training on as an orphan, and the retry
     started a second training of the same folder. With DIE_WITH_PARENT (sweep.py's grid sets it) the child ends."""
+    ready = tmp_path / "ready"
     parent = subprocess.Popen(
-        [sys.executable, "-c", PARENT, train.DIE_WITH_PARENT, CHILD], stdout=subprocess.PIPE, text=True
+        [sys.executable, "-c", PARENT, train.DIE_WITH_PARENT, CHILD, str(ready)], stdout=subprocess.PIPE, text=True
     )
     assert parent.stdout is not None
     child = int(parent.stdout.readline())
-    time.sleep(8)  # the child imports SB3 and asks for the signal
+    deadline = time.time() + 60
+    while not ready.exists():  # the child has asked for the signal
+        assert time.time() < deadline and _alive(child), "the child did not start"
+        time.sleep(0.1)
     os.kill(parent.pid, signal.SIGKILL)  # the parent alone, not its process group
     parent.wait()
     deadline = time.time() + 10
