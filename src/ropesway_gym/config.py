@@ -61,7 +61,8 @@ def _at_most(top: float | None) -> str:
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Arguments of ``RopeSway-v0`` (the ``RopeSwayEnv`` docstring says what each does).
+    """Arguments of ``RopeSway-v0`` (the ``RopeSwayEnv`` docstring says what each does). Sizes and scales are
+    bounded above by :data:`MAXIMA`.
 
     Attributes:
         scenario: a name of :data:`ropesway_gym.excitation.scenarios.SCENARIOS` or a :class:`Scenario`.
