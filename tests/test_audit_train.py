@@ -273,3 +273,10 @@ def test_load_agent_names_the_file_that_does_not_load(
     (run_dir / file).write_bytes(content)
     with pytest.raises(ValueError, match=rf"{run_dir}.*{message}"):
         load_agent(run_dir)
+
+
+def test_resuming_a_run_as_another_algorithm_says_whose_run_it_is(fresh: tuple[Path, Path]) -> None:
+    """Weak spot: a PPO run resumed as SAC was refused only indirectly (no checkpoint under sac/)."""
+    log_dir, run_dir = fresh
+    with pytest.raises(SystemExit, match=rf"RopeSway-v0_s0 is a run of another --algo in \['{run_dir}'\]"):
+        train.main(["--algo", "sac", "--log-dir", str(log_dir), "--resume", "--no-progress"])

@@ -778,7 +778,9 @@ def main(argv: list[str] | None = None, on_validation: OnValidation | None = Non
     run_dir = args.log_dir / args.algo / (args.run_name or f"{args.task or args.env}_s{args.seed}")
     ckpt_dir = run_dir / "checkpoints"
     if args.resume and not checkpoint_sets(ckpt_dir):
-        raise SystemExit(f"--resume: no checkpoint set (step_<N>/) in {ckpt_dir}")
+        others = sorted(str(p.parent) for p in args.log_dir.glob(f"*/{run_dir.name}/checkpoints") if checkpoint_sets(p))
+        hint = f"; {run_dir.name} is a run of another --algo in {others}" if others else ""
+        raise SystemExit(f"--resume: no checkpoint set (step_<N>/) in {ckpt_dir}{hint}")
     hp, env_kwargs, total = resolve(args, run_dir)
     with RunLock(run_dir):  # from here on this process alone writes into run_dir
         if not args.resume and checkpoint_sets(ckpt_dir):
