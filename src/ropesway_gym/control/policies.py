@@ -283,7 +283,12 @@ class ObserverPolicy(ReferencePolicy):
 
     With a moving car the observer and the law are gain-scheduled: design models at :data:`SCHEDULE_LENGTHS`
     (:func:`ropesway_gym.control.observer.scheduled_models`), each rope on the one nearest its observed length; with
-    ``follow_car=False`` the nominal rope's model throughout (the ablation)."""
+    ``follow_car=False`` the nominal rope's model throughout (the ablation).
+
+    A caller that hands no ``state`` back (``a, _ = policy.predict(obs)`` in a loop, as for an MLP agent) gets the
+    observer the policy kept from its previous call, not a new one each decision: pass ``episode_start=True`` on an
+    episode's first observation, or call :meth:`reset`, to start it anew. A call with no state and every row
+    starting an episode starts a new observer, as the first call of a rollout does."""
 
     def __init__(
         self,
@@ -307,10 +312,18 @@ class ObserverPolicy(ReferencePolicy):
         self.process_noise = float(process_noise)
         self.lead = c.delay_steps if lead is None else int(lead)
         self.n_s = len(c.positions)
+        #: The observer of the last call, for a caller that passes no state back.
+        self.kept: DamperObserver | None = None
+
+    def reset(self) -> None:
+        """Forget the observer kept for callers that pass no state: the next call starts a new one."""
+        self.kept = None
 
     def control(self, obs: Array, state: State, episode_start: NDArray[np.bool_]) -> tuple[Array, State]:
         end = -3 if self.moving else -1  # a moving car's observation ends with l / H, l' / SPEED_SCALE
         readings = obs[:, end - self.n_s : end]
+        if state is None and not episode_start.all():  # no state handed back: the one kept
+            state = self.kept
         if state is None or not isinstance(state, DamperObserver) or state.n_envs != len(obs):
             state = DamperObserver(
                 self.config, len(obs), self.design.r, self.process_noise, model=self.design, schedule=self.schedule
@@ -328,6 +341,7 @@ class ObserverPolicy(ReferencePolicy):
         ahead = state.predicted(self.lead) if self.lead > 0 else state
         U = np.clip(self.law(ahead), 0.0, self.mapping.c_max)
         state.last_cmd = self.applied(U)
+        self.kept = state
         return U, state
 
     def applied(self, U: Array) -> Array:
