@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import example, given
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ropesway_gym.devices.actuator import Actuator, BatchActuator, DampingMapping
@@ -13,6 +13,7 @@ from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import RopeModel
 
 
+@settings(deadline=None)  # the first example loads the compiled mapping
 @given(a=st.floats(-1.0, 1.0), c_max=st.floats(1e2, 1e8), decades=st.floats(0.5, 8.0))
 @example(a=1.0, c_max=100.0, decades=7.999999999999999)  # once gave c_max + 1 ulp
 def test_mapping_round_trips(a: float, c_max: float, decades: float) -> None:

@@ -8,6 +8,13 @@ measured here, perturbing the initial sway by 1e-12 (relative, or 2e-11 m from r
 40 decisions by at most 2e-11 of its largest value (``random``, ``wind_resonant``, ``resonant``, both plants). The
 tolerance, 1e-9 of each trace's largest value, is far above round-off carried so (1e-16 a step) and far below what a
 changed trajectory (another draw, a changed coefficient) moves, 1e-3 or more.
+
+Since the compiled decision (``ropesway_gym.envs.decision``) the env computes the action mapping and the decay
+reward with the C library's ``expm1``/``log1p``/``log`` (numpy has its own, which differ in the last bit for ~10% of
+arguments) and the sensor readings and the info's products as ordered sums (numpy's BLAS orders them its own way),
+in both its paths alike (``tests/test_decision.py``: bit for bit). Measured against the record on the recording
+machine: at most 5.6e-14 of a trace's largest value (``car_trip/converged``, the vector env's reward), the size of
+round-off carried forward.
 """
 
 from __future__ import annotations

@@ -143,3 +143,39 @@ def test_module_paths_of_earlier_releases_still_import() -> None:
     from ropesway_gym.tasks import TASKS  # noqa: F401
 
     from ropesway_gym.evaluation import rollout, score_task  # noqa: F401  (the old module's names)
+
+
+HEAVY = ("numba", "scipy", "torch", "stable_baselines3", "ropesway_gym.config", "ropesway_gym.envs")
+
+
+def test_import_registers_the_ids_and_loads_nothing_heavy() -> None:
+    """``import ropesway_gym`` registers every id and imports neither numba, scipy, torch, SB3 nor the env modules
+    (Gymnasium's convention: the env loads by its entry point); the env and the package's names load when used."""
+    code = (
+        "import sys, gymnasium as gym, ropesway_gym\n"
+        f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
+        "print(sum(k.startswith('RopeSway-') for k in gym.registry))\n"
+        "env = gym.make('RopeSway-Decay1m-v0'); env.reset(seed=0)\n"
+        "print(ropesway_gym.RopeSwayEnv.__name__, ropesway_gym.policies.__name__, 'numba' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    from ropesway_gym.evaluation.tasks import FAMILIES, TASKS
+
+    assert out[0] == "[]"
+    assert int(out[1]) == 1 + len(TASKS) + len(FAMILIES)
+    assert out[2] == "RopeSwayEnv ropesway_gym.control.policies True"
+
+
+def test_task_lengths_read_without_the_config_are_the_configs() -> None:
+    """``Task.steps`` reads the decision period from ``env_kwargs`` and the env's defaults (so that registration
+    builds no config); it is what the config gives, and the defaults it assumes are ``EnvConfig``'s."""
+    from ropesway_gym.config import EnvConfig
+    from ropesway_gym.evaluation.tasks import DEFAULT_DT, DEFAULT_FRAME_SKIP, TASKS
+
+    assert (EnvConfig().dt, EnvConfig().frame_skip) == (DEFAULT_DT, DEFAULT_FRAME_SKIP)
+    for task in [*TASKS.values(), TASKS["decay_1m"].with_seconds(300.0)]:
+        assert task.steps == round(task.seconds / task.config.decision_period), task.name
+    odd = TASKS["decay_1m"]
+    odd = type(odd)(odd.name, odd.description, {**odd.env_kwargs, "frame_skip": 4, "dt": 0.02}, 60.0, odd.metric,
+                    (5.0, 55.0))  # fmt: skip
+    assert odd.steps == round(60.0 / odd.config.decision_period) == 750

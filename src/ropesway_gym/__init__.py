@@ -31,17 +31,35 @@ from typing import Any
 
 from gymnasium.envs.registration import register
 
-from ropesway_gym.control import policies
-from ropesway_gym.devices.actuator import DampingMapping
-from ropesway_gym.envs.rope_sway import RopeSwayEnv
-from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.tasks import TASKS, register_tasks
-from ropesway_gym.params import RopeParams
-from ropesway_gym.physics.model import RopeModel
 
 __version__ = "0.1.0"
 __all__ = ["MOVED", "TASKS", "DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "RopeSwayVectorEnv",
            "policies"]  # fmt: skip
+
+#: The package's names that load when first asked for (``ropesway_gym.RopeSwayEnv``), not at ``import ropesway_gym``
+#: (which registers the ids and imports neither numba nor scipy; the envs load by their entry points, as
+#: Gymnasium's own): name -> its module.
+LAZY = {
+    "DampingMapping": "devices.actuator", "RopeModel": "physics.model", "RopeParams": "params",
+    "RopeSwayEnv": "envs.rope_sway", "RopeSwayVectorEnv": "envs.rope_sway_vector",
+}  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name in LAZY:
+        return getattr(importlib.import_module("ropesway_gym." + LAZY[name]), name)
+    if name == "policies":  # the module of earlier releases
+        return importlib.import_module("ropesway_gym.control.policies")
+    return submodule(__name__, name)
+
+
+def submodule(package: str, name: str) -> ModuleType:
+    """``package.name`` imported on first use (``ropesway_gym.control.policies`` without importing it first): the
+    packages' ``__getattr__``; AttributeError if there is no such module."""
+    if name.startswith("__") or importlib.util.find_spec(f"{package}.{name}") is None:
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+    return importlib.import_module(f"{package}.{name}")
 
 #: Old module path (under ``ropesway_gym``) -> the module that holds its names now.
 MOVED = {

@@ -43,7 +43,6 @@ import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require
@@ -310,6 +309,8 @@ def transition_table(m: DamperPointModel, dt: float, c_max: float) -> Array:
     if key not in tables:
         K = int(np.ceil(np.log10(max(c_max, U_FLOOR) / U_FLOOR) * GRID_PER_DECADE)) + 1
         U = U_FLOOR * 10.0 ** (np.arange(K) / GRID_PER_DECADE)
+        import scipy.linalg
+
         tables[key] = scipy.linalg.expm(m.joint(U) * dt)
     return tables[key]
 
@@ -321,6 +322,8 @@ def _process_covariance(m: DamperPointModel, h: float, q: float) -> Array:
     r, n = m.r, 2 * m.r
     G = np.zeros((n, n))
     G[r:, r:] = q**2 * np.eye(r)
+    import scipy.linalg
+
     E = scipy.linalg.expm(np.block([[-A, G], [np.zeros((n, n)), A.T]]) * h)
     Q = np.zeros((n + 1, n + 1))
     Q[:n, :n] = E[n:, n:].T @ E[:n, n:]
@@ -340,6 +343,8 @@ def lqr_gain(m: DamperPointModel, h: float, effort: float, decay: float = 0.0) -
     Ad, bd = grow * Ad, grow * bd.reshape(-1, 1)
     Q = 0.5 * np.diag(np.concatenate([m.lam, np.full(m.r, m.rho)]))
     R = np.array([[effort]])
+    import scipy.linalg
+
     P = scipy.linalg.solve_discrete_are(Ad, bd, Q, R)
     return np.linalg.solve(R + bd.T @ P @ bd, bd.T @ P @ Ad).ravel()
 

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from ropesway_gym._checks import is_finite, is_int
@@ -53,11 +53,16 @@ class DampingMapping:
 
     def to_damping(self, action: ArrayLike) -> Array:
         """Normalised action(s) in [-1, 1] to damping coefficient(s) in N s/m (clipped to the range)."""
-        return _to_damping(np.asarray(action, dtype=float), self.c_max, self.k, self.expm1_k)  # type: ignore[no-any-return]
+        return self._map(action, True)
 
     def to_action(self, damping: ArrayLike) -> Array:
         """Damping coefficient(s) in N s/m to normalised action(s) (clipped to [0, c_max] first)."""
-        return _to_action(np.asarray(damping, dtype=float), self.c_max, self.k, self.expm1_k)  # type: ignore[no-any-return]
+        return self._map(damping, False)
+
+    def _map(self, x: ArrayLike, to_damping: bool) -> Array:
+        a = np.asarray(x, dtype=float)
+        out = _map(np.ascontiguousarray(a).reshape(-1), to_damping, self.c_max, self.k, self.expm1_k).reshape(a.shape)
+        return out if out.ndim else out[()]
 
 
 @njit(cache=True)
@@ -74,14 +79,13 @@ def action_of(U: float, c_max: float, k: float, expm1_k: float) -> float:
     return 2.0 * (np.log1p(U / c_max * expm1_k) / k) - 1.0
 
 
-@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
-def _to_damping(a: float, c_max: float, k: float, expm1_k: float) -> float:
-    return damping_of(a, c_max, k, expm1_k)
-
-
-@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
-def _to_action(U: float, c_max: float, k: float, expm1_k: float) -> float:
-    return action_of(U, c_max, k, expm1_k)
+@njit(cache=True)
+def _map(x: Array, to_damping: bool, c_max: float, k: float, expm1_k: float) -> Array:
+    """:func:`damping_of` or :func:`action_of` of every element of the 1-D ``x``."""
+    out = np.empty(x.size)
+    for i in range(x.size):
+        out[i] = damping_of(x[i], c_max, k, expm1_k) if to_damping else action_of(x[i], c_max, k, expm1_k)
+    return out
 
 
 class BatchActuator:
@@ -157,7 +161,7 @@ class BatchActuator:
 
 
 @njit(cache=True)
-def _delay(line: Array, delays: NDArray[np.intp], cmd: Array, n: int) -> Array:
+def delay_line(line: Array, delays: NDArray[np.intp], cmd: Array, n: int) -> Array:
     """The delayed commands (B, n) of ``n`` samples of the same commands ``cmd`` (B,), damper ``i`` reading the
     command of ``delays[i]`` samples ago from its line ``line[i]`` (the last ``D`` samples' commands, oldest
     first), which then holds the last ``D`` samples' commands (updated in place)."""
@@ -174,7 +178,7 @@ def _delay(line: Array, delays: NDArray[np.intp], cmd: Array, n: int) -> Array:
 
 
 @njit(cache=True)
-def _lag(U0: Array, delayed: Array, alpha: float, low: float, c_max: float) -> Array:
+def first_order_lag(U0: Array, delayed: Array, alpha: float, low: float, c_max: float) -> Array:
     """``U[k] = clip(alpha U[k-1] + (1 - alpha) delayed[k], low, c_max)`` along axis 1, from ``U[-1] = U0``."""
     B, n = delayed.shape
     U = np.empty((B, n))
@@ -206,3 +210,17 @@ class Actuator:
     def step(self, U_cmd: float) -> float:
         """Take the command for this sample and return the damping applied over it."""
         return float(self.batch.step(np.array([float(U_cmd)]))[0])
+
+
+@njit(cache=True)
+def _delay(line: Array, delays: NDArray[np.intp], cmd: Array, n: int) -> Array:
+    """:func:`delay_line` for callers in Python (numba cannot call from Python a
+    function that cached compiled callers also call: loaded with them, its entry point lacks its environment)."""
+    return delay_line(line, delays, cmd, n)
+
+
+@njit(cache=True)
+def _lag(U0: Array, delayed: Array, alpha: float, low: float, c_max: float) -> Array:
+    """:func:`first_order_lag` for callers in Python (numba cannot call from Python a
+    function that cached compiled callers also call: loaded with them, its entry point lacks its environment)."""
+    return first_order_lag(U0, delayed, alpha, low, c_max)

@@ -2,9 +2,9 @@
 
 :func:`decide` runs what :meth:`ropesway_gym.envs.core.RopeSwayCore.step` and ``read`` do for every rope of the
 batch (a single env is a batch of one): the action mapping, the damper's delay line and filter
-(:func:`ropesway_gym.devices.actuator._delay`, ``_lag``), the boundary motion at the collocation times
-(:func:`ropesway_gym.physics.disturbances._sines`, ``_splines``), the Gauss-Legendre periods
-(:func:`ropesway_gym.physics.integrator._run`), the energy, the reward, the blow-up check, the sensors with their
+(:func:`ropesway_gym.devices.actuator.delay_line`, ``first_order_lag``), the boundary motion at the collocation
+times (:func:`ropesway_gym.physics.disturbances.sines_grid`, ``splines_grid``), the Gauss-Legendre periods
+(:func:`ropesway_gym.physics.integrator.gl_periods`), the energy, the reward, the blow-up check, the sensors with their
 noise, the history, the observation and the info's numbers. It calls the same compiled pieces the numpy path calls,
 so the physics is written once; :class:`CompiledDecision` holds what it reads (tables made at construction or at an
 episode's reset) and :meth:`RopeSwayCore.step` uses it whenever the configuration allows (:func:`supports`),
@@ -21,12 +21,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 from numpy.typing import NDArray
 
-from ropesway_gym.devices.actuator import _delay, _lag, action_of, damping_of
-from ropesway_gym.physics.disturbances import END_CHANNELS, _sines, _splines
-from ropesway_gym.physics.integrator import _run
+from ropesway_gym.devices.actuator import action_of, damping_of, delay_line, first_order_lag
+from ropesway_gym.physics.disturbances import END_CHANNELS, sines_grid, splines_grid
+from ropesway_gym.physics.integrator import gl_periods
 
 if TYPE_CHECKING:
     from ropesway_gym.envs.core import RopeSwayCore
@@ -127,10 +127,13 @@ def decay_gain(e_before: float, e: float, floor: float, scale: float) -> float:
     return scale * np.log((e_before + floor) / (e + floor))
 
 
-@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
-def decay_gains(e_before: float, e: float, floor: float, scale: float) -> float:
-    """:func:`decay_gain` over arrays (the numpy path's)."""
-    return decay_gain(e_before, e, floor, scale)
+@njit(cache=True)
+def decay_gains(e_before: Array, e: Array, floor: float, scale: float) -> Array:
+    """:func:`decay_gain` of every rope (the numpy path's)."""
+    out = np.empty(e.size)
+    for i in range(e.size):
+        out[i] = decay_gain(e_before[i], e[i], floor, scale)
+    return out
 
 
 @njit(cache=True)
@@ -252,7 +255,7 @@ def _boundary(
     start, duration, f2_ratios = DF[o : o + B], DF[o + B : o + 2 * B], DF[o + 2 * B : o + 3 * B]
     o += 3 * B
     enveloped, two_ends = DI[7 : 7 + B], DI[7 + B : 7 + 2 * B]
-    f = _sines(a, w, phi, t, n, dt, sub, rot, R, start, duration, enveloped)  # type: ignore[arg-type]  # 0/1
+    f = sines_grid(a, w, phi, t, n, dt, sub, rot, R, start, duration, enveloped)  # type: ignore[arg-type]  # 0/1
     if not splines:
         return f
     x, coef = DF[o : o + n_x], DF[o + n_x : o + n_x + 4 * n_c].reshape((n_c, 4))
@@ -264,7 +267,7 @@ def _boundary(
     tb, env, col = DI[oi : oi + n_p], DI[oi + n_p : oi + 2 * n_p], DI[oi + 2 * n_p : oi + 3 * n_p]
     M = f.shape[1]
     spl = np.zeros((B, M, END_CHANNELS))
-    _splines(x, coef, xf, cf, pc, h, period, tb, env, col, t, n, dt, sub, spl)
+    splines_grid(x, coef, xf, cf, pc, h, period, tb, env, col, t, n, dt, sub, spl)
     for i in range(B):
         for k in range(M):
             for c in range(3):
@@ -319,13 +322,13 @@ def decide(
         for i in range(B):
             e_before[i] = _energy(z[i, 0], z[i, 1], half_rho, lam, tmp)
     if D > 0:
-        delayed = _delay(line, delays, U_cmd, n)
+        delayed = delay_line(line, delays, U_cmd, n)
     else:
         delayed = np.empty((B, n))
         for i in range(B):
             for k in range(n):
                 delayed[i, k] = U_cmd[i]
-    U_k = _lag(U_last, delayed, alpha, 0.0, c_max)
+    U_k = first_order_lag(U_last, delayed, alpha, 0.0, c_max)
     for i in range(B):
         U_last[i] = U_k[i, n - 1]
     K, S = DI[0], DI[1]
@@ -345,7 +348,7 @@ def decide(
     Wq = G[g : g + 2 * (nx - 2)].reshape((nx - 2, 2))
     g += 2 * (nx - 2)
     QDinvP, beta = G[g : g + 4].reshape((2, 2)), G[g + 4 : g + 4 + N]
-    out, bad = _run(Ae, Aed, W, Qe, Qed, Wq, QDinvP, beta, m, h, U_k, fr, z)
+    out, bad = gl_periods(Ae, Aed, W, Qe, Qed, Wq, QDinvP, beta, m, h, U_k, fr, z)
     Ui = np.empty(n)
     for i in range(B):
         if bad[i] >= 0:  # keep the last finite state

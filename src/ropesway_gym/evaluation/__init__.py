@@ -17,4 +17,6 @@ def __getattr__(name: str) -> Any:
         from ropesway_gym.evaluation import episodes as module
 
         return getattr(module, name)
-    raise AttributeError(f"module 'ropesway_gym.evaluation' has no attribute {name!r}")
+    from ropesway_gym import submodule  # its modules load when first used
+
+    return submodule(__name__, name)

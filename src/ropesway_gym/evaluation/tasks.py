@@ -39,13 +39,17 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from ropesway_gym._checks import is_finite, require
-from ropesway_gym.config import EnvConfig
+
+if TYPE_CHECKING:  # the config (numba, scipy) loads when a task's config is asked for, not at registration
+    from ropesway_gym.config import EnvConfig
 
 Metric = Literal["zeta_eq", "steady_amplitude", "steady_rms"]
 
+#: ``EnvConfig``'s default ``dt`` (s) and ``frame_skip`` (``tests/test_package.py`` checks they are).
+DEFAULT_DT, DEFAULT_FRAME_SKIP = 0.01, 10
 #: The low rope damping of the ``lowcp`` tasks (N s/m^2): first-mode ratio ``c_p / (2 rho omega_1) = 0.097%``.
 LOW_C_P = 0.002
 
@@ -81,12 +85,16 @@ class Task:
 
     @cached_property
     def config(self) -> EnvConfig:
+        from ropesway_gym.config import EnvConfig
+
         return EnvConfig(**self.env_kwargs)
 
     @property
     def steps(self) -> int:
-        """Decisions per episode."""
-        return round(self.seconds / self.config.decision_period)
+        """Decisions per episode: ``seconds`` over the decision period ``dt * frame_skip`` (the env's defaults
+        unless ``env_kwargs`` sets them; read without building the config, so that registering loads nothing)."""
+        kw = self.env_kwargs
+        return round(self.seconds / (kw.get("dt", DEFAULT_DT) * kw.get("frame_skip", DEFAULT_FRAME_SKIP)))
 
     @property
     def gym_id(self) -> str:
@@ -166,6 +174,8 @@ class Family:
 
     @cached_property
     def config(self) -> EnvConfig:
+        from ropesway_gym.config import EnvConfig
+
         return EnvConfig(**self.env_kwargs)
 
     def make_kwargs(self) -> dict[str, Any]:

@@ -7,3 +7,11 @@
 
 Imports point down: this package uses the envs, policies and learned agents, and nothing below it imports it.
 """
+
+from typing import Any
+
+
+def __getattr__(name: str) -> Any:  # its modules load when first used
+    from ropesway_gym import submodule
+
+    return submodule(__name__, name)

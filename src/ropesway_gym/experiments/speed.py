@@ -1,9 +1,34 @@
-"""Timing helpers of the speed benchmarks (``baselines/bench_*.py``): figures printed by scripts, never asserted."""
+"""Speed where users feel it: the figures of ``baselines/bench_speed.py`` (printed by scripts, never asserted).
+
+* :func:`rate`: env-steps per second of a step function.
+* :func:`probe`: in the calling process, steps per second of the single env (paper and converged plant) against
+  ``Pendulum-v1`` and of the native vector env against ``CartPoleVectorEnv``, side by side, interleaved over rounds
+  (medians), as JSON.
+* :func:`first_step`: a fresh process's ``import ropesway_gym`` (beyond ``import gymnasium``) and its first
+  ``gym.make`` + ``reset`` + ``step``, with numba's disk cache warm or empty.
+* :func:`ppo_wall`: the wall time of PPO with the shipped hyperparameters of ``RopeSway-v0`` through
+  rl-baselines3-zoo's path (``rl_zoo3.train``: a ``DummyVecEnv`` of ``gym.make`` envs) and through
+  ``ropesway train`` (the native vector env).
+
+Each runs against the checkout whose ``src`` is given (``PYTHONPATH``), so one run can time an earlier commit beside
+this one. This module imports nothing of ``ropesway_gym`` at its top: :func:`probe` runs it as a script under
+another checkout's package (``python speed.py probe``).
+"""
 
 from __future__ import annotations
 
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve()
 
 
 def rate(step: Callable[[], object], n_envs: int, seconds: float) -> float:
@@ -16,3 +41,118 @@ def rate(step: Callable[[], object], n_envs: int, seconds: float) -> float:
         step()
         calls += 1
     return calls * n_envs / elapsed
+
+
+def _env(src: Path | None, cache: Path | None = None) -> dict[str, str]:
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    if src is not None:
+        env["PYTHONPATH"] = str(src) + os.pathsep + env.get("PYTHONPATH", "")
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache)
+    return env
+
+
+def _measure_in_process(seconds: float, rounds: int, sizes: list[int]) -> dict[str, Any]:
+    """The throughput figures of :func:`probe`, in this process."""
+    import gymnasium as gym
+
+    import ropesway_gym  # noqa: F401  (registers the ids)
+
+    def single(env_id: str, **kw: Any) -> Callable[[], object]:
+        env = gym.make(env_id, **kw)
+        env.reset(seed=0)
+        a = env.action_space.sample()
+
+        def step() -> None:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+
+        return step
+
+    def vector(env_id: str, n: int) -> Callable[[], object]:
+        envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+        envs.reset(seed=0)
+        envs.action_space.seed(0)
+        a = envs.action_space.sample()
+        return lambda: envs.step(a)
+
+    steppers: dict[str, tuple[Callable[[], object], int]] = {
+        "single/Pendulum-v1": (single("Pendulum-v1"), 1),
+        "single/RopeSway-v0 paper": (single("RopeSway-v0"), 1),
+        "single/RopeSway-v0 converged": (single("RopeSway-v0", plant="converged"), 1),
+    }
+    for n in sizes:
+        steppers[f"vector/CartPoleVectorEnv {n}"] = (vector("CartPole-v1", n), n)
+        steppers[f"vector/RopeSwayVectorEnv {n}"] = (vector("RopeSway-v0", n), n)
+    runs: dict[str, list[float]] = {k: [] for k in steppers}
+    for _ in range(rounds):  # interleaved: each figure sees the same load as its reference
+        for key, (step, n) in steppers.items():
+            runs[key].append(rate(step, n, seconds))
+    return {k: statistics.median(v) for k, v in runs.items()}
+
+
+def probe(src: Path | None, seconds: float = 1.0, rounds: int = 3, sizes: tuple[int, ...] = (1, 64, 1024)) -> Any:
+    """:func:`_measure_in_process` in a fresh process under the package of ``src`` (None: this one)."""
+    out = subprocess.run(
+        [sys.executable, str(HERE), "probe", str(seconds), str(rounds), ",".join(map(str, sizes))],
+        env=_env(src), capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    if out.returncode:
+        raise RuntimeError(f"the throughput probe failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+_FIRST = """
+import time
+t0 = time.perf_counter()
+import gymnasium as gym
+t1 = time.perf_counter()
+import ropesway_gym
+t2 = time.perf_counter()
+import numpy as np
+env = gym.make("RopeSway-v0", plant={plant!r})
+env.reset(seed=0)
+env.step(np.zeros(1, np.float32))
+t3 = time.perf_counter()
+print(t2 - t1, t3 - t2)
+"""
+
+
+def first_step(src: Path | None, plant: str, cache: Path | None = None) -> tuple[float, float]:
+    """A fresh process's ``import ropesway_gym`` after ``import gymnasium`` and its first make + reset + step (s),
+    with numba's disk cache at ``cache`` (None: the default, warm)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _FIRST.format(plant=plant)], env=_env(src, cache), capture_output=True, text=True,
+        check=False,
+    )  # fmt: skip
+    if out.returncode:
+        raise RuntimeError(f"the first-step probe failed:\n{out.stderr[-3000:]}")
+    a, b = out.stdout.split()
+    return float(a), float(b)
+
+
+def ppo_wall(src: Path | None, path: str, timesteps: int, conf: Path) -> float:
+    """Wall time (s) of ``timesteps`` steps of PPO on ``RopeSway-v0`` with the hyperparameters of ``conf``:
+    ``path`` "zoo" (``rl_zoo3.train``, a DummyVecEnv of single envs) or "native" (``ropesway_gym.rl.training``, the
+    native vector env), in a fresh process under the package of ``src``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        if path == "zoo":
+            cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "RopeSway-v0", "--gym-packages",
+                   "ropesway_gym", "-conf", str(conf), "-n", str(timesteps), "--eval-freq", "-1", "-f", tmp,
+                   "--seed", "0", "--num-threads", "1", "--log-interval", "-2", "--device", "cpu"]  # fmt: skip
+        else:
+            cmd = [sys.executable, "-m", "ropesway_gym.rl.training", "--algo", "ppo", "--env", "RopeSway-v0",
+                   "--timesteps", str(timesteps), "--log-dir", tmp, "--no-progress"]  # fmt: skip
+        t0 = time.perf_counter()
+        out = subprocess.run(cmd, env=_env(src), capture_output=True, text=True, check=False, cwd=tmp)
+        wall = time.perf_counter() - t0
+    if out.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{out.stderr[-3000:]}")
+    return wall
+
+
+if __name__ == "__main__" and sys.argv[1:2] == ["probe"]:
+    seconds, rounds, sizes = float(sys.argv[2]), int(sys.argv[3]), [int(x) for x in sys.argv[4].split(",")]
+    sys.path.remove(str(HERE.parent))  # this file's folder is not a package root
+    print(json.dumps(_measure_in_process(seconds, rounds, sizes)))

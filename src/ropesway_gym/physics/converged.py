@@ -62,9 +62,7 @@ from __future__ import annotations
 from functools import cached_property
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize_scalar
 
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import BoundaryMotion, RopeModel, unit_forcing
@@ -130,6 +128,8 @@ class ConvergedRopeModel:
         K = np.diag(k[:-1] + k[1:]) - np.diag(k[1:-1], 1) - np.diag(k[1:-1], -1)
         M0 = np.diag((h[:-1] + h[1:]) / 3.0) + np.diag(h[1:-1] / 6.0, 1) + np.diag(h[1:-1] / 6.0, -1)
         self.K, self.M0 = K, M0
+        import scipy.linalg
+
         self.lam, self.V = scipy.linalg.eigh(K, M0)
         self.n_modes = self.lam.size
         self.beta = self.V[self.d].copy()
@@ -255,6 +255,8 @@ class ConvergedRopeModel:
     def optimal_damper(self, mode: int = 1, c_range: tuple[float, float] = (1e2, 1e6)) -> tuple[float, float]:
         """The constant damper coefficient (N s/m) in ``c_range`` that maximises mode ``mode``'s damping ratio, and
         that ratio: a bounded scalar search on ``log10 c`` (the ratio has a single maximum, Krenk 2000)."""
+        from scipy.optimize import minimize_scalar
+
         res = minimize_scalar(
             lambda x: -self.damping_ratio(10.0**x, mode),
             bounds=np.log10(c_range),

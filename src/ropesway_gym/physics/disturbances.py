@@ -85,7 +85,7 @@ def sum_of_sines(
 
 
 @njit(cache=True)
-def _sines(
+def sines_grid(
     a: Array, w: Array, phi: Array, t0: Array, n: int, dt: float, sub: Array, rot: NDArray[np.complex128],
     R: NDArray[np.complex128], start: Array, duration: Array, enveloped: NDArray[np.bool_],
 ) -> Array:  # fmt: skip
@@ -172,7 +172,7 @@ class Spline:
 
 
 @njit(cache=True)
-def _splines(
+def splines_grid(
     x: Array, coef: Array, x_first: NDArray[np.intp], c_first: NDArray[np.intp], pieces: NDArray[np.intp],
     h: Array, period: Array, table: NDArray[np.intp], env: NDArray[np.intp], col: NDArray[np.intp], t0: Array,
     n: int, dt: float, sub: Array, out: Array,
@@ -659,3 +659,24 @@ class DisturbanceBank:
             table, env, col = (np.array(a, np.intp) for a in zip(*parts, strict=True))
             self._flat = (*self._pool.arrays(), table, env, col)
         return self._flat
+
+
+@njit(cache=True)
+def _sines(
+    a: Array, w: Array, phi: Array, t0: Array, n: int, dt: float, sub: Array, rot: NDArray[np.complex128],
+    R: NDArray[np.complex128], start: Array, duration: Array, enveloped: NDArray[np.bool_],
+) -> Array:  # fmt: skip
+    """:func:`sines_grid` for callers in Python (numba cannot call from Python a
+    function that cached compiled callers also call: loaded with them, its entry point lacks its environment)."""
+    return sines_grid(a, w, phi, t0, n, dt, sub, rot, R, start, duration, enveloped)
+
+
+@njit(cache=True)
+def _splines(
+    x: Array, coef: Array, x_first: NDArray[np.intp], c_first: NDArray[np.intp], pieces: NDArray[np.intp],
+    h: Array, period: Array, table: NDArray[np.intp], env: NDArray[np.intp], col: NDArray[np.intp], t0: Array,
+    n: int, dt: float, sub: Array, out: Array,
+) -> None:  # fmt: skip
+    """:func:`splines_grid` for callers in Python (numba cannot call from Python a
+    function that cached compiled callers also call: loaded with them, its entry point lacks its environment)."""
+    splines_grid(x, coef, x_first, c_first, pieces, h, period, table, env, col, t0, n, dt, sub, out)

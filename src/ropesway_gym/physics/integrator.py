@@ -131,7 +131,7 @@ class ModalGaussLegendre:
 
 
 @njit(cache=True)
-def _run(
+def gl_periods(
     Ae: Array, Aed: Array, W: Array, Qe: Array, Qed: Array, Wq: Array, QDinvP: Array, beta: Array, m: float,
     h: float, U: Array, f: Array, z: Array,
 ) -> tuple[Array, NDArray[np.intp]]:  # fmt: skip
@@ -148,6 +148,7 @@ def _run(
     QeT, QedT = np.ascontiguousarray(Qe.T), np.ascontiguousarray(Qed.T)  # (2, N): inner loops run along modes
     e1 = np.empty(N)
     e2 = np.empty(N)
+    rows = np.empty(nx, np.intp)  # the inputs that are not zero, in order
     a0, b0, c0, d0 = QDinvP[0, 0], QDinvP[0, 1], QDinvP[1, 0], QDinvP[1, 1]
     for i in range(B):
         eta = out[i, 0]
@@ -169,18 +170,29 @@ def _run(
                     for g in range(n_f):
                         X[1 + r * n_f + g] = f[i, k, j, r, g]
                         X[1 + (2 + r) * n_f + g] = u * f[i, k, j, r, g]
+                # The inputs that are exactly zero (an input at rest, the damper off) add nothing: skipped, here
+                # and below (a skipped +-0 can only change the sign of a zero sum, never a value).
+                na = 0
                 for r in range(nx - 2):
-                    q0 += X[r] * Wq[r, 0]
-                    q1 += X[r] * Wq[r, 1]
+                    if X[r] != 0.0:
+                        rows[na] = r
+                        na += 1
+                        q0 += X[r] * Wq[r, 0]
+                        q1 += X[r] * Wq[r, 1]
                 X[nx - 2] = s * (d * q0 - b * q1) / det
                 X[nx - 1] = s * (a * q1 - c * q0) / det
+                for r in range(nx - 2, nx):
+                    if X[r] != 0.0:
+                        rows[na] = r
+                        na += 1
                 # (eta, eta_dot) <- Ae eta + Aed eta_dot + X W, mode by mode (each reads only its own state); the
                 # same sums in the same order either way: in registers for few modes, along W's rows for many.
                 if N <= 8:
                     for n in range(N):
                         y1 = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
                         y2 = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
-                        for r in range(nx):
+                        for p in range(na):
+                            r = rows[p]
                             y1 += X[r] * W[r, n]
                             y2 += X[r] * W[r, N + n]
                         eta[n] = y1
@@ -189,10 +201,9 @@ def _run(
                     for n in range(N):
                         e1[n] = eta[n] * Ae[0, n] + eta_dot[n] * Aed[0, n]
                         e2[n] = eta[n] * Ae[1, n] + eta_dot[n] * Aed[1, n]
-                    for r in range(nx):
+                    for p in range(na):
+                        r = rows[p]
                         x = X[r]
-                        if x == 0.0:  # adds nothing (an input at rest, the damper off): skipped
-                            continue
                         for n in range(N):
                             e1[n] += x * W[r, n]
                             e2[n] += x * W[r, N + n]
@@ -207,3 +218,14 @@ def _run(
                 bad[i] = k
                 break
     return out, bad
+
+
+@njit(cache=True)
+def _run(
+    Ae: Array, Aed: Array, W: Array, Qe: Array, Qed: Array, Wq: Array, QDinvP: Array, beta: Array, m: float,
+    h: float, U: Array, f: Array, z: Array,
+) -> tuple[Array, NDArray[np.intp]]:  # fmt: skip
+    """:func:`gl_periods` for callers in Python (numba cannot call from Python a function that cached compiled
+    callers also call: loaded with them, its entry point lacks its environment; the compiled decision calls
+    :func:`gl_periods` itself)."""
+    return gl_periods(Ae, Aed, W, Qe, Qed, Wq, QDinvP, beta, m, h, U, f, z)

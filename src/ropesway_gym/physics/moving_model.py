@@ -29,8 +29,6 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
-from scipy.linalg import solve_banded
 
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.converged import fe_grid
@@ -460,6 +458,8 @@ def simulate(
     cuts = np.union1d([t0, t1], knots)
     for a, b in itertools.pairwise(cuts):
         sel = (t_eval >= a) & ((t_eval <= b) if b == t1 else (t_eval < b))
+        from scipy.integrate import solve_ivp
+
         res = solve_ivp(
             rhs, (a, b), x, method=method, t_eval=np.concatenate([t_eval[sel][t_eval[sel] < b], [b]]),
             rtol=rtol, atol=atol, **({"jac": lambda t, x: first_order(t)[0]} if method in ("Radau", "BDF") else {}),
@@ -499,6 +499,8 @@ def _gauss_step(
                     rows = 2 * np.arange(max(0, -dk), n - max(0, dk)) + i
                     cols = rows - i + 2 * dk + j
                     ab[3 + rows - cols, cols] = diag
+        from scipy.linalg import solve_banded
+
         kv = solve_banded((3, 3), ab, rhs.T.reshape(-1)).reshape(n, 2).T
     else:
         S = np.block(
