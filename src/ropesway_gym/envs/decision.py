@@ -332,7 +332,7 @@ def decide(
     for i in range(B):
         U_last[i] = U_k[i, n - 1]
     K, S = DI[0], DI[1]
-    sub = DF[:S]
+    sub = DF[:S].copy()  # a C array, as the f1 call's below: one compiled _boundary for both
     rot, R = DC[: B * K].reshape((B, K)), DC[B * K : B * K + B * S * K].reshape((B, S, K))
     f = _boundary(t, n, dt, sub, DF, rot, R, DI, n_ch)
     fr = f.reshape((B, n, IW[_SUBSTEPS], 2, f.shape[2]))
@@ -384,7 +384,8 @@ def decide(
     observe(rows, False, z_new, F, IW, buf, obs)
     # the info's numbers: f1 at the new times (rotations of the times t + 0), mid-rope sway, damper velocity, q
     o = B * K + B * S * K
-    f1 = _boundary(t_new, 1, 0.0, np.zeros(1), DF, DC[o : o + B * K].reshape((B, K)),
+    once, now = n - n + 1, dt - dt  # not literals: the same compiled _boundary as the call above
+    f1 = _boundary(t_new, once, now, np.zeros(1), DF, DC[o : o + B * K].reshape((B, K)),
                    DC[o + B * K : o + 2 * B * K].reshape((B, 1, K)), DI, n_ch)  # fmt: skip
     to_q = _part(F, IW, O_TOQ, N * n_q).reshape((N, n_q))
     phi_mid, phi_d = _part(F, IW, O_PMID, N), _part(F, IW, O_PD, N)
