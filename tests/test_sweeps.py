@@ -125,3 +125,18 @@ def test_sweep_refuses_bad_arguments(argv: list[str], message: str, capsys: pyte
     with pytest.raises(SystemExit):
         sweep.parse_args(argv)
     assert message in capsys.readouterr().err
+
+
+def test_a_failed_run_reenqueued_by_another_worker_is_a_retry() -> None:
+    """The interleaving of the killed-worker race, made deterministic: worker A has failed a stale trial but not yet
+    enqueued its retry when worker B finds the run with nothing under way and enqueues it; B's trial is the retry of
+    the first attempt all the same (``retry_of``), and the run trains once more."""
+    study = optuna.create_study(direction="maximize")
+    study.enqueue_trial({sweeps.RUN: "r0"})
+    first = study.ask({sweeps.RUN: optuna.distributions.CategoricalDistribution(["r0"])})
+    study._storage.set_trial_user_attr(first._trial_id, "stale", True)
+    study._storage.set_trial_state_values(first._trial_id, TrialState.FAIL)  # A, paused before its enqueue
+    calls: list[int] = []
+    sweeps.grid_worker(study, {"r0": lambda t: calls.append(t.number) or 1.0}, poll=0.01, log=lambda s: None)
+    complete = [t for t in study.get_trials() if t.state == TrialState.COMPLETE]
+    assert len(calls) == 1 and len(complete) == 1 and complete[0].user_attrs["retry_of"] == first.number

@@ -230,6 +230,15 @@ def duplicate_of(study: optuna.Study, trial: Trial, run: str) -> int | None:
     return None
 
 
+def first_failure(study: optuna.Study, run: str) -> int | None:
+    """The number of the first attempt of ``run``'s failed trials (:func:`root_number`), None if none failed."""
+    failed = [
+        t for t in study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
+        if t.params.get(RUN, t.system_attrs.get("fixed_params", {}).get(RUN)) == run
+    ]  # fmt: skip
+    return min(root_number(t) for t in failed) if failed else None
+
+
 def grid_worker(
     study: optuna.Study,
     runs: dict[str, Callable[[Trial], float]],
@@ -258,7 +267,8 @@ def grid_worker(
             return grid_status(study, names)
         for r in left:  # runs with no trial under way: enqueue (a race may enqueue twice; duplicate_of sorts it out)
             if not status[r].get("WAITING") and not status[r].get("RUNNING"):
-                study.enqueue_trial({RUN: r})
+                first = first_failure(study, r)  # a run that failed is retried as such, whichever worker enqueues it
+                study.enqueue_trial({RUN: r}, user_attrs=None if first is None else {"retry_of": first})
         waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
         if not waiting:  # every run left is under way elsewhere: wait, in case a worker dies and its run comes back
             time.sleep(poll)
