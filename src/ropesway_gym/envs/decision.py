@@ -349,7 +349,6 @@ def decide(
     g += 2 * (nx - 2)
     QDinvP, beta = G[g : g + 4].reshape((2, 2)), G[g + 4 : g + 4 + N]
     out, bad = gl_periods(Ae, Aed, W, Qe, Qed, Wq, QDinvP, beta, m, h, U_k, fr, z)
-    Ui = np.empty(n)
     for i in range(B):
         if bad[i] >= 0:  # keep the last finite state
             z_new[i] = z[i]
@@ -362,9 +361,7 @@ def decide(
         e = _energy(z_new[i, 0], z_new[i, 1], half_rho, lam, tmp)
         energy[i] = e
         blown[i] = bad[i] >= 0 or e > blowup * energy_ref
-        for k in range(n):
-            Ui[k] = U_k[i, k]
-        U_mean = _pairwise(Ui, 0, n) / n
+        U_mean = _pairwise(U_k[i], 0, n) / n
         if blown[i]:
             reward[i] = -blowup - ccw
         elif decay:
@@ -406,13 +403,10 @@ def decide(
         info[i, 3], info[i, 4], info[i, 5], info[i, 6] = last_U[i], U_cmd[i], energy[i], f1[i, 0, 0]
 
 
-def _pack(parts: list[tuple[str, Any]], dtype: Any) -> tuple[Any, dict[str, int]]:
-    """The arrays ``parts`` laid end to end in one 1-D array of ``dtype``, and each one's offset."""
-    flat = [np.ascontiguousarray(a, dtype=dtype).reshape(-1) for _, a in parts]
-    offsets = np.cumsum([0] + [a.size for a in flat])
-    return (np.concatenate(flat) if flat else np.zeros(0, dtype)), {
-        name: int(o) for (name, _), o in zip(parts, offsets, strict=False)
-    }
+def _pack(arrays: list[Any], dtype: Any) -> tuple[Any, list[int]]:
+    """``arrays`` laid end to end in one 1-D array of ``dtype``, and each one's offset in it."""
+    flat = [np.ascontiguousarray(a, dtype=dtype).reshape(-1) for a in arrays]
+    return np.concatenate(flat), [int(o) for o in np.cumsum([0] + [a.size for a in flat[:-1]])]
 
 
 _NO_SPLINES = (
@@ -445,26 +439,26 @@ class CompiledDecision:
              integ.m, integ.h, core.model.energy_ref, core.rate_scale, DECAY_FLOOR, c.ctrl_cost_weight, BLOWUP_ENERGY,
              0.5 * pm.params.rho, core.state_noise.phi_mid, c.max_sway]  # fmt: skip
         assert len(P) == N_P
-        own = pm.own(np.eye(N))
-        identity = bool(np.array_equal(own, np.eye(N)))
+        identity = core._own is None  # own(eta) = eta (the converged plant)
         to_q = plant._to_q[0]  # type: ignore[union-attr]
         n_q = to_q.shape[1]
         n_s = core.sensors.n_sensors
         state_obs = c.observation == "state"
         bound = core.state_bound if state_obs else np.zeros(2 * n_q)
         values = {
-            "P": np.array(P, dtype=float), "lam": plant.lam, "own": np.zeros(0) if identity else own,  # type: ignore[union-attr]
+            "P": np.array(P, dtype=float), "lam": plant.lam, "own": np.zeros(0) if identity else core._own,  # type: ignore[union-attr]
             "Phi": core.sensors.Phi, "to_q": to_q, "bound": bound, "phi_mid": core.phi_mid, "phi_d": core.phi_d,
             "U_cmd": core.U_cmd, "prev_action": core.prev_action, "last_U": core.last_U, "act_U": act.U,
             "line": act._line, "level": core.noise_level, "history": core.history, "info": np.zeros((B, len(INFO))),
             "q": np.zeros((B, n_q)), "q_dot": np.zeros((B, n_q)),
         }  # fmt: skip
-        self.F, off = _pack([(name, values[name]) for name in F_PARTS], float)
+        self.F, offsets = _pack([values[name] for name in F_PARTS], float)
+        off = dict(zip(F_PARTS, offsets, strict=True))
         header = [c.action_space == "normalized", c.frame_skip, c.substeps, 3, c.reward == "decay_rate",
                   _NOISE[c.noise], state_obs, identity, B, N, n_s, n_q, c.n_history, act.max_delay]  # fmt: skip
         self.IW = np.zeros(_HEADER + 2 * B, np.intp)
         self.IW[: len(header)] = header
-        self.IW[14 : 14 + len(F_PARTS)] = [off[name] for name in F_PARTS]
+        self.IW[O_P : O_P + len(F_PARTS)] = offsets
         self.IW[O_DELAYS], self.IW[O_POS] = _HEADER, _HEADER + B
         self.IW[_HEADER : _HEADER + B] = act.delays
         self.IW[_HEADER + B :] = nb._pos
@@ -492,8 +486,7 @@ class CompiledDecision:
         """The integrator's tables for ``n_ch`` channels, packed (``decide`` unpacks them)."""
         if n_ch not in self._G:
             g = self.core.plant.integrator_for(n_ch)  # type: ignore[union-attr]
-            parts = [("", x) for x in (g._Ae, g._Aed, g._W, g._Qe, g._Qed, g._Wq, g._QDinvP, g.beta)]
-            self._G[n_ch] = _pack(parts, float)[0]
+            self._G[n_ch] = _pack([g._Ae, g._Aed, g._W, g._Qe, g._Qed, g._Wq, g._QDinvP, g.beta], float)[0]
         return self._G[n_ch]
 
     def refresh(self) -> None:
@@ -517,11 +510,11 @@ class CompiledDecision:
         n_ch = bank.n_channels
         self.IW[_NCH] = n_ch
         K = rows.a.shape[1]
-        self.DF = _pack([("", a) for a in (sub, rows.a, w, rows.phi, rows.start, rows.duration, bank.f2_ratios, x,
-                                           coef, h, period)], float)[0]  # fmt: skip
-        self.DC = _pack([("", a) for a in (rot, R, rot1, R1)], np.complex128)[0]
+        self.DF = _pack([sub, rows.a, w, rows.phi, rows.start, rows.duration, bank.f2_ratios, x, coef, h, period],
+                        float)[0]  # fmt: skip
+        self.DC = _pack([rot, R, rot1, R1], np.complex128)[0]
         head = [K, sub.size, splines, x.size, coef.shape[0], h.size, tb.size]
-        self.DI = _pack([("", a) for a in (head, rows.enveloped, two, xf, cf, pc, tb, env, col)], np.intp)[0]
+        self.DI = _pack([head, rows.enveloped, two, xf, cf, pc, tb, env, col], np.intp)[0]
         self.G = self._tables(n_ch)
 
     def step(self, actions: Array, active: NDArray[np.bool_]) -> tuple[Array, NDArray[np.bool_], Array]:
