@@ -1,4 +1,4 @@
-"""The ``ropesway`` command: ``list``, ``bench`` and ``train`` (``ropesway <command> --help`` for each).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train`` and ``clone`` (``ropesway <command> --help`` for each).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -83,6 +83,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_clone(args: argparse.Namespace) -> int:
+    """Behaviour cloning and DAgger of clipped negative stiffness, scored on decay_1m."""
+    from ropesway_gym.experiments import clone
+
+    if args.rounds < 0:
+        raise SystemExit(f"--rounds={args.rounds} is not allowed: give an integer >= 0")
+    clone.run(args.out, args.variants, args.rounds, seed=args.seed, quick=args.quick, runs=args.runs)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="ropesway", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -102,6 +112,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--report-only", action="store_true", help="rewrite the report from --out's leaderboard.json")
     p.add_argument("--readme", type=Path, default=None, help="also rewrite the summary block of this README")
     p.set_defaults(func=cmd_bench)
+    p = sub.add_parser("clone", help="behaviour cloning + DAgger of negative stiffness into the agents' network",
+                       description=(__import__("ropesway_gym.experiments.clone", fromlist=["x"]).__doc__ or "")
+                       .split("\n\n")[0])  # fmt: skip
+    _common(p, "ropesway-results")
+    from ropesway_gym.experiments.clone import VARIANTS
+
+    p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
+    p.add_argument("--rounds", type=int, default=4, help="DAgger rounds after round 0 on the law's states")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clones' run folders go")
+    p.set_defaults(func=cmd_clone)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap
 

@@ -98,6 +98,11 @@ class EnvConfig:
             (:class:`ropesway_gym.control.observer.ObserverFeatures`: the damper point's displacement and velocity, the
             retained modes' deflection there, the first mode's mid-rope sway and velocity, predicted over the
             actuator's delay), what the observer laws act on, before the sensor history. No moving car.
+        estimate_scale: ``estimate=True`` only: ``"metres"`` (the estimates in metres of first-mode sway at
+            mid-rope) or ``"amplitude"`` (the estimates over the first mode's estimated amplitude ``A =
+            hypot(a_1, a_1_dot)`` at mid-rope, floored at :data:`ropesway_gym.control.observer.AMPLITUDE_FLOOR`,
+            then ``log10(A / max_sway)`` as one more feature): the clipped negative-stiffness law is homogeneous of
+            degree 0 in the state, and with this scale its inputs keep one range over a decay of any depth.
         residual: ``estimate=True`` and ``action_space="normalized"`` only: the action is a residual on the clipped
             negative-stiffness law computed from those estimates
             (:func:`ropesway_gym.control.observer.negative_stiffness`):
@@ -131,6 +136,7 @@ class EnvConfig:
     observation: ObservationMode = "sway"
     n_history: int = 8
     estimate: bool = False
+    estimate_scale: str = "metres"
     residual: bool = False
     ctrl_cost_weight: float = 0.1
     reward: RewardKind = "energy"
@@ -188,6 +194,10 @@ class EnvConfig:
             name = self.scenario_spec.name
             why = f"False with the moving car of scenario='{name}' (the observer's model is the static car's)"
             require(not self.scenario_spec.moving, "estimate", self.estimate, why)
+        scales = ("metres", "amplitude")
+        require(is_name(self.estimate_scale, scales), "estimate_scale", self.estimate_scale, "'metres' or 'amplitude'")
+        if self.estimate_scale != "metres":
+            require(self.estimate, "estimate_scale", self.estimate_scale, "'metres' unless estimate=True")
         require(isinstance(self.residual, bool), "residual", self.residual, "True or False")
         if self.residual:
             ok = self.estimate and self.action_space == "normalized"

@@ -353,6 +353,15 @@ def lqr_gain(m: DamperPointModel, h: float, effort: float, decay: float = 0.0) -
 #: What :class:`ObserverFeatures` gives, in this order (``EnvConfig(estimate=True)`` puts them first in the
 #: observation).
 FEATURES = ("w_d", "v_d", "s", "a_1", "a_1_dot")
+#: ``estimate_scale="amplitude"``: the first mode's amplitude (m of mid-rope sway) below which the features are
+#: divided by this instead, about the sensors' noise (0.01 m) a tenth.
+AMPLITUDE_FLOOR = 1.0e-3
+
+
+def n_features(config: EnvConfig) -> int:
+    """How many observer features start the observation of ``config``: :data:`FEATURES`, and ``log10(A /
+    max_sway)`` with ``estimate_scale="amplitude"``; 0 without ``estimate``."""
+    return (len(FEATURES) + (config.estimate_scale == "amplitude")) if config.estimate else 0
 
 #: The clipped negative-stiffness law's gains, the best of ``baselines/semi_active.py``'s tuning on ``decay_1m``:
 #: ``k = K_RATIO / g`` (a fraction of the stiffness of the segment below the damper) and ``c`` (N s/m).
@@ -403,6 +412,8 @@ class ObserverFeatures:
         d_1 = abs(float(m.beta[0]) / phi_mid)
         #: Each feature's divisor of the observer's quantity.
         self.scale = np.array([d_1, d_1 * w_1, d_1, 1.0 / phi_mid, w_1 / phi_mid])
+        self.amplitude = c.estimate_scale == "amplitude"
+        self.max_sway = float(c.max_sway)
 
     def reset(self, idx: NDArray[np.intp], readings: Array) -> None:
         """Start ropes ``idx`` afresh with their first readings (len(idx), n_s)."""
@@ -429,8 +440,14 @@ class ObserverFeatures:
         return negative_stiffness(self.observer.predicted(self.lead) if self.lead > 0 else self.observer, c_max)
 
     def values(self, idx: NDArray[np.intp]) -> Array:
-        """The features (len(idx), 5) of ropes ``idx``, predicted ``delay_steps`` samples ahead."""
+        """The features (len(idx), :func:`n_features`) of ropes ``idx``, predicted ``delay_steps`` samples ahead:
+        in metres, or with ``estimate_scale="amplitude"`` over the first mode's amplitude, then its ``log10(A /
+        max_sway)``."""
         est = self.observer.predicted(self.lead) if self.lead > 0 else self.observer
         r = est.m.r
         raw = np.stack([est.w_d, est.v_d, est.s, est.x[:, 0], est.x[:, r]], axis=1)[idx]
-        return raw / self.scale
+        f = raw / self.scale
+        if not self.amplitude:
+            return f
+        A = np.maximum(np.hypot(f[:, 3], f[:, 4]), AMPLITUDE_FLOOR)
+        return np.concatenate([f / A[:, None], np.log10(A / self.max_sway)[:, None]], axis=1)

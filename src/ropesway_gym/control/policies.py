@@ -32,13 +32,13 @@ from numpy.typing import NDArray
 
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.control.observer import (
-    FEATURES,
     NS_C,
     NS_K_RATIO,
     DamperObserver,
     clip_force,
     damper_point_model,
     lqr_gain,
+    n_features,
     negative_stiffness,
     scheduled_models,
 )
@@ -187,7 +187,7 @@ class _ModalEstimator(ReferencePolicy):
             n = c.n_modes
             q, q_dot = o[:, : self.n_d], o[:, n : n + self.n_d]
         else:
-            h0 = len(FEATURES) if c.estimate else 0  # the sensor history after the observer's estimates
+            h0 = n_features(c)  # the sensor history after the observer's estimates
             w = o[:, h0 : h0 + c.n_history * self.n_s].reshape(len(o), c.n_history, self.n_s)
             if self.moving:  # the history's lengths differ by at most l' times its span: taken as today's
                 q_hist = (w @ self.inv_xi.T) * np.sqrt(self.length(o))[:, None, None]

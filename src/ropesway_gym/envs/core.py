@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import require
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.control.observer import FEATURES, ObserverFeatures
+from ropesway_gym.control.observer import ObserverFeatures, n_features
 from ropesway_gym.devices.actuator import BatchActuator, DampingMapping
 from ropesway_gym.devices.sensors import NoiseBuffer, StateNoise, SwaySensors, scale_noise
 from ropesway_gym.envs.decision import CompiledDecision, decay_gains, supports
@@ -115,7 +115,9 @@ class RopeSwayCore:
         self._own = None if np.array_equal(own, np.eye(own.shape[0])) else np.ascontiguousarray(own)
         #: ``estimate=True``: the observer whose estimates start the observation (in metres of mid-rope sway).
         self.features = ObserverFeatures(c, n) if c.estimate else None
-        self.n_features = 0 if self.features is None else len(FEATURES)
+        self.n_features = n_features(c)
+        #: The features' unit: ``max_sway`` in metres, 1 over the amplitude (``estimate_scale="amplitude"``).
+        self.feature_unit = 1.0 if c.estimate_scale == "amplitude" else c.max_sway
         if c.observation == "state":  # q bounded by max_sway of the first mode at mid-rope, q_dot by that times
             q_max = c.max_sway / float(self.model.mode_shapes(0.5 * l)[0])  # the highest natural frequency
             w_max = 2 * np.pi * float(self.model.natural_frequencies[-1])
@@ -126,7 +128,7 @@ class RopeSwayCore:
             extra = [1.0, 1.0] if self.moving else []  # l / H, l' / SPEED_SCALE
             self.obs_high = np.concatenate(
                 [
-                    np.full(self.n_features, FEATURE_BOUND * c.max_sway),
+                    np.full(self.n_features, FEATURE_BOUND * self.feature_unit),
                     np.full(c.n_history * self.sensors.n_sensors, c.max_sway),
                     extra,
                     [1.0],
@@ -268,7 +270,7 @@ class RopeSwayCore:
         if self.features is not None:  # the observer reads what the observation holds: float32, clipped
             readings = body[:, -n_s:].astype(np.float32).astype(np.float64)
             (self.features.reset if fill else self.features.correct)(idx, readings)
-            bound = FEATURE_BOUND * c.max_sway
+            bound = FEATURE_BOUND * self.feature_unit
             self.obs[sel, :n_f] = np.clip(self.features.values(idx), -bound, bound)
         self.obs[sel, n_f:-1] = body
         self.obs[sel, -1] = self.prev_action[sel]

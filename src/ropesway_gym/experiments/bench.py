@@ -48,7 +48,9 @@ from ropesway_gym.experiments.stamp import describe, stamp
 AGENTS_DIR = Path(__file__).resolve().parents[3] / "agents"
 #: What an agent sees and how its action maps to damping: the keys of its training env that it is run with on a
 #: task. None of them changes the rope, its excitation, sensors or actuator.
-INTERFACE = ("observation", "n_history", "estimate", "residual", "action_space", "action_decades", "c_max")
+INTERFACE = (
+    "observation", "n_history", "estimate", "estimate_scale", "residual", "action_space", "action_decades", "c_max",
+)  # fmt: skip
 #: Constant dampers of the passive sweep, N s/m: quarter decades from 1 kN s/m to 1 MN s/m.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 #: The classical rows: label -> (``make_reference`` name, keyword arguments).

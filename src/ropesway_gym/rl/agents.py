@@ -68,7 +68,7 @@ def zoo_name(algo: str) -> str:
 #: (``n_timesteps``, ``n_envs``, ``normalize``, ``env_kwargs``, ``policy``, ``noise_type``, ...) and passes every other
 #: one to the algorithm's constructor. In ``agents/hyperparams/*.yml`` these sit under the top-level ``ropesway_gym``
 #: entry, which zoo never reads; a shipped agent's zoo ``config.yml`` leaves them out.
-PROJECT_KEYS = ("vec_env", "eval_freq", "n_eval_episodes", "checkpoint_freq")
+PROJECT_KEYS = ("vec_env", "eval_freq", "n_eval_episodes", "checkpoint_freq", "actor_hold")
 #: The normalisation statistics file of a folder in zoo's layout, in ``<env id>/``.
 STATS = "vecnormalize.pkl"
 

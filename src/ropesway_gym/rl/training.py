@@ -64,6 +64,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import (
     DummyVecEnv,
     SubprocVecEnv,
@@ -97,6 +98,7 @@ RUN_KEYS = (
     "eval_freq",
     "n_eval_episodes",
     "checkpoint_freq",
+    "actor_hold",
     "policy",
     "noise_type",
     "noise_std",
@@ -172,6 +174,8 @@ def check_run_keys(hp: dict[str, Any]) -> None:
     for key in ("n_timesteps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
         if key in hp and not (_integer(hp[key]) and hp[key] >= 1):
             raise _refuse(key, hp[key], "an integer >= 1")
+    if "actor_hold" in hp and not (_integer(hp["actor_hold"]) and hp["actor_hold"] >= 0):
+        raise _refuse("actor_hold", hp["actor_hold"], "an integer >= 0 (env steps with the actor held)")
     if "normalize" in hp and not isinstance(hp["normalize"], (bool, dict)):
         raise _refuse("normalize", hp["normalize"], "true, false or a mapping of VecNormalize arguments")
     if isinstance(hp.get("normalize"), dict):
@@ -403,8 +407,10 @@ class ValidationCallback(BaseCallback):
         eval_freq: int,
         resume_step: int | None,
         on_validation: OnValidation | None = None,
+        at_start: bool = False,
     ) -> None:
         super().__init__()
+        self.at_start = at_start
         self.validate, self.run_dir, self.eval_freq, self.partial = validate, run_dir, eval_freq, run_dir / ".partial"
         self.on_validation = on_validation
         self.evaluations_timesteps: list[int] = []
@@ -426,9 +432,16 @@ class ValidationCallback(BaseCallback):
             if keep.any():
                 self.best_mean_reward = float(np.max(np.mean(data["results"][keep], axis=1)))
 
+    def _on_training_start(self) -> None:
+        if self.at_start and not self.evaluations_timesteps:  # the starting policy, as step 0
+            self._validate()
+
     def _on_step(self) -> bool:
         if self.n_calls % self.eval_freq:
             return True
+        return self._validate()
+
+    def _validate(self) -> bool:
         t0 = time.perf_counter()
         returns, lengths = self.validate(self.model)
         wall = time.perf_counter() - t0
@@ -657,6 +670,91 @@ def die_with_parent() -> None:
 
 
 # ---------------------------------------------------------------------- entry point
+# ---------------------------------------------------------------------- starting from another run's policy
+class FrozenRunningMeanStd(RunningMeanStd):
+    """Observation statistics that training does not move: a policy started from another run's (``--init-from``)
+    keeps seeing its inputs on the scale it was fitted on."""
+
+    def update(self, arr: np.ndarray) -> None:
+        pass
+
+
+def init_from(model: BaseAlgorithm, env: VecEnv, path: Path) -> None:
+    """Start ``model`` from the policy of the run folder ``path`` (``--init-from``): every parameter of its policy
+    but the exploration's ``log_std`` (the new run's ``log_std_init`` applies), and its observation statistics,
+    frozen (:class:`FrozenRunningMeanStd`). ``SystemExit`` naming the run if its algorithm, network or observation
+    differ, or if one normalises observations and the other not."""
+    from ropesway_gym.rl.agents import load_agent
+
+    try:
+        source = load_agent(path)
+    except ValueError as e:
+        raise SystemExit(f"--init-from={str(path)!r}: {e}") from None
+    if type(source.model) is not type(model):
+        raise SystemExit(f"--init-from={str(path)!r} is not allowed: it is a {type(source.model).__name__} run, this "
+                         f"a {type(model).__name__} one")  # fmt: skip
+    if source.model.observation_space.shape != model.observation_space.shape:
+        got, want = source.model.observation_space.shape, model.observation_space.shape
+        raise SystemExit(f"--init-from={str(path)!r} is not allowed: it takes observations of shape {got}, this env "
+                         f"gives {want}")  # fmt: skip
+    state = {k: v for k, v in source.model.policy.state_dict().items() if k != "log_std"}
+    try:
+        missing, unexpected = model.policy.load_state_dict(state, strict=False)
+    except RuntimeError as e:  # layer sizes differ
+        raise SystemExit(f"--init-from={str(path)!r} is not allowed: its network is not this run's ({e})") from None
+    if unexpected or [k for k in missing if k != "log_std"]:
+        raise SystemExit(f"--init-from={str(path)!r} is not allowed: its network is not this run's (missing "
+                         f"{missing}, unexpected {unexpected})")  # fmt: skip
+    vn = model.get_vec_normalize_env()
+    theirs = source.normalizer is not None and source.normalizer.norm_obs
+    if theirs != (vn is not None and vn.norm_obs):
+        does = "normalises" if theirs else "does not normalise"
+        raise SystemExit(f"--init-from={str(path)!r} is not allowed: it {does} observations, and this run's "
+                         "normalize says otherwise")  # fmt: skip
+    if vn is not None and source.normalizer is not None:
+        theirs_rms: Any = source.normalizer.obs_rms
+        frozen = FrozenRunningMeanStd(shape=theirs_rms.mean.shape)
+        frozen.mean, frozen.var, frozen.count = theirs_rms.mean.copy(), theirs_rms.var.copy(), theirs_rms.count
+        vn.obs_rms = frozen  # type: ignore[assignment]
+        vn.clip_obs = source.normalizer.clip_obs
+    print(f"--init-from: the policy of {path} (log_std from this run's log_std_init)", flush=True)
+
+
+class HoldActor(BaseCallback):
+    """The actor held (no gradient) for the first ``steps`` env steps while the critic learns its values
+    (``actor_hold``): a policy started from another run's is not moved by the advantages of an untrained critic."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps, self.held = int(steps), False
+
+    def _actor(self) -> list[torch.nn.Parameter]:
+        policy: Any = self.model.policy
+        if hasattr(policy, "action_net"):  # PPO, RecurrentPPO
+            parts = [policy.action_net, getattr(policy.mlp_extractor, "policy_net", None),
+                     getattr(policy, "lstm_actor", None)]  # fmt: skip
+            params = [p for m in parts if m is not None for p in m.parameters()]
+            log_std = getattr(policy, "log_std", None)
+            return params + ([log_std] if isinstance(log_std, torch.nn.Parameter) else [])
+        return list(policy.actor.parameters())  # SAC, TQC
+
+    def _set(self, held: bool) -> None:
+        for p in self._actor():
+            p.requires_grad_(not held)
+        self.held = held
+
+    def _on_training_start(self) -> None:
+        if self.model.num_timesteps < self.steps:
+            self._set(True)
+            print(f"actor held until {self.steps} steps", flush=True)
+
+    def _on_step(self) -> bool:
+        if self.held and self.num_timesteps >= self.steps:
+            self._set(False)
+            print(f"actor released at {self.num_timesteps} steps", flush=True)
+        return True
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ropesway train", description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("--algo", required=True, choices=ALGO_NAMES)
@@ -670,6 +768,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--log-dir", type=Path, default=Path("runs"), help="where run folders go (default: runs)")
     ap.add_argument("--run-name", default=None, help="default: <task or env>_s<seed>")
     ap.add_argument("--resume", action="store_true", help="continue from the newest complete checkpoint set")
+    ap.add_argument("--init-from", type=Path, default=None, metavar="RUN",
+                    help="start from the policy of this run (e.g. ropesway clone's); validates at step 0")  # fmt: skip
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--verbose", type=int, default=0)
@@ -687,6 +787,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         raise SystemExit(f"--task={args.task!r} is not allowed: --task must be one of {sorted(TASKS)}")
     if args.threads < 1:
         raise SystemExit(f"--threads={args.threads} is not allowed: --threads must be >= 1")
+    if args.init_from is not None and args.resume:
+        raise SystemExit("--init-from is not allowed with --resume: a resumed run continues from its own checkpoint")
     return args
 
 
@@ -829,6 +931,8 @@ def _train(
             )
         except (ValueError, TypeError, AssertionError) as e:
             raise SystemExit(f"{Algo.__name__} refused the hyperparameters {kw}: {e}") from None
+        if args.init_from is not None:
+            init_from(model, env, args.init_from)
     # Validation set: one episode per seed VALIDATION_SEED + i; on RopeSway-v0 stepped together in its native vector
     # env, on another env by SB3's evaluate_policy (its eval env wrapped as the training env: SB3 syncs VecNormalize
     # wrapper by wrapper).
@@ -846,10 +950,13 @@ def _train(
     write_config(args, argv, run_dir, hp, env_kwargs, total)
     eval_freq = max(1, int(hp.get("eval_freq", 20_000)) // n_envs)
     ckpt_freq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
-    callbacks = [
+    start = args.init_from is not None  # a policy worth validating before it trains
+    callbacks: list[BaseCallback] = [
         CheckpointSets(ckpt_freq, ckpt_dir),
-        ValidationCallback(validate, run_dir, eval_freq, done if args.resume else None, on_validation),
+        ValidationCallback(validate, run_dir, eval_freq, done if args.resume else None, on_validation, start),
     ]
+    if int(hp.get("actor_hold", 0)) > 0:
+        callbacks.insert(0, HoldActor(int(hp["actor_hold"])))
     t0 = time.perf_counter()
     try:
         model.learn(
@@ -887,6 +994,7 @@ def write_config(
     config = {
         "algo": args.algo,
         "env": args.env,
+        **({"init_from": str(args.init_from)} if getattr(args, "init_from", None) is not None else {}),
         "env_kwargs": env_kwargs,
         "seed": args.seed,
         "n_timesteps": total,

@@ -1,0 +1,85 @@
+"""``ropesway train --init-from RUN``: a run started from another run's policy (a clone of the negative-stiffness
+law), its observation statistics frozen, validated at step 0, with the actor held for ``actor_hold`` steps."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("stable_baselines3")
+from ropesway_gym.evaluation.episodes import config_and_steps, rollout
+from ropesway_gym.rl import imitation
+from ropesway_gym.rl import training as train
+from ropesway_gym.rl.agents import load_agent, make_kwargs
+
+ENV = "RopeSway-DecayEstimate-v0"
+TINY = ["n_envs=2", "n_steps=64", "batch_size=64", "n_epochs=2", "eval_freq=128", "n_eval_episodes=1",
+        "checkpoint_freq=128"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("clone") / "bc"
+    imitation.clone(out, ENV, "ppo", rounds=0, steps=60, n_envs=2, epochs=5, seed=0, say=lambda s: None)
+    return out
+
+
+def _train(tmp_path: Path, clone: Path, steps: int, *hp: str, name: str = "ft") -> Path:
+    argv = ["--algo", "ppo", "--env", ENV, "--timesteps", str(steps), "--log-dir", str(tmp_path), "--run-name", name,
+            "--no-progress", "--init-from", str(clone), "--env-kwargs", "max_episode_steps=50",
+            "--hyperparams", *TINY, *hp]  # fmt: skip
+    return train.main(argv)
+
+
+def _actor(policy: torch.nn.Module) -> dict[str, torch.Tensor]:
+    return {k: v for k, v in policy.state_dict().items() if "policy_net" in k or "action_net" in k}
+
+
+def test_a_held_actor_stays_the_clone_while_the_critic_learns(tmp_path: Path, clone: Path) -> None:
+    """With the actor held for the whole run, the final actor is the clone's, bit for bit, and its exploration is the
+    new run's ``log_std_init``; the critic moved; the observation statistics are the clone's, unmoved; the first
+    validation is at step 0 and is the clone's own return on the validation episodes."""
+    run = _train(tmp_path, clone, 256, "actor_hold=100000", "log_std_init=-2.5")
+    start, end = load_agent(clone), load_agent(run)
+    for k, v in _actor(start.model.policy).items():
+        assert torch.equal(v, _actor(end.model.policy)[k]), k
+    assert torch.allclose(end.model.policy.log_std, torch.tensor(-2.5))
+    values = [k for k in start.model.policy.state_dict() if "value" in k]
+    assert values and any(not torch.equal(start.model.policy.state_dict()[k], end.model.policy.state_dict()[k])
+                          for k in values)  # fmt: skip
+    assert start.normalizer is not None and end.normalizer is not None
+    np.testing.assert_array_equal(end.normalizer.obs_rms.mean, start.normalizer.obs_rms.mean)
+    np.testing.assert_array_equal(end.normalizer.obs_rms.var, start.normalizer.obs_rms.var)
+    history = np.load(run / "evaluations.npz")
+    assert history["timesteps"][0] == 0
+    config, steps = config_and_steps(make_kwargs(ENV, {"max_episode_steps": 50}))
+    own = rollout(start, config, [train.VALIDATION_SEED], steps).total("reward", dtype=np.float32)
+    assert history["results"][0] == pytest.approx(own)
+
+
+def test_a_released_actor_learns(tmp_path: Path, clone: Path) -> None:
+    """Without the hold the actor moves from the first update (the check above can fail)."""
+    run = _train(tmp_path, clone, 256, name="free")
+    start, end = load_agent(clone), load_agent(run)
+    assert any(not torch.equal(v, _actor(end.model.policy)[k]) for k, v in _actor(start.model.policy).items())
+    with (run / "vecnormalize.pkl").open("rb") as f:
+        assert isinstance(pickle.load(f).obs_rms, train.FrozenRunningMeanStd)
+
+
+def test_init_from_refuses_what_does_not_fit(tmp_path: Path, clone: Path) -> None:
+    with pytest.raises(SystemExit, match=r"--init-from.*observations of shape"):
+        train.main(["--algo", "ppo", "--timesteps", "128", "--log-dir", str(tmp_path), "--no-progress",
+                    "--init-from", str(clone), "--hyperparams", *TINY])  # fmt: skip
+    with pytest.raises(SystemExit, match=r"--init-from.*SAC"):
+        train.main(["--algo", "sac", "--env", ENV, "--timesteps", "128", "--log-dir", str(tmp_path), "--no-progress",
+                    "--init-from", str(clone)])  # fmt: skip
+    with pytest.raises(SystemExit, match="--init-from is not allowed with --resume"):
+        train.main(["--algo", "ppo", "--env", ENV, "--resume", "--init-from", str(clone)])
+    with pytest.raises(SystemExit, match="actor_hold"):
+        _train(tmp_path, clone, 128, "actor_hold=-1", name="bad")
+    with pytest.raises(SystemExit, match=r"--init-from.*network"):
+        _train(tmp_path, clone, 128, "net_arch=[8]", name="small")
