@@ -67,7 +67,8 @@ def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], fl
 
         return run
 
-    return {f"{p}/{a}/s{s}": train(p, a, s) for p in args.plants for a in args.algos for s in args.seeds}
+    return {f"{p}/{a}/s{s}": train(p, a, s) for p in args.plants for a in args.algos for s in args.seeds
+            if study_spec.has_budget(p, a)}  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------------- search
@@ -177,7 +178,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be a finite number > 0 and "
                  f"<= {MAX_BUDGET_SCALE:g}")  # fmt: skip
     if args.mode in ("grid", "search"):
-        pairs = [(p, a) for p in args.plants for a in args.algos] if args.mode == "grid" else [(args.plant, args.algo)]
+        if args.mode == "grid":
+            pairs = [(p, a) for p in args.plants for a in args.algos if study_spec.has_budget(p, a)]
+            if not pairs:
+                ap.error(f"--plants {args.plants} with --algos {args.algos}: no plant trains any of these algorithms")
+        elif study_spec.has_budget(args.plant, args.algo):
+            pairs = [(args.plant, args.algo)]
+        else:
+            ap.error(f"--algo={args.algo!r} is not allowed with --plant={args.plant!r}: it trains "
+                     f"{sorted(study_spec.BUDGETS[args.plant])}")  # fmt: skip
         steps, plant, algo = min((study_spec.budget(p, a, args.budget_scale), p, a) for p, a in pairs)
         if steps < MIN_STEPS:
             ap.error(f"--budget-scale={args.budget_scale} is not allowed: it gives {plant}/{algo} {steps} env steps, "

@@ -102,6 +102,7 @@ from ropesway_gym.experiments.study import (
     TASK_TESTS,
     VALIDATION,
     budget,
+    has_budget,
     run_dir,
     sessions,
     steps_done,
@@ -160,9 +161,9 @@ def train_all(args: argparse.Namespace) -> None:
     for plant in args.plants:  # seed-major: a study cut short has every algorithm at nearly as many seeds
         for seed in args.seeds:
             for algo in args.algos:
-                if not finished(args, plant, algo, seed):
+                if has_budget(plant, algo) and not finished(args, plant, algo, seed):
                     todo.append((plant, algo, seed))
-    n_all = len(args.plants) * len(args.algos) * len(args.seeds)
+    n_all = sum(has_budget(p, a) for p in args.plants for a in args.algos) * len(args.seeds)
     print(f"training: {len(todo)} of {n_all} runs to do, {args.jobs} at a time, in {args.runs}", flush=True)
     t0 = time.perf_counter()
     with ThreadPoolExecutor(args.jobs) as pool:
@@ -384,7 +385,7 @@ def interval(score_dict: dict[str, Any], func: Any) -> tuple[dict[str, np.ndarra
 def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, Any]]]:
     """Every finished run of a plant, evaluated or from its record: algorithm -> runs (seed order)."""
     out: dict[str, list[dict[str, Any]]] = {}
-    for algo in args.algos:
+    for algo in (a for a in args.algos if has_budget(plant, a)):
         for seed in args.seeds:
             t0 = time.perf_counter()
             ev = run_result(args, plant, algo, seed)
@@ -548,7 +549,7 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         "|---|---|---|---|---|",
     ]
     for plant, r in results["plants"].items():
-        for algo in args.algos:
+        for algo in (a for a in args.algos if has_budget(plant, a)):
             steps, hp = BUDGETS[plant][algo]
             walls = r["algorithms"].get(algo, {}).get("train_wall_s", [])
             lines.append(
@@ -710,10 +711,6 @@ TITLE = {
     "wind": "converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope",
     "wind_estimate": "as wind, the agents observing the observer laws' Kalman estimates too",
 }
-
-
-
-
 
 
 def report_all(args: argparse.Namespace) -> dict[str, Any]:

@@ -25,11 +25,13 @@ ROOT = Path(__file__).resolve().parents[3]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude",
 )  # fmt: skip
 #: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
 DECAY_PLANTS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
@@ -54,6 +56,9 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_long": {"estimate": True},
     "decay_residual_long": {"estimate": True, "residual": True},
     "decay_residual_gamma": {"estimate": True, "residual": True},
+    "decay_clone": {"estimate": True},
+    "decay_clone_episode": {"estimate": True},
+    "decay_clone_amplitude": {"estimate": True, "estimate_scale": "amplitude"},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -104,6 +109,22 @@ FAR = {**QUIET, "gamma": 0.999}
 BUDGETS["decay_residual_gamma"] = {
     **BUDGETS["decay_estimate"], "ppo": (2_000_000, FAR), "recurrentppo": (900_000, FAR),
 }  # fmt: skip
+#: ``decay_clone*``: PPO started from the behaviour clone of clipped negative stiffness (``ropesway clone``, issue 30:
+#: the clone reaches the law's zeta_eq), on ``decay_estimate``'s episodes: the actor held for the first 200k steps
+#: while the critic learns, a tenth of the yml's learning rate, 4x its batch and a small exploration noise (``std
+#: 0.08`` in normalised action). ``decay_clone_episode``: advantages over whole episodes (64 envs x 2000 steps per
+#: update, ``gae_lambda = 1``: no bootstrapping from the critic inside an episode). ``decay_clone_amplitude``: the
+#: clone of the amplitude-scaled observation (``estimate_scale="amplitude"``).
+FINE = {"actor_hold": 200_000, "log_std_init": -2.5, "learning_rate": "lin_3e-5", "batch_size": 2048}
+BUDGETS["decay_clone"] = BUDGETS["decay_clone_amplitude"] = {"ppo": (1_000_000, FINE)}
+BUDGETS["decay_clone_episode"] = {
+    "ppo": (1_000_000, {**FINE, "actor_hold": 256_000, "n_envs": 64, "n_steps": 2000, "gae_lambda": 1.0,
+                        "batch_size": 4096}),
+}  # fmt: skip
+#: The clone each ``decay_clone*`` plant's runs start from (``train.py --init-from``), under the repository:
+#: ``ropesway clone --variants raw amplitude`` writes them.
+INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
+             "decay_clone_amplitude": "runs/clone/amplitude"}  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -148,7 +169,8 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
         "rope_variants": WIND_ROPES,
     },
 }
-for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m")):
+for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m"),
+                      *((p, "decay_1m") for p in INIT_FROM)):  # fmt: skip
     TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
 #: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
 #: RecurrentPPO of ``decay_estimate`` (s4) matches clipped negative stiffness's energy decay rate over the first
@@ -172,6 +194,11 @@ N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
 def run_dir(runs: Path, plant: str, algo: str, seed: int) -> Path:
     return runs / plant / algo / f"s{seed}"
+
+
+def has_budget(plant: str, algo: str) -> bool:
+    """Whether ``plant`` trains ``algo`` (the clone plants train PPO only: the clone is a PPO policy)."""
+    return algo in BUDGETS[plant]
 
 
 def budget(plant: str, algo: str, scale: float) -> int:
@@ -220,6 +247,8 @@ def train_argv(
     checkpoints = log_dir / algo / run_name / "checkpoints"
     if checkpoints.is_dir() and any(checkpoints.glob("step_*")):
         argv.append("--resume")
+    elif plant in INIT_FROM:
+        argv += ["--init-from", str(ROOT / INIT_FROM[plant])]
     return argv
 
 
@@ -233,7 +262,6 @@ def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) ->
 def best_validation(path: Path) -> float:
     """A run's best mean validation return (``evaluations.npz``)."""
     return float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
-
 
 
 def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
@@ -287,4 +315,4 @@ EVAL_VERSION = 1
 #: Plants whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
-NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma")
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", *INIT_FROM)
