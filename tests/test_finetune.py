@@ -99,3 +99,33 @@ def test_the_clone_plants_start_from_their_clone_and_train_ppo_only(tmp_path: Pa
         assert "--resume" in resumed and "--init-from" not in resumed
     assert study.train_env_kwargs("decay_clone_amplitude")["estimate_scale"] == "amplitude"
     assert "--init-from" not in study.train_argv("decay_estimate", "ppo", 0, 1000, tmp_path / "other", "s0", {})
+
+
+def test_the_finetune_report_scores_each_run(tmp_path: Path, clone: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ropesway clone --finetune``: each run's settings, validation history and score, a run cut short scored by
+    its newest checkpoint; the table says so. (The scoring itself, ``score``, is the benchmark's ``score_task``:
+    here a stand-in that records which model it was given.)"""
+    from ropesway_gym.experiments import clone as experiment
+
+    given: list[tuple[object, object]] = []
+
+    def score(path: Path | None, quick: bool = False, model_file: str | None = None) -> dict[str, object]:
+        given.append((path, model_file))
+        z = 0.007 if path is None else 0.0035
+        return {"zeta_eq": z, "low": z, "high": z, "values": [z, z], "mean_damping": 1e5}
+
+    monkeypatch.setattr(experiment, "score", score)
+    done = _train(tmp_path, clone, 256, "gae_lambda=1.0", name="done")
+    cut = _train(tmp_path, clone, 256, name="cut")
+    (cut / "model.zip").unlink()
+    result = experiment.finetune_report([done, cut], tmp_path / "out", quick=True, say=lambda s: None)
+    a, b = result["runs"]
+    assert a["model"] == "model.zip" and b["model"].startswith("checkpoints/step_")
+    assert a["settings"]["gae_lambda"] == 1.0 and a["init_from"] == str(clone)
+    assert a["validation"]["steps"][0] == 0 and a["fraction"] == pytest.approx(0.5)
+    assert given[0] == (None, None) and given[1] == (done, None) and given[2][1] == b["model"]
+    text = (tmp_path / "out" / "finetune.md").read_text()
+    assert "| done | clone | 2 x 64 | 1.0 |" in text and "| 0.50 |" in text
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(Exception, match=r"config\.yml|no model\.zip"):
+        experiment.finetune_report([tmp_path / "empty"], tmp_path / "out2", quick=True, say=lambda s: None)

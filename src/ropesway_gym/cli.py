@@ -89,6 +89,12 @@ def cmd_clone(args: argparse.Namespace) -> int:
 
     if args.rounds < 0:
         raise SystemExit(f"--rounds={args.rounds} is not allowed: give an integer >= 0")
+    if args.finetune:
+        try:
+            clone.finetune_report(args.finetune, args.out, args.quick)
+        except (ValueError, OSError) as e:
+            raise SystemExit(f"--finetune: {e}") from None
+        return 0
     clone.run(args.out, args.variants, args.rounds, seed=args.seed, quick=args.quick, runs=args.runs)
     return 0
 
@@ -122,6 +128,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--rounds", type=int, default=4, help="DAgger rounds after round 0 on the law's states")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clones' run folders go")
+    p.add_argument("--finetune", type=Path, nargs="+", default=None, metavar="RUN",
+                   help="instead: score these fine-tuning runs (train.py folders) and write finetune.md")  # fmt: skip
     p.set_defaults(func=cmd_clone)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap

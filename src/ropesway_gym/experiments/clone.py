@@ -34,8 +34,9 @@ VARIANTS: dict[str, dict[str, Any]] = {"raw": {}, "amplitude": {"estimate_scale"
 ENV_ID = "RopeSway-DecayEstimate-v0"
 
 
-def score(path: Path | None, quick: bool = False) -> dict[str, Any]:
-    """``decay_1m``'s metric on its test seeds for the run folder ``path`` (None: the law itself)."""
+def score(path: Path | None, quick: bool = False, model_file: str | None = None) -> dict[str, Any]:
+    """``decay_1m``'s metric on its test seeds for the run folder ``path`` (None: the law itself; ``model_file``:
+    e.g. ``best_model.zip`` instead of the final model)."""
     from ropesway_gym.control.policies import make_reference
     from ropesway_gym.evaluation.episodes import score_task
     from ropesway_gym.experiments.bench import BENCH, agent_config
@@ -47,7 +48,7 @@ def score(path: Path | None, quick: bool = False) -> dict[str, Any]:
     else:
         from ropesway_gym.rl.agents import load_agent
 
-        r = score_task(task, load_agent(path), seeds, agent_config(task.config, path))
+        r = score_task(task, load_agent(path, model_file=model_file), seeds, agent_config(task.config, path))
     values = np.where(r.terminated, np.nan, r.values)
     mean, low, high = mean_interval(values)
     return {"zeta_eq": mean, "low": low, "high": high, "values": values.tolist(),
@@ -126,4 +127,88 @@ def markdown(result: dict[str, Any]) -> str:
                 f"| {name} | {r['round']} | {r['states']:,} | {r['loss']:.4f} | {r['zeta_eq']:.5f} "
                 f"[{r['low']:.5f}, {r['high']:.5f}] | {r['fraction']:.2f} | {r['mean_damping'] / 1e3:.0f} |"
             )
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------- fine-tuning
+#: Settings a fine-tuning row reports: hyperparameters, then env kwargs.
+FINETUNE_KEYS = ("n_envs", "n_steps", "gae_lambda", "gamma", "learning_rate", "batch_size", "actor_hold",
+                 "log_std_init")  # fmt: skip
+
+
+def _model_of(path: Path) -> str | None:
+    """The model a run is scored by: its final one, or else its newest checkpoint set's (a run cut short)."""
+    if (path / "model.zip").is_file():
+        return None
+    sets = sorted((path / "checkpoints").glob("step_*/model.zip"))
+    if not sets:
+        raise ValueError(f"path={str(path)!r} is not allowed: it holds no model.zip and no checkpoint set")
+    return str(sets[-1].relative_to(path))
+
+
+def finetune_row(path: Path, law: dict[str, Any], quick: bool = False) -> dict[str, Any]:
+    """One fine-tuning run (a ``train.py`` run folder): its settings, its validation returns (first, best, last)
+    and, for its final model, ``decay_1m``'s metric on the test seeds as a fraction of the law's."""
+    from ropesway_gym.rl.agents import read_zoo_yaml
+
+    config = read_zoo_yaml(path / "config.yml")
+    hp = config.get("hyperparams") or {}
+    pk = hp.get("policy_kwargs") or {}
+    settings = {k: hp.get(k, pk.get(k)) for k in FINETUNE_KEYS}
+    settings["ctrl_cost_weight"] = (config.get("env_kwargs") or {}).get("ctrl_cost_weight", 0.1)
+    history = np.load(path / "evaluations.npz")
+    means = history["results"].mean(axis=1)
+    model = _model_of(path)
+    s = score(path, quick, model)
+    command = (path / "command.txt").read_text().strip().splitlines() if (path / "command.txt").is_file() else []
+    return {
+        "run": path.name, "init_from": config.get("init_from"), "settings": settings,
+        "validation": {"steps": history["timesteps"].tolist(), "mean": means.tolist()},
+        "model": model or "model.zip", "command": command[0] if command else "", **s,
+        "fraction": s["zeta_eq"] / law["zeta_eq"],
+    }  # fmt: skip
+
+
+def finetune_report(paths: Sequence[Path], out: Path, quick: bool = False, say: Callable[[str], None] | None = None,
+                    ) -> dict[str, Any]:  # fmt: skip
+    """Score fine-tuning runs (:func:`finetune_row`) against the law; write ``out/finetune.json`` and ``.md``."""
+    say = say or functools.partial(print, flush=True)
+    law = score(None, quick)
+    rows = []
+    for p in paths:
+        rows.append(finetune_row(Path(p), law, quick))
+        r = rows[-1]
+        say(f"{r['run']}: validation {r['validation']['mean'][0]:.1f} -> {r['validation']['mean'][-1]:.1f}; "
+            f"zeta_eq {r['zeta_eq']:.5f} = {r['fraction']:.2f} of the law")  # fmt: skip
+    result = {"law": law, "runs": rows, "stamp": stamp()}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "finetune.json").write_text(json.dumps(result, indent=1))
+    (out / "finetune.md").write_text(finetune_markdown(result))
+    return result
+
+
+def finetune_markdown(result: dict[str, Any]) -> str:
+    law = result["law"]
+    lines = [
+        "# Fine-tuning the clone with PPO, and PPO from scratch (issue 30: optimisation)",
+        "",
+        f"Made by `ropesway clone --finetune RUN ...`; {describe(result['stamp'])}. Validation: train.py's fixed "
+        "set (10 episodes of the run's training env, seeds 10000+, deterministic). zeta_eq: the final model (or the "
+        f"newest checkpoint of a run cut short) on `decay_1m`'s {len(law['values'])} test episodes; the law's "
+        f"{law['zeta_eq']:.5f}.",
+        "",
+        "| run | from | n_envs x n_steps | gae_lambda | learning rate | actor held | log_std | effort weight "
+        "| validation: first -> best -> last | zeta_eq [95%] | of the law | mean U (kN s/m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["runs"]:
+        s, v = r["settings"], r["validation"]["mean"]
+        lines.append(
+            f"| {r['run']} | {'clone' if r['init_from'] else 'scratch'} | {s['n_envs']} x {s['n_steps']} | "
+            f"{s['gae_lambda']} | {s['learning_rate']} | {s['actor_hold'] or 0:,} | {s['log_std_init']} | "
+            f"{s['ctrl_cost_weight']} | {v[0]:.1f} -> {max(v):.1f} -> {v[-1]:.1f} | {r['zeta_eq']:.5f} "
+            f"[{r['low']:.5f}, {r['high']:.5f}] | {r['fraction']:.2f} | {r['mean_damping'] / 1e3:.0f} |"
+        )
+    lines += ["", "Commands (each run folder's `command.txt`):", ""]
+    lines += [f"- {r['run']}: `{r['command']}`" for r in result["runs"]]
     return "\n".join(lines) + "\n"

@@ -1012,7 +1012,8 @@ def write_config(
     os.replace(run_dir / ".partial" / "config.yml", run_dir / "config.yml")
     with (run_dir / "command.txt").open("a") as f:
         f.write(
-            shlex.join([Path(sys.executable).name, *sys.argv[:1], *(argv if argv is not None else sys.argv[1:])]) + "\n"
+            shlex.join([Path(sys.executable).name, *sys.argv[:1], *(["train"] if sys.argv[1:2] == ["train"] else []),
+                        *(argv if argv is not None else sys.argv[1:])]) + "\n"
         )
 
 
