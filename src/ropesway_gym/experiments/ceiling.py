@@ -1,0 +1,605 @@
+r"""The semi-active ceiling: receding-horizon optimal damping ``U(t) in [0, c_max]`` with the true state.
+
+An oracle reference, not a controller one could build: each decision (0.1 s) it reads the plant's TRUE state (no
+sensors, no noise), and the env it acts on has no actuator filter and no delay (:func:`oracle_config`), so the
+damping it asks for is the damping the rope gets over the next decision. What is left between it and any causal
+semi-active law is the constraint ``F = -U v_d, 0 <= U <= c_max`` (the damper can only resist) and, under wind,
+not knowing the future disturbance.
+
+The model it optimises on
+-------------------------
+The design model (S1)-(S3) of :mod:`ropesway_gym.control.observer` (:class:`DamperPointModel`, ``r = 3`` retained
+modes of the converged plant and the static correction ``g`` of the other 196): with ``x = (eta_r, eta_r', w_d)``,
+
+    rho eta_r'' + c_p eta_r' + diag(lam_r) eta_r = beta_r F,   F = (w_d - beta_r' eta_r) / g,     (S1), (S2)
+    g U w_d' = beta_r' eta_r - w_d,                                                               (S3)
+
+(S3) multiplied through by ``U``: bilinear in ``U`` and the state, and at ``U = 0`` the algebraic ``w_d = s``
+instead of a time constant ``g U`` going to zero. Its energy
+
+    E = rho |eta_r'|^2 / 2 + eta_r' diag(lam_r) eta_r / 2 + (w_d - beta_r' eta_r)^2 / (2 g)             (E)
+
+(the retained modes' and the spring ``1 / g`` of the segment the damper locks) has ``E' = -c_p |eta_r'|^2 - U
+w_d'^2 <= 0`` along (S1)-(S3): the quantity a damper can only take away, and what the objectives weigh.
+
+The state map (:func:`design_state`). The converged plant integrates the modal coordinates ``z = (eta, eta')`` of all
+its ``N`` modes (``core.plant.z``; the env's ``info["q"]`` is ``z[0] @ to_q``, ``info["damper_velocity"]`` is
+``beta' eta'``, :mod:`ropesway_gym.physics.statespace`), in the same order and signs as
+:func:`~ropesway_gym.physics.statespace.modal_form` of the env's plant model, which the design model is made from.
+So ``eta_r, eta_r'`` are the first ``r`` entries of ``z`` and the damper point's displacement is the full sum
+``w_d = beta' eta`` (all ``N`` modes: the physical displacement, whose derivative is ``info["damper_velocity"]``;
+``tests/test_ceiling.py`` integrates that and compares). (S1) holds for it only when the left-out modes are
+quasi-static; their free vibration (the test-1 start puts 0.1% of its energy there) is what the model leaves out.
+
+The optimal control problem
+---------------------------
+Over a horizon ``H`` of ``n = H / 0.1 s`` decisions, ``U`` piecewise constant per decision, from the state read now:
+
+* ``decay_1m`` (free decay): minimise ``E(H) + (1 / H) int_0^H E dt``, the energy left at the horizon's end plus its
+  mean over the horizon (the mean keeps the first decisions, those applied, from being traded for the end point);
+* ``wind_1200s`` (sustained wind): minimise ``(1 / H) int_0^H E dt`` with the machine room's motion over the
+  horizon taken as ZERO (the oracle is not told the future wind, nor has it a forecast). The wind row is therefore
+  the ceiling of CAUSAL semi-active control with a perfect state, not a strict upper bound on what a damper could do
+  on that episode: an oracle that knew the wind could do better, and a law could, in principle, be luckier.
+
+Both are divided by ``E(0)``: the problem is homogeneous in ``x`` for a given ``U`` (the optimal ``U`` does not
+depend on the sway's scale), so the solver always sees ``E(0) = 1``; the states are scaled to unit energy per
+component and ``U`` by ``c_max``.
+
+Why CasADi and IPOPT, and why direct collocation: the problem is a nonlinear program with a bilinear equality
+structure (``U`` times ``w_d'``) and box bounds on ``U``: an interior-point NLP solver (IPOPT) takes the bounds
+as they are and uses the exact, sparse Hessian that CasADi's algorithmic differentiation gives, in a few
+milliseconds per iteration for a few thousand variables. Direct collocation (Radau IIA, degree 2, order 3, on each
+0.1-s decision) rather than multiple shooting because (S3) is stiff where the damper is weak (time constant ``g U``:
+0.2 ms at ``U = 1 N s/m``) and singular at ``U = 0``: collocation keeps it in its implicit form ``g U w_d' = s -
+w_d`` at the collocation points (an L-stable scheme, no division by ``U``, no integrator inside the NLP), and each
+constraint touches one interval, which keeps the KKT matrix banded. Radau IIA's numerical damping of the
+oscillation is ``O((omega h)^4)``: below 1e-5 per step for the third retained mode. The problem is not convex
+(bilinear): IPOPT finds a local optimum; warm-started from the previous decision's solution shifted by one decision
+(states and multipliers, rescaled to the new ``E(0) = 1``), it follows one branch of solutions.
+
+The noise-free ``decay_1m`` has no randomness (its start is test 1's, the seed draws only noise): one episode is
+its value. ``wind_1200s`` runs the benchmark's first test seeds (3 episodes by default, 1200 s each).
+
+Measured (Dec 2026, ``python -m ropesway_gym.experiments.ceiling --episodes 1 --out baselines/results``, horizon
+10 s; ``baselines/results/ceiling.md``). The horizon's effect, on the benchmark's quick ``decay_1m`` (60 s, ``zeta_eq``
+over 5-55 s): 5 s 0.00449 (9 s wall), 10 s 0.00459 (17 s), 20 s 0.00436 (112 s, on a loaded machine); the clipped
+negative-stiffness law on the same noise-free env 0.00414, the best passive damper 0.00162. A longer horizon does not
+help: what limits this oracle is its model and objective (below), not its foresight, so 10 s is the default.
+
+Not a proven ceiling. On the full ``decay_1m`` (50-550 s) this oracle reaches ``zeta_eq`` = 0.00487 (mean ``U`` 874
+kN s/m, 317 s wall): 2.8 times the best passive damper's 0.00175 but BELOW the clipped negative-stiffness law's 0.00693
+(with noise and delay): the plan is optimal for the 3-mode design model, in which releasing a locked
+damper (``U -> 0``) dissipates the segment's spring energy at once; on the plant that energy goes into the left-out
+modes near the damper. The oracle mostly locks (mean ``U`` about 0.9 MN s/m) and releases briefly: a law the model
+overrates. A better ceiling needs more retained modes (or the plant itself) in the OCP.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ropesway_gym._checks import is_finite, is_int, require, writable_dir
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.control.observer import DamperPointModel, damper_point_model
+from ropesway_gym.envs.core import RopeSwayCore
+from ropesway_gym.evaluation.metrics import equivalent_damping, steady_rms
+from ropesway_gym.evaluation.tasks import Task
+from ropesway_gym.physics.statespace import ModalForm, modal_form
+
+Array = NDArray[np.float64]
+
+#: The tasks with an objective here, and their objective: ``"decay"`` (terminal plus mean energy) or ``"sway"``
+#: (mean energy, zero disturbance forecast).
+OBJECTIVES = {"decay_1m": "decay", "wind_1200s": "sway"}
+#: Episodes per task by default: the noise-free free decay is deterministic, one is its value.
+DEFAULT_EPISODES = {"decay_1m": 1, "wind_1200s": 3}
+#: The horizon (s) by default.
+DEFAULT_HORIZON = 10.0
+#: Retained modes of the design model (the observer's default).
+N_RETAINED = 3
+#: Radau IIA collocation degree per decision interval.
+DEGREE = 2
+#: The factor on the objective (:class:`CeilingOCP`).
+OBJECTIVE_SCALE = 100.0
+#: The horizon's first seconds are one interval per decision; the rest is in intervals of ``COARSE_S`` s with one
+#: damping each (move blocking: the tail is only a forecast, and the solve's cost grows with its intervals).
+FINE_S, COARSE_S = 1.0, 0.5
+#: Progress lines every this many seconds of simulated time.
+PROGRESS_S = 60.0
+
+
+# ---------------------------------------------------------------------------------------------- the env and its state
+def oracle_config(config: EnvConfig) -> EnvConfig:
+    """``config`` without sensor noise, actuator delay or filter, with the physical action space (N s/m): the env
+    the oracle acts on."""
+    return config.replace(noise="none", delay_steps=0, cutoff_hz=None, action_space="physical")
+
+
+def design_state(core: RopeSwayCore, modal: ModalForm, r: int = N_RETAINED) -> Array:
+    """The design model's state ``(eta_r, eta_r', w_d)`` (2r + 1,) of rope 0 of ``core`` read from its plant's true
+    modal state: the first ``r`` modal coordinates and velocities, and the damper point's displacement ``w_d =
+    beta' eta`` over all the plant's modes (module docstring). ``modal`` is :func:`modal_form` of
+    ``core.plant_model``."""
+    require(not core.moving, "scenario", core.config.scenario_spec.name, "a scenario with the car at rest")
+    require(core.plant_model.n_modes == modal.n_modes, "modal", modal, "the modal form of core.plant_model")
+    z = core.plant.z[0]
+    return np.concatenate([z[0, :r], z[1, :r], [float(modal.beta @ z[0])]])
+
+
+def energy(m: DamperPointModel, x: Array) -> Array:
+    """(E) of the module docstring for states ``x`` (..., 2r + 1), J."""
+    r = m.r
+    eta, v, w = x[..., :r], x[..., r : 2 * r], x[..., -1]
+    spring = (w - eta @ m.beta) ** 2 / (2 * m.g)
+    return 0.5 * m.rho * np.sum(v * v, axis=-1) + 0.5 * np.sum(m.lam * eta * eta, axis=-1) + spring
+
+
+def simulate(m: DamperPointModel, x0: Array, U: Array, h: float) -> Array:
+    """The design model's states (len(U) + 1, 2r + 1) from ``x0`` with ``U[k]`` (N s/m, > 0) held over decision
+    ``k`` of ``h`` s, exactly (``expm`` of :meth:`DamperPointModel.joint`)."""
+    import scipy.linalg
+
+    E = scipy.linalg.expm(m.joint(np.maximum(np.asarray(U, float), 1e-9)) * h)
+    out = [np.asarray(x0, float)]
+    for Ek in E:
+        out.append(Ek @ out[-1])
+    return np.array(out)
+
+
+# ---------------------------------------------------------------------------------------------- the OCP
+@dataclass(frozen=True)
+class Plan:
+    """One solve: the damping ``U`` (n,) N s/m per decision of the horizon, the predicted normalised cost, the
+    predicted design-model states (n + 1, 2r + 1, in units of the normalised start), IPOPT's status and
+    iterations."""
+
+    U: Array
+    cost: float
+    states: Array
+    status: str
+    iterations: int
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+class CeilingOCP:
+    """The optimal control problem of the module docstring on the design model ``m``, ``n`` decisions of ``h`` s,
+    Radau IIA collocation of degree ``degree``, built once as a CasADi ``nlpsol`` with IPOPT.
+
+    Args:
+        m: the design model (S1)-(S3).
+        c_max: the damping's upper bound, N s/m (the lower is 0).
+        h: the decision period, s.
+        n: decisions in the horizon.
+        objective: ``"decay"`` (``E(H) + mean E``) or ``"sway"`` (``mean E``), each over ``E(0)``.
+        degree: collocation points per decision.
+    """
+
+    def __init__(
+        self,
+        m: DamperPointModel,
+        c_max: float,
+        h: float,
+        n: int,
+        objective: str = "decay",
+        coarse: tuple[int, float] = (0, 0.0),
+        degree: int = DEGREE,
+        options: dict[str, Any] | None = None,
+    ) -> None:
+        require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
+        require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
+        require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
+        ok = is_int(coarse[0], 0) and (coarse[0] == 0 or (is_finite(coarse[1]) and coarse[1] > 0))
+        require(ok, "coarse", coarse, "(intervals >= 0, their length > 0 s)")
+        require(objective in ("decay", "sway"), "objective", objective, "'decay' or 'sway'")
+        require(is_int(degree, 1) and degree <= 9, "degree", degree, "an integer in [1, 9]")
+        import casadi as ca
+
+        self.m, self.c_max, self.h, self.n_fine, self.objective = m, float(c_max), float(h), int(n), objective
+        #: Each interval's length (s): ``n`` decisions, then ``coarse[0]`` of ``coarse[1]`` s (move blocking).
+        self.lengths = np.array([self.h] * int(n) + [float(coarse[1])] * int(coarse[0]))
+        self.n = self.lengths.size
+        self.horizon = float(self.lengths.sum())
+        #: The largest control, ``theta(c_max)`` (:meth:`theta`).
+        self.theta_max = float(self.theta(self.c_max))
+        r, d = m.r, int(degree)
+        nx = self.nx = 2 * r + 1
+        # Scales: x = S * x_scaled; each retained mode's potential and kinetic energy is x_scaled^2, and w_d is
+        # in units of the damper point's deflection at unit first-mode energy.
+        self.S = S = np.concatenate(
+            [np.sqrt(2 / m.lam), np.full(r, np.sqrt(2 / m.rho)), [abs(m.beta[0]) * np.sqrt(2 / m.lam[0])]]
+        )
+        # Radau IIA collocation on [0, 1]: derivative matrix C, end-point weights D, quadrature B.
+        tau = np.append(0.0, ca.collocation_points(d, "radau"))
+        C, D, B = np.zeros((d + 1, d + 1)), np.zeros(d + 1), np.zeros(d + 1)
+        for j in range(d + 1):
+            p = np.poly1d([1.0])
+            for k in range(d + 1):
+                if k != j:
+                    p *= np.poly1d([1.0, -tau[k]]) / (tau[j] - tau[k])
+            D[j], B[j] = p(1.0), np.polyint(p)(1.0)
+            dp = np.polyder(p)
+            C[j] = [dp(t) for t in tau]
+        self.tau = tau
+
+        lam, beta, rho, c_p, g = (ca.DM(m.lam), ca.DM(m.beta), m.rho, m.c_p, m.g)
+
+        def phys(xs: Any) -> tuple[Any, Any, Any]:
+            x = xs * ca.DM(S)
+            return x[:r], x[r : 2 * r], x[-1]
+
+        def E(xs: Any) -> Any:
+            eta, v, w = phys(xs)
+            return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta) + (w - ca.dot(beta, eta)) ** 2 / (2 * g)
+
+        w_vars, lbw, ubw, g_eqs = [], [], [], []
+        self.ix: list[NDArray[np.intp]] = []  # each node's indices in the variables
+        self.iu: list[int] = []
+        running = 0
+        pos = 0
+
+        def add(v: Any, lo: Any, hi: Any) -> NDArray[np.intp]:
+            nonlocal pos
+            w_vars.append(v)
+            lbw.extend(np.broadcast_to(lo, (v.numel(),)).tolist())
+            ubw.extend(np.broadcast_to(hi, (v.numel(),)).tolist())
+            idx = np.arange(pos, pos + v.numel())
+            pos += v.numel()
+            return idx
+
+        Xk = ca.SX.sym("X0", nx)
+        self.ix.append(add(Xk, -np.inf, np.inf))
+        self.ic: list[list[NDArray[np.intp]]] = []
+        for k in range(self.n):
+            uk = ca.SX.sym(f"theta{k}")
+            self.iu.append(int(add(uk, 0.0, self.theta_max)[0]))
+            Xc = []
+            ic = []
+            for j in range(d):
+                Xkj = ca.SX.sym(f"X{k}_{j}", nx)
+                ic.append(add(Xkj, -np.inf, np.inf))
+                Xc.append(Xkj)
+            self.ic.append(ic)
+            pts = [Xk, *Xc]
+            for j in range(1, d + 1):
+                hk = float(self.lengths[k])
+                xp = sum(C[i, j] * pts[i] for i in range(d + 1))  # hk x' at point j, scaled
+                eta, v, w = phys(pts[j])
+                deta, dv, dw = phys(xp)
+                F = (w - ca.dot(beta, eta)) / g
+                s = ca.dot(beta, eta)
+                g_eqs.append((deta - hk * v) / S[:r])  # (S2), first order
+                g_eqs.append((rho * dv - hk * (-c_p * v - lam * eta + beta * F)) / (rho * S[r : 2 * r]))
+                g_eqs.append((uk * dw * (self.h / hk) - (1 - uk) * (s - w)) / S[-1])  # (S3) times U / (U + h / g)
+                running += hk * B[j] * E(pts[j])
+            running += hk * B[0] * E(Xk)
+            X_end = sum(D[i] * pts[i] for i in range(d + 1))
+            Xk = ca.SX.sym(f"X{k + 1}", nx)
+            self.ix.append(add(Xk, -np.inf, np.inf))
+            g_eqs.append(Xk - X_end)
+        mean_E = running / self.horizon
+        J = mean_E + (E(Xk) if objective == "decay" else 0)
+        #: The objective as the solver sees it: minus its value at no dissipation (E = E(0) = 1 throughout), times
+        #: ``OBJECTIVE_SCALE``: the energy a 10-s horizon takes away is a few per cent of ``E(0)``, a difference
+        #: of nearly equal numbers that the solver's tolerances would not resolve otherwise.
+        self.offset = 2.0 if objective == "decay" else 1.0
+        J = OBJECTIVE_SCALE * (J - self.offset)
+        self.lbw, self.ubw = np.array(lbw), np.array(ubw)
+        G = ca.vertcat(*g_eqs)
+        self.n_g = int(G.numel())
+        opts = {
+            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,
+            "ipopt.mu_strategy": "adaptive", **(options or {}),
+        }  # fmt: skip
+        warm = {
+            **opts, "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6, "ipopt.mu_init": 1e-5,
+        }  # fmt: skip
+        nlp = {"x": ca.vertcat(*w_vars), "f": J, "g": G}
+        self._cold = ca.nlpsol("ceiling_cold", "ipopt", nlp, opts)
+        self._warm = ca.nlpsol("ceiling_warm", "ipopt", nlp, warm)
+        self._prev: dict[str, Array] | None = None
+        self._E = ca.Function("E", [Xk], [E(Xk)])
+
+    # -------------------------------------------------------------- solving
+    def theta(self, U: Any) -> Array:
+        """The solver's control ``theta = g U / (g U + h)`` of the damping ``U`` (N s/m): 0 free, 1 locked."""
+        gU = self.m.g * np.asarray(U, float)
+        return np.asarray(gU / (gU + self.h))
+
+    def damping(self, theta: Any) -> Array:
+        """The damping ``U = h theta / (g (1 - theta))`` (N s/m) of the control ``theta``, within ``[0, c_max]``."""
+        th = np.clip(np.asarray(theta, float), 0.0, self.theta_max)
+        return np.asarray(np.clip(self.h * th / (self.m.g * (1.0 - th)), 0.0, self.c_max))
+
+    def scaled(self, x: Array) -> tuple[Array, float]:
+        """``x`` (physical) in the solver's units, divided by ``sqrt(E(x))``, and ``E(x)`` (J)."""
+        e = float(energy(self.m, np.asarray(x, float)))
+        return np.asarray(x, float) / self.S / np.sqrt(max(e, 1e-300)), e
+
+    def reset(self) -> None:
+        """Forget the previous solution (the next solve starts cold)."""
+        self._prev = None
+
+    def solve(self, x: Array, fixed_U: float | Array | None = None) -> Plan:
+        """The plan from the physical design-model state ``x`` (2r + 1,): warm-started from the previous solve's
+        plan shifted by one decision, else cold from the damper locked. ``fixed_U`` (N s/m, a number or (n,)):
+        the damping held at that instead (the objective of a feasible point; not kept for warm starts)."""
+        x0, _ = self.scaled(x)
+        lbw, ubw = self.lbw.copy(), self.ubw.copy()
+        lbw[self.ix[0]] = ubw[self.ix[0]] = x0
+        if fixed_U is not None:
+            U_fix = np.broadcast_to(np.asarray(fixed_U, float), (self.n,))
+            ok = bool(np.all((U_fix >= 0) & (U_fix <= self.c_max)))
+            require(ok, "fixed_U", fixed_U, f"in [0, c_max = {self.c_max:g}] N s/m")
+            u = self.theta(U_fix)
+            lbw[self.iu] = ubw[self.iu] = u
+        args: dict[str, Any] = {"lbx": lbw, "ubx": ubw, "lbg": 0.0, "ubg": 0.0}
+        if self._prev is not None and fixed_U is None:
+            args |= self._shifted(x0)
+            solver = self._warm
+        else:
+            args["x0"] = self._guess(x0, None if fixed_U is None else u)
+            solver = self._cold
+        sol = solver(**args)
+        stats = solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        if fixed_U is None:
+            self._prev = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel()}
+        U = self.damping(w[self.iu])
+        states = np.array([w[i] for i in self.ix]) * self.S
+        return Plan(
+            U,
+            float(sol["f"]) / OBJECTIVE_SCALE + self.offset,
+            states,
+            str(stats["return_status"]),
+            int(stats.get("iter_count", -1)),
+        )
+
+    def _guess(self, x0: Array, u: Array | None) -> Array:
+        """A cold start: the design model simulated from ``x0`` with the controls ``u`` (None: the best passive
+        damper, ``omega_1 g U = 1``), the collocation points on the chords."""
+        if u is None:
+            u = np.full(self.n, float(self.theta(1.0 / (np.sqrt(self.m.lam[0] / self.m.rho) * self.m.g))))
+        xs = [x0 * self.S]
+        for k in range(self.n):
+            xs.append(simulate(self.m, xs[-1], self.damping(u[k : k + 1]), float(self.lengths[k]))[-1])
+        xs_s = np.array(xs) / self.S
+        w = np.zeros(self.lbw.size)
+        for k in range(self.n):
+            w[self.ix[k]] = xs_s[k]
+            w[self.iu[k]] = u[k]
+            for j, ic in enumerate(self.ic[k]):
+                w[ic] = xs_s[k] + self.tau[j + 1] * (xs_s[k + 1] - xs_s[k])
+        w[self.ix[-1]] = xs_s[-1]
+        return w
+
+    def _shifted(self, x0: Array) -> dict[str, Array]:
+        """The previous solution one decision on, rescaled to unit start energy: the fine intervals shifted by one,
+        the last of them from the first coarse one (or the end state, without coarse intervals), the coarse ones
+        kept (0.1 s off in time, within their length)."""
+        assert self._prev is not None
+        w, lam_g, lam_x = (self._prev[k] for k in ("x", "lam_g", "lam_x"))
+        nx = self.nx
+        per_w = self.ix[2][0] - self.ix[1][0]  # variables per interval: u_k, X_k1 .. X_kd, X_{k+1}
+        per_g = self.n_g // self.n
+        ws, ls, lxs = w.copy(), lam_g.copy(), lam_x.copy()
+        # the variables are X0 | interval 0 | interval 1 | ...: interval k starts at nx + k per_w
+        nf = self.n_fine
+        end_w, end_g = nx + (nf - 1) * per_w, (nf - 1) * per_g
+        ws[:end_w] = w[per_w : end_w + per_w]
+        lxs[:end_w] = lam_x[per_w : end_w + per_w]
+        ls[:end_g] = lam_g[per_g : end_g + per_g]
+        node = w[end_w + per_w - nx : end_w + per_w]  # the old end of the fine part
+        k_next = nf if self.n > nf else nf - 1
+        ws[end_w : end_w + per_w] = np.concatenate([[w[self.iu[k_next]]], np.tile(node, len(self.ic[0])), node])
+        e = float(self._E(ws[:nx]))
+        alpha = 1.0 / np.sqrt(max(e, 1e-300))
+        scale = np.full(ws.size, alpha)
+        scale[self.iu] = 1.0
+        ws *= scale
+        ws[self.ix[0]] = x0
+        return {"x0": ws, "lam_g0": ls * alpha, "lam_x0": lxs * alpha**2}
+
+
+def make_ocp(config: EnvConfig, model: DamperPointModel, objective: str, horizon_s: float) -> CeilingOCP:
+    """The OCP of a horizon of ``horizon_s`` s on ``config``'s decisions: the first :data:`FINE_S` s one interval per
+    decision, the rest in intervals of :data:`COARSE_S` s (rounded to whole intervals)."""
+    require(is_finite(horizon_s) and horizon_s > 0, "horizon_s", horizon_s, "a finite number > 0 s")
+    h = config.decision_period
+    n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
+    n_coarse = max(0, round((horizon_s - n_fine * h) / COARSE_S))
+    return CeilingOCP(model, config.c_max, h, n_fine, objective, coarse=(n_coarse, COARSE_S))
+
+
+# ---------------------------------------------------------------------------------------------- episodes
+@dataclass(frozen=True)
+class Episode:
+    """One oracle episode: per decision (after it) ``t`` (s), ``q1`` (``info["q"][:, 0]``), ``sway_mid`` (m),
+    ``damping`` (applied, N s/m) and the solver's ``iterations`` and ``ok``; its ``wall`` time (s)."""
+
+    seed: int
+    t: Array
+    q1: Array
+    sway_mid: Array
+    damping: Array
+    iterations: NDArray[np.int64]
+    ok: NDArray[np.bool_]
+    wall: float
+
+
+def run_episode(
+    task: Task,
+    seed: int,
+    horizon_s: float = DEFAULT_HORIZON,
+    objective: str | None = None,
+    say: Callable[[str], Any] = print,
+) -> Episode:
+    """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
+    the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
+    damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay)."""
+    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+
+    cfg = oracle_config(task.config)
+    obj = objective or OBJECTIVES.get(task.name, "decay" if task.metric == "zeta_eq" else "sway")
+    t0 = time.perf_counter()
+    env = RopeSwayVectorEnv(1, task.steps, config=cfg)
+    env.reset(seed=int(seed))
+    core = env.core
+    modal = modal_form(core.plant_model)
+    model = damper_point_model(cfg, N_RETAINED, modal)
+    ocp = make_ocp(cfg, model, obj, horizon_s)
+    n = task.steps
+    rec = {k: np.full(n, np.nan) for k in ("t", "q1", "sway_mid", "damping")}
+    its, ok = np.zeros(n, np.int64), np.zeros(n, bool)
+    next_say = PROGRESS_S
+    for k in range(n):
+        plan = ocp.solve(design_state(core, modal, model.r))
+        its[k], ok[k] = plan.iterations, plan.ok
+        _, _, terminated, _, info = env.step(np.array([[plan.U[0]]], np.float32))
+        for key, v in (("t", info["t"][0]), ("q1", info["q"][0, 0]), ("sway_mid", info["sway_mid"][0])):
+            rec[key][k] = v
+        rec["damping"][k] = info["damping"][0]
+        if terminated[0]:
+            say(f"  {task.name} seed {seed}: numerical blow-up at t = {rec['t'][k]:.1f} s")
+            break
+        if rec["t"][k] >= next_say - 1e-9:
+            next_say += PROGRESS_S
+            j = slice(max(0, k - round(PROGRESS_S / cfg.decision_period)), k + 1)
+            peak = np.nanmax(np.abs(rec["sway_mid"][j]))
+            say(f"  {task.name} seed {seed}: t = {rec['t'][k]:.0f} s, |sway_mid| max {peak:.3f} m, "
+                f"mean U {np.nanmean(rec['damping'][j]) / 1e3:.1f} kN s/m, {its[j].mean():.1f} iterations/solve, "
+                f"{(~ok[j]).sum()} not converged, {time.perf_counter() - t0:.0f} s wall")  # fmt: skip
+    env.close()
+    return Episode(int(seed), rec["t"], rec["q1"], rec["sway_mid"], rec["damping"], its, ok, time.perf_counter() - t0)
+
+
+def score(task: Task, ep: Episode) -> float:
+    """The task's metric of an episode as :func:`ropesway_gym.evaluation.episodes.score_task` computes it:
+    ``zeta_eq`` of ``q1`` over the window (at the plant's first natural frequency), or the steady RMS of
+    ``sway_mid`` there."""
+    from ropesway_gym.config import plant_model
+
+    cfg = task.config
+    t = cfg.decision_period * np.arange(1, task.steps + 1)
+    if task.metric == "zeta_eq":
+        w1 = 2 * np.pi * float(plant_model(cfg).natural_frequencies[0])
+        return float(equivalent_damping(t, ep.q1, w1, task.window).zeta_eq)
+    require(task.metric == "steady_rms", "task", task.name, "a task scored by zeta_eq or steady_rms")
+    return float(steady_rms(t, ep.sway_mid, task.window))
+
+
+def run_ceiling(
+    task_name: str,
+    episodes: int | None = None,
+    horizon_s: float = DEFAULT_HORIZON,
+    quick: bool = False,
+    say: Callable[[str], Any] = print,
+) -> dict[str, Any]:
+    """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
+    benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
+    (60 s). Returns the task, metric, window, seeds, horizon, per episode the metric (``values``), the mean damping
+    (N s/m), the solver's mean iterations and unconverged solves, and the wall times (s)."""
+    from ropesway_gym.experiments.bench import BENCH
+
+    require(task_name in OBJECTIVES, "task_name", task_name, f"one of {sorted(OBJECTIVES)}")
+    require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
+    b = BENCH[task_name]
+    task = b.run_task(quick)
+    n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
+    first, available = b.test
+    seeds = list(range(first, first + min(n_ep, available)))
+    say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, seeds {seeds}")
+    t0 = time.perf_counter()
+    eps, values = [], []
+    for s in seeds:
+        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say)
+        eps.append(ep)
+        values.append(score(task, ep))
+        say(f"{task_name} seed {s}: {task.metric} = {values[-1]:.5g}, mean U {np.nanmean(ep.damping) / 1e3:.1f} kN s/m,"
+            f" {ep.wall:.0f} s wall")  # fmt: skip
+    return {
+        "task": task_name, "metric": task.metric, "window": list(task.window), "seconds": task.seconds,
+        "quick": bool(quick), "horizon_s": float(horizon_s), "objective": OBJECTIVES[task_name], "seeds": seeds,
+        "values": values, "mean": float(np.mean(values)),
+        "mean_damping": [float(np.nanmean(e.damping)) for e in eps],
+        "iterations": [float(e.iterations.mean()) for e in eps],
+        "not_converged": [int((~e.ok).sum()) for e in eps],
+        "wall_s": [e.wall for e in eps], "wall_total_s": time.perf_counter() - t0,
+    }  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------- the report
+def markdown(results: Sequence[dict[str, Any]]) -> str:
+    """``ceiling.md``: a table of the results of :func:`run_ceiling`, with what the numbers are."""
+    lines = [
+        "# The semi-active ceiling (an oracle reference)",
+        "",
+        "Receding-horizon optimal damping `U(t) in [0, c_max]` (CasADi + IPOPT, direct collocation on the design "
+        "model (S1)-(S3) of `control/observer.py`: 3 retained modes and the damper point with the static correction), "
+        "re-solved every 0.1-s decision from the plant's TRUE state, applied to the full converged plant without "
+        "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`). Under wind the future machine-"
+        "room motion is NOT known to the oracle (zero forecast over the horizon): that row is the ceiling of causal "
+        "semi-active control with a perfect state, not a strict upper bound. The noise-free `decay_1m` is "
+        "deterministic: one episode is its value.",
+        "",
+        "| task | metric | horizon (s) | episodes | value per episode | mean | mean U (kN s/m) | wall (s) | "
+        "IPOPT iterations/solve | unconverged solves |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        vals = ", ".join(f"{v:.5g}" for v in r["values"])
+        lines.append(
+            f"| {r['task']}{' (quick)' if r['quick'] else ''} | {r['metric']} over {r['window'][0]:g}-"
+            f"{r['window'][1]:g} s | {r['horizon_s']:g} | {len(r['seeds'])} (seeds {r['seeds'][0]}-{r['seeds'][-1]})"
+            f" | {vals} | {r['mean']:.5g} | {np.mean(r['mean_damping']) / 1e3:.1f} | {r['wall_total_s']:.0f} | "
+            f"{np.mean(r['iterations']):.1f} | {sum(r['not_converged'])} |"
+        )
+    lines += ["", "Reproduce: `python -m ropesway_gym.experiments.ceiling --out baselines/results` (needs `casadi`)."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m ropesway_gym.experiments.ceiling [--tasks ...] [--horizon S] [--episodes N] [--quick] [--out
+    DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``."""
+    ap = argparse.ArgumentParser(prog="ropesway_gym.experiments.ceiling", description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", nargs="+", default=list(OBJECTIVES), choices=list(OBJECTIVES))
+    ap.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, help="the OCP's horizon, s")
+    ap.add_argument("--episodes", type=int, default=None, help="episodes per task (default: 1 decay, 3 wind)")
+    ap.add_argument("--quick", action="store_true", help="the benchmark's 60-s tasks (a smoke run)")
+    ap.add_argument("--out", type=Path, default=None, help="folder for ceiling.json and ceiling.md")
+    args = ap.parse_args(argv)
+    if args.out is not None:
+        writable_dir("--out", args.out)
+
+    def say(msg: str) -> None:
+        print(msg, flush=True)
+
+    from ropesway_gym.experiments.stamp import stamp
+
+    results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say) for t in args.tasks]
+    md = markdown(results)
+    print(md, flush=True)
+    if args.out is not None:
+        (args.out / "ceiling.json").write_text(json.dumps({"stamp": stamp(), "results": results}, indent=1) + "\n")
+        (args.out / "ceiling.md").write_text(md)
+        say(f"wrote {args.out / 'ceiling.json'} and {args.out / 'ceiling.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+"""The semi-active ceiling (ropesway_gym.experiments.ceiling): its state map, its OCP and a short oracle run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from ropesway_gym.control.observer import damper_point_model
+from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+from ropesway_gym.evaluation.tasks import TASKS
+from ropesway_gym.experiments import ceiling
+from ropesway_gym.physics.statespace import modal_form
+
+
+@pytest.fixture(scope="module")
+def decay_env():
+    cfg = ceiling.oracle_config(TASKS["decay_1m"].config)
+    env = RopeSwayVectorEnv(1, 600, config=cfg)
+    _, info = env.reset(seed=0)
+    modal = modal_form(env.core.plant_model)
+    return env, cfg, modal, info
+
+
+def test_oracle_config_has_no_noise_delay_or_filter(decay_env):
+    _, cfg, _, _ = decay_env
+    assert (cfg.noise, cfg.delay_steps, cfg.cutoff_hz, cfg.action_space) == ("none", 0, None, "physical")
+
+
+def test_state_map_agrees_with_info(decay_env):
+    """(1) w_d read from the plant is the integral of info["damper_velocity"] (trapezoid over the 0.01-s samples of
+    an env deciding every sample), and the retained modes are the design model's: advancing the read state with
+    (S1)-(S3) for 1 s at a constant damping predicts the plant's retained modes."""
+    env, cfg, modal, _ = decay_env
+    env.reset(seed=0)
+    core = env.core
+    x0 = ceiling.design_state(core, modal)
+    m = damper_point_model(cfg, ceiling.N_RETAINED, modal)
+    # w_d against the integral of the damper velocity at the samples: a finer env (one sample per decision)
+    fine = RopeSwayVectorEnv(1, 1000, config=cfg.replace(frame_skip=1))
+    _, info = fine.reset(seed=0)
+    r = m.r
+    w = [ceiling.design_state(fine.core, modal)[-1]]
+    s = [float(m.beta @ ceiling.design_state(fine.core, modal)[:r])]
+    v = [float(info["damper_velocity"][0])]
+    U = 8.66e3
+    for _ in range(300):
+        _, _, _, _, info = fine.step(np.array([[U]], np.float32))
+        w.append(ceiling.design_state(fine.core, modal)[-1])
+        s.append(float(m.beta @ ceiling.design_state(fine.core, modal)[:r]))
+        v.append(float(info["damper_velocity"][0]))
+    # from 0.5 s on: the start's fast transient at the damper (the left-out modes ringing at ~20 Hz as the damper
+    # engages) is not resolved by a trapezoid on 0.01-s samples
+    w, v, s = np.array(w[50:]), np.array(v[50:]), np.array(s[50:])
+    w_int = w[0] + np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * cfg.dt)])
+    span = np.ptp(w)
+    assert span > 1e-3  # the damper point moves by millimetres over 2.5 s
+    assert np.max(np.abs(w - w_int)) < 2e-3 * span
+    # a wrong map (the retained modes' deflection s = beta_r' eta_r for w_d) fails it
+    assert np.max(np.abs(s - (s[0] + w_int - w[0]))) > 2e-3 * span
+    # the retained modes: the plant after 1 s against (S1)-(S3) from the read state
+    for _ in range(10):
+        env.step(np.array([[U]], np.float32))
+    x1 = ceiling.design_state(core, modal)
+    pred = ceiling.simulate(m, x0, np.full(10, U), cfg.decision_period)[-1]
+    assert np.linalg.norm(pred[: 2 * r] - x1[: 2 * r]) < 2e-3 * np.linalg.norm(x1[: 2 * r])
+    # and the map's modes are the plant's: its energy is nearly all in them on test 1's start
+    assert ceiling.energy(m, x0) == pytest.approx(float(core.plant.energy()[0]), rel=5e-3)
+
+
+def test_ocp_beats_constant_damping(decay_env):
+    """(2) On a 5-s horizon, U within [0, c_max] and the optimum's predicted cost no worse than the best of a sweep
+    of constant dampings on the same discretised design model (its own feasible points)."""
+    env, cfg, modal, _ = decay_env
+    env.reset(seed=0)
+    m = damper_point_model(cfg, ceiling.N_RETAINED, modal)
+    ocp = ceiling.make_ocp(cfg, m, "decay", 5.0)
+    x = ceiling.design_state(env.core, modal)
+    plan = ocp.solve(x)
+    assert plan.ok, plan.status
+    assert np.all(plan.U >= 0) and np.all(plan.U <= cfg.c_max)
+    constant = {U: ocp.solve(x, fixed_U=U).cost for U in (0.0, 1e3, 3e3, 8.66e3, 2e4, 5e4, 2e5, 1e6)}
+    best = min(constant.values())
+    assert plan.cost <= best + 1e-9
+    assert plan.cost < best - 1e-4  # and it is better, not just as good: semi-active beats passive
+    # the collocation agrees with exact (expm) integration of the design model at a constant damping
+    fixed = ocp.solve(x, fixed_U=8.66e3)
+    exact = ceiling.simulate(m, x, np.full(ocp.n_fine, 8.66e3), cfg.decision_period)
+    e_exact = ceiling.energy(m, exact[-1]) / ceiling.energy(m, x)
+    e_coll = ceiling.energy(m, fixed.states[ocp.n_fine])
+    assert 1 - e_coll == pytest.approx(1 - e_exact, rel=0.1)  # the energy taken away in 1 s, to 10%
+    with pytest.raises(ValueError, match="fixed_U"):
+        ocp.solve(x, fixed_U=-1.0)
+
+
+def test_short_run_decays_faster_than_passive():
+    """(3) 60 s of decay_1m (the benchmark's quick task, window 5-55 s) with a 5-s horizon: zeta_eq above the best
+    passive damper's on the same episode."""
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments.bench import BENCH
+
+    task = BENCH["decay_1m"].run_task(quick=True)
+    ep = ceiling.run_episode(task, 1_000_000, horizon_s=5.0, say=lambda s: None)
+    zeta = ceiling.score(task, ep)
+    cfg = ceiling.oracle_config(task.config).replace(action_space="normalized")
+    passive = score_task(task, make_reference("constant", cfg, damping=8.66e3), [1_000_000], cfg).values[0]
+    assert ep.ok.mean() > 0.95
+    assert zeta > 1.5 * passive, (zeta, passive)
+    assert np.all((ep.damping >= 0) & (ep.damping <= task.config.c_max))
+
+
+def test_bad_input_names_the_parameter():
+    with pytest.raises(ValueError, match="task_name"):
+        ceiling.run_ceiling("decay_3m")
+    with pytest.raises(ValueError, match="horizon_s"):
+        cfg = ceiling.oracle_config(TASKS["decay_1m"].config)
+        ceiling.make_ocp(cfg, damper_point_model(cfg), "decay", -1.0)
