@@ -117,3 +117,31 @@ def test_bad_input_names_the_parameter():
     with pytest.raises(ValueError, match="horizon_s"):
         cfg = ceiling.oracle_config(TASKS["decay_1m"].config)
         ceiling.make_ocp(cfg, damper_point_model(cfg), "decay", -1.0)
+
+
+def test_n_retained_is_honoured(decay_env):
+    """(4) The retained modes are a parameter: the design state and the OCP have 2r + 1 states for ``n_retained =
+    r``, the state's modes are the plant's first r, and a bad ``n_retained`` is refused by name."""
+    env, cfg, modal, _ = decay_env
+    env.reset(seed=0)
+    core = env.core
+    for r in (1, 6):
+        x = ceiling.design_state(core, modal, r)
+        assert x.shape == (2 * r + 1,)
+        np.testing.assert_array_equal(x[:r], core.plant.z[0][0, :r])
+        assert x[-1] == pytest.approx(float(modal.beta @ core.plant.z[0][0]))
+    ocp = ceiling.make_ocp(cfg, None, "decay", 0.3, n_retained=6)
+    assert ocp.m.r == 6 and ocp.nx == 13
+    plan = ocp.solve(ceiling.design_state(core, modal, 6))
+    assert plan.ok and plan.states.shape == (ocp.n + 1, 13)
+    for bad in (0, modal.n_modes, 2.5, True, "3"):
+        with pytest.raises(ValueError, match="n_retained"):
+            ceiling.design_state(core, modal, bad)
+    with pytest.raises(ValueError, match=r"n_retained=0 is not allowed.*\[1, 198\]"):
+        ceiling.make_ocp(cfg, None, "decay", 1.0, n_retained=0)
+    with pytest.raises(ValueError, match="n_retained"):
+        ceiling.make_ocp(cfg, damper_point_model(cfg, 3, modal), "decay", 1.0, n_retained=6)
+    with pytest.raises(ValueError, match="n_retained"):
+        ceiling.run_ceiling("decay_1m", n_retained=-1)
+    with pytest.raises(SystemExit):
+        ceiling.main(["--modes", "x"])

@@ -1,4 +1,4 @@
-"""The ``ropesway`` command: ``list``, ``bench``, ``train`` and ``clone`` (``ropesway <command> --help`` for each).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``clone`` and ``datasets`` (``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -99,6 +99,25 @@ def cmd_clone(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_datasets(args: argparse.Namespace) -> int:
+    """Minari datasets of the classical laws; with --clone, behaviour cloning from one and its decay_1m score."""
+    from ropesway_gym.experiments import datasets
+
+    if args.episodes < 1:
+        raise SystemExit(f"--episodes={args.episodes} is not allowed: give an integer >= 1")
+    if args.clone:
+        from ropesway_gym.experiments.clone import score
+
+        name = datasets.dataset_id("decay_estimate", "negative_stiffness")
+        path = datasets.clone_from_dataset(name, args.runs / "from_dataset")
+        s, law = score(path, args.quick), score(None, args.quick)
+        print(f"clone of {name}: zeta_eq {s['zeta_eq']:.5f} [{s['low']:.5f}, {s['high']:.5f}] on decay_1m = "
+              f"{s['zeta_eq'] / law['zeta_eq']:.2f} of the law ({law['zeta_eq']:.5f}); {path}")  # fmt: skip
+        return 0
+    datasets.run(args.families, args.policies, args.episodes, args.quick)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="ropesway", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -110,8 +129,14 @@ def parser() -> argparse.ArgumentParser:
     _common(p, "ropesway-results")
     from ropesway_gym.experiments.bench import BENCH
 
-    p.add_argument("--tasks", nargs="+", choices=list(BENCH), default=None, metavar="TASK",
-                   help=f"a subset of the tasks: {', '.join(BENCH)}")
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        choices=list(BENCH),
+        default=None,
+        metavar="TASK",
+        help=f"a subset of the tasks: {', '.join(BENCH)}",
+    )
     p.add_argument("--agent", type=_agent, action="append", default=[], metavar="NAME=PATH",
                    help="a trained run (train.py's folder or zoo's layout) as a row, on its plant's tasks")  # fmt: skip
     p.add_argument("--no-shipped", action="store_true", help="without the shipped agents")
@@ -131,6 +156,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--finetune", type=Path, nargs="+", default=None, metavar="RUN",
                    help="instead: score these fine-tuning runs (train.py folders) and write finetune.md")  # fmt: skip
     p.set_defaults(func=cmd_clone)
+    p = sub.add_parser("datasets", help="Minari datasets of the classical laws on the decay and wind families",
+                       description=(__import__("ropesway_gym.experiments.datasets", fromlist=["x"]).__doc__ or "")
+                       .split("\n\n")[0])  # fmt: skip
+    from ropesway_gym.experiments.datasets import FAMILY_TASK, POLICIES
+
+    p.add_argument("--families", nargs="+", choices=list(FAMILY_TASK), default=list(FAMILY_TASK))
+    p.add_argument("--policies", nargs="+", choices=list(POLICIES), default=list(POLICIES))
+    p.add_argument("--episodes", type=int, default=20, help="episodes per dataset (default 20)")
+    p.add_argument("--quick", action="store_true", help="2 episodes of 200 decisions each")
+    p.add_argument("--clone", action="store_true", help="instead: clone the decay negative-stiffness dataset, score it")
+    p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clone's run folder goes")
+    p.set_defaults(func=cmd_datasets)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap
 

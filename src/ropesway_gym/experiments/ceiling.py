@@ -90,7 +90,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require, writable_dir
-from ropesway_gym.config import EnvConfig
+from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.control.observer import DamperPointModel, damper_point_model
 from ropesway_gym.envs.core import RopeSwayCore
 from ropesway_gym.evaluation.metrics import equivalent_damping, steady_rms
@@ -126,13 +126,22 @@ def oracle_config(config: EnvConfig) -> EnvConfig:
     return config.replace(noise="none", delay_steps=0, cutoff_hz=None, action_space="physical")
 
 
-def design_state(core: RopeSwayCore, modal: ModalForm, r: int = N_RETAINED) -> Array:
+def check_n_retained(n_retained: Any, n_modes: int) -> int:
+    """``n_retained`` as an int if it is an integer in ``[1, n_modes - 1]`` (at least one mode is left out, for the
+    static correction), else a ValueError naming it."""
+    ok = is_int(n_retained, 1) and int(n_retained) < n_modes
+    require(ok, "n_retained", n_retained, f"an integer in [1, {n_modes - 1}] (retained modes of the {n_modes})")
+    return int(n_retained)
+
+
+def design_state(core: RopeSwayCore, modal: ModalForm, n_retained: int = N_RETAINED) -> Array:
     """The design model's state ``(eta_r, eta_r', w_d)`` (2r + 1,) of rope 0 of ``core`` read from its plant's true
-    modal state: the first ``r`` modal coordinates and velocities, and the damper point's displacement ``w_d =
-    beta' eta`` over all the plant's modes (module docstring). ``modal`` is :func:`modal_form` of
+    modal state: the first ``r = n_retained`` modal coordinates and velocities, and the damper point's displacement
+    ``w_d = beta' eta`` over all the plant's modes (module docstring). ``modal`` is :func:`modal_form` of
     ``core.plant_model``."""
     require(not core.moving, "scenario", core.config.scenario_spec.name, "a scenario with the car at rest")
     require(core.plant_model.n_modes == modal.n_modes, "modal", modal, "the modal form of core.plant_model")
+    r = check_n_retained(n_retained, modal.n_modes)
     z = core.plant.z[0]
     return np.concatenate([z[0, :r], z[1, :r], [float(modal.beta @ z[0])]])
 
@@ -186,6 +195,7 @@ class CeilingOCP:
         n: decisions in the horizon.
         objective: ``"decay"`` (``E(H) + mean E``) or ``"sway"`` (``mean E``), each over ``E(0)``.
         degree: collocation points per decision.
+        n_retained: the retained modes the problem is for, if given: must be ``m.r`` (the model's).
     """
 
     def __init__(
@@ -198,7 +208,10 @@ class CeilingOCP:
         coarse: tuple[int, float] = (0, 0.0),
         degree: int = DEGREE,
         options: dict[str, Any] | None = None,
+        n_retained: int | None = None,
     ) -> None:
+        ok_r = n_retained is None or (is_int(n_retained, 1) and int(n_retained) == m.r)
+        require(ok_r, "n_retained", n_retained, f"None or the design model's retained modes, m.r = {m.r}")
         require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
         require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
         require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
@@ -416,14 +429,31 @@ class CeilingOCP:
         return {"x0": ws, "lam_g0": ls * alpha, "lam_x0": lxs * alpha**2}
 
 
-def make_ocp(config: EnvConfig, model: DamperPointModel, objective: str, horizon_s: float) -> CeilingOCP:
+def make_ocp(
+    config: EnvConfig,
+    model: DamperPointModel | None,
+    objective: str,
+    horizon_s: float,
+    n_retained: int | None = None,
+    degree: int = DEGREE,
+    coarse_s: float = COARSE_S,
+) -> CeilingOCP:
     """The OCP of a horizon of ``horizon_s`` s on ``config``'s decisions: the first :data:`FINE_S` s one interval per
-    decision, the rest in intervals of :data:`COARSE_S` s (rounded to whole intervals)."""
+    decision, the rest in intervals of ``coarse_s`` s (rounded to whole intervals). ``model``: the design model, or
+    None for :func:`~ropesway_gym.control.observer.damper_point_model` of ``config`` with ``n_retained`` modes (None:
+    :data:`N_RETAINED`); given both, ``n_retained`` must be the model's."""
     require(is_finite(horizon_s) and horizon_s > 0, "horizon_s", horizon_s, "a finite number > 0 s")
+    require(is_finite(coarse_s) and coarse_s > 0, "coarse_s", coarse_s, "a finite number > 0 s")
+    if model is None:
+        modal = modal_form(plant_model(config))
+        r = check_n_retained(N_RETAINED if n_retained is None else n_retained, modal.n_modes)
+        model = damper_point_model(config, r, modal)
     h = config.decision_period
     n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
-    n_coarse = max(0, round((horizon_s - n_fine * h) / COARSE_S))
-    return CeilingOCP(model, config.c_max, h, n_fine, objective, coarse=(n_coarse, COARSE_S))
+    n_coarse = max(0, round((horizon_s - n_fine * h) / coarse_s))
+    return CeilingOCP(
+        model, config.c_max, h, n_fine, objective, coarse=(n_coarse, coarse_s), degree=degree, n_retained=n_retained
+    )
 
 
 # ---------------------------------------------------------------------------------------------- episodes
@@ -448,10 +478,15 @@ def run_episode(
     horizon_s: float = DEFAULT_HORIZON,
     objective: str | None = None,
     say: Callable[[str], Any] = print,
+    n_retained: int = N_RETAINED,
+    degree: int = DEGREE,
+    coarse_s: float = COARSE_S,
 ) -> Episode:
     """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
     the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
-    damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay)."""
+    damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay);
+    ``n_retained``: the design model's retained modes; ``degree``, ``coarse_s``: the OCP's collocation degree and
+    coarse interval (:func:`make_ocp`)."""
     from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 
     cfg = oracle_config(task.config)
@@ -461,8 +496,8 @@ def run_episode(
     env.reset(seed=int(seed))
     core = env.core
     modal = modal_form(core.plant_model)
-    model = damper_point_model(cfg, N_RETAINED, modal)
-    ocp = make_ocp(cfg, model, obj, horizon_s)
+    model = damper_point_model(cfg, check_n_retained(n_retained, modal.n_modes), modal)
+    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s)
     n = task.steps
     rec = {k: np.full(n, np.nan) for k in ("t", "q1", "sway_mid", "damping")}
     its, ok = np.zeros(n, np.int64), np.zeros(n, bool)
@@ -492,8 +527,6 @@ def score(task: Task, ep: Episode) -> float:
     """The task's metric of an episode as :func:`ropesway_gym.evaluation.episodes.score_task` computes it:
     ``zeta_eq`` of ``q1`` over the window (at the plant's first natural frequency), or the steady RMS of
     ``sway_mid`` there."""
-    from ropesway_gym.config import plant_model
-
     cfg = task.config
     t = cfg.decision_period * np.arange(1, task.steps + 1)
     if task.metric == "zeta_eq":
@@ -509,10 +542,12 @@ def run_ceiling(
     horizon_s: float = DEFAULT_HORIZON,
     quick: bool = False,
     say: Callable[[str], Any] = print,
+    n_retained: int = N_RETAINED,
 ) -> dict[str, Any]:
     """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
     benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
-    (60 s). Returns the task, metric, window, seeds, horizon, per episode the metric (``values``), the mean damping
+    (60 s), with ``n_retained`` retained modes in the design model. Returns the task, metric, window, seeds, horizon,
+    retained modes, per episode the metric (``values``), the mean damping
     (N s/m), the solver's mean iterations and unconverged solves, and the wall times (s)."""
     from ropesway_gym.experiments.bench import BENCH
 
@@ -520,21 +555,24 @@ def run_ceiling(
     require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
     b = BENCH[task_name]
     task = b.run_task(quick)
+    r = check_n_retained(n_retained, plant_model(oracle_config(task.config)).n_modes)
     n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
     first, available = b.test
     seeds = list(range(first, first + min(n_ep, available)))
-    say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, seeds {seeds}")
+    say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, {r} retained modes, "
+        f"seeds {seeds}")  # fmt: skip
     t0 = time.perf_counter()
     eps, values = [], []
     for s in seeds:
-        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say)
+        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r)
         eps.append(ep)
         values.append(score(task, ep))
         say(f"{task_name} seed {s}: {task.metric} = {values[-1]:.5g}, mean U {np.nanmean(ep.damping) / 1e3:.1f} kN s/m,"
             f" {ep.wall:.0f} s wall")  # fmt: skip
     return {
         "task": task_name, "metric": task.metric, "window": list(task.window), "seconds": task.seconds,
-        "quick": bool(quick), "horizon_s": float(horizon_s), "objective": OBJECTIVES[task_name], "seeds": seeds,
+        "quick": bool(quick), "horizon_s": float(horizon_s), "n_retained": r, "objective": OBJECTIVES[task_name],
+        "seeds": seeds,
         "values": values, "mean": float(np.mean(values)),
         "mean_damping": [float(np.nanmean(e.damping)) for e in eps],
         "iterations": [float(e.iterations.mean()) for e in eps],
@@ -550,36 +588,47 @@ def markdown(results: Sequence[dict[str, Any]]) -> str:
         "# The semi-active ceiling (an oracle reference)",
         "",
         "Receding-horizon optimal damping `U(t) in [0, c_max]` (CasADi + IPOPT, direct collocation on the design "
-        "model (S1)-(S3) of `control/observer.py`: 3 retained modes and the damper point with the static correction), "
+        "model (S1)-(S3) of `control/observer.py`: `r` retained modes and the damper point with the static "
+        "correction), "
         "re-solved every 0.1-s decision from the plant's TRUE state, applied to the full converged plant without "
         "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`). Under wind the future machine-"
         "room motion is NOT known to the oracle (zero forecast over the horizon): that row is the ceiling of causal "
         "semi-active control with a perfect state, not a strict upper bound. The noise-free `decay_1m` is "
         "deterministic: one episode is its value.",
         "",
-        "| task | metric | horizon (s) | episodes | value per episode | mean | mean U (kN s/m) | wall (s) | "
-        "IPOPT iterations/solve | unconverged solves |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| task | metric | horizon (s) | retained modes r | episodes | value per episode | mean | mean U (kN s/m) | "
+        "wall (s) | IPOPT iterations/solve | unconverged solves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         vals = ", ".join(f"{v:.5g}" for v in r["values"])
         lines.append(
             f"| {r['task']}{' (quick)' if r['quick'] else ''} | {r['metric']} over {r['window'][0]:g}-"
-            f"{r['window'][1]:g} s | {r['horizon_s']:g} | {len(r['seeds'])} (seeds {r['seeds'][0]}-{r['seeds'][-1]})"
+            f"{r['window'][1]:g} s | {r['horizon_s']:g} | {r.get('n_retained', N_RETAINED)} |"
+            f" {len(r['seeds'])} (seeds {r['seeds'][0]}-{r['seeds'][-1]})"
             f" | {vals} | {r['mean']:.5g} | {np.mean(r['mean_damping']) / 1e3:.1f} | {r['wall_total_s']:.0f} | "
             f"{np.mean(r['iterations']):.1f} | {sum(r['not_converged'])} |"
         )
-    lines += ["", "Reproduce: `python -m ropesway_gym.experiments.ceiling --out baselines/results` (needs `casadi`)."]
+    modes = sorted({int(r.get("n_retained", N_RETAINED)) for r in results})
+    flag = "" if modes == [N_RETAINED] else " --modes " + "/".join(map(str, modes))
+    lines += [
+        "",
+        f"Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1{flag} --out baselines/results` "
+        "(needs `casadi`).",
+    ]
     return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ropesway_gym.experiments.ceiling [--tasks ...] [--horizon S] [--episodes N] [--quick] [--out
-    DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``."""
+    """``python -m ropesway_gym.experiments.ceiling [--tasks ...] [--horizon S] [--episodes N] [--modes R] [--quick]
+    [--out DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``."""
     ap = argparse.ArgumentParser(prog="ropesway_gym.experiments.ceiling", description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="+", default=list(OBJECTIVES), choices=list(OBJECTIVES))
     ap.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, help="the OCP's horizon, s")
     ap.add_argument("--episodes", type=int, default=None, help="episodes per task (default: 1 decay, 3 wind)")
+    ap.add_argument(
+        "--modes", type=int, default=N_RETAINED, help=f"retained modes of the design model (default {N_RETAINED})"
+    )
     ap.add_argument("--quick", action="store_true", help="the benchmark's 60-s tasks (a smoke run)")
     ap.add_argument("--out", type=Path, default=None, help="folder for ceiling.json and ceiling.md")
     args = ap.parse_args(argv)
@@ -591,7 +640,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from ropesway_gym.experiments.stamp import stamp
 
-    results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say) for t in args.tasks]
+    results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes) for t in args.tasks]
     md = markdown(results)
     print(md, flush=True)
     if args.out is not None:

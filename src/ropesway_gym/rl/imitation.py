@@ -253,6 +253,7 @@ def write_run(
     model.save(out / "model.zip")
     with (out / "vecnormalize.pkl").open("wb") as f:
         pickle.dump(norm, f)
+    expert = cloning.get("dataset", "negative_stiffness")
     config = {"algo": algo, "env": env_id, "env_kwargs": env_kwargs, "seed": seed, "n_timesteps": 0,
-              "hyperparams": hp, "cloning": {"expert": "negative_stiffness", **cloning}}  # fmt: skip
+              "hyperparams": hp, "cloning": {"expert": expert, **cloning}}  # fmt: skip
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
