@@ -123,9 +123,18 @@ def test_the_finetune_report_scores_each_run(tmp_path: Path, clone: Path, monkey
     assert a["model"] == "model.zip" and b["model"].startswith("checkpoints/step_")
     assert a["settings"]["gae_lambda"] == 1.0 and a["init_from"] == str(clone)
     assert a["validation"]["steps"][0] == 0 and a["fraction"] == pytest.approx(0.5)
-    assert given[0] == (None, None) and given[1] == (done, None) and given[2][1] == b["model"]
+    assert given == [(None, None), (done, None), (done, "best_model.zip"), (cut, b["model"]), (cut, "best_model.zip")]
+    assert a["best"]["fraction"] == pytest.approx(0.5)
     text = (tmp_path / "out" / "finetune.md").read_text()
-    assert "| done | clone | 2 x 64 | 1.0 |" in text and "| 0.50 |" in text
+    assert "| done | clone | 2 x 64 | 0.995 | 1.0 |" in text and "| 0.50 |" in text
     (tmp_path / "empty").mkdir()
     with pytest.raises(Exception, match=r"config\.yml|no model\.zip"):
         experiment.finetune_report([tmp_path / "empty"], tmp_path / "out2", quick=True, say=lambda s: None)
+
+
+def test_the_linear_schedule_never_goes_negative() -> None:
+    """SB3's remaining fraction is negative in the last update of a run whose rollouts overshoot its budget: the
+    learning rate there is 0, not an ascent (a fine-tuned PPO lost half its validation return to that update)."""
+    lr = train.linear_schedule(3e-4)
+    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4)
+    assert lr(-0.056) == 0.0 and lr(0.0) == 0.0

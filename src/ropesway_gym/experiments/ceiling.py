@@ -8,8 +8,9 @@ not knowing the future disturbance.
 
 The model it optimises on
 -------------------------
-The design model (S1)-(S3) of :mod:`ropesway_gym.control.observer` (:class:`DamperPointModel`, ``r = 3`` retained
-modes of the converged plant and the static correction ``g`` of the other 196): with ``x = (eta_r, eta_r', w_d)``,
+The design model (S1)-(S3) of :mod:`ropesway_gym.control.observer` (:class:`DamperPointModel`, ``r = n_retained``
+retained modes of the converged plant, 3 by default, and the static correction ``g`` of the other ``199 - r``): with
+``x = (eta_r, eta_r', w_d)``,
 
     rho eta_r'' + c_p eta_r' + diag(lam_r) eta_r = beta_r F,   F = (w_d - beta_r' eta_r) / g,     (S1), (S2)
     g U w_d' = beta_r' eta_r - w_d,                                                               (S3)
@@ -62,17 +63,35 @@ The noise-free ``decay_1m`` has no randomness (its start is test 1's, the seed d
 its value. ``wind_1200s`` runs the benchmark's first test seeds (3 episodes by default, 1200 s each).
 
 Measured (Dec 2026, ``python -m ropesway_gym.experiments.ceiling --episodes 1 --out baselines/results``, horizon
-10 s; ``baselines/results/ceiling.md``). The horizon's effect, on the benchmark's quick ``decay_1m`` (60 s, ``zeta_eq``
-over 5-55 s): 5 s 0.00449 (9 s wall), 10 s 0.00459 (17 s), 20 s 0.00436 (112 s, on a loaded machine); the clipped
-negative-stiffness law on the same noise-free env 0.00414, the best passive damper 0.00162. A longer horizon does not
-help: what limits this oracle is its model and objective (below), not its foresight, so 10 s is the default.
+10 s, ``r = 3``; ``baselines/results/ceiling.md``). The horizon's effect, on the benchmark's quick ``decay_1m`` (60 s,
+``zeta_eq`` over 5-55 s): 5 s 0.00449 (9 s wall), 10 s 0.00459 (17 s), 20 s 0.00436 (112 s, on a loaded machine); the
+clipped negative-stiffness law on the same noise-free env 0.00414, the best passive damper 0.00162. A longer horizon
+does not help: what limits this oracle is its model and objective (below), not its foresight, so 10 s is the default.
 
-Not a proven ceiling. On the full ``decay_1m`` (50-550 s) this oracle reaches ``zeta_eq`` = 0.00487 (mean ``U`` 874
-kN s/m, 317 s wall): 2.8 times the best passive damper's 0.00175 but BELOW the clipped negative-stiffness law's 0.00693
-(with noise and delay): the plan is optimal for the 3-mode design model, in which releasing a locked
-damper (``U -> 0``) dissipates the segment's spring energy at once; on the plant that energy goes into the left-out
-modes near the damper. The oracle mostly locks (mean ``U`` about 0.9 MN s/m) and releases briefly: a law the model
-overrates. A better ceiling needs more retained modes (or the plant itself) in the OCP.
+The retained modes' effect (``n_retained``, ``--modes``), on the same quick run with the 10-s horizon
+(``run_episode(BENCH["decay_1m"].run_task(True), 1_000_000, 10.0, "decay", n_retained=r)``, Dec 2026, 2 cores
+shared with two training runs, ``OPENBLAS_NUM_THREADS=1``): ``r = 3`` 0.00459 (mean ``U`` 949 kN s/m, 7.4 IPOPT
+iterations a solve, 0 of 600 solves unconverged, 16 s wall); ``r = 6`` 0.00437 (906 kN s/m, 12.9 iterations, 5
+unconverged, 72 s); ``r = 10`` 0.00448 (829 kN s/m, 44 iterations, 86 unconverged, 687 s). More modes do NOT help
+(``r = 16`` was not tried: 10 did not improve and is already 40 times dearer), so ``r = 3`` stays the default. Two
+alternatives: ``r = 6`` with Radau degree 3 (to rule out the numerical damping of degree 2 on the 0.5-s coarse
+intervals, about 0.015 /s of mode 3's energy and 0.2 /s of mode 6's, against a target decay rate ``2 zeta omega_1``
+of 0.005 /s) did not finish its 60 s within 400 s of wall time (abandoned as unaffordable); ``r = 6`` with a 5-s
+horizon (no coarse interval beyond 5 s) 0.00420 (23 s), below ``r = 3``'s 0.00449 at 5 s.
+
+Not a proven ceiling. On the full ``decay_1m`` (50-550 s) this oracle (``r = 3``) reaches ``zeta_eq`` = 0.00487
+(mean ``U`` 874 kN s/m, 158 s wall; reproduced exactly in Dec 2026 after ``n_retained`` became a parameter): 2.8
+times the best passive damper's 0.00175 but BELOW the clipped negative-stiffness law's 0.00693 (with noise and delay;
+on the quick noise-free run the oracle's 0.00459 is above the law's 0.00414, so the law gains over the long window
+and the oracle does not). The plan is optimal for the design model, in which releasing a locked damper (``U -> 0``)
+dissipates the segment's spring energy ``(w_d - s)^2 / (2 g)`` at once; on the plant that energy goes into the
+left-out modes near the damper. More retained modes do not cure it: ``g`` is the flexibility of the segment between
+the car and the damper, nearly all of it in the modes far above the tenth (each of the first twenty adds only 1.6e-6
+of its 2.3e-4 m/N), so ``g`` and the release loss at ``r = 10`` are within 5% of those at ``r = 3``, and what those
+modes add is a harder problem (more iterations, unconverged solves) and, on the coarse intervals, numerical damping.
+The oracle mostly locks (mean ``U`` about 0.9 MN s/m) and releases briefly: a law the model overrates. A better
+ceiling needs the release modelled (the plant's local modes at the damper, or a model of where the released energy
+goes), not more of the low modes; until then this is a reference, not an upper bound.
 """
 
 from __future__ import annotations

@@ -160,12 +160,14 @@ def finetune_row(path: Path, law: dict[str, Any], quick: bool = False) -> dict[s
     means = history["results"].mean(axis=1)
     model = _model_of(path)
     s = score(path, quick, model)
+    best = score(path, quick, "best_model.zip") if (path / "best_model.zip").is_file() else None
     command = (path / "command.txt").read_text().strip().splitlines() if (path / "command.txt").is_file() else []
     return {
         "run": path.name, "init_from": config.get("init_from"), "settings": settings,
         "validation": {"steps": history["timesteps"].tolist(), "mean": means.tolist()},
         "model": model or "model.zip", "command": command[0] if command else "", **s,
         "fraction": s["zeta_eq"] / law["zeta_eq"],
+        "best": None if best is None else {**best, "fraction": best["zeta_eq"] / law["zeta_eq"]},
     }  # fmt: skip
 
 
@@ -197,18 +199,27 @@ def finetune_markdown(result: dict[str, Any]) -> str:
         f"newest checkpoint of a run cut short) on `decay_1m`'s {len(law['values'])} test episodes; the law's "
         f"{law['zeta_eq']:.5f}.",
         "",
-        "| run | from | n_envs x n_steps | gae_lambda | learning rate | actor held | log_std | effort weight "
-        "| validation: first -> best -> last | zeta_eq [95%] | of the law | mean U (kN s/m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| run | from | n_envs x n_steps | gamma | gae_lambda | learning rate | actor held | log_std | effort weight "
+        "| validation: first -> best -> last | zeta_eq [95%] | of the law | mean U (kN s/m) | best model: zeta_eq, "
+        "of the law |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in result["runs"]:
         s, v = r["settings"], r["validation"]["mean"]
         lines.append(
             f"| {r['run']} | {'clone' if r['init_from'] else 'scratch'} | {s['n_envs']} x {s['n_steps']} | "
-            f"{s['gae_lambda']} | {s['learning_rate']} | {s['actor_hold'] or 0:,} | {s['log_std_init']} | "
+            f"{s['gamma']} | {s['gae_lambda']} | {s['learning_rate']} | {s['actor_hold'] or 0:,} | "
+            f"{s['log_std_init']} | "
             f"{s['ctrl_cost_weight']} | {v[0]:.1f} -> {max(v):.1f} -> {v[-1]:.1f} | {r['zeta_eq']:.5f} "
-            f"[{r['low']:.5f}, {r['high']:.5f}] | {r['fraction']:.2f} | {r['mean_damping'] / 1e3:.0f} |"
+            f"[{r['low']:.5f}, {r['high']:.5f}] | {r['fraction']:.2f} | {r['mean_damping'] / 1e3:.0f} | "
+            + ("-" if not r.get("best") else f"{r['best']['zeta_eq']:.5f}, {r['best']['fraction']:.2f}")
+            + " |"
         )
-    lines += ["", "Commands (each run folder's `command.txt`):", ""]
+    lines += [
+        "",
+        "Commands (each run folder's `command.txt`; runs made before commit f4c938b recorded `ropesway` "
+        "without its `train` subcommand):",
+        "",
+    ]
     lines += [f"- {r['run']}: `{r['command']}`" for r in result["runs"]]
     return "\n".join(lines) + "\n"

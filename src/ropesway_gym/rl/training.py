@@ -310,8 +310,14 @@ def action_noise(hp: dict[str, Any], env: VecEnv) -> dict[str, Any]:
 
 
 def linear_schedule(initial: float) -> Any:
+    """zoo's ``lin_<initial>``: ``initial`` times the fraction of the run left, and never below 0. SB3's fraction goes
+    negative in a run's last update when its rollouts overshoot ``--timesteps`` (2,000,000 steps in rollouts of
+    32 x 6000 end at 2,112,000): without the floor that update has a negative learning rate, an ascent of the loss,
+    and it took a fine-tuned PPO's validation return from 2575 (its best model, the last validation) to 1236 (its
+    final model), measured on ``RopeSway-DecayEstimate-v0`` with 600-s episodes (issue 30)."""
+
     def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial
+        return max(progress_remaining, 0.0) * initial
 
     return schedule
 
@@ -1012,8 +1018,15 @@ def write_config(
     os.replace(run_dir / ".partial" / "config.yml", run_dir / "config.yml")
     with (run_dir / "command.txt").open("a") as f:
         f.write(
-            shlex.join([Path(sys.executable).name, *sys.argv[:1], *(["train"] if sys.argv[1:2] == ["train"] else []),
-                        *(argv if argv is not None else sys.argv[1:])]) + "\n"
+            shlex.join(
+                [
+                    Path(sys.executable).name,
+                    *sys.argv[:1],
+                    *(["train"] if sys.argv[1:2] == ["train"] else []),
+                    *(argv if argv is not None else sys.argv[1:]),
+                ]
+            )
+            + "\n"
         )
 
 
