@@ -25,13 +25,13 @@ ROOT = Path(__file__).resolve().parents[3]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
-    "decay_clone", "decay_clone_episode", "decay_clone_amplitude",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long",
 )  # fmt: skip
 #: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
 DECAY_PLANTS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
-    "decay_clone", "decay_clone_episode", "decay_clone_amplitude",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
@@ -59,6 +59,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone": {"estimate": True},
     "decay_clone_episode": {"estimate": True},
     "decay_clone_amplitude": {"estimate": True, "estimate_scale": "amplitude"},
+    "decay_clone_long": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -121,10 +122,17 @@ BUDGETS["decay_clone_episode"] = {
     "ppo": (1_000_000, {**FINE, "actor_hold": 256_000, "n_envs": 64, "n_steps": 2000, "gae_lambda": 1.0,
                         "batch_size": 4096}),
 }  # fmt: skip
+#: ``decay_clone_long``: 600-s episodes (the task's length, as ``decay_long``), whole-episode advantages and a
+#: horizon longer than the episode (``gamma = 0.9999``): the one set-up whose validation return and best model
+#: followed the law's ``zeta_eq`` (0.99 of it, one run, ``baselines/results/finetune.md``: F_long_gamma_s0).
+BUDGETS["decay_clone_long"] = {
+    "ppo": (2_000_000, {**FINE, "actor_hold": 384_000, "n_envs": 32, "n_steps": 6000, "gae_lambda": 1.0,
+                        "gamma": 0.9999, "batch_size": 4096}),
+}  # fmt: skip
 #: The clone each ``decay_clone*`` plant's runs start from (``train.py --init-from``), under the repository:
 #: ``ropesway clone --variants raw amplitude`` writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
-             "decay_clone_amplitude": "runs/clone/amplitude"}  # fmt: skip
+             "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw"}  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -177,6 +185,7 @@ for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"),
 #: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
 #: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
 TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_long"]
 #: ``decay_residual_long``: ``decay_residual`` on 600-s episodes. On 200-s episodes the first run of every algorithm
 #: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
 #: (0.0039-0.0047 against the law's 0.0069).
