@@ -34,7 +34,6 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
@@ -72,48 +71,7 @@ def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], fl
 
 
 # ---------------------------------------------------------------------------------------------------- search
-def _ppo_like(t: optuna.Trial) -> dict[str, Any]:
-    return {
-        "learning_rate": f"lin_{t.suggest_float('learning_rate', 3e-5, 1e-3, log=True):.3g}",
-        "n_steps": t.suggest_categorical("n_steps", [8, 16, 32]),
-        "batch_size": t.suggest_categorical("batch_size", [256, 512, 1024]),
-        "n_epochs": t.suggest_categorical("n_epochs", [5, 10, 20]),
-        "gamma": t.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
-        "gae_lambda": t.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
-        "clip_range": t.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
-        "ent_coef": t.suggest_float("ent_coef", 1e-7, 1e-2, log=True),
-        "log_std_init": t.suggest_float("log_std_init", -2.0, 0.0),
-    }
-
-
-def _sac_like(t: optuna.Trial) -> dict[str, Any]:
-    every = t.suggest_categorical("train_freq", [1, 4, 8])
-    return {
-        "learning_rate": t.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
-        "batch_size": t.suggest_categorical("batch_size", [128, 256, 512]),
-        "gamma": t.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
-        "tau": t.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "train_freq": every,
-        "gradient_steps": every * t.suggest_categorical("gradient_steps_per_step", [1, 2]),
-        "learning_starts": t.suggest_categorical("learning_starts", [1000, 5000]),
-        "ent_coef": t.suggest_categorical("ent_coef", ["auto", "auto_0.1", "auto_0.01"]),
-        "net_arch": t.suggest_categorical("net_arch", ["64", "256"]),
-    }
-
-
-def _rppo(t: optuna.Trial) -> dict[str, Any]:
-    return {**_ppo_like(t), "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
-            "lstm_hidden_size": t.suggest_categorical("lstm_hidden_size", [32, 64, 128])}  # fmt: skip
-
-
-#: Per algorithm: trial -> overrides of the study's hyperparameters for its plant. Our own ranges, around the
-#: shipped settings (agents/hyperparams) and SB3's defaults.
-SPACES: dict[str, Callable[[optuna.Trial], dict[str, Any]]] = {
-    "ppo": _ppo_like,
-    "recurrentppo": _rppo,
-    "sac": _sac_like,
-    "tqc": _sac_like,
-}
+SPACES = sweeps.SPACES
 
 
 def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[optuna.Trial], float]:

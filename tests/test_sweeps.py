@@ -140,3 +140,29 @@ def test_a_failed_run_reenqueued_by_another_worker_is_a_retry() -> None:
     sweeps.grid_worker(study, {"r0": lambda t: calls.append(t.number) or 1.0}, poll=0.01, log=lambda s: None)
     complete = [t for t in study.get_trials() if t.state == TrialState.COMPLETE]
     assert len(calls) == 1 and len(complete) == 1 and complete[0].user_attrs["retry_of"] == first.number
+
+
+@pytest.mark.parametrize("algo", ["ppo", "recurrentppo", "sac", "tqc"])
+def test_every_search_space_gives_settings_train_py_takes(algo: str) -> None:
+    """Each space's samples (20 random trials) are hyperparameters the algorithm's checks accept, and PPO's include
+    each rollout shape, ``gae_lambda = 1`` and a small exploration std (the fine-tuning diagnosis)."""
+    optuna = pytest.importorskip("optuna")
+    pytest.importorskip("sb3_contrib")
+    from ropesway_gym.rl import sweeps
+    from ropesway_gym.rl.training import ALGOS, algo_kwargs, check_algo_kwargs, check_run_keys, with_overrides
+
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    seen: list[dict] = []
+    for _ in range(20):
+        trial = study.ask()
+        hp = sweeps.SPACES[algo](trial)
+        if isinstance(hp.get("net_arch"), str):
+            hp["net_arch"] = [int(hp["net_arch"])] * 2
+        full = with_overrides({"policy": "MlpLstmPolicy" if algo == "recurrentppo" else "MlpPolicy"}, hp)
+        check_run_keys(full)
+        check_algo_kwargs(ALGOS[algo], algo_kwargs(full))
+        seen.append(hp)
+        study.tell(trial, 0.0)
+    if algo == "ppo":
+        assert {(h["n_envs"], h["n_steps"]) for h in seen} == set(sweeps.ROLLOUTS.values())
+        assert any(h["gae_lambda"] == 1.0 for h in seen) and min(h["log_std_init"] for h in seen) < -2.0

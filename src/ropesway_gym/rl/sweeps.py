@@ -332,3 +332,63 @@ def search_worker(
             continue
         log(f"trial {trial.number}" + (f" (retry of {root_number(trial)})" if "retry_of" in trial.user_attrs else ""))
         attempt(study, trial, objective, heartbeat, log, f"trial {trial.number}", retry_on_interrupt=True)
+
+
+# ---------------------------------------------------------------------------------------------- search spaces
+#: PPO's rollout shapes, ``n_envs x n_steps``: the shipped 512 x 16 (every advantage bootstrapped off the critic
+#: after 1.6 s), and whole 200-s or 600-s episodes (64 x 2000, 32 x 6000), with which fine-tuning PPO from the clone
+#: of negative stiffness rose where 512 x 16 fell (``baselines/results/finetune.md``, issue 30).
+ROLLOUTS = {"512x16": (512, 16), "64x2000": (64, 2000), "32x6000": (32, 6000)}
+
+
+def ppo_space(t: Trial) -> dict[str, Any]:
+    """PPO: the rollout shape (:data:`ROLLOUTS`), discount up to a horizon longer than any episode, ``gae_lambda``
+    up to 1 (no bootstrapping inside a rollout), exploration std from 0.05 to 0.6 of the normalised action."""
+    n_envs, n_steps = ROLLOUTS[t.suggest_categorical("rollout", list(ROLLOUTS))]
+    return {
+        "n_envs": n_envs,
+        "n_steps": n_steps,
+        "learning_rate": f"lin_{t.suggest_float('learning_rate', 1e-5, 1e-3, log=True):.3g}",
+        "batch_size": t.suggest_categorical("batch_size", [512, 2048, 4096]),
+        "n_epochs": t.suggest_categorical("n_epochs", [5, 10, 20]),
+        "gamma": t.suggest_categorical("gamma", [0.995, 0.999, 0.9999]),
+        "gae_lambda": t.suggest_categorical("gae_lambda", [0.95, 0.99, 1.0]),
+        "clip_range": t.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": t.suggest_float("ent_coef", 1e-7, 1e-2, log=True),
+        "log_std_init": t.suggest_float("log_std_init", -3.0, -0.5),
+    }
+
+
+def recurrent_ppo_space(t: Trial) -> dict[str, Any]:
+    """RecurrentPPO: its own rollout lengths (the LSTM's sequences) on the plant's ``n_envs``, the rest as PPO's."""
+    hp = {k: v for k, v in ppo_space(t).items() if k not in ("n_envs", "n_steps")}
+    return {**hp, "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
+            "lstm_hidden_size": t.suggest_categorical("lstm_hidden_size", [32, 64, 128])}  # fmt: skip
+
+
+def sac_space(t: Trial) -> dict[str, Any]:
+    """SAC and TQC: learning rate, batch, discount, target update, update ratio, warm-up, entropy, network."""
+    every = t.suggest_categorical("train_freq", [1, 4, 8])
+    return {
+        "learning_rate": t.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
+        "batch_size": t.suggest_categorical("batch_size", [128, 256, 512]),
+        "gamma": t.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
+        "tau": t.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "train_freq": every,
+        "gradient_steps": every * t.suggest_categorical("gradient_steps_per_step", [1, 2]),
+        "learning_starts": t.suggest_categorical("learning_starts", [1000, 5000]),
+        "ent_coef": t.suggest_categorical("ent_coef", ["auto", "auto_0.1", "auto_0.01"]),
+        "net_arch": t.suggest_categorical("net_arch", ["64", "256"]),
+    }
+
+
+#: Per algorithm: trial -> overrides of the study's hyperparameters for its plant. Our own ranges, around the
+#: shipped settings (agents/hyperparams), SB3's defaults and the fine-tuning diagnosis. A study made with an
+#: earlier space (before the rollout shapes: ``search_recurrentppo_decay_estimate``, one trial) does not resume
+#: with this one: start it under a new ``--study-name``.
+SPACES: dict[str, Callable[[Trial], dict[str, Any]]] = {
+    "ppo": ppo_space,
+    "recurrentppo": recurrent_ppo_space,
+    "sac": sac_space,
+    "tqc": sac_space,
+}
