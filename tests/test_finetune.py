@@ -138,3 +138,28 @@ def test_the_linear_schedule_never_goes_negative() -> None:
     lr = train.linear_schedule(3e-4)
     assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4)
     assert lr(-0.056) == 0.0 and lr(0.0) == 0.0
+
+
+def test_statistics_pickled_under_main_still_load(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A run trained by ``python -m ropesway_gym.rl.training`` (the study's command) before the frozen statistics'
+    class moved out of that module pickled it as ``__main__.FrozenRunningMeanStd``: ``load_agent``'s unpickler
+    still reads it (a plain ``pickle.load`` in another program does not)."""
+    import sys
+
+    from ropesway_gym.rl import agents
+    from ropesway_gym.rl.vec_env import FrozenRunningMeanStd
+
+    main = sys.modules["__main__"]
+    monkeypatch.setattr(FrozenRunningMeanStd, "__module__", "__main__")
+    monkeypatch.setattr(main, "FrozenRunningMeanStd", FrozenRunningMeanStd, raising=False)
+    rms = FrozenRunningMeanStd(shape=(3,))
+    rms.mean[:] = 2.0
+    blob = pickle.dumps(rms)
+    monkeypatch.undo()
+    assert b"__main__" in blob
+    with pytest.raises(AttributeError):
+        pickle.loads(blob)
+    import io
+
+    back = agents._StatsUnpickler(io.BytesIO(blob)).load()
+    assert isinstance(back, FrozenRunningMeanStd) and back.mean.tolist() == [2.0, 2.0, 2.0]

@@ -343,6 +343,19 @@ class SB3Agent:
         return self.model.predict(self.normalize(observation), state, episode_start, deterministic)
 
 
+class _StatsUnpickler(pickle.Unpickler):
+    """``pickle.load`` that also reads statistics a run written by ``python -m ropesway_gym.rl.training`` pickled
+    before :class:`ropesway_gym.rl.vec_env.FrozenRunningMeanStd` moved out of that module (as
+    ``__main__.FrozenRunningMeanStd``)."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        if name == "FrozenRunningMeanStd":
+            from ropesway_gym.rl.vec_env import FrozenRunningMeanStd
+
+            return FrozenRunningMeanStd
+        return super().find_class(module, name)
+
+
 def load_agent(
     path: str | Path,
     algo: str | None = None,
@@ -414,7 +427,7 @@ def load_agent(
     if stats is not None:
         try:
             with stats.open("rb") as f:
-                normalizer = pickle.load(f)  # a VecNormalize without its venv: only its statistics are used
+                normalizer = _StatsUnpickler(f).load()  # a VecNormalize without its venv: only its statistics
         except Exception as e:  # a truncated or foreign pickle, likewise
             raise ValueError(f"{stats} does not load as normalisation statistics ({type(e).__name__}: {e})") from e
         if not isinstance(normalizer, VecNormalize):

@@ -64,7 +64,6 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import (
     DummyVecEnv,
     SubprocVecEnv,
@@ -79,7 +78,7 @@ from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.episodes import config_and_steps, rollout
 from ropesway_gym.evaluation.tasks import TASKS, get_task
 from ropesway_gym.rl.agents import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, algo_class, is_rope_env, make_kwargs
-from ropesway_gym.rl.vec_env import SB3VecEnvAdapter
+from ropesway_gym.rl.vec_env import FrozenRunningMeanStd, SB3VecEnvAdapter
 
 #: The repository (this file is ``src/ropesway_gym/rl/training.py`` in it): its ``agents/hyperparams``.
 ROOT = Path(__file__).resolve().parents[3]
@@ -677,14 +676,6 @@ def die_with_parent() -> None:
 
 # ---------------------------------------------------------------------- entry point
 # ---------------------------------------------------------------------- starting from another run's policy
-class FrozenRunningMeanStd(RunningMeanStd):
-    """Observation statistics that training does not move: a policy started from another run's (``--init-from``)
-    keeps seeing its inputs on the scale it was fitted on."""
-
-    def update(self, arr: np.ndarray) -> None:
-        pass
-
-
 def init_from(model: BaseAlgorithm, env: VecEnv, path: Path) -> None:
     """Start ``model`` from the policy of the run folder ``path`` (``--init-from``): every parameter of its policy
     but the exploration's ``log_std`` (the new run's ``log_std_init`` applies), and its observation statistics,

@@ -20,6 +20,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
@@ -84,3 +85,12 @@ class SB3VecEnvAdapter(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+class FrozenRunningMeanStd(RunningMeanStd):
+    """Observation statistics that training does not move: a policy started from another run's (``train.py
+    --init-from``) keeps seeing its inputs on the scale it was fitted on. Here, not in the training module, so that
+    its pickles name a module that is never ``__main__`` (``python -m ropesway_gym.rl.training`` runs it as that)."""
+
+    def update(self, arr: np.ndarray) -> None:
+        pass
