@@ -549,7 +549,7 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         "|---|---|---|---|---|",
     ]
     for plant, r in results["plants"].items():
-        for algo in (a for a in args.algos if has_budget(plant, a)):
+        for algo in (a for a in ALGOS if has_budget(plant, a)):  # every plant's runs, not only this call's
             steps, hp = BUDGETS[plant][algo]
             walls = r["algorithms"].get(algo, {}).get("train_wall_s", [])
             lines.append(
@@ -703,6 +703,10 @@ TITLE = {
     "decay_long": "as decay_estimate, on 600-s training episodes",
     "decay_residual_long": "as decay_residual, on 600-s training episodes",
     "decay_residual_gamma": "as decay_residual_long, discount 0.999",
+    "decay_clone": "as decay_estimate, PPO from the clone of negative stiffness, actor held first",
+    "decay_clone_episode": "as decay_clone, advantages over whole 200-s episodes",
+    "decay_clone_amplitude": "as decay_clone, the estimates scaled by the first mode's amplitude",
+    "decay_clone_long": "as decay_clone, whole 600-s episodes, discount 0.9999",
     "paper": "2-mode paper plant, held-out scenarios",
     "building": "2-mode paper plant, building families",
     "building_converged": "converged plant, building families",
