@@ -146,14 +146,8 @@ def clone_from_dataset(name: str, out: Path, algo: str = "ppo", epochs: int = 30
     of the dataset env's entry in ``agents/hyperparams`` (:func:`ropesway_gym.rl.imitation.fit`); writes ``out`` as a
     run folder (:func:`ropesway_gym.rl.imitation.write_run`) and returns it."""
     import minari
-    import torch
 
-    from ropesway_gym.config import EnvConfig
-    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
-    from ropesway_gym.rl.agents import algo_class, make_kwargs
-    from ropesway_gym.rl.imitation import fit, fitted_normalizer, write_run
-    from ropesway_gym.rl.training import algo_kwargs, load_hyperparams
-    from ropesway_gym.rl.vec_env import SB3VecEnvAdapter
+    from ropesway_gym.rl.imitation import env_config, fit, new_model, write_run
 
     dataset = minari.load_dataset(name)
     spec = dataset.spec.env_spec
@@ -161,16 +155,8 @@ def clone_from_dataset(name: str, out: Path, algo: str = "ppo", epochs: int = 30
     assert spec is not None
     env_id = spec.id
     obs, actions = arrays(dataset)
-    kwargs = make_kwargs(env_id, {})
-    kwargs.pop("max_episode_steps", None)
-    torch.manual_seed(seed)
-    venv = SB3VecEnvAdapter(RopeSwayVectorEnv(1, 10, config=EnvConfig(**kwargs)))
-    norm = fitted_normalizer(venv, obs)
-    hp = load_hyperparams(algo, env_id, {})
-    kw = {k: v for k, v in algo_kwargs(hp).items() if k != "policy"}
-    model = algo_class(algo)(hp.get("policy", "MlpPolicy"), norm, seed=seed, device="cpu", **kw)
+    model, norm, hp = new_model(algo, env_id, env_config(env_id, {}), obs, seed)
     fit(model, np.asarray(norm.normalize_obs(obs), dtype=np.float32), np.clip(actions, -1, 1), epochs, seed=seed)
     write_run(Path(out), model, norm, algo, env_id, {}, hp, seed,
               {"dataset": name, "epochs": epochs, "states": len(obs)})  # fmt: skip
-    venv.close()
     return Path(out)

@@ -161,6 +161,26 @@ def fitted_normalizer(venv: SB3VecEnvAdapter, obs: NDArray[np.float32]) -> VecNo
     return norm
 
 
+def env_config(env_id: str, env_kwargs: dict[str, Any]) -> EnvConfig:
+    """The configuration of ``env_id`` with ``env_kwargs`` over its registered ones (its episode length apart)."""
+    kwargs = make_kwargs(env_id, env_kwargs)
+    kwargs.pop("max_episode_steps", None)
+    return EnvConfig(**kwargs)
+
+
+def new_model(
+    algo: str, env_id: str, config: EnvConfig, obs: NDArray[np.float32], seed: int
+) -> tuple[BaseAlgorithm, VecNormalize, dict[str, Any]]:
+    """An untrained ``algo`` model with the hyperparameters of ``env_id``'s entry in ``agents/hyperparams`` (the
+    learned agents' network), on an env of ``config``, its observations normalised with the statistics of ``obs``
+    (:func:`fitted_normalizer`); and those hyperparameters."""
+    hp = load_hyperparams(algo, env_id, {})
+    torch.manual_seed(seed)
+    norm = fitted_normalizer(SB3VecEnvAdapter(RopeSwayVectorEnv(1, 10, config=config)), obs)
+    kw = {k: v for k, v in algo_kwargs(hp).items() if k != "policy"}
+    return algo_class(algo)(hp.get("policy", "MlpPolicy"), norm, seed=seed, device="cpu", **kw), norm, hp
+
+
 @dataclass
 class CloneResult:
     """What :func:`clone` did: per round, its rollout's mean reward per decision (round 0: the law's), the
@@ -192,28 +212,21 @@ def clone(
     after every round, then calls ``after_round(round, out, {"states", "loss", "reward"})`` (e.g. to score it)."""
     require(rounds >= 0, "rounds", rounds, "an integer >= 0")
     say = say or functools.partial(print, flush=True)
-    kwargs = make_kwargs(env_id, env_kwargs or {})
-    kwargs.pop("max_episode_steps", None)
-    config = EnvConfig(**kwargs)
-    algo_name = algo
-    hp = load_hyperparams(algo_name, env_id, {})
-    cls = algo_class(algo_name)
-    torch.manual_seed(seed)
-    venv = SB3VecEnvAdapter(RopeSwayVectorEnv(1, steps, config=config))
+    config = env_config(env_id, env_kwargs or {})
     data = Dataset()
     result = CloneResult(Path(out), [], [], [])
     norm: VecNormalize | None = None
     model: BaseAlgorithm | None = None
     agent: SB3Agent | None = None
+    hp: dict[str, Any] = {}
     for r in range(rounds + 1):
         t0 = time.perf_counter()
         act = None if agent is None else _acting(agent)
         obs, labels, reward = collect(config, steps, n_envs, seed + 1000 * r, act)
-        if norm is None:
-            norm = fitted_normalizer(venv, obs)
-            kw = {k: v for k, v in algo_kwargs(hp).items() if k != "policy"}
-            model = cls(hp.get("policy", "MlpPolicy"), norm, seed=seed, device="cpu", **kw)
+        if model is None:
+            model, norm, hp = new_model(algo, env_id, config, obs, seed)
             agent = SB3Agent(model, norm, name=f"BC {algo}")
+        assert norm is not None
         data.add(obs, labels)
         X, Y = data.arrays()
         assert model is not None
@@ -224,11 +237,10 @@ def clone(
         who = "the law" if r == 0 else "the clone"
         say(f"round {r}: {len(obs):,} states of {who} (reward {reward:.4f} per decision), {len(X):,} in all; "
             f"loss {losses[0]:.4g} -> {losses[-1]:.4g}; {result.wall[-1]:.0f} s")  # fmt: skip
-        write_run(Path(out), model, norm, algo_name, env_id, env_kwargs or {}, hp, seed,
+        write_run(Path(out), model, norm, algo, env_id, env_kwargs or {}, hp, seed,
                   {"rounds": r, "steps": steps, "n_envs": n_envs, "epochs": epochs})  # fmt: skip
         if after_round is not None:
             after_round(r, Path(out), {"states": len(X), "loss": losses[-1], "reward": reward})
-    venv.close()
     return result
 
 
