@@ -1,4 +1,5 @@
-"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``clone`` and ``datasets`` (``ropesway <command> --help``).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``clone``, ``datasets`` and ``docs`` (``ropesway <command>
+--help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -75,7 +76,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise SystemExit(str(e)) from None
     files = board.write(args.out)
     if args.readme is not None:
-        args.readme.write_text(bench.readme_with_summary(args.readme.read_text(), board))
+        from ropesway_gym.experiments import catalog
+
+        args.readme.write_text(catalog.readme(args.readme.read_text(), {"leaderboard summary": board.summary()}))
         files.append(args.readme)
     text = board.markdown()
     print(text[text.index("## Summary") : text.index("\nTasks: ")])
@@ -84,7 +87,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_clone(args: argparse.Namespace) -> int:
-    """Behaviour cloning and DAgger of clipped negative stiffness, scored on decay_1m."""
+    """Behaviour cloning and DAgger of clipped negative stiffness, scored on decay_1m (``--family wind``:
+    wind_1200s)."""
     from ropesway_gym.experiments import clone
 
     if args.rounds < 0:
@@ -95,7 +99,8 @@ def cmd_clone(args: argparse.Namespace) -> int:
         except (ValueError, OSError) as e:
             raise SystemExit(f"--finetune: {e}") from None
         return 0
-    clone.run(args.out, args.variants, args.rounds, seed=args.seed, quick=args.quick, runs=args.runs)
+    variants = args.variants or (["raw", "amplitude"] if args.family == "decay" else ["raw"])
+    clone.run(args.out, variants, args.rounds, seed=args.seed, quick=args.quick, runs=args.runs, family=args.family)
     return 0
 
 
@@ -115,6 +120,31 @@ def cmd_datasets(args: argparse.Namespace) -> int:
               f"{s['zeta_eq'] / law['zeta_eq']:.2f} of the law ({law['zeta_eq']:.5f}); {path}")  # fmt: skip
         return 0
     datasets.run(args.families, args.policies, args.episodes, args.quick)
+    return 0
+
+
+def cmd_docs(args: argparse.Namespace) -> int:
+    """The README's generated blocks, the docs' generated pages, the README's picture."""
+    from ropesway_gym.experiments import catalog
+
+    if args.readme is None and args.pages is None and args.picture is None:
+        raise SystemExit("ropesway docs: give --readme README.md, --pages DIR and/or --picture PATH")
+    if args.readme is not None:
+        text = args.readme.read_text()
+        new = catalog.readme(text)
+        if args.check:
+            if new != text:
+                print(f"{args.readme}: its generated blocks are stale; run ropesway docs --readme {args.readme}")
+                return 1
+            print(f"{args.readme}: its generated blocks are up to date")
+        else:
+            args.readme.write_text(new)
+            print(f"Written: {args.readme}")
+    if args.pages is not None:
+        print(f"Written: {len(catalog.write_pages(args.pages))} files under {args.pages}")
+    if args.picture is not None:
+        catalog.picture(args.picture)
+        print(f"Written: {args.picture}")
     return 0
 
 
@@ -141,15 +171,19 @@ def parser() -> argparse.ArgumentParser:
                    help="a trained run (train.py's folder or zoo's layout) as a row, on its plant's tasks")  # fmt: skip
     p.add_argument("--no-shipped", action="store_true", help="without the shipped agents")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from --out's leaderboard.json")
-    p.add_argument("--readme", type=Path, default=None, help="also rewrite the summary block of this README")
+    p.add_argument("--readme", type=Path, default=None, help="also rewrite the generated blocks of this README")
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("clone", help="behaviour cloning + DAgger of negative stiffness into the agents' network",
                        description=(__import__("ropesway_gym.experiments.clone", fromlist=["x"]).__doc__ or "")
                        .split("\n\n")[0])  # fmt: skip
     _common(p, "ropesway-results")
-    from ropesway_gym.experiments.clone import VARIANTS
+    from ropesway_gym.experiments.clone import FAMILIES, VARIANTS
 
-    p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
+    p.add_argument("--family", choices=list(FAMILIES), default="decay",
+                   help="decay: RopeSway-DecayEstimate-v0 scored on decay_1m (clone.md); wind: "
+                   "RopeSway-WindEstimate-v0 scored on wind_1200s (clone_wind.md)")  # fmt: skip
+    p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=None,
+                   help="default: raw amplitude (decay), raw (wind)")  # fmt: skip
     p.add_argument("--rounds", type=int, default=4, help="DAgger rounds after round 0 on the law's states")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clones' run folders go")
@@ -168,6 +202,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--clone", action="store_true", help="instead: clone the decay negative-stiffness dataset, score it")
     p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clone's run folder goes")
     p.set_defaults(func=cmd_datasets)
+    p = sub.add_parser("docs", help="the README's generated blocks and the documentation's generated pages",
+                       description=(__import__("ropesway_gym.experiments.catalog", fromlist=["x"]).__doc__ or "")
+                       .split("\n\n")[0])  # fmt: skip
+    p.add_argument("--readme", type=Path, default=None, help="rewrite this README's generated blocks")
+    p.add_argument("--check", action="store_true", help="with --readme: only say whether its blocks are up to date")
+    p.add_argument("--pages", type=Path, default=None, help="write the docs' generated pages here (made anew)")
+    p.add_argument("--picture", type=Path, default=None, help="draw the README's picture of the rope (needs pygame)")
+    p.set_defaults(func=cmd_docs)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
     return ap
 
