@@ -128,15 +128,6 @@ def test_wind_heldout_sways_the_building_over_other_terrains() -> None:
     assert np.all(np.abs(rough / city - 1.0) > 0.1)
 
 
-def test_readme_summary_is_the_committed_leaderboards() -> None:
-    """The README's summary table is regenerated from ``baselines/results/leaderboard.json``, not typed."""
-    board = Leaderboard.from_dict(json.loads((ROOT / "baselines" / "results" / "leaderboard.json").read_text()))
-    text = (ROOT / "README.md").read_text()
-    assert bench.readme_with_summary(text, board) == text
-    assert not board.settings["quick"]
-    assert set(board.tasks) == set(BENCH)
-
-
 def test_an_agent_that_cannot_run_a_task_is_a_row_that_says_why(tmp_path: Path) -> None:
     """An agent trained with the observer's estimates cannot run a car trip (``estimate=True`` refuses a moving car):
     the task gets a row saying so, and the run goes on (it used to end there, losing every result)."""

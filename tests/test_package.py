@@ -1,8 +1,7 @@
-"""Package structure: imports point one way, and the README's usage example runs."""
+"""Package structure: imports point one way (the README's examples: tests/test_readme.py)."""
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -38,25 +37,6 @@ def _standalone(code: str) -> str:
         "import sys, types; pkg = types.ModuleType('ropesway_gym'); "
         f"pkg.__path__ = [{str(src)!r}]; sys.modules['ropesway_gym'] = pkg; " + code
     )
-
-
-def test_readme_usage_example_runs() -> None:
-    readme = (ROOT / "README.md").read_text()
-    block = re.search(r"## Usage\s+```python\n(.*?)```", readme, re.S)
-    assert block is not None
-    out = subprocess.run([sys.executable, "-c", block.group(1)], capture_output=True, text=True, cwd=ROOT, check=True)
-    sway, damping = map(float, out.stdout.split())
-    assert abs(sway) < 0.1 and damping == 0.0  # resonant scenario starts at rest; the damper waits out the delay
-
-
-def test_readme_agent_loading_example_runs() -> None:
-    readme = (ROOT / "README.md").read_text()
-    usage = readme[readme.index("## Usage") : readme.index("## The model")]
-    blocks = re.findall(r"```python\n(.*?)```", usage, re.S)
-    assert len(blocks) == 2 and "load_agent" in blocks[1]
-    code = blocks[0] + blocks[1] + "print(action.shape, action.dtype)\n"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
-    assert out.stdout.split("\n")[-2] == "(1,) float32"
 
 
 # ----------------------------------------------------------------------------- the layers

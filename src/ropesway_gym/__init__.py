@@ -33,7 +33,7 @@ from gymnasium.envs.registration import register
 
 from ropesway_gym.evaluation.tasks import TASKS, register_tasks
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 __all__ = ["MOVED", "TASKS", "DampingMapping", "RopeModel", "RopeParams", "RopeSwayEnv", "RopeSwayVectorEnv",
            "policies"]  # fmt: skip
 

@@ -523,20 +523,6 @@ def _f2(x: float) -> str:
     return f"{round(x, 2) + 0.0:.2f}"
 
 
-#: The markers of the README's copy of the summary (:func:`readme_with_summary`).
-README_MARKERS = ("<!-- leaderboard summary: made by `ropesway bench --report-only --out baselines/results "
-                  "--readme README.md` -->", "<!-- end of the leaderboard summary -->")  # fmt: skip
-
-
-def readme_with_summary(text: str, board: Leaderboard) -> str:
-    """``text`` (a README) with the block between :data:`README_MARKERS` replaced by ``board``'s summary."""
-    start, end = README_MARKERS
-    require(start in text and end in text, "readme", "without the markers", f"a text holding {start} ... {end}")
-    head, rest = text.split(start, 1)
-    _, tail = rest.split(end, 1)
-    return f"{head}{start}\n{board.summary()}\n{end}{tail}"
-
-
 def _json_default(x: Any) -> Any:
     if isinstance(x, (np.floating, np.integer)):
         return x.item()

@@ -16,7 +16,7 @@ retained modes of the converged plant, 3 by default, and the static correction `
     g U w_d' = beta_r' eta_r - w_d,                                                               (S3)
 
 (S3) multiplied through by ``U``: bilinear in ``U`` and the state, and at ``U = 0`` the algebraic ``w_d = s``
-instead of a time constant ``g U`` going to zero. Its energy
+instead of a time constant ``g U`` going to zero. Its energy::
 
     E = rho |eta_r'|^2 / 2 + eta_r' diag(lam_r) eta_r / 2 + (w_d - beta_r' eta_r)^2 / (2 g)             (E)
 

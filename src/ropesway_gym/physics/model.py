@@ -55,7 +55,7 @@ static string on a domain whose top end moves:
 with ``u_t`` taken at fixed ``z``. The damper, ``l_dp`` above the car, sits on a fixed material point.
 
 Energy balance. For ``E = int_0^l (rho u_t^2 + T u_z^2) / 2 dz`` (the rope in the span), with
-``u_t(l) = f1' - l' u_z(l)`` from the top condition,
+``u_t(l) = f1' - l' u_z(l)`` from the top condition::
 
     dE/dt = T(l) u_z(l) f1' - T(0) u_z(0) f2'                       (power of the moving ends)
             + l' (rho u_t(l)^2 - T(l) u_z(l)^2) / 2                 (transport through the sheave)
@@ -68,13 +68,13 @@ fixed ends and no damping, sway decays while the car descends and grows while it
 
 Galerkin with moving modes. ``u = ubar + sum_j q_j phi_j`` with the line ``ubar = (1 - xi) f1 + xi f2`` and
 ``phi_j = psi_j(xi) / sqrt(l)``, ``xi = y / l = 1 - z / l``. At fixed ``z``, ``xi_t = (1 - xi) nu``,
-``nu = l' / l``, so the modes move:
+``nu = l' / l``, so the modes move::
 
     phi_j_t  = nu l^-1/2 chi_j,                            chi_j = (1 - xi) psi_j' - psi_j / 2,
     phi_j_tt = l^-1/2 [(l'' / l - 3 nu^2 / 2) chi_j + nu^2 (1 - xi) chi_j'].
 
 Inserting ``u`` into (M1), multiplying by ``phi_i`` and integrating over the span (``dz = l dxi``; the tension
-term by parts) gives (ODE_model) with
+term by parts) gives (ODE_model) with::
 
     M = rho I,   C = rho nu (2 Q - I) + c_p I,            Q_ij = int (1 - xi) psi_i psi_j',
     K = K_T + rho (l'' / l) (Q - I / 2) + rho nu^2 (3 I / 4 - Q - R) + c_p nu (Q - I / 2),

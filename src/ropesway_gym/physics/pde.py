@@ -453,7 +453,7 @@ def solve_moving_pde(
     (fixed for a material point) PDE (1) is ``rho u_tt + c_p u_t - (T u_z)_z + U delta(z - l_dp) (u_t - v_ref) = 0``
     with ``u_t`` at fixed ``z``, on ``0 < z < l(t)``, ``u(0) = f2``, ``u(l(t)) = f1``, and ``T = (m_e / n + rho z)
     (g - l'') + M_cs g / (2 n)``. Mapped to the fixed interval ``zeta = z / l in [0, 1]`` (``nu = l' / l``), with
-    ``p = u_t`` at fixed ``z`` as the second unknown:
+    ``p = u_t`` at fixed ``z`` as the second unknown::
 
         u_t|zeta = p + zeta nu u_zeta,
         rho p_t|zeta = rho zeta nu p_zeta - c_p p + l^-2 (T u_zeta)_zeta
