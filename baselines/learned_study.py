@@ -263,7 +263,7 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
 #: Plants whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
-SAME_REFERENCES = {"wind_estimate": "wind", **{p: "decay_1m" for p in DECAY_PLANTS[1:]}}
+SAME_REFERENCES = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in DECAY_PLANTS[1:]}}
 
 
 def passive_name(c: float) -> str:
@@ -462,7 +462,9 @@ def analyse(plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any
 # ------------------------------------------------------------------------------------------- report
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
-METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate")}
+METRIC |= {
+    p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate", "wind_clone_long")
+}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
 
 
@@ -714,6 +716,8 @@ TITLE = {
     "car_trip": "2-mode paper plant, the car travelling through resonance",
     "wind": "converged rope, c_p = 0 and 0.002, 1200 s of wind sway of a building tuned to the rope",
     "wind_estimate": "as wind, the agents observing the observer laws' Kalman estimates too",
+    "wind_clone_long": "as wind_estimate, PPO from the clone of negative stiffness, whole 300-s episodes, "
+    "discount 0.9999",
 }
 
 

@@ -50,6 +50,7 @@ def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> No
     delay, on their own plant."""
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.rl import training as train
+
     for plant in ("building", "building_converged"):
         cmd = spec.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
         assert "--task" not in cmd
@@ -206,6 +207,7 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     from ropesway_gym.control.policies import make_reference
     from ropesway_gym.evaluation.episodes import rollout
     from ropesway_gym.rl import training as train
+
     cmd = spec.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
     assert kv == spec.TRAIN_ON["building_variants"]
@@ -232,6 +234,7 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.evaluation.tasks import LOW_C_P, get_task
     from ropesway_gym.rl import training as train
+
     cmd = spec.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
     assert cmd[cmd.index("--task") + 1] == "wind_1200s"
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
@@ -269,7 +272,7 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
     long = {**spec.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
     assert spec.TRAIN_ON["decay_residual_long"] == long
-    same = {"wind_estimate": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
+    same = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
     assert study.SAME_REFERENCES == same
 
 

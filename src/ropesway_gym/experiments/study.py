@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[3]
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
-    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
 )  # fmt: skip
 #: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
@@ -45,7 +45,7 @@ SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
 TASK_PLANTS: dict[str, tuple[str, ...]] = {
     "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
-    **{p: ("decay_1m",) for p in DECAY_PLANTS},
+    "wind_clone_long": ("wind_1200s", "wind_lowcp_1200s"), **{p: ("decay_1m",) for p in DECAY_PLANTS},
 }  # fmt: skip
 #: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.control.observer``).
@@ -60,6 +60,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_episode": {"estimate": True},
     "decay_clone_amplitude": {"estimate": True, "estimate_scale": "amplitude"},
     "decay_clone_long": {"estimate": True},
+    "wind_clone_long": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -129,10 +130,21 @@ BUDGETS["decay_clone_long"] = {
     "ppo": (2_000_000, {**FINE, "actor_hold": 384_000, "n_envs": 32, "n_steps": 6000, "gae_lambda": 1.0,
                         "gamma": 0.9999, "batch_size": 4096}),
 }  # fmt: skip
-#: The clone each ``decay_clone*`` plant's runs start from (``train.py --init-from``), under the repository:
-#: ``ropesway clone --variants raw amplitude`` writes them.
+#: ``wind_clone_long``: ``decay_clone_long``'s recipe on ``wind_estimate``'s episodes (``RopeSway-WindEstimate-v0``:
+#: 300-s ``wind_random`` episodes of both wind ropes, noise and delay randomised), from the wind clone
+#: (``ropesway clone --family wind``): whole episodes per update (64 envs x 3000 decisions, the id's full episode,
+#: 192k steps), ``gae_lambda = 1`` and ``gamma = 0.9999`` (the decay-rate return over the whole episode, the log of
+#: its energy ratio), the actor held for the first two updates while the critic learns. 15 updates (2.88M steps):
+#: ~10 min a run on one core.
+BUDGETS["wind_clone_long"] = {
+    "ppo": (2_880_000, {**FINE, "actor_hold": 384_000, "n_envs": 64, "n_steps": 3000, "gae_lambda": 1.0,
+                        "gamma": 0.9999, "batch_size": 4096}),
+}  # fmt: skip
+#: The clone each ``decay_clone*`` (and ``wind_clone*``) plant's runs start from (``train.py --init-from``), under
+#: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
-             "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw"}  # fmt: skip
+             "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw",
+             "wind_clone_long": "runs/clone/wind"}  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -178,7 +190,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     },
 }
 for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m"),
-                      *((p, "decay_1m") for p in INIT_FROM)):  # fmt: skip
+                      *((p, "wind" if p.startswith("wind") else "decay_1m") for p in INIT_FROM)):  # fmt: skip
     TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
 #: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
 #: RecurrentPPO of ``decay_estimate`` (s4) matches clipped negative stiffness's energy decay rate over the first
@@ -293,7 +305,8 @@ def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tup
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
-TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), **{p: DECAY_TEST for p in DECAY_PLANTS}}
+TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "wind_clone_long": (1_900_000, 10),
+              **{p: DECAY_TEST for p in DECAY_PLANTS}}  # fmt: skip
 #: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
 #: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
