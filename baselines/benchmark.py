@@ -44,8 +44,11 @@ from ropesway_gym.config import EnvConfig, PlantKind
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import rollout
 from ropesway_gym.evaluation.stats import mean_interval
+from ropesway_gym.experiments.figures import apply_style
 from ropesway_gym.experiments.stamp import git_commit as git_rev
 from ropesway_gym.experiments.stamp import machine
+
+apply_style()
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "RopeSway-v0"
@@ -318,16 +321,13 @@ def plot_tradeoff(
         ax.set_xlim(left=-0.3)  # U = 0 (the zero policy) inside the frame
         ax.set_xlabel("mean damping U (kN s/m; linear below 1)")
         ax.set_ylabel("RMS mid-rope sway (m)")
-        ax.set_title(textwrap.fill(f"{scen}: {SUITE[scen][0]}", 48), fontsize=10)
-        ax.grid(alpha=0.3)
+        ax.set_title(textwrap.fill(f"{scen}: {SUITE[scen][0]}", 48))
     for ax in flat[len(scens) :]:
         ax.axis("off")
-    flat[-1].legend(
-        handles, [h.get_label() for h in handles], loc="center", fontsize=10, title="bars: 95% interval over episodes"
-    )
+    flat[-1].legend(handles, [h.get_label() for h in handles], loc="center", title="bars: 95% interval over episodes")
     fig.suptitle(f"{plant} plant: sway against damping effort (lower left is better)")
     fig.tight_layout()
-    fig.savefig(file, dpi=100)
+    fig.savefig(file)
     plt.close(fig)
 
 

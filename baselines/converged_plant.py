@@ -262,11 +262,9 @@ def main() -> None:
     args.out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
-    import matplotlib
+    from ropesway_gym.experiments.figures import legend_below, pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5))
     for name, z in curves.items():
         style = "--" if "sine" in name else "-"
@@ -277,9 +275,9 @@ def main() -> None:
     ax.set_ylabel("first-mode damping ratio zeta_1")
     ax.set_title("Damper 1 m above the car, paper's rope")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_below(fig, ax, ncol=2)
     fig.tight_layout()
-    fig.savefig(args.out.with_suffix(".png"), dpi=120)
+    fig.savefig(args.out.with_suffix(".png"))
 
 
 if __name__ == "__main__":

@@ -45,10 +45,13 @@ from ropesway_gym.config import EnvConfig, ObservationMode
 from ropesway_gym.control.policies import LyapunovReconstructionPolicy, make_reference
 from ropesway_gym.evaluation.episodes import rollout
 from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.experiments.figures import apply_style, legend_below
 from ropesway_gym.experiments.stamp import cpu_name
 from ropesway_gym.params import DamperVelocity, RopeParams
 from ropesway_gym.physics.disturbances import Harmonic
 from ropesway_gym.physics.model import BoundaryMotion, RopeModel
+
+apply_style()
 
 # ----------------------------------------------------------------------------- the paper's numbers
 PAPER = {
@@ -328,7 +331,7 @@ def analysis_test2() -> dict[str, Any]:
 # ----------------------------------------------------------------------------- figures
 def _save(fig: plt.Figure, path: Path) -> None:
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path)
     plt.close(fig)
 
 
@@ -369,9 +372,8 @@ def plot_series(
             ax.fill_between(tb, lo, hi, color=style["color"], alpha=0.45 if style["lw"] < 1 else 0.7, lw=0, label=label)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(ylabel)
-    ax.set_title(title + ("" if xlim is not None else " (envelope: min/max over one period)"), fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(title + ("" if xlim is not None else " (envelope: min/max over one period)"))
+    legend_below(fig, ax, ncol=len(runs))
     if xlim is not None:
         ax.set_xlim(*xlim)
     _save(fig, path)
@@ -396,9 +398,9 @@ def plot_frequency_response(path: Path, an: dict[str, Any]) -> None:
     ax.axhline(PAPER["t2_unc"], color="r", lw=0.8, ls="--", label=f"paper, uncontrolled: {PAPER['t2_unc']} m")
     ax.set_xlabel("disturbance frequency (Hz), f1 = 0.2 sin(2 pi f t) m")
     ax.set_ylabel("steady sway amplitude at 195 m (m)")
-    ax.set_title("Uncontrolled steady state vs disturbance frequency (c_p = 0.0315)", fontsize=10)
+    ax.set_title("Uncontrolled steady state vs disturbance frequency (c_p = 0.0315)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    legend_below(fig, ax, ncol=3)
     _save(fig, path)
 
 
@@ -450,8 +452,6 @@ def git_state() -> str:
         return head.stdout.strip() + (" (src/ has uncommitted changes)" if dirty.stdout.strip() else "")
     except OSError:
         return "unknown"
-
-
 
 
 # ----------------------------------------------------------------------------- stage 1: the runs to make
@@ -632,7 +632,7 @@ def figures(st: Study, out: Path) -> list[str]:
     nat = [("no control", res[natural[0]], thin), ("control_2_t, sensor obs.", res[natural[1]], bold)]
     plot_sway(out / "test2_natural_freq_sway.png", f"Test 2 at the plant's resonance, {st.specs.f_peak:.4f} Hz", nat)
     plot_frequency_response(out / "test2_frequency_response.png", st.an)
-    return sorted(p.name for p in out.glob("*.png"))
+    return sorted(p.name for p in out.glob("test[12]_*.png"))  # its own, not the other studies' in the same folder
 
 
 # ----------------------------------------------------------------------------- stage 5: report

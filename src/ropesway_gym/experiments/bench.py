@@ -403,8 +403,11 @@ class Leaderboard:
             "# Leaderboard: the benchmark of record",
             "",
             f"Made by `{s['command']}` in {self.wall_s:.0f} s on {describe(self.stamp)}."
-            + (" **A quick smoke run: shortened episodes, 2 test seeds; its numbers rank nothing.**" if s["quick"]
-               else ""),
+            + (
+                " **A quick smoke run: shortened episodes, 2 test seeds; its numbers rank nothing.**"
+                if s["quick"]
+                else ""
+            ),
             "",
             "Every task runs under the env's sensors (three lasers, +-1 cm uniform noise), its 10 Hz actuator filter "
             "and 5-sample delay, decisions every 0.1 s; one deterministic episode per test seed. **Score**: the "
@@ -431,8 +434,7 @@ class Leaderboard:
                 f"{t['description']}. Model: {t['model']}; {t['seconds']:g} s episodes, metric over "
                 f"{t['window'][0]:g}-{t['window'][1]:g} s; test seeds {t['test_seeds'][0]}-{t['test_seeds'][-1]} "
                 f"({len(t['test_seeds'])} episodes), validation seeds {t['validation_seeds'][0]}-"
-                f"{t['validation_seeds'][-1]}. Best passive damper: {t['c_passive'] / 1e3:.3g} kN s/m."
-                + _span_note(t),
+                f"{t['validation_seeds'][-1]}. Best passive damper: {t['c_passive'] / 1e3:.3g} kN s/m." + _span_note(t),
                 "",
                 f"| policy | {unit} [95%] | score [95%] | mean U (kN s/m) | note |",
                 "|---|---|---|---|---|",
@@ -451,17 +453,17 @@ class Leaderboard:
         return "\n".join(lines)
 
     def figure(self, path: Path) -> None:
-        """Normalised score per task and row group, as horizontal bars (needs matplotlib)."""
-        import matplotlib
+        """Normalised score per task and row group, as horizontal bars, two rows of panels (needs matplotlib)."""
+        from ropesway_gym.experiments.figures import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
+        plt = pyplot()
         names = list(self.tasks)
         order = _group_order([r["group"] for t in self.tasks.values() for r in t["rows"].values()])
-        fig, axes = plt.subplots(1, len(names), figsize=(2.0 * len(names) + 2.5, 0.32 * len(order) + 1.6),
+        cols = (len(names) + 1) // 2 if len(names) > 3 else len(names)
+        nrows = -(-len(names) // cols)
+        fig, axes = plt.subplots(nrows, cols, figsize=(2.3 * cols + 1.6, nrows * (0.3 * len(order) + 1.2)),
                                  sharey=True, squeeze=False)  # fmt: skip
-        for ax, n in zip(axes[0], names, strict=True):
+        for ax, n in zip(axes.flat, names, strict=False):
             rows = {r["group"]: r for r in self.tasks[n]["rows"].values()}
             y = np.arange(len(order))
             s = np.array([rows[g]["score"] if g in rows else np.nan for g in order])
@@ -479,14 +481,17 @@ class Leaderboard:
                     ax.annotate(f"{v:.0f} ->", (right, yi), ha="right", va="center", fontsize=7)
             ax.axvline(1.0, color="C3", lw=0.8)
             ax.axvline(0.0, color="0.3", lw=0.8)
-            ax.set_title(n, fontsize=8)
-            ax.tick_params(labelsize=7)
-            ax.set_xlabel("score", fontsize=7)
+            ax.set_title(f"{n} ({self.tasks[n]['model'].split(' ')[0]})")
+            ax.set_xlabel("normalised score (1)")
+            ax.grid(axis="y", visible=False)
+        for ax in axes.flat[len(names) :]:
+            ax.set_visible(False)
         axes[0][0].set_yticks(np.arange(len(order)), order)
         axes[0][0].invert_yaxis()
-        fig.suptitle("Normalised score (0 = no damping, 1 = best passive damper; red line)", fontsize=9)
+        fig.suptitle("Normalised score per task: 0 = no damping (grey line), 1 = the best passive damper (red line); "
+                     "bars: mean over test episodes with its 95% interval")  # fmt: skip
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        fig.savefig(path)
         plt.close(fig)
 
     def write(self, out: Path, figure: bool = True) -> list[Path]:
@@ -647,9 +652,19 @@ def run(
         for n in names:
             b = BENCH_TASKS[n]
             c = passive[n]["c_best"]
-            rows[n] = [("zero", Row("zero", "reference", "zero")),
-                       ("best passive", Row(f"best passive ({c / 1e3:.3g} kN s/m)", "reference", "constant",
-                                            {"damping": c}, note="constant, tuned on the validation seeds"))]
+            rows[n] = [
+                ("zero", Row("zero", "reference", "zero")),
+                (
+                    "best passive",
+                    Row(
+                        f"best passive ({c / 1e3:.3g} kN s/m)",
+                        "reference",
+                        "constant",
+                        {"damping": c},
+                        note="constant, tuned on the validation seeds",
+                    ),
+                ),
+            ]
             rows[n] += [(label, Row(label, "reference", ref, kw)) for label, (ref, kw) in CLASSICAL.items()]
             if n in active:
                 a = active[n]
@@ -713,7 +728,8 @@ def _report(kind: str, args: tuple[Any, ...], r: Any, say: Callable[[str], None]
         msg = f"{args[0]}: best passive damper {r['c_best'] / 1e3:.3g} kN s/m on the validation seeds"
     elif kind == "choose":
         msg = f"{args[0]}: {ALGO_LABELS[args[1]]} agent {Path(r['path']).name}" + (
-            f" (validation {r['validation'][r['path']]:.4g})" if r["validation"] else "")
+            f" (validation {r['validation'][r['path']]:.4g})" if r["validation"] else ""
+        )
     else:
         v = np.asarray(r["values"], dtype=float)
         mean = f"{np.mean(v[np.isfinite(v)]):.5g}" if np.isfinite(v).any() else "-"

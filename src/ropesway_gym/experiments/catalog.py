@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import pkgutil
+import re
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -205,6 +206,7 @@ def env_docstring() -> str:
 
     text = inspect.cleandoc(RopeSwayEnv.__doc__ or "")
     body = "\n".join("#" + line if line.startswith("#") else line for line in text.split("\n"))
+    body = re.sub(r":(class|func|mod|meth|data|attr):`", r"{py:\1}`", body)  # its few Sphinx roles, in MyST
     return "# `RopeSwayEnv`: the environment's docstring\n\n" + body + "\n"
 
 
@@ -282,4 +284,4 @@ def picture(path: Path, seconds: float = 3.0) -> None:
     import matplotlib.pyplot as plt
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    plt.imsave(path, frame)
+    plt.imsave(path, np.asarray(frame))
