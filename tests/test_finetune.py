@@ -98,6 +98,13 @@ def test_the_clone_plants_start_from_their_clone_and_train_ppo_only(tmp_path: Pa
         resumed = study.train_argv(plant, "ppo", 0, 1000, tmp_path / plant, "s0", {})
         assert "--resume" in resumed and "--init-from" not in resumed
     assert study.train_env_kwargs("decay_clone_amplitude")["estimate_scale"] == "amplitude"
+    # the wind clone's plant: wind_estimate's training and test episodes, whole training episodes per update
+    assert study.train_env_kwargs("wind_clone_long") == study.train_env_kwargs("wind_estimate")
+    assert study.TASK_PLANTS["wind_clone_long"] == study.TASK_PLANTS["wind_estimate"]
+    assert study.TASK_TESTS["wind_clone_long"] == study.TASK_TESTS["wind_estimate"]
+    hp = study.BUDGETS["wind_clone_long"]["ppo"][1]
+    assert hp["n_steps"] == study.train_env_kwargs("wind_clone_long")["max_episode_steps"] and hp["gae_lambda"] == 1
+    assert "wind_clone_long" in study.NOT_SHIPPED and "wind_clone_long" not in study.DECAY_PLANTS
     assert "--init-from" not in study.train_argv("decay_estimate", "ppo", 0, 1000, tmp_path / "other", "s0", {})
 
 

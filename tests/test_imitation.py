@@ -21,17 +21,19 @@ from ropesway_gym.rl.agents import load_agent, make_kwargs
 ENV_ID = "RopeSway-DecayEstimate-v0"
 
 
-def _config(**changes: object) -> EnvConfig:
-    kw = make_kwargs(ENV_ID, {})
+def _config(env_id: str = ENV_ID, **changes: object) -> EnvConfig:
+    kw = make_kwargs(env_id, {})
     kw.pop("max_episode_steps")
     return EnvConfig(**kw).replace(**changes)
 
 
-def test_the_label_is_the_negative_stiffness_policys_action() -> None:
+@pytest.mark.parametrize("env_id", [ENV_ID, "RopeSway-WindEstimate-v0"])
+def test_the_label_is_the_negative_stiffness_policys_action(env_id: str) -> None:
     """At every state of a rollout driven by other actions (a clone's states in DAgger), the label equals the action
     :class:`NegativeStiffnessPolicy` gives on the same observations, to the float32 rounding of the features both
-    observers read (the label's observer is the env's, the policy's its own)."""
-    cfg = _config()
+    observers read (the label's observer is the env's, the policy's its own); on the decay family's episodes and on
+    the wind family's (wind sway, two ropes, the noise and the delay drawn per episode)."""
+    cfg = _config(env_id)
     env = RopeSwayVectorEnv(4, 300, config=cfg)
     obs, _ = env.reset(seed=3)
     pol = make_reference("negative_stiffness", cfg)
@@ -142,3 +144,40 @@ def test_estimate_scale_is_checked() -> None:
         EnvConfig(estimate_scale="amplitude")
     with pytest.raises(ValueError, match="estimate_scale='cm'"):
         EnvConfig(estimate=True, estimate_scale="cm")
+
+
+def test_the_wind_clone_is_scored_on_the_wind_task(tmp_path) -> None:
+    """``ropesway clone --family wind --quick``: the clone of the wind family's id, in ``runs/wind``, scored per round
+    on ``wind_1200s`` by the steady RMS sway against the law and the best passive damper (the law's fraction 1, the
+    passive damper's 0), written as ``clone_wind.{json,md}``; the decay family's names are not touched."""
+    import json
+
+    from ropesway_gym.experiments import clone as experiment
+
+    said: list[str] = []
+    result = experiment.run(tmp_path / "out", ["raw"], quick=True, runs=tmp_path / "runs", say=said.append,
+                            family="wind")  # fmt: skip
+    assert (tmp_path / "runs" / "wind" / "model.zip").is_file()
+    assert load_agent(tmp_path / "runs" / "wind").model.observation_space.shape == (
+        RopeSwayVectorEnv(1, 10, config=_config("RopeSway-WindEstimate-v0")).single_observation_space.shape
+    )
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["clone_wind.json", "clone_wind.md"]
+    assert result["settings"]["env"] == "RopeSway-WindEstimate-v0" and result["task"] == "wind_1200s"
+    law, passive = result["law"], result["passive"]
+    assert passive["damping"] == pytest.approx(experiment.passive_damping("wind_1200s"))
+    assert law["fraction"] == pytest.approx(1.0)
+    rows = result["variants"]["raw"]["rounds"]
+    assert [r["round"] for r in rows] == [0, 1]
+    for r in rows:
+        p, n = passive["steady_rms"], law["steady_rms"]
+        assert r["fraction"] == pytest.approx((p - r["steady_rms"]) / (p - n))
+        assert r["below_passive"] == pytest.approx(1 - r["steady_rms"] / p)
+    assert json.loads((tmp_path / "out" / "clone_wind.json").read_text())["family"] == "wind"
+    text = (tmp_path / "out" / "clone_wind.md").read_text()
+    assert "on `wind_1200s`" in text and "`ropesway clone --family wind --quick`" in text
+    assert "| raw | 1 |" in text and "below best passive" in text
+    assert "best passive" in said[1] and "raw round 1" in said[-2]
+    assert experiment.FAMILIES["decay"].folder("amplitude") == "amplitude"
+    assert experiment.FAMILIES["wind"].folder("amplitude") == "wind_amplitude"
+    with pytest.raises(ValueError, match="family"):
+        experiment.run(tmp_path / "x", family="car")
