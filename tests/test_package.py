@@ -44,7 +44,7 @@ def _standalone(code: str) -> str:
 #: functions too). The package faces (``__init__.py``) are exempt; so is ``ropesway_gym`` itself, which
 #: registers the ids (``rl.agents`` imports it for that).
 LAYERS = (
-    ("_checks", "params"),
+    ("_checks", "_paths", "params"),
     ("physics",),
     ("excitation",),
     ("devices",),

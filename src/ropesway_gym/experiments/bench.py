@@ -39,13 +39,14 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import require
+from ropesway_gym._paths import AGENTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
 from ropesway_gym.experiments.stamp import describe, stamp
 
 #: The repository's shipped agents (``agents/`` beside ``src/``), when the package runs from a checkout.
-AGENTS_DIR = Path(__file__).resolve().parents[3] / "agents"
+AGENTS_DIR = AGENTS
 #: What an agent sees and how its action maps to damping: the keys of its training env that it is run with on a
 #: task. None of them changes the rope, its excitation, sensors or actuator.
 INTERFACE = (

@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from ropesway_gym._checks import require
+from ropesway_gym._paths import REPO, RESULTS
 
 #: The repository (``agents/``, ``baselines/results/`` beside ``src/``), when the package runs from a checkout.
-ROOT = Path(__file__).resolve().parents[3]
-RESULTS = ROOT / "baselines" / "results"
+ROOT = REPO
 #: ``RopeSway-v0``'s line in the tables (the tasks and families describe themselves).
 DEFAULT_ID = ("RopeSway-v0", "the paper's setting: Table 1's rope, its 2-mode model, test 2 (machine room at 0.08 Hz)")
 ZOO_ALGOS = ("ppo", "sac", "tqc", "ppo_lstm")

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import require
+from ropesway_gym._paths import RESULTS
 
 #: Families (``ropesway_gym.evaluation.tasks.FAMILIES``) a dataset is made on, and the benchmark task whose tuned
 #: passive damper is the ``best_passive`` policy there.
@@ -39,7 +40,7 @@ POLICIES = ("negative_stiffness", "clipped_lqr", "control_1_t", "best_passive", 
 #: ``best_passive`` without a leaderboard: the benchmark's tuned damper on both tasks (N s/m, Dec 2026).
 BEST_PASSIVE = 8659.6
 FIRST_SEED = 500_000
-LEADERBOARD = Path(__file__).resolve().parents[3] / "baselines" / "results" / "leaderboard.json"
+LEADERBOARD = RESULTS / "leaderboard.json"
 
 
 def dataset_id(family: str, policy: str) -> str:

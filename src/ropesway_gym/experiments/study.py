@@ -17,10 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from ropesway_gym._paths import REPO
 from ropesway_gym.evaluation.tasks import RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
 
 #: The repository (its ``agents/hyperparams`` are the runs' yml; runs start there).
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = REPO
 
 PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",

@@ -74,6 +74,7 @@ from stable_baselines3.common.vec_env import (
 )
 
 import ropesway_gym
+from ropesway_gym._paths import REPO
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.episodes import config_and_steps, rollout
 from ropesway_gym.evaluation.tasks import TASKS, get_task
@@ -81,7 +82,7 @@ from ropesway_gym.rl.agents import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, al
 from ropesway_gym.rl.vec_env import FrozenRunningMeanStd, SB3VecEnvAdapter
 
 #: The repository (this file is ``src/ropesway_gym/rl/training.py`` in it): its ``agents/hyperparams``.
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = REPO
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
 #: The entry of a hyperparameter file that holds the keys only this script reads (zoo never reads it).
 PROJECT_ENTRY = "ropesway_gym"
