@@ -19,14 +19,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from script_loader import load_script
+
+from ropesway_gym.experiments import ship
 
 pytest.importorskip("stable_baselines3")
 from ropesway_gym.rl.agents import run_files, zoo_name
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.parent for p in (ROOT / "agents").glob("*/*/evaluation.json"))
-ship = load_script("ship", "agents/ship.py")
 #: Allowed deviation, in units of the largest measured 1-ulp spread.
 SAFETY = 10.0
 #: Our files beside zoo's in an agent folder.

@@ -3,11 +3,11 @@ storage URL refused at once, a grid whose runs failed exits non-zero."""
 
 from __future__ import annotations
 
+import importlib
 import time
 from pathlib import Path
 
 import pytest
-from script_loader import load_script
 
 optuna = pytest.importorskip("optuna")
 from ropesway_gym.rl import sweeps  # noqa: E402
@@ -15,7 +15,7 @@ from ropesway_gym.rl import sweeps  # noqa: E402
 
 @pytest.fixture(scope="module")
 def sweep():  # type: ignore[no-untyped-def]
-    return load_script("sweep", "sweep.py")
+    return importlib.import_module("ropesway_gym.experiments.sweep")
 
 
 @pytest.mark.parametrize(

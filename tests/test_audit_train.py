@@ -4,6 +4,7 @@ with its worker."""
 
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
 import signal
@@ -148,10 +149,9 @@ def _alive(pid: int) -> bool:
 
 
 def test_sweep_grid_asks_its_training_children_to_die_with_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    from script_loader import load_script
 
     pytest.importorskip("optuna")
-    sweep = load_script("sweep", "sweep.py")
+    sweep = importlib.import_module("ropesway_gym.experiments.sweep")
     seen = {}
 
     def grid_worker(*args: object, **kwargs: object) -> dict[str, dict[str, int]]:

@@ -12,9 +12,10 @@ from typing import Any
 import pytest
 from script_loader import load_script
 
+from ropesway_gym.experiments import reproduce as repro
+
 ROOT = Path(__file__).resolve().parents[1]
 pytest.importorskip("matplotlib")
-repro = load_script("reproduce_paper", "baselines/reproduce_paper.py")
 #: A line per finished run of the reproduction (reproduce_paper.run_all).
 RUN_LINE = re.compile(r"^(free_vibration|resonant) / .+: max sway .+ m, final amplitude .+ m, peak damping .+", re.M)
 
@@ -30,7 +31,7 @@ def run(*args: str) -> str:
 
 def test_reproduce_paper_quick(tmp_path: Path) -> None:
     out, err = run_capture(
-        "baselines/reproduce_paper.py", "--quick", "--out", str(tmp_path), "--jobs", "1", "--no-progress"
+        "-m", "ropesway_gym.cli", "reproduce", "--quick", "--out", str(tmp_path), "--jobs", "1", "--no-progress"
     )
     md = (tmp_path / "reproduction.md").read_text()
     assert "## Paper vs ours" in md
@@ -40,6 +41,8 @@ def test_reproduce_paper_quick(tmp_path: Path) -> None:
     assert len(RUN_LINE.findall(out)) == len(runs)  # one line per run, as it finishes
     assert "free_vibration / no control: max sway 1.6 m" in out
     assert "%|" not in err  # --no-progress: no bar
+    assert "Command: `ropesway reproduce --quick --out" in md
+    assert "usage:" in run("baselines/reproduce_paper.py", "--help")  # the script is the same command
 
 
 @pytest.mark.parametrize("jobs", [1, 2])

@@ -4,6 +4,7 @@ SQLite and journal storage alike. The workers are tests/sweep_worker.py (toy run
 
 from __future__ import annotations
 
+import importlib
 import os
 import signal
 import subprocess
@@ -12,7 +13,6 @@ import time
 from pathlib import Path
 
 import pytest
-from script_loader import load_script
 
 optuna = pytest.importorskip("optuna")
 from optuna.trial import TrialState  # noqa: E402
@@ -100,7 +100,7 @@ def test_bad_storage_names_the_parameter(tmp_path: Path) -> None:
 
 
 def test_sweep_grid_is_the_learned_studys_runs() -> None:
-    sweep = load_script("sweep", "sweep.py")
+    sweep = importlib.import_module("ropesway_gym.experiments.sweep")
     args = sweep.parse_args(["grid", "--plants", "paper", "decay_1m", "--algos", "ppo", "sac", "--seeds", "0", "3"])
     assert args.study_name == "learned_study" and args.runs == sweep.ROOT / "runs" / "study"
     assert sorted(sweep.grid_runs(args)) == sorted(
@@ -121,7 +121,7 @@ def test_sweep_grid_is_the_learned_studys_runs() -> None:
     ],
 )
 def test_sweep_refuses_bad_arguments(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
-    sweep = load_script("sweep", "sweep.py")
+    sweep = importlib.import_module("ropesway_gym.experiments.sweep")
     with pytest.raises(SystemExit):
         sweep.parse_args(argv)
     assert message in capsys.readouterr().err

@@ -1,5 +1,5 @@
-"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``clone``, ``datasets`` and ``docs`` (``ropesway <command>
---help``).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``clone``,
+``datasets`` and ``docs`` (``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -211,6 +211,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--picture", type=Path, default=None, help="draw the README's picture of the rope (needs pygame)")
     p.set_defaults(func=cmd_docs)
     sub.add_parser("train", add_help=False, help="train an SB3 agent (ropesway_gym.rl.training; python train.py)")
+    sub.add_parser(
+        "sweep",
+        add_help=False,
+        help="seed grids and hyperparameter searches as Optuna studies (ropesway_gym.experiments.sweep)",
+    )
+    sub.add_parser(
+        "ship", add_help=False, help="a trained run as an agent folder in zoo's layout (ropesway_gym.experiments.ship)"
+    )
+    sub.add_parser("reproduce", add_help=False,
+                   help="the paper's section 4 reproduced (ropesway_gym.experiments.reproduce)")  # fmt: skip
     return ap
 
 
@@ -221,6 +231,10 @@ def main(argv: list[str] | None = None) -> int:
 
         train(argv[1:])
         return 0
+    if argv[:1] in (["reproduce"], ["sweep"], ["ship"]):  # their own parsers, shared with their scripts
+        module = {"reproduce": "reproduce", "sweep": "sweep", "ship": "ship"}[argv[0]]
+        run = __import__(f"ropesway_gym.experiments.{module}", fromlist=["main"]).main
+        return int(run(argv[1:]) or 0)
     args = parser().parse_args(argv)
     args.argv = argv[1:]
     result: Any = args.func(args)

@@ -1,8 +1,9 @@
-#!/usr/bin/env python
 """Ship a trained run as an agent folder in rl-baselines3-zoo's layout and record its evaluation on fixed seeds.
 
-    python agents/ship.py runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-PaperRandom-v0_1
-    python agents/ship.py --replot agents/sac/RopeSway-PaperRandom-v0_1      # redraw learning_curve.png only
+    ropesway ship runs/sac/RopeSway-v0_s0 agents/sac/RopeSway-PaperRandom-v0_1
+    ropesway ship --replot agents/sac/RopeSway-PaperRandom-v0_1      # redraw learning_curve.png only
+
+(``python agents/ship.py ...`` is the same command.)
 
 The destination is ``agents/<algo>/<env id>_<N>/`` (``agents/README.md`` says which ``N`` is which agent). It
 receives the run's best model (best validation score) as ``<env id>.zip`` with the normalisation statistics saved
@@ -55,6 +56,8 @@ FILES = (
     ("learning_curve.csv", "learning_curve.csv"),
     ("train_time.txt", "train_time.txt"),
 )
+
+
 def folder_env(agent_dir: Path) -> str:
     """The env id an agent folder ``<env id>_<N>`` is named by (a registered RopeSway env)."""
     m = re.fullmatch(r"(.+)_(\d+)", agent_dir.name)

@@ -1,9 +1,9 @@
-"""Seed sweeps and hyperparameter searches as Optuna studies, on one machine or many.
+"""Seed sweeps and hyperparameter searches as Optuna studies, on one machine or many::
 
-    python sweep.py grid   [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4]
-    python sweep.py search --algo ppo --plant decay_1m --trials 40
-    python sweep.py status [--study-name NAME]                     # what a study holds; the best search trial
-  common: [--storage URL] [--study-name NAME] [--workers N] [--budget-scale X]
+    ropesway sweep grid   [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4]
+    ropesway sweep search --algo ppo --plant decay_1m --trials 40
+    ropesway sweep status [--study-name NAME]                     # what a study holds; the best search trial
+    common: [--storage URL] [--study-name NAME] [--workers N] [--budget-scale X]
 
 ``grid`` trains the runs of the learned-agents study (``baselines/learned_study.py``: its budgets, training
 distributions and run directories ``<runs>/<plant>/<algo>/s<seed>``), each once, as the trials of one study;
@@ -20,6 +20,7 @@ each, with the same ``--storage`` and ``--study-name``: the workers share the tr
 workers on this machine (each trains with one torch thread). An interrupted trial (a killed worker, a lost
 machine) is failed after its heartbeat stops (``--grace`` s) and retried; the retry resumes the run from its
 checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.rl.sweeps``.
+``python sweep.py ...`` at the repository's top is the same command.
 """
 
 from __future__ import annotations
@@ -35,15 +36,15 @@ from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 import optuna
 import torch
 
+from ropesway_gym._paths import REPO
 from ropesway_gym.experiments import study as study_spec  # the study's runs: budgets, families, run directories
 from ropesway_gym.rl import sweeps
 
-ROOT = Path(__file__).resolve().parent
+ROOT = REPO
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
 #: ``--budget-scale``'s range: a run's budget at least ``MIN_STEPS`` env steps (a far shorter run ends before its
 #: first validation, and its trial fails), at most ``MAX_BUDGET_SCALE`` times the study's.
@@ -160,7 +161,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def spawn_workers(argv: list[str], n: int) -> list[subprocess.Popen[bytes]]:
     """``n`` more copies of this command on this machine, each with ``--workers 1`` and its own ``--worker-id``."""
-    base = [sys.executable, str(Path(__file__).resolve()), *argv, "--workers", "1"]
+    base = [sys.executable, "-m", "ropesway_gym.experiments.sweep", *argv, "--workers", "1"]
     ids = [["--worker-id", str(i)] if argv[0] == "search" else [] for i in range(1, n + 1)]
     return [subprocess.Popen([*base, *i]) for i in ids]
 
@@ -197,6 +198,7 @@ def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parse_args(argv)
     torch.set_num_threads(1)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # for the workers and runs it starts: one thread each
     if args.mode == "status":
         status(args)
         return
@@ -216,7 +218,7 @@ def main(argv: list[str] | None = None) -> None:
                   f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
             if n < len(final):  # the others failed their last attempt
                 failed = sorted(r for r, s in final.items() if not s.get("COMPLETE"))
-                raise SystemExit(f"grid {args.study_name!r}: {failed} failed (status: python sweep.py status)")
+                raise SystemExit(f"grid {args.study_name!r}: {failed} failed (status: ropesway sweep status)")
         else:
             from ropesway_gym.rl import training as train
 
