@@ -609,11 +609,9 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
 
 
 def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> None:
-    import matplotlib
+    from ropesway_gym.experiments.figures import legend_under, pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.8))
     algos = list(r["algorithms"])
     colors = {a: f"C{k}" for k, a in enumerate(ALGOS)}
@@ -661,7 +659,7 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
     ax[0].set_yticks(range(len(algos)), [f"{LABEL[a]} ({r['algorithms'][a]['runs']} runs)" for a in algos])
     ax[0].set_xlabel("normalised score (0 = no damping, 1 = best passive where it helps)")
     ax[0].set_title("IQM (filled) and mean (open), 95% bootstrap CI")
-    ax[0].legend(fontsize=8, loc="best")
+    legend_under(ax[0], ncol=2)
     # (b) performance profile.
     taus = np.array(r["profiles"]["taus"])
     for a in algos:
@@ -676,7 +674,7 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
     ax[1].set_xlabel("normalised score tau")
     ax[1].set_ylabel("fraction of runs with score > tau")
     ax[1].set_title("performance profile (vertical lines: references)")
-    ax[1].legend(fontsize=9)
+    legend_under(ax[1], ncol=2)
     # (c) sample efficiency.
     for a in algos:
         c = r["curves"][a]
@@ -688,12 +686,10 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
     ax[2].set_xlabel("env steps")
     ax[2].set_ylabel("normalised validation return")
     ax[2].set_title("sample efficiency (IQM over runs, 95% CI)")
-    ax[2].legend(fontsize=9)
-    for x in ax:
-        x.grid(alpha=0.3)
+    legend_under(ax[2], ncol=2)
     fig.suptitle(f"Learned agents, {plant} ({TITLE[plant]})")
     fig.tight_layout()
-    fig.savefig(file, dpi=110)
+    fig.savefig(file)
     plt.close(fig)
 
 

@@ -42,3 +42,8 @@ def legend_below(fig: Any, axes: Any, ncol: int = 4) -> None:
             seen.setdefault(label, h)
     if seen:
         fig.legend(list(seen.values()), list(seen), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=ncol)
+
+
+def legend_under(ax: Any, ncol: int = 2) -> None:
+    """``ax``'s legend under it, below its x-axis label (for a figure whose panels each have their own)."""
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=ncol)
