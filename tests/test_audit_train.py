@@ -219,6 +219,27 @@ def test_params_on_a_registered_id_go_over_its_params(vec_env: str) -> None:
     assert (rope.c_p, rope.l_dp) == (0.0, 2.0)
 
 
+def test_gym_make_of_a_registered_id_merges_params_over_its_own() -> None:
+    """Issue 29: gym.make("RopeSway-Decay1m-v0", params={...}) replaced the id's params whole (Gymnasium merges kwargs
+    one level deep), so the task's c_p = 0 became Table 1's 0.0315; the ids' entry points now merge them, in the single
+    and the vector env alike, and a RopeParams given whole is kept."""
+    import gymnasium as gym
+
+    from ropesway_gym.params import RopeParams
+
+    env = gym.make("RopeSway-Decay1m-v0", params={"l_dp": 2.0})
+    assert (env.unwrapped.params.c_p, env.unwrapped.params.l_dp) == (0.0, 2.0)  # type: ignore[attr-defined]
+    env.close()
+    venv = gym.make_vec("RopeSway-Decay1m-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        params={"l_dp": 2.0})  # fmt: skip
+    assert (venv.config.rope.c_p, venv.config.rope.l_dp) == (0.0, 2.0)  # type: ignore[attr-defined]
+    venv.close()
+    whole = gym.make("RopeSway-Decay1m-v0", params=RopeParams(l_dp=2.0))
+    assert whole.unwrapped.params.c_p == RopeParams().c_p  # type: ignore[attr-defined]
+    whole.close()
+    assert gym.spec("RopeSway-Decay1m-v0").kwargs["params"] == {"c_p": 0.0, "l_dp": 1.0}  # the registry untouched
+
+
 @pytest.mark.parametrize(
     ("extra", "message"),
     [

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from script_loader import load_script
 
+from ropesway_gym.experiments import ship
+
 pytest.importorskip("rliable")
 pytest.importorskip("stable_baselines3")
 from rliable import metrics as rm
@@ -280,7 +282,6 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
 def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the
     plant's training kwargs is the env the runs train (``write_zoo_files``' check), and no two plants share one."""
-    ship = load_script("ship", "agents/ship.py")
     env_id = ship.folder_env(Path("agents") / "ppo" / study.SHIP_AS[plant])
     assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(plant))
     assert list(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1

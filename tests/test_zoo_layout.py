@@ -18,13 +18,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from script_loader import load_script
+
+from ropesway_gym.experiments import ship
 
 pytest.importorskip("stable_baselines3")
 from ropesway_gym.rl.agents import PROJECT_KEYS, ZooLoader, load_agent, normalizes, read_zoo_yaml, run_files
 
 ROOT = Path(__file__).resolve().parents[1]
-ship = load_script("ship", "agents/ship.py")
 ENV = "RopeSway-v0"
 #: The training family of the shipped paper-plant agents (``ropesway_gym.evaluation.tasks.FAMILIES["paper_random"]``).
 SHIPPED_ENV = "RopeSway-PaperRandom-v0"

@@ -229,18 +229,54 @@ def get_task(name: str) -> Task:
     return TASKS[name]
 
 
+def merged_params(registered: dict[str, Any], kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` (as Gymnasium passes them: the registered ones with the caller's over them, one level deep) with a
+    caller's ``params`` dict over the registered ``params`` instead of replacing it: ``{"l_dp": 2.0}`` on a task keeps
+    its ``c_p = 0``. A ``RopeParams`` given whole is kept as it is.
+
+    >>> merged_params({"params": {"c_p": 0.0, "l_dp": 1.0}}, {"params": {"l_dp": 2.0}})["params"]
+    {'c_p': 0.0, 'l_dp': 2.0}
+    """
+    base, given = registered.get("params"), kwargs.get("params")
+    if isinstance(base, dict) and isinstance(given, dict) and given is not base:
+        return {**kwargs, "params": {**base, **given}}
+    return kwargs
+
+
+class _Maker:
+    """The entry point of one registered id (``ropesway_gym.evaluation.tasks:make_<name>``, a string, so the spec stays
+    Gymnasium's plain kind): the env of :mod:`ropesway_gym.envs.rope_sway` or :mod:`ropesway_gym.envs.rope_sway_vector`
+    made with :func:`merged_params` of its registered kwargs."""
+
+    def __init__(self, registered: dict[str, Any], vector: bool) -> None:
+        self.registered, self.vector = registered, vector
+
+    def __call__(self, **kwargs: Any) -> Any:
+        if self.vector:
+            from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+
+            return RopeSwayVectorEnv(**merged_params(self.registered, kwargs))
+        from ropesway_gym.envs.rope_sway import RopeSwayEnv
+
+        return RopeSwayEnv(**merged_params(self.registered, kwargs))
+
+
 def register_tasks() -> None:
-    """Register every task and training family with Gymnasium as its ``gym_id`` (done by ``import ropesway_gym``)."""
+    """Register every task and training family with Gymnasium as its ``gym_id`` (done by ``import ropesway_gym``);
+    each id's entry points merge a caller's ``params`` over the registered ones (:func:`merged_params`)."""
     from gymnasium.envs.registration import register, registry
 
-    for gym_id, steps, kwargs in [*((t.gym_id, t.steps, t.env_kwargs) for t in TASKS.values()),
-                                  *((f.gym_id, f.steps, f.env_kwargs) for f in FAMILIES.values())]:  # fmt: skip
+    entries = [*((t.name, t.gym_id, t.steps, t.env_kwargs) for t in TASKS.values()),
+               *((f.name, f.gym_id, f.steps, f.env_kwargs) for f in FAMILIES.values())]  # fmt: skip
+    for name, gym_id, steps, kwargs in entries:
+        globals()[f"make_{name}"] = _Maker(copy.deepcopy(kwargs), vector=False)
+        globals()[f"make_vector_{name}"] = _Maker(copy.deepcopy(kwargs), vector=True)
         if gym_id in registry:
             continue
         register(
             id=gym_id,
-            entry_point="ropesway_gym.envs.rope_sway:RopeSwayEnv",
-            vector_entry_point="ropesway_gym.envs.rope_sway_vector:RopeSwayVectorEnv",
+            entry_point=f"{__name__}:make_{name}",
+            vector_entry_point=f"{__name__}:make_vector_{name}",
             max_episode_steps=steps,
             kwargs=copy.deepcopy(kwargs),
         )

@@ -135,7 +135,8 @@ def env_page(row: dict[str, Any]) -> str:
              "", f'env = gym.make("{env_id}")', "```", "", "## Arguments", ""]  # fmt: skip
     lines += _kwargs_table(row["kwargs"])
     lines += ["", "Every argument is a field of {py:class}`ropesway_gym.config.EnvConfig`; keyword arguments of "
-              "`gym.make` replace them."]  # fmt: skip
+              "`gym.make` replace them, except a `params` dict, which goes over the id's own (`params={\"l_dp\": 2.0}` "
+              "keeps the other rope fields above)."]  # fmt: skip
     if row["kind"] == "task":
         t = TASKS[row["name"]]
         lines += ["", "## Metric", "", f"`{t.metric}` over {t.window[0]:g}-{t.window[1]:g} s of a {t.seconds:g}-s "

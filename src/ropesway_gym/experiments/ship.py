@@ -26,7 +26,6 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import yaml
 
@@ -36,11 +35,11 @@ from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import config_and_steps, rollout
 from ropesway_gym.rl.agents import (
     PROJECT_KEYS,
-    ROPESWAY,
     is_rope_env,
     load_agent,
     make_kwargs,
     read_zoo_yaml,
+    rope_env_ids,
     run_files,
     zoo_name,
 )
@@ -64,7 +63,7 @@ def folder_env(agent_dir: Path) -> str:
     if m is None or not is_rope_env(m.group(1)):
         raise ValueError(
             f"dest={str(agent_dir)!r} is not allowed: an agent folder is named <env id>_<N>, <env id> a RopeSway env "
-            f"({', '.join(sorted(k for k, v in gym.registry.items() if v.entry_point == ROPESWAY))})"
+            f"({', '.join(sorted(rope_env_ids()))})"
         )
     return m.group(1)
 

@@ -231,18 +231,28 @@ def make_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-#: The entry point of every RopeSway id (``RopeSway-v0``, the tasks', the training families').
+#: The entry point of ``RopeSway-v0``; the tasks' and training families' ids have their own, which merge ``params``
+#: (``ropesway_gym.evaluation.tasks:make_<name>``).
 ROPESWAY = "ropesway_gym.envs.rope_sway:RopeSwayEnv"
+TASK_ENTRY = "ropesway_gym.evaluation.tasks:make_"
 
 
-def is_rope_env(env_id: str) -> bool:
-    """Whether ``env_id`` (``module:`` prefix allowed) is a registered RopeSway env."""
+def rope_env_ids() -> list[str]:
+    """Every registered RopeSway id."""
     import gymnasium as gym
 
     import ropesway_gym  # noqa: F401  (registers the envs)
 
-    name = env_id.rpartition(":")[2]
-    return name in gym.registry and gym.spec(name).entry_point == ROPESWAY
+    ours = (ROPESWAY, TASK_ENTRY)
+    return [k for k, v in gym.registry.items() if v.entry_point == ours[0] or str(v.entry_point).startswith(ours[1])]
+
+
+def is_rope_env(env_id: str) -> bool:
+    """Whether ``env_id`` (``module:`` prefix allowed) is a registered RopeSway env."""
+
+    import ropesway_gym  # noqa: F401  (registers the envs)
+
+    return env_id.rpartition(":")[2] in rope_env_ids()
 
 
 def _stats_of(model: Path) -> Path:
