@@ -496,7 +496,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             f"{'met' if zl > 1.2 * ns['value'][0] else 'missed'}; the agent's mean damping {u / 1e3:.0f} kN s/m "
             f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
         )
-    elif plant.startswith("wind"):  # issue 13: steady RMS sway at least 30% below the best passive damper's
+    elif plant.startswith("wind"):  # issue 30: at least as far below the best passive damper as the best law; 40%
         for j, task in enumerate(a["tasks"]):
             p_rms = a["references"][refs["passive"]]["value"][j]
             ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
@@ -512,8 +512,9 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
                 lines.append(
                     f"  - {LABEL[name]}: IQM {m:.3f} m [{lo:.3f}, {hi:.3f}] at {u / 1e3:.0f} kN s/m, "
                     f"{abs(100 * (1 - m / p_rms)):.0f}% {'below' if m <= p_rms else 'above'} the best passive "
-                    "damper; target 30% below, intervals apart: "
-                    f"{'met' if hi < 0.7 * p_rms else 'missed'}; {100 * (m / ref_rms[r_best] - 1):+.0f}% against "
+                    f"damper; target the best reference's {100 * (1 - ref_rms[r_best] / p_rms):.0f}% below: "
+                    f"{'met' if m <= ref_rms[r_best] else 'missed'} (IQM); stretch 40% below, intervals apart: "
+                    f"{'met' if hi < 0.6 * p_rms else 'missed'}; {100 * (m / ref_rms[r_best] - 1):+.1f}% against "
                     f"{r_best}"
                 )
     else:

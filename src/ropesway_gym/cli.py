@@ -1,5 +1,5 @@
 """The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``clone``,
-``datasets`` and ``docs`` (``ropesway <command> --help``).
+``datasets``, ``curves`` and ``docs`` (``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -123,6 +123,17 @@ def cmd_datasets(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_curves(args: argparse.Namespace) -> int:
+    """Learning curves and explained variance of training runs."""
+    from ropesway_gym.experiments import curves
+
+    try:
+        curves.run(args.runs, args.name, args.out)
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
+    return 0
+
+
 def cmd_docs(args: argparse.Namespace) -> int:
     """The README's generated blocks, the docs' generated pages, the README's picture."""
     from ropesway_gym.experiments import catalog
@@ -202,6 +213,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--clone", action="store_true", help="instead: clone the decay negative-stiffness dataset, score it")
     p.add_argument("--runs", type=Path, default=Path("runs") / "clone", help="where the clone's run folder goes")
     p.set_defaults(func=cmd_datasets)
+    p = sub.add_parser("curves", help="learning curves and the critic's explained variance of training runs",
+                       description=(__import__("ropesway_gym.experiments.curves", fromlist=["x"]).__doc__ or "")
+                       .split("\n\n")[0])  # fmt: skip
+    p.add_argument("runs", type=Path, nargs="+", metavar="RUN", help="train.py run folders")
+    p.add_argument("--name", required=True, help="the report's name: curves_<NAME>.{json,md,png}")
+    p.add_argument("--out", type=Path, default=Path("ropesway-results"), help="where the report goes")
+    p.set_defaults(func=cmd_curves)
     p = sub.add_parser("docs", help="the README's generated blocks and the documentation's generated pages",
                        description=(__import__("ropesway_gym.experiments.catalog", fromlist=["x"]).__doc__ or "")
                        .split("\n\n")[0])  # fmt: skip
