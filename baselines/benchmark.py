@@ -44,7 +44,7 @@ from ropesway_gym.config import EnvConfig, PlantKind
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import rollout
 from ropesway_gym.evaluation.stats import mean_interval
-from ropesway_gym.experiments.figures import apply_style
+from ropesway_gym.experiments.figures import apply_style, legend_below
 from ropesway_gym.experiments.stamp import git_commit as git_rev
 from ropesway_gym.experiments.stamp import machine
 
@@ -273,9 +273,9 @@ def plot_traces(results: dict[str, Any], names: list[str], dt: float, file: Path
         axes[1, j].set_ylabel("damping U (kN s/m)")
         axes[1, j].set_yscale("symlog", linthresh=1.0)
         axes[1, j].set_xlabel("t (s)")
-    axes[0, 0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(file, dpi=110)
+    legend_below(fig, axes[0, 0], ncol=4)
+    fig.savefig(file)
     plt.close(fig)
 
 
