@@ -65,3 +65,31 @@ def test_a_grid_whose_runs_failed_exits_non_zero(sweep, tmp_path: Path, monkeypa
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
     with pytest.raises(SystemExit, match=r"\['paper/ppo/s0'\] failed"):
         sweep.main(["grid", "--storage", url, "--plants", "paper", "--algos", "ppo", "--seeds", "0"])
+
+
+def test_objective_task_needs_a_task_plant(sweep, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit):
+        sweep.parse_args(["search", "--algo", "ppo", "--plant", "paper", "--objective", "task"])
+    assert "--objective task is not allowed with --plant='paper'" in capsys.readouterr().err
+    args = sweep.parse_args(["search", "--algo", "ppo", "--plant", "decay_clone_long", "--objective", "task"])
+    assert args.objective == "task"
+
+
+def test_task_value_is_the_tasks_metric_on_its_validation_seeds(sweep, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    """``--objective task`` scores the run's best model on its task's validation seeds, the benchmark's: here with the
+    law standing in for the run's model, it is the law's own zeta_eq on those seeds (and a forced task's sway counts
+    negative, to be maximised)."""
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments import bench
+    from ropesway_gym.rl import agents
+
+    b = bench.BENCH["decay_1m"]
+    law = make_reference("negative_stiffness", b.task.config)
+    monkeypatch.setattr(agents, "load_agent", lambda path, model_file=None: law)
+    monkeypatch.setattr(bench, "agent_config", lambda config, path: config)
+    value = sweep.task_value(Path("unused"), "decay_clone_long")
+    expected = float(score_task(b.task, law, b.seeds("validation")).values.mean())
+    assert value == pytest.approx(expected, rel=1e-12) and 0.006 < value < 0.008
+    with pytest.raises(SystemExit, match="not scored on a task"):
+        sweep.task_value(Path("unused"), "paper")

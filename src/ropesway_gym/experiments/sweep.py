@@ -100,9 +100,35 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         trial.set_user_attr("run_dir", str(path))
         if pruned:
             raise optuna.TrialPruned()
+        if args.objective == "task":
+            value = task_value(path, args.plant)
+            trial.set_user_attr("best_validation_return", study_spec.best_validation(path))
+            print(f"trial {sweeps.root_number(trial)}: task metric on validation seeds {value:.6g}", flush=True)
+            return value
         return study_spec.best_validation(path)
 
     return objective
+
+
+def task_value(path: Path, plant: str) -> float:
+    """``--objective task``: the run's best model scored by its plant's task (the first of
+    ``study.TASK_PLANTS[plant]``) on that task's validation seeds, the benchmark's (never its test seeds), as a value
+    to maximise: ``zeta_eq`` of a free decay, minus the sway of a forced task. Training's own validation return need
+    not follow it: on ``decay_clone_long`` two trials whose best validation returns were 2816 and 2698 (the recipe's
+    runs: 2540-2577) scored 0.95 and 0.90 of the law's ``zeta_eq`` on ``decay_1m``'s test seeds."""
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments.bench import BENCH, agent_config
+    from ropesway_gym.rl.agents import load_agent
+
+    tasks = study_spec.TASK_PLANTS.get(plant)
+    if not tasks:
+        raise SystemExit(f"--objective task is not allowed for --plant={plant!r}: it is not scored on a task")
+    b = BENCH[tasks[0]]
+    r = score_task(b.task, load_agent(path, model_file="best_model.zip"), b.seeds("validation"),
+                   agent_config(b.task.config, path))  # fmt: skip
+    values = np.where(r.terminated, np.nan, r.values)
+    mean = float(np.mean(values)) if np.all(np.isfinite(values)) else -np.inf
+    return mean if b.higher_is_better else -mean
 
 
 # ------------------------------------------------------------------------------------------------------ main
@@ -129,6 +155,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     s.add_argument("--seed", type=int, default=0, help="training seed of every trial; the sampler's seed + worker")
     s.add_argument("--worker-id", type=int, default=0, help="distinguishes the samplers of this machine's workers")
     s.add_argument("--runs", type=Path, default=ROOT / "runs" / "sweeps")
+    s.add_argument("--objective", choices=("return", "task"), default="return",
+                   help="a trial's value: its best validation return, or its task's metric on the task's validation "
+                   "seeds (task plants)")  # fmt: skip
     sub.add_parser("status", parents=[common], help="a study's trials")
     args = ap.parse_args(argv)
     if args.workers < 1:
@@ -152,6 +181,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                      f"and a run needs at least {MIN_STEPS:,}")  # fmt: skip
     if not (args.heartbeat > 0 and args.grace > args.heartbeat):
         ap.error(f"--grace={args.grace} with --heartbeat={args.heartbeat} is not allowed: need grace > heartbeat > 0")
+    if args.mode == "search" and args.objective == "task" and args.plant not in study_spec.TASK_PLANTS:
+        ap.error(f"--objective task is not allowed with --plant={args.plant!r}: it needs a plant scored on a task "
+                 f"({', '.join(study_spec.TASK_PLANTS)})")  # fmt: skip
     if args.mode == "search" and args.trials < 1:
         ap.error(f"--trials={args.trials} is not allowed: --trials must be >= 1")
     if args.study_name is None:
