@@ -154,3 +154,13 @@ def test_a_row_that_fails_is_recorded_and_the_others_are_kept(monkeypatch: pytes
     assert not np.isfinite(row["mean"])
     assert any("broken law FAILED" in s for s in said)
     assert np.isfinite(board.tasks["tiny"]["rows"]["negative stiffness"]["mean"])
+
+
+def test_an_agent_given_as_a_model_in_its_run_folder_is_that_model() -> None:
+    """``--agent NAME=RUN/<model>.zip`` runs that model of the run (``best_model.zip`` of a train.py run, the study's
+    pick) with the run's statistics and interface: here a zoo folder's own model, the same row as the folder."""
+    agent = ROOT / "agents" / "ppo" / "RopeSway-PaperRandom-v0_1"
+    board = bench.run(["tiny"], agents={"folder": str(agent), "model": str(agent / "RopeSway-PaperRandom-v0.zip")},
+                      shipped=False, progress=False, say=lambda s: None)  # fmt: skip
+    rows = board.tasks["tiny"]["rows"]
+    assert np.isfinite(rows["folder"]["mean"]) and rows["model"]["values"] == rows["folder"]["values"]

@@ -181,11 +181,18 @@ class Row:
     note: str = ""
 
 
+def _run_folder(path: str | Path) -> Path:
+    """The run folder of an agent given as a folder or as one of its models (``RUN/best_model.zip``)."""
+    p = Path(path)
+    return p.parent if p.suffix == ".zip" else p
+
+
 def agent_config(config: EnvConfig, path: str | Path) -> EnvConfig:
-    """``config`` with what the agent in ``path`` sees and does (:data:`INTERFACE`) as it was trained."""
+    """``config`` with what the agent in ``path`` (a run folder, or a model in one) sees and does
+    (:data:`INTERFACE`) as it was trained."""
     from ropesway_gym.rl.agents import run_files
 
-    trained = run_files(path).make_kwargs()
+    trained = run_files(_run_folder(path)).make_kwargs()
     return config.replace(**{k: trained[k] for k in INTERFACE if k in trained})
 
 
@@ -193,7 +200,7 @@ def agent_plant(path: str | Path) -> str:
     """The plant an agent was trained on: ``"paper"`` or ``"converged"``."""
     from ropesway_gym.rl.agents import run_files
 
-    return str(run_files(path).make_kwargs().get("plant", "paper"))
+    return str(run_files(_run_folder(path)).make_kwargs().get("plant", "paper"))
 
 
 def build(row: Row, config: EnvConfig) -> tuple[Any, EnvConfig]:
@@ -207,7 +214,8 @@ def build(row: Row, config: EnvConfig) -> tuple[Any, EnvConfig]:
     from ropesway_gym.rl.agents import load_agent
 
     cfg = agent_config(config, row.path)
-    agent = load_agent(row.path)
+    folder = _run_folder(row.path)  # RUN/best_model.zip: that model of the run, with the run's statistics
+    agent = load_agent(folder, model_file=Path(row.path).name) if folder != Path(row.path) else load_agent(row.path)
     env = RopeSwayVectorEnv(1, config=cfg)
     want, got = env.single_observation_space.shape, agent.model.observation_space.shape
     env.close()
