@@ -93,3 +93,16 @@ def test_task_value_is_the_tasks_metric_on_its_validation_seeds(sweep, monkeypat
     assert value == pytest.approx(expected, rel=1e-12) and 0.006 < value < 0.008
     with pytest.raises(SystemExit, match="not scored on a task"):
         sweep.task_value(Path("unused"), "paper")
+
+
+def test_a_resumed_search_draws_new_start_up_samples(sweep) -> None:  # type: ignore[no-untyped-def]
+    """A worker joining a study that already holds trials samples other start-up points than the first worker did
+    (a sampler seeded by the seed and the worker alone repeated them), and the same ones for the same count."""
+
+    def first_point(n_trials: int) -> float:
+        study = optuna.create_study(sampler=sweep.make_sampler(0, 0, n_trials), direction="maximize")
+        trial = study.ask()
+        return float(trial.suggest_float("x", 0.0, 1.0))
+
+    assert first_point(0) == first_point(0)
+    assert first_point(0) != first_point(3)

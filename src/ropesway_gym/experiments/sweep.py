@@ -254,9 +254,9 @@ def main(argv: list[str] | None = None) -> None:
         else:
             from ropesway_gym.rl import training as train
 
-            sampler = optuna.samplers.TPESampler(n_startup_trials=8, seed=args.seed + args.worker_id)
             pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
-            study = sweeps.open_study(args.storage, args.study_name, sampler, pruner)
+            study = sweeps.open_study(args.storage, args.study_name, make_sampler(args.seed, args.worker_id, 0), pruner)
+            study.sampler = make_sampler(args.seed, args.worker_id, len(study.trials))
             n = sweeps.search_worker(study, search_objective(args, train), args.trials, grace=args.grace,
                                      heartbeat=args.heartbeat, poll=args.poll)  # fmt: skip
             print(f"search {args.study_name!r}: {n} finished trials; best value {study.best_value:.4g}, "
@@ -264,6 +264,13 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         for p in extra:
             p.wait()
+
+
+def make_sampler(seed: int, worker_id: int, n_trials: int) -> optuna.samplers.TPESampler:
+    """TPE for a worker that joins a study holding ``n_trials`` trials: seeded by ``seed``, the worker and that count,
+    so a study resumed in a later chunk draws new start-up samples instead of repeating the first chunk's (seeded by
+    ``seed + worker_id`` alone, trials 5-7 of ``search_ppo_decay_clone_long_task`` repeated trials 0-2)."""
+    return optuna.samplers.TPESampler(n_startup_trials=8, seed=seed + worker_id + 1000 * n_trials)
 
 
 def strip_workers(argv: list[str]) -> list[str]:
