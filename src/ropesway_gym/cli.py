@@ -250,8 +250,7 @@ def main(argv: list[str] | None = None) -> int:
         train(argv[1:])
         return 0
     if argv[:1] in (["reproduce"], ["sweep"], ["ship"]):  # their own parsers, shared with their scripts
-        module = {"reproduce": "reproduce", "sweep": "sweep", "ship": "ship"}[argv[0]]
-        run = __import__(f"ropesway_gym.experiments.{module}", fromlist=["main"]).main
+        run = __import__(f"ropesway_gym.experiments.{argv[0]}", fromlist=["main"]).main
         return int(run(argv[1:]) or 0)
     args = parser().parse_args(argv)
     args.argv = argv[1:]

@@ -17,10 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ropesway_gym._checks import require
-from ropesway_gym._paths import REPO, RESULTS
+from ropesway_gym._paths import AGENTS, RESULTS
 
-#: The repository (``agents/``, ``baselines/results/`` beside ``src/``), when the package runs from a checkout.
-ROOT = REPO
 #: ``RopeSway-v0``'s line in the tables (the tasks and families describe themselves).
 DEFAULT_ID = ("RopeSway-v0", "the paper's setting: Table 1's rope, its 2-mode model, test 2 (machine room at 0.08 Hz)")
 ZOO_ALGOS = ("ppo", "sac", "tqc", "ppo_lstm")
@@ -38,7 +36,7 @@ def env_ids() -> list[dict[str, Any]]:
     about = {DEFAULT_ID[0]: ("default", DEFAULT_ID[1], "")}
     about |= {t.gym_id: ("task", t.description, t.name) for t in TASKS.values()}
     about |= {f.gym_id: ("training family", f.description, f.name) for f in FAMILIES.values()}
-    agents = ROOT / "agents"
+    agents = AGENTS
     rows = []
     for env_id, spec in gym.registry.items():
         if not env_id.startswith("RopeSway"):
@@ -111,7 +109,7 @@ def _kwargs_table(kwargs: dict[str, Any]) -> list[str]:
 def _agent_lines(env_id: str, algos: list[str]) -> list[str]:
     lines = []
     for a in algos:
-        ev = ROOT / "agents" / a / f"{env_id}_1" / "evaluation.json"
+        ev = AGENTS / a / f"{env_id}_1" / "evaluation.json"
         rec = json.loads(ev.read_text()) if ev.is_file() else {}
         returns = rec.get("returns") or []
         said = f": mean return {sum(returns) / len(returns):.2f} over seeds {rec['seeds'][0]}-{rec['seeds'][-1]}" if (

@@ -222,10 +222,9 @@ def make_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     import ropesway_gym  # noqa: F401  (registers the envs)
 
     spec = gym.spec(env_id.rpartition(":")[2])
-    kwargs = {**spec.kwargs, **env_kwargs}
-    registered, given = spec.kwargs.get("params"), env_kwargs.get("params")
-    if isinstance(registered, dict) and isinstance(given, dict):
-        kwargs["params"] = {**registered, **given}
+    from ropesway_gym.evaluation.tasks import merged_params
+
+    kwargs = merged_params(spec.kwargs, {**spec.kwargs, **env_kwargs})
     if "max_episode_steps" not in kwargs and spec.max_episode_steps is not None:
         kwargs["max_episode_steps"] = spec.max_episode_steps
     return kwargs
