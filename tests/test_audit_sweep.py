@@ -106,3 +106,19 @@ def test_a_resumed_search_draws_new_start_up_samples(sweep) -> None:  # type: ig
 
     assert first_point(0) == first_point(0)
     assert first_point(0) != first_point(3)
+
+
+def test_importances_rank_the_parameter_the_value_depends_on(sweep, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Issue 30, item 3: `status` reports Optuna's parameter importances. On a study whose value depends on ``x``
+    only, ``x`` ranks first; with fewer than MIN_IMPORTANCE_TRIALS complete trials nothing is claimed."""
+    storage = f"journal:{tmp_path / 's.journal'}"
+    study = optuna.create_study(study_name="imp", storage=sweeps.make_storage(storage),
+                                sampler=optuna.samplers.RandomSampler(seed=0))  # fmt: skip
+    objective = lambda t: (t.suggest_float("x", -1, 1) ** 2) + 1e-6 * t.suggest_float("y", -1, 1)  # noqa: E731
+    study.optimize(objective, n_trials=sweep.MIN_IMPORTANCE_TRIALS - 1)
+    assert sweep.importances(study) == {}
+    study.optimize(objective, n_trials=30)
+    imp = sweep.importances(study)
+    assert list(imp) == ["x", "y"] and imp["x"] > 0.8, imp
+    sweep.main(["status", "--storage", storage, "--study-name", "imp"])
+    assert "importance x" in capsys.readouterr().out

@@ -198,6 +198,10 @@ def spawn_workers(argv: list[str], n: int) -> list[subprocess.Popen[bytes]]:
     return [subprocess.Popen([*base, *i]) for i in ids]
 
 
+#: Complete trials below which :func:`importances` says nothing.
+MIN_IMPORTANCE_TRIALS = 4
+
+
 def status(args: argparse.Namespace) -> None:
     for prefix in ("sqlite:///", "journal:"):  # a file that is not there holds no study: say so, create nothing
         if args.storage.startswith(prefix) and not Path(args.storage[len(prefix) :]).is_file():
@@ -224,6 +228,18 @@ def status(args: argparse.Namespace) -> None:
         if "hyperparams" in best.user_attrs:
             given = (f"{k}={json.dumps(v).replace(' ', '')}" for k, v in best.user_attrs["hyperparams"].items())
             print("  train.py --hyperparams " + " ".join(given))
+    for name, value in importances(study).items():
+        print(f"  importance {name:16s} {value:.3f}")
+
+
+def importances(study: optuna.Study) -> dict[str, float]:
+    """Optuna's parameter importances of ``study``'s complete trials, largest first: PED-ANOVA (Optuna's own, needs no
+    scikit-learn; fANOVA, its default, does), empty with fewer than :data:`MIN_IMPORTANCE_TRIALS` complete trials."""
+    done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    if len(done) < MIN_IMPORTANCE_TRIALS:
+        return {}
+    evaluator = optuna.importance.PedAnovaImportanceEvaluator()
+    return {k: float(v) for k, v in optuna.importance.get_param_importances(study, evaluator=evaluator).items()}
 
 
 def main(argv: list[str] | None = None) -> None:
