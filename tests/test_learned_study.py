@@ -1,4 +1,5 @@
-"""baselines/learned_study.py: its commands, its resume rule, and its statistics on runs whose scores are known."""
+"""The learned-agents study (``ropesway study``, :mod:`ropesway_gym.experiments.study` and its ``study_runs`` and
+``study_report``): its commands, its resume rule, and its statistics on runs whose scores are known."""
 
 from __future__ import annotations
 
@@ -8,16 +9,16 @@ from typing import Any
 
 import numpy as np
 import pytest
-from script_loader import load_script
 
+from ropesway_gym._paths import AGENTS
+from ropesway_gym.evaluation import stats
 from ropesway_gym.experiments import ship
 
 pytest.importorskip("rliable")
 pytest.importorskip("stable_baselines3")
 from rliable import metrics as rm
 
-study = load_script("learned_study", "baselines/learned_study.py")
-from ropesway_gym.experiments import study as spec  # noqa: E402  (the study's design, in the package)
+from ropesway_gym.experiments import study, study_report, study_runs
 
 
 def test_probability_of_improvement_is_rliables() -> None:
@@ -26,23 +27,23 @@ def test_probability_of_improvement_is_rliables() -> None:
     for _ in range(300):
         x = rng.integers(0, 4, (int(rng.integers(1, 6)), 3)).astype(float)
         y = rng.integers(0, 4, (int(rng.integers(1, 6)), 3)).astype(float)
-        assert study.probability_of_improvement(x, y) == pytest.approx(rm.probability_of_improvement(x, y), abs=1e-12)
+        assert stats.probability_of_improvement(x, y) == pytest.approx(rm.probability_of_improvement(x, y), abs=1e-12)
     x = np.array([[1.0], [2.0], [3.0]])
-    assert study.probability_of_improvement(x, x) == 0.5
-    assert study.probability_of_improvement(x + 10, x) == 1.0
+    assert stats.probability_of_improvement(x, x) == 0.5
+    assert stats.probability_of_improvement(x + 10, x) == 1.0
 
 
 def test_train_command_resumes_only_a_run_with_checkpoints(tmp_path: Path) -> None:
-    cmd, steps = spec.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)
+    cmd, steps = study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)
     assert steps == study.BUDGETS["decay_1m"]["sac"][0] // 2
     assert cmd[cmd.index("--timesteps") + 1] == str(steps) and cmd[cmd.index("--seed") + 1] == "3"
     assert "--resume" not in cmd
     assert cmd[cmd.index("--task") + 1] == "decay_1m" and "scenario=free_random" in cmd
     hp = cmd[cmd.index("--hyperparams") + 1 :]
-    assert "n_envs=8" in hp and "net_arch=[64, 64]" in hp and f"eval_freq={steps // spec.N_VALIDATIONS}" in hp
+    assert "n_envs=8" in hp and "net_arch=[64, 64]" in hp and f"eval_freq={steps // study.N_VALIDATIONS}" in hp
     (tmp_path / "decay_1m" / "sac" / "s3" / "checkpoints" / "step_100").mkdir(parents=True)
-    assert "--resume" in spec.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)[0]
-    paper = spec.train_command(tmp_path, "paper", "ppo", 0, 1.0)[0]
+    assert "--resume" in study.train_command(tmp_path, "decay_1m", "sac", 3, 0.5)[0]
+    paper = study.train_command(tmp_path, "paper", "ppo", 0, 1.0)[0]
     assert "--task" not in paper and paper[paper.index("--env-kwargs") + 1] == "scenario=random"
 
 
@@ -54,10 +55,10 @@ def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> No
     from ropesway_gym.rl import training as train
 
     for plant in ("building", "building_converged"):
-        cmd = spec.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
+        cmd = study.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
         assert "--task" not in cmd
         kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-        assert kv == spec.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
+        assert kv == study.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
         tests = study.test_tasks(plant)
         assert set(tests) == {"building_random", "building_heldout", "disturbed_ood"}
         for config, _, seeds in tests.values():
@@ -70,9 +71,9 @@ def test_scores_are_higher_for_better_policies_even_where_passive_hurts() -> Non
     with less sway than no damping scores above 0 on both."""
     ep = lambda v: {"value": [v] * 4, "damping": [0.0] * 4}  # noqa: E731
     refs = {"passive": "p", "tests": {"zero": {"a": ep(1.0), "b": ep(0.2)}, "p": {"a": ep(0.5), "b": ep(0.4)}}}
-    assert study.normalise("paper", refs, np.array([0.5, 0.4])) == pytest.approx([1.0, -1.0])
-    assert np.all(study.normalise("building", refs, np.array([0.9, 0.15])) > 0)
-    assert study.normalise("decay_1m", {"passive": "p", "tests": {"zero": {"a": ep(0.0)}, "p": {"a": ep(2.0)}}},
+    assert study_report.normalise("paper", refs, np.array([0.5, 0.4])) == pytest.approx([1.0, -1.0])
+    assert np.all(study_report.normalise("building", refs, np.array([0.9, 0.15])) > 0)
+    assert study_report.normalise("decay_1m", {"passive": "p", "tests": {"zero": {"a": ep(0.0)}, "p": {"a": ep(2.0)}}},
                            np.array([1.0])) == pytest.approx([0.5])  # fmt: skip
 
 
@@ -110,7 +111,6 @@ def fake_run(seed: int, zeta: float, damping: float) -> dict[str, Any]:
 
 
 def test_analyse_gives_known_aggregates_and_the_targets_follow_them(tmp_path: Path, monkeypatch: Any) -> None:
-    monkeypatch.setattr(study, "REPS", 200)  # the point estimates do not depend on it
     refs = fake_refs()
     strong = [0.0080, 0.0085, 0.0090, 0.0095, 0.0200]  # 4x-10x passive, above 1.2 x negative stiffness
     weak = [0.0010, 0.0020, 0.0030, 0.0040, 0.0050]
@@ -118,7 +118,7 @@ def test_analyse_gives_known_aggregates_and_the_targets_follow_them(tmp_path: Pa
         "sac": [fake_run(s, z, 1e5) for s, z in enumerate(strong)],
         "ppo": [fake_run(s, z, 1e4) for s, z in enumerate(weak)],
     }
-    a = study.analyse("decay_1m", refs, runs)
+    a = study_report.analyse("decay_1m", refs, runs, reps=200)  # the point estimates do not depend on reps
     sac, ppo = a["algorithms"]["sac"], a["algorithms"]["ppo"]
     # IQM of 5 runs: the mean of the middle 3 (rliable trims 25% each side).
     assert sac["score"]["iqm"][0] == pytest.approx(np.mean(strong[1:4]) / 0.002)
@@ -128,13 +128,13 @@ def test_analyse_gives_known_aggregates_and_the_targets_follow_them(tmp_path: Pa
     assert ppo["improvement"][refs["passive"]][0] == pytest.approx(0.5 * 0.2 + 3 / 5)  # one tie, three above
     assert sac["improvement"]["ppo"][0] == 1.0
     assert a["curves"]["ppo"]["iqm"][:2] == pytest.approx([0.0, 0.5])  # validation returns normalised
-    lines = study.targets("decay_1m", a, refs)
+    lines = study_report.targets("decay_1m", a, refs)
     assert "SAC" in lines[0] and "target 3x: met" in lines[0] and "intervals apart: met" in lines[1]
     # Only the weak runs: every target is missed, and the report says so.
-    b = study.analyse("decay_1m", refs, {"ppo": runs["ppo"]})
-    lines = study.targets("decay_1m", b, refs)
+    b = study_report.analyse("decay_1m", refs, {"ppo": runs["ppo"]}, reps=200)
+    lines = study_report.targets("decay_1m", b, refs)
     assert "target 3x: missed" in lines[0] and "intervals apart: missed" in lines[1]
-    study.plot("decay_1m", a, refs, tmp_path / "f.png")
+    study_report.plot("decay_1m", a, refs, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 10_000
     json.dumps(a)  # the json report can hold it
 
@@ -143,9 +143,9 @@ def test_intervals_are_the_same_every_time() -> None:
     """Same scores, same intervals: the bootstrap is seeded (rliable itself draws from numpy's global generator)."""
     x = {"a": np.array([[1.0], [2.0], [3.0], [4.0], [9.0]])}
     iqm = lambda v: np.array([rm.aggregate_iqm(v), rm.aggregate_mean(v)])  # noqa: E731
-    first = study.interval(x, iqm)[1]["a"]
+    first = stats.interval(x, iqm)[1]["a"]
     np.random.seed(123)  # noqa: NPY002  (whatever the global state was)
-    assert np.array_equal(study.interval(x, iqm)[1]["a"], first)
+    assert np.array_equal(stats.interval(x, iqm)[1]["a"], first)
     assert first[0, 1] < first[1, 1]  # a real interval, not a point
 
 
@@ -157,20 +157,25 @@ def test_a_finished_run_leaves_a_record_the_study_goes_on_from(tmp_path: Path, m
     steps = study.budget("car_trip", "sac", 1.0)
     path = study.run_dir(args.runs, "car_trip", "sac", 2)
     path.mkdir(parents=True)
-    assert not study.finished(args, "car_trip", "sac", 2) and study.run_result(args, "car_trip", "sac", 2) is None
+    assert (
+        not study_runs.finished(args, "car_trip", "sac", 2)
+        and study_runs.run_result(args, "car_trip", "sac", 2) is None
+    )
     (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 60.0}) + "\n")
     fake = fake_run(2, 0.2, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}
-    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: dict(fake))
-    ev = study.run_result(args, "car_trip", "sac", 2)
+    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, plant: dict(fake))
+    ev = study_runs.run_result(args, "car_trip", "sac", 2)
     assert ev is not None and ev["seed"] == 2 and ev["path"] == "car_trip/sac/s2"
-    rec = study.record_path(args.records, "car_trip", "sac", 2)
+    rec = study_runs.record_path(args.records, "car_trip", "sac", 2)
     assert json.loads(rec.read_text()) == ev
     (path / "train_time.txt").unlink()
-    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: pytest.fail("a recorded run is not evaluated again"))
-    assert study.finished(args, "car_trip", "sac", 2) and study.collect(args, "car_trip") == {"sac": [ev]}
-    assert not study.finished(study.parse_args([*sys_args(args), "--budget-scale", "2"]), "car_trip", "sac", 2)
+    monkeypatch.setattr(
+        study_runs, "evaluate_run", lambda p, plant: pytest.fail("a recorded run is not evaluated again")
+    )
+    assert study_runs.finished(args, "car_trip", "sac", 2) and study_report.collect(args, "car_trip") == {"sac": [ev]}
+    assert not study_runs.finished(study.parse_args([*sys_args(args), "--budget-scale", "2"]), "car_trip", "sac", 2)
     rec.write_text(json.dumps(ev | {"version": study.EVAL_VERSION - 1}))
-    assert not study.finished(args, "car_trip", "sac", 2)
+    assert not study_runs.finished(args, "car_trip", "sac", 2)
 
 
 def sys_args(args: Any) -> list[str]:
@@ -180,17 +185,18 @@ def sys_args(args: Any) -> list[str]:
 def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, monkeypatch: Any) -> None:
     """Runs from before the records: the report carries the plant's last analysis over, says so, and evaluates
     nothing; a plant with neither runs nor an analysis is left out."""
-    monkeypatch.setattr(study, "REPS", 200)
     refs = fake_refs()
-    a = study.analyse("decay_1m", refs, {"sac": [fake_run(s, 0.004 + 0.001 * s, 1e5) for s in range(3)]})
+    a = study_report.analyse(
+        "decay_1m", refs, {"sac": [fake_run(s, 0.004 + 0.001 * s, 1e5) for s in range(3)]}, reps=200
+    )
     out = tmp_path / "out"
     out.mkdir()
     previous = {"git": "abc1234", "plants": {"decay_1m": a}, "references": {"decay_1m": refs}}
     (out / "learned_study.json").write_text(json.dumps(previous))
-    monkeypatch.setattr(study, "evaluate_references", lambda *x: pytest.fail("nothing to evaluate"))
+    monkeypatch.setattr(study_report, "evaluate_references", lambda *x: pytest.fail("nothing to evaluate"))
     args = study.parse_args(["--plants", "decay_1m", "paper", "--algos", "sac", "--runs", str(tmp_path / "runs"),
-                             "--records", str(tmp_path / "rec"), "--out", str(out)])  # fmt: skip
-    results = study.report_all(args)
+                             "--records", str(tmp_path / "rec"), "--out", str(out), "--reps", "200"])  # fmt: skip
+    results = study_report.report_all(args)
     assert list(results["plants"]) == ["decay_1m"]  # paper: neither runs nor an analysis to carry, left out
     assert results["plants"]["decay_1m"]["carried_from"] == "abc1234"
     assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
@@ -198,7 +204,7 @@ def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, m
     assert "Carried over from the report of git abc1234" in md and "| SAC | 3 |" in md
     # A call on other plants keeps this one as it is.
     args.plants = ["paper"]
-    assert study.report_all(args)["plants"]["decay_1m"] == results["plants"]["decay_1m"]
+    assert study_report.report_all(args)["plants"]["decay_1m"] == results["plants"]["decay_1m"]
 
 
 def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) -> None:
@@ -210,9 +216,9 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     from ropesway_gym.evaluation.episodes import rollout
     from ropesway_gym.rl import training as train
 
-    cmd = spec.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
+    cmd = study.train_command(tmp_path, "building_variants", "sac", 0, 1.0)[0]
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-    assert kv == spec.TRAIN_ON["building_variants"]
+    assert kv == study.TRAIN_ON["building_variants"]
     config = EnvConfig(**kv)
     ropes = config.rope_variants
     assert ropes is not None and len(ropes) == 16 and len({(r.l, r.c_p, r.m_e) for r in ropes}) == 16
@@ -237,10 +243,10 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     from ropesway_gym.evaluation.tasks import LOW_C_P, get_task
     from ropesway_gym.rl import training as train
 
-    cmd = spec.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
+    cmd = study.train_command(tmp_path, "wind", "tqc", 0, 1.0)[0]
     assert cmd[cmd.index("--task") + 1] == "wind_1200s"
     kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-    assert kv == spec.TRAIN_ON["wind"]
+    assert kv == study.TRAIN_ON["wind"]
     kwargs = study.train_env_kwargs("wind")
     assert kwargs.pop("max_episode_steps") == 3000
     config = EnvConfig(**kwargs)
@@ -252,44 +258,44 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     for name, (c, steps, seeds) in tests.items():
         assert c == get_task(name).config and steps == 12_000 and len(seeds) == 10 and min(seeds) >= 1_000_000
         assert c.noise_level_range is None and c.delay_steps_range is None and c.rope_variants is None
-    assert study.lower_is_better("wind") and not study.lower_is_better("decay_1m")
-    assert study.strongest("wind") == "negative stiffness"
+    assert study_report.lower_is_better("wind") and not study_report.lower_is_better("decay_1m")
+    assert study_report.strongest("wind") == "negative stiffness"
     # wind_estimate: the same tasks and training, the agents observing the observer's estimates in both
-    assert spec.TRAIN_ON["wind_estimate"] == {**spec.TRAIN_ON["wind"], "estimate": True}
+    assert study.TRAIN_ON["wind_estimate"] == {**study.TRAIN_ON["wind"], "estimate": True}
     for name, (c, _, _) in study.test_tasks("wind_estimate").items():
         assert c == get_task(name).config.replace(estimate=True)
     # decay_estimate: decay_1m's training and test, with the estimates; both keep the plain plants' references
-    assert spec.TRAIN_ON["decay_estimate"] == {**spec.TRAIN_ON["decay_1m"], "estimate": True}
+    assert study.TRAIN_ON["decay_estimate"] == {**study.TRAIN_ON["decay_1m"], "estimate": True}
     ((c, steps, seeds),) = study.test_tasks("decay_estimate").values()
     assert (
         c == get_task("decay_1m").config.replace(estimate=True) and seeds == study.test_tasks("decay_1m")["decay_1m"][2]
     )
     # decay_residual: decay_estimate's, the action a residual on negative stiffness
-    assert spec.TRAIN_ON["decay_residual"] == {**spec.TRAIN_ON["decay_estimate"], "residual": True}
+    assert study.TRAIN_ON["decay_residual"] == {**study.TRAIN_ON["decay_estimate"], "residual": True}
     ((c, _, seeds),) = study.test_tasks("decay_residual").values()
     assert c == get_task("decay_1m").config.replace(estimate=True, residual=True)
     assert seeds == study.test_tasks("decay_1m")["decay_1m"][2]
     # decay_long: decay_estimate's on the task's 600 s
-    assert spec.TRAIN_ON["decay_long"] == {**spec.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
+    assert study.TRAIN_ON["decay_long"] == {**study.TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
-    long = {**spec.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
-    assert spec.TRAIN_ON["decay_residual_long"] == long
+    long = {**study.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
+    assert study.TRAIN_ON["decay_residual_long"] == long
     same = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
-    assert study.SAME_REFERENCES == same
+    assert study_runs.SAME_REFERENCES == same
 
 
-@pytest.mark.parametrize("plant", sorted(study.SHIP_AS))
+@pytest.mark.parametrize("plant", sorted(study_runs.SHIP_AS))
 def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the
     plant's training kwargs is the env the runs train (``write_zoo_files``' check), and no two plants share one."""
-    env_id = ship.folder_env(Path("agents") / "ppo" / study.SHIP_AS[plant])
+    env_id = ship.folder_env(Path("agents") / "ppo" / study_runs.SHIP_AS[plant])
     assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(plant))
-    assert list(study.SHIP_AS.values()).count(study.SHIP_AS[plant]) == 1
+    assert list(study_runs.SHIP_AS.values()).count(study_runs.SHIP_AS[plant]) == 1
 
 
 def test_every_plant_ships_or_says_why_not() -> None:
-    assert set(study.SHIP_AS) | set(study.NOT_SHIPPED) == set(study.PLANTS)
-    assert not set(study.SHIP_AS) & set(study.NOT_SHIPPED)
+    assert set(study_runs.SHIP_AS) | set(study.NOT_SHIPPED) == set(study.PLANTS)
+    assert not set(study_runs.SHIP_AS) & set(study.NOT_SHIPPED)
 
 
 def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypatch: Any) -> None:
@@ -300,7 +306,7 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
     base += ["--plants", "decay_1m", "--algos", "sac"]
     steps = study.budget("decay_1m", "sac", 1.0)
     for seed, zeta in ((0, 0.002), (1, 0.004)):  # s1 has the higher validation return
-        rec = study.record_path(tmp_path / "rec", "decay_1m", "sac", seed)
+        rec = study_runs.record_path(tmp_path / "rec", "decay_1m", "sac", seed)
         rec.parent.mkdir(parents=True, exist_ok=True)
         rec.write_text(json.dumps(fake_run(seed, zeta, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}))
     trained: list[int] = []
@@ -313,16 +319,16 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
         (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 1.0}) + "\n")
         return f"{plant}/{algo}/s{seed}", 1.0, "done; validation ..."
 
-    monkeypatch.setattr(study, "train_one", train_one)
-    monkeypatch.setattr(study, "shipped_seed", lambda dest: None)
-    monkeypatch.setattr(study, "evaluate_run", lambda p, plant: fake_run(1, 0.004, 1e4))
-    monkeypatch.setattr(study.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
-    study.ship_best(study.parse_args(base))
+    monkeypatch.setattr(study_runs, "train_one", train_one)
+    monkeypatch.setattr(study_runs, "shipped_seed", lambda dest: None)
+    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, plant: fake_run(1, 0.004, 1e4))
+    monkeypatch.setattr(study_runs.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
+    study_runs.ship_best(study.parse_args(base))
     assert trained == [] and shipped == []
-    study.ship_best(study.parse_args([*base, "--retrain"]))
+    study_runs.ship_best(study.parse_args([*base, "--retrain"]))
     assert trained == [1] and len(shipped) == 1
     assert shipped[0][-2:] == [str(study.run_dir(tmp_path / "runs", "decay_1m", "sac", 1)),
-                               str(study.ROOT / "agents" / "sac" / study.SHIP_AS["decay_1m"])]  # fmt: skip
+                               str(AGENTS / "sac" / study_runs.SHIP_AS["decay_1m"])]  # fmt: skip
 
 
 def test_every_shipped_plant_trains_on_its_registered_family() -> None:
@@ -335,3 +341,16 @@ def test_every_shipped_plant_trains_on_its_registered_family() -> None:
         f = FAMILIES[family]
         assert make_kwargs("RopeSway-v0", study.train_env_kwargs(plant)) == f.make_kwargs(), plant
         assert make_kwargs(f.gym_id, {}) == f.make_kwargs()
+
+
+def test_the_command_refuses_what_it_cannot_do(capsys: Any) -> None:
+    """``ropesway study``'s arguments: no jobs, no budget or no bootstrap replications are refused, naming the flag
+    and its value (``--reps`` reaches the report's intervals, which refuse it too)."""
+    for flag in ("--jobs", "--budget-scale", "--reps"):
+        with pytest.raises(SystemExit):
+            study.parse_args([flag, "0"])
+        err = capsys.readouterr().err
+        assert f"error: {flag}=0" in err and f"is not allowed: {flag} must be" in err
+    assert study.parse_args(["--reps", "50"]).reps == 50 and study.parse_args([]).reps == stats.REPS
+    with pytest.raises(ValueError, match="reps=0 is not allowed"):
+        stats.interval({"a": np.ones((3, 1))}, np.mean, reps=0)

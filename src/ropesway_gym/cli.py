@@ -1,5 +1,5 @@
-"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``clone``,
-``datasets``, ``curves`` and ``docs`` (``ropesway <command> --help``).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``study``,
+``clone``, ``datasets``, ``curves`` and ``docs`` (``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -239,6 +239,9 @@ def parser() -> argparse.ArgumentParser:
     )
     sub.add_parser("reproduce", add_help=False,
                    help="the paper's section 4 reproduced (ropesway_gym.experiments.reproduce)")  # fmt: skip
+    sub.add_parser("study", add_help=False,
+                   help="the learned-agents study: seeds x algorithms x plants, rliable's aggregates over runs "
+                   "(ropesway_gym.experiments.study)")  # fmt: skip
     return ap
 
 
@@ -249,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
 
         train(argv[1:])
         return 0
-    if argv[:1] in (["reproduce"], ["sweep"], ["ship"]):  # their own parsers, shared with their scripts
+    if argv[:1] in (["reproduce"], ["sweep"], ["ship"], ["study"]):  # their own parsers, shared with their scripts
         run = __import__(f"ropesway_gym.experiments.{argv[0]}", fromlist=["main"]).main
         return int(run(argv[1:]) or 0)
     args = parser().parse_args(argv)

@@ -1,6 +1,71 @@
-"""The learned-agents study's design: its set-ups ("plants"), their training families and budgets, run folders,
-the training command of one run, and the held-out test episodes; ``baselines/learned_study.py`` trains, evaluates
-and reports the runs, ``sweep.py`` drives the same runs as Optuna trials.
+"""The learned-agents study: several training seeds per algorithm on each plant, scored against the classical
+references with the aggregate statistics of Agarwal et al. (2021, "Deep RL at the edge of the statistical
+precipice"; the ``rliable`` library).
+
+Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--seeds`` (default 0-4). Plants:
+
+- ``decay_1m``: the converged rope's free decay with ``c_p = 0`` and the damper 1 m above the car
+  (``ropesway_gym.evaluation.tasks``), where the damper is the only damping; trained with ``train.py --task
+  decay_1m`` on
+  random free decays of that rope (:data:`TRAIN_ON`), scored on the task's own episodes.
+- ``paper``: the 2-mode paper plant on the ``random`` scenario, as the shipped agents.
+- ``building`` and ``building_converged``: the paper plant and the converged plant (200 elements) on the building
+  families (``ropesway_gym.excitation.building``): trained on ``building_random`` with the sensor noise level (0.5-2
+  cm) and
+  the actuator delay (3-8 samples) randomised per episode, scored on held-out seeds of ``building_random``, on
+  ``building_heldout`` and on ``disturbed_ood``, under the nominal noise and delay.
+- ``building_variants``: the paper plant on ``building_random`` with the rope randomised too (16 ropes,
+  ``ROPES_TRAIN``: the car's floor, the rope's damping, the car's mass), scored on held-out ropes
+  (``building_random_ropes``, :data:`ROPES_TEST`) and on the nominal rope's building suite.
+- ``car_trip``: the paper plant with the car travelling through the resonant length (``scenario="car_trip"``,
+  ``ropesway_gym.physics.moving_plant``), noise and delay randomised as the building's, scored on held-out trips.
+- ``wind``: the converged rope under sustained wind sway of a building tuned to it, ``c_p = 0`` and low (the tasks
+  ``wind_1200s`` and ``wind_lowcp_1200s``, scored by the steady RMS sway over their last 400 s); trained on 300-s
+  ``wind_random`` episodes of both ropes, noise and delay randomised as the building's.
+- ``wind_estimate``, ``decay_estimate``: ``wind`` and ``decay_1m``, the agents observing also what the observer laws
+  act on (``estimate=True``: the Kalman estimates of the damper point and the first mode,
+  :class:`ropesway_gym.control.observer.ObserverFeatures`).
+- ``decay_residual``: ``decay_estimate`` with the action a residual on the clipped negative-stiffness law those
+  estimates give (``residual=True``: the env adds the agent's action to the law's in normalised units, so the zero
+  action is the law): can learning improve on the best classical reference rather than rediscover it?
+- ``decay_long``, ``decay_residual_long``: ``decay_estimate`` and ``decay_residual`` on 600-s training episodes,
+  the task's length (:data:`TRAIN_ON`); ``decay_residual_gamma``: ``decay_residual_long`` with a discount of 0.999
+  (:data:`BUDGETS`).
+
+Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
+recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
+that is complete is skipped; an interrupted one resumes from its newest checkpoint set (``train.py --resume``),
+so the study runs in chunks: run the same command again. ``--budget-scale`` multiplies every budget (a finished
+run then extends). Each run that finishes is evaluated at once into its record,
+``baselines/results/learned_study_runs/<plant>/<algo>/s<seed>.json`` (``--records``; committed, unlike the run
+directories): a run with a record counts as finished, so a study whose sessions end, or that is spread over
+machines, goes on from the committed records, and the report is regenerated from them.
+
+Evaluation and report (also alone with ``--report-only``): every finished run's ``best_model`` (picked by its
+validation return, seeds 10000+) is scored on held-out episodes (seeds >= 1_000_000) by the task's metric;
+scores are normalised, 0 = no damping and the best passive damper's difference from it the unit (+1 where it
+helps, -1 where it is worse than no damping); per algorithm, the IQM and mean over runs
+with stratified bootstrap 95% intervals, the probability of improvement over each reference, performance
+profiles and sample-efficiency curves (validation returns, normalised the same way). Writes
+``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``.
+
+    ropesway study [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4] [--jobs 2]
+                   [--runs runs/study] [--budget-scale 1] [--report-only] [--no-report] [--ship] [--reps 2000]
+                   [--out DIR]
+
+(``python baselines/learned_study.py`` is the same command.) ``--ship`` copies the best run (by validation return)
+of each plant and algorithm to ``agents/<algo>/`` (:data:`~ropesway_gym.experiments.study_runs.SHIP_AS`) with
+``ropesway ship``; while training, as each run finishes. A best run of which only the record is left (its directory
+on another machine, or lost) is trained again first with ``--retrain``. A plant with no runs or records (runs that
+predate the records) keeps its last report's analysis, marked as carried over, and so do the plants a ``--plants``
+subset leaves out.
+
+This module is the study's design: its set-ups ("plants"), their training families and budgets, run folders, the
+training command of one run, the held-out test episodes, and the command (:func:`main`).
+:mod:`~ropesway_gym.experiments.study_runs` trains the runs, evaluates them and the references into the records
+and ships the best; :mod:`~ropesway_gym.experiments.study_report` aggregates them (the statistics of
+:mod:`~ropesway_gym.evaluation.stats`) into the report and its figures; ``sweep.py`` drives the same runs as Optuna
+trials.
 
 A run is ``ropesway train`` (:mod:`ropesway_gym.rl.training`) with a plant's budget (:data:`BUDGETS`: env steps and
 overrides of the algorithm's yml) in ``<runs>/<plant>/<algo>/s<seed>/``.
@@ -8,7 +73,9 @@ overrides of the algorithm's yml) in ``<runs>/<plant>/<algo>/s<seed>/``.
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -17,7 +84,9 @@ from typing import Any
 
 import numpy as np
 
-from ropesway_gym._paths import REPO
+from ropesway_gym._paths import REPO, RESULTS
+from ropesway_gym.config import EnvConfig
+from ropesway_gym.evaluation.stats import REPS
 from ropesway_gym.evaluation.tasks import RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
 
 #: The repository (its ``agents/hyperparams`` are the runs' yml; runs start there).
@@ -64,6 +133,8 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "wind_clone_long": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
+#: How the report and the figures name an algorithm.
+LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 
 #: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
 #: takes ~6 min on one core of this 2-core machine: on-policy algorithms by env steps (the native vector env),
@@ -339,3 +410,74 @@ EVAL_VERSION = 1
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
 NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", *INIT_FROM)
+
+
+def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:
+    """The held-out test episodes of a plant: name -> (config, steps, seeds)."""
+    if plant in SCENARIO_PLANTS:
+        return {
+            name: (
+                EnvConfig(**TASK_KWARGS.get(name, {"scenario": name}), **SCENARIO_PLANTS[plant]),
+                None,
+                list(range(seed, seed + n)),
+            )
+            for name, (seed, n) in SUITES[plant][0].items()
+        }
+    seed, n = TASK_TESTS[plant]
+    kw = TASK_PLANT_KWARGS.get(plant, {})
+    return {
+        name: (get_task(name).config.replace(**kw), get_task(name).steps, list(range(seed, seed + n)))
+        for name in TASK_PLANTS[plant]
+    }
+
+
+# ------------------------------------------------------------------------------------------- the command
+#: Where the study keeps what outlives the machine that trained it (committed): per finished run, its evaluation
+#: (``<records>/<plant>/<algo>/s<seed>.json``: held-out test scores and validation curve), and per plant the
+#: references' (``references.json``). Run directories (``--runs``: models, checkpoints, logs) are not committed; a
+#: run with a record counts as finished, so a study spread over machines or sessions goes on from the records.
+RECORDS = RESULTS / "learned_study_runs"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """``ropesway study``'s arguments (``python baselines/learned_study.py``'s)."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
+    ap.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
+    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                    help="training runs at a time (default: 2)")  # fmt: skip
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
+    ap.add_argument("--records", type=Path, default=RECORDS, help="the runs' and references' evaluations (committed)")
+    ap.add_argument("--budget-scale", type=float, default=1.0)
+    ap.add_argument("--report-only", action="store_true", help="evaluate finished runs and write the report")
+    ap.add_argument("--no-report", action="store_true", help="train only")
+    ap.add_argument("--out", type=Path, default=RESULTS, help="where the report and its figures are written")
+    ap.add_argument("--ship", action="store_true", help="ship the best run per plant and algorithm (agents/)")
+    ap.add_argument("--retrain", action="store_true", help="with --ship: train a best run that is only a record")
+    ap.add_argument("--reps", type=int, default=REPS, help="bootstrap replications of the intervals")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs={args.jobs} is not allowed: --jobs must be >= 1")
+    if not args.budget_scale > 0:
+        ap.error(f"--budget-scale={args.budget_scale} is not allowed: --budget-scale must be > 0")
+    if args.reps < 1:
+        ap.error(f"--reps={args.reps} is not allowed: --reps must be >= 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``ropesway study``: train the runs not finished, then write the report, then ship (as the flags say)."""
+    import torch
+
+    from ropesway_gym.experiments.study_report import report_all
+    from ropesway_gym.experiments.study_runs import ship_best, train_all
+
+    args = parse_args(argv)
+    torch.set_num_threads(1)  # small networks, batches of 10-20 episodes: more threads only spin on 2 cores
+    if not args.report_only:
+        train_all(args)
+    if not args.no_report:
+        report_all(args)
+    if args.ship:
+        ship_best(args)
