@@ -5,10 +5,10 @@ For each policy it prints
 
 - its return on the learned study's validation episodes of a plant (``--plant``, default ``decay_estimate``:
   200-s random free decays, ``reward="decay_rate"``), with the default effort term and without it;
-- on the task's own held-out episodes (600 s from the paper's test-1 start; ``learned_study.DECAY_TEST``'s first
-  ``--episodes`` seeds), the energy's decay rate per decision (the ``decay_rate`` reward without the effort term: a
-  first-mode damping ratio in percent) averaged over the segments ``--segments`` (s), and ``zeta_eq``, the task's
-  score (the first mode's envelope over 50-550 s).
+- on the task's own held-out episodes (600 s from the paper's test-1 start; the first ``--episodes`` seeds of
+  ``ropesway_gym.experiments.study.DECAY_TEST``), the energy's decay rate per decision (the ``decay_rate`` reward
+  without the effort term: a first-mode damping ratio in percent) averaged over the segments ``--segments`` (s), and
+  ``zeta_eq``, the task's score (the first mode's envelope over 50-550 s).
 
 Policies: the references ``negative_stiffness`` and ``best passive`` (the task's optimal constant damper), and any
 agent directories given (``load_agent``; a run directory's ``best_model.zip``, as the study scores it; an agent

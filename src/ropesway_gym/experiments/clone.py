@@ -117,7 +117,8 @@ def score(
 
 def passive_damping(task: str) -> float:
     """The best passive damper of ``task``'s rope (N s/m): the exact optimum of its first mode, the study's
-    (``baselines/learned_study.py``; on the wind tasks also the best constant on their tuning seeds)."""
+    (:func:`ropesway_gym.experiments.study_runs.evaluate_references`; on the wind tasks also the best constant on
+    their tuning seeds)."""
     from ropesway_gym.config import plant_model
     from ropesway_gym.experiments.bench import BENCH
 

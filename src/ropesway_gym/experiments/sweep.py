@@ -5,9 +5,9 @@
     ropesway sweep status [--study-name NAME]                     # what a study holds; the best search trial
     common: [--storage URL] [--study-name NAME] [--workers N] [--budget-scale X]
 
-``grid`` trains the runs of the learned-agents study (``baselines/learned_study.py``: its budgets, training
-distributions and run directories ``<runs>/<plant>/<algo>/s<seed>``), each once, as the trials of one study;
-``learned_study.py --report-only`` then evaluates them and writes the rliable tables. ``search`` tunes one
+``grid`` trains the runs of the learned-agents study (``ropesway study``, :mod:`~ropesway_gym.experiments.study`: its
+budgets, training distributions and run directories ``<runs>/<plant>/<algo>/s<seed>``), each once, as the trials of
+one study; ``ropesway study --report-only`` then evaluates them and writes the rliable tables. ``search`` tunes one
 algorithm on one plant's training distribution: TPE proposes hyperparameters (:data:`SPACES`, over the study's
 own settings for that plant), a median pruner stops trials whose validation return falls below the median of
 earlier trials at the same step, and a trial's value is its best validation return (train.py's fixed
@@ -247,7 +247,7 @@ def main(argv: list[str] | None = None) -> None:
                                        poll=args.poll)  # fmt: skip
             n = sum(bool(s.get("COMPLETE")) for s in final.values())
             print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
-                  f"python baselines/learned_study.py --report-only --runs {args.runs}")  # fmt: skip
+                  f"ropesway study --report-only --runs {args.runs}")  # fmt: skip
             if n < len(final):  # the others failed their last attempt
                 failed = sorted(r for r, s in final.items() if not s.get("COMPLETE"))
                 raise SystemExit(f"grid {args.study_name!r}: {failed} failed (status: ropesway sweep status)")
