@@ -47,7 +47,7 @@ scores are normalised, 0 = no damping and the best passive damper's difference f
 helps, -1 where it is worse than no damping); per algorithm, the IQM and mean over runs
 with stratified bootstrap 95% intervals, the probability of improvement over each reference, performance
 profiles and sample-efficiency curves (validation returns, normalised the same way). Writes
-``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``.
+``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``::
 
     ropesway study [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4] [--jobs 2]
                    [--runs runs/study] [--budget-scale 1] [--report-only] [--no-report] [--ship] [--reps 2000]
