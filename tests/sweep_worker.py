@@ -19,7 +19,7 @@ from pathlib import Path
 
 import optuna
 
-from ropesway_gym.rl import sweeps
+from ropesway_gym.rl import trials
 
 BEAT = {"heartbeat": 0.5, "grace": 5.0, "poll": 0.2}
 
@@ -43,9 +43,9 @@ def main() -> None:
 
         return run
 
-    study = sweeps.open_study(storage, name, optuna.samplers.RandomSampler(seed=len(sys.argv)))
+    study = trials.open_study(storage, name, optuna.samplers.RandomSampler(seed=len(sys.argv)))
     if mode == "grid":
-        sweeps.grid_worker(study, {f"r{k}": job(k) for k in range(n)}, **BEAT)
+        trials.grid_worker(study, {f"r{k}": job(k) for k in range(n)}, **BEAT)
     else:
 
         def objective(trial: optuna.Trial) -> float:
@@ -54,7 +54,7 @@ def main() -> None:
             time.sleep(0.2)
             return -x * x
 
-        sweeps.search_worker(study, objective, n, **BEAT)
+        trials.search_worker(study, objective, n, **BEAT)
 
 
 if __name__ == "__main__":

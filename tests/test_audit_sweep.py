@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 optuna = pytest.importorskip("optuna")
-from ropesway_gym.rl import sweeps  # noqa: E402
+from ropesway_gym.rl import trials  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +47,7 @@ def test_status_of_a_missing_file_creates_nothing(sweep, tmp_path: Path) -> None
 def test_status_of_an_unknown_study_lists_the_known_ones(sweep, tmp_path: Path) -> None:
     """Weak spot: status on an unknown study was a raw KeyError."""
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
-    optuna.create_study(study_name="mine", storage=sweeps.make_storage(url))
+    optuna.create_study(study_name="mine", storage=trials.make_storage(url))
     with pytest.raises(SystemExit, match=r"--study-name='nope' is not allowed: .* holds \['mine'\]"):
         sweep.main(["status", "--storage", url, "--study-name", "nope"])
 
@@ -56,12 +56,12 @@ def test_a_bad_storage_url_is_refused_at_once() -> None:
     """Weak spot: a bogus storage URL took 16 s (ten retries) to fail."""
     t0 = time.perf_counter()
     with pytest.raises(ValueError, match=r"storage='nosuch://host/db' is not allowed: NoSuchModuleError"):
-        sweeps.make_storage("nosuch://host/db")
+        trials.make_storage("nosuch://host/db")
     assert time.perf_counter() - t0 < 5
 
 
 def test_a_grid_whose_runs_failed_exits_non_zero(sweep, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(sweep.sweeps, "grid_worker", lambda *a, **k: {"paper/ppo/s0": {"FAIL": 3}})
+    monkeypatch.setattr(sweep.trials, "grid_worker", lambda *a, **k: {"paper/ppo/s0": {"FAIL": 3}})
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
     with pytest.raises(SystemExit, match=r"\['paper/ppo/s0'\] failed"):
         sweep.main(["grid", "--storage", url, "--plants", "paper", "--algos", "ppo", "--seeds", "0"])
@@ -112,7 +112,7 @@ def test_importances_rank_the_parameter_the_value_depends_on(sweep, tmp_path: Pa
     """Issue 30, item 3: `status` reports Optuna's parameter importances. On a study whose value depends on ``x``
     only, ``x`` ranks first; with fewer than MIN_IMPORTANCE_TRIALS complete trials nothing is claimed."""
     storage = f"journal:{tmp_path / 's.journal'}"
-    study = optuna.create_study(study_name="imp", storage=sweeps.make_storage(storage),
+    study = optuna.create_study(study_name="imp", storage=trials.make_storage(storage),
                                 sampler=optuna.samplers.RandomSampler(seed=0))  # fmt: skip
     objective = lambda t: (t.suggest_float("x", -1, 1) ** 2) + 1e-6 * t.suggest_float("y", -1, 1)  # noqa: E731
     study.optimize(objective, n_trials=sweep.MIN_IMPORTANCE_TRIALS - 1)

@@ -158,7 +158,7 @@ def test_sweep_grid_asks_its_training_children_to_die_with_it(monkeypatch: pytes
         seen["env"] = os.environ.get(train.DIE_WITH_PARENT)
         return {}
 
-    monkeypatch.setattr(sweep.sweeps, "grid_worker", grid_worker)
+    monkeypatch.setattr(sweep.trials, "grid_worker", grid_worker)
     monkeypatch.delenv(train.DIE_WITH_PARENT, raising=False)
     sweep.main(["grid", "--storage", f"sqlite:///{tmp_path / 'db.sqlite'}", "--runs", str(tmp_path / "runs")])
     assert seen["env"] == str(os.getpid())

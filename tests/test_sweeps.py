@@ -1,4 +1,4 @@
-"""Optuna studies shared by worker processes (ropesway_gym.rl.sweeps, sweep.py): every grid run trained exactly once
+"""Optuna studies shared by worker processes (ropesway_gym.rl.trials, sweep.py): every grid run trained exactly once
 by two concurrent workers, a killed worker's trial failed and retried, a search stopped at its number of trials;
 SQLite and journal storage alike. The workers are tests/sweep_worker.py (toy runs that log their start and end)."""
 
@@ -17,7 +17,7 @@ import pytest
 optuna = pytest.importorskip("optuna")
 from optuna.trial import TrialState  # noqa: E402
 
-from ropesway_gym.rl import sweeps  # noqa: E402
+from ropesway_gym.rl import trials  # noqa: E402
 
 WORKER = Path(__file__).with_name("sweep_worker.py")
 STORAGES = ["sqlite", "journal"]
@@ -40,7 +40,7 @@ def finish(*procs: subprocess.Popen[bytes]) -> None:
 def runs_of(study: optuna.Study) -> dict[str, list[optuna.trial.FrozenTrial]]:
     out: dict[str, list[optuna.trial.FrozenTrial]] = {}
     for t in study.get_trials():
-        out.setdefault(t.params.get(sweeps.RUN, "?"), []).append(t)
+        out.setdefault(t.params.get(trials.RUN, "?"), []).append(t)
     return out
 
 
@@ -48,7 +48,7 @@ def runs_of(study: optuna.Study) -> dict[str, list[optuna.trial.FrozenTrial]]:
 def test_two_workers_train_every_grid_run_exactly_once(tmp_path: Path, kind: str) -> None:
     url, n = storage_url(tmp_path, kind), 8
     finish(start("grid", url, tmp_path, n), start("grid", url, tmp_path, n))
-    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
+    study = optuna.load_study(study_name="toy", storage=trials.make_storage(url))
     by_run = runs_of(study)
     assert sorted(by_run) == sorted(f"r{k}" for k in range(n))
     for run, trials in by_run.items():
@@ -71,7 +71,7 @@ def test_a_killed_workers_trial_is_retried_once(tmp_path: Path, kind: str) -> No
     os.killpg(doomed.pid, signal.SIGKILL)  # no chance to tell the study anything
     doomed.wait()
     finish(start("grid", url, tmp_path, n), start("grid", url, tmp_path, n))
-    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
+    study = optuna.load_study(study_name="toy", storage=trials.make_storage(url))
     r0 = runs_of(study)["r0"]
     failed = [t for t in r0 if t.state == TrialState.FAIL]
     complete = [t for t in r0 if t.state == TrialState.COMPLETE]
@@ -87,8 +87,8 @@ def test_a_killed_workers_trial_is_retried_once(tmp_path: Path, kind: str) -> No
 def test_two_workers_stop_a_search_at_its_number_of_trials(tmp_path: Path, kind: str) -> None:
     url, n = storage_url(tmp_path, kind), 6
     finish(start("search", url, tmp_path, n), start("search", url, tmp_path, n))
-    study = optuna.load_study(study_name="toy", storage=sweeps.make_storage(url))
-    counted = [t for t in study.get_trials() if sweeps.counts(t)]
+    study = optuna.load_study(study_name="toy", storage=trials.make_storage(url))
+    counted = [t for t in study.get_trials() if trials.counts(t)]
     assert len(counted) == n and all(t.state == TrialState.COMPLETE for t in counted)
     ran = sorted(int(p.stem[1:]) for p in tmp_path.glob("t*.log"))
     assert ran == sorted(t.number for t in counted), "a surplus trial ran, or a counted one did not"
@@ -96,7 +96,7 @@ def test_two_workers_stop_a_search_at_its_number_of_trials(tmp_path: Path, kind:
 
 def test_bad_storage_names_the_parameter(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"storage='runs/optuna\.db' is not allowed: storage must be a URL"):
-        sweeps.make_storage("runs/optuna.db")
+        trials.make_storage("runs/optuna.db")
 
 
 def test_sweep_grid_is_the_learned_studys_runs() -> None:
@@ -132,12 +132,12 @@ def test_a_failed_run_reenqueued_by_another_worker_is_a_retry() -> None:
     enqueued its retry when worker B finds the run with nothing under way and enqueues it; B's trial is the retry of
     the first attempt all the same (``retry_of``), and the run trains once more."""
     study = optuna.create_study(direction="maximize")
-    study.enqueue_trial({sweeps.RUN: "r0"})
-    first = study.ask({sweeps.RUN: optuna.distributions.CategoricalDistribution(["r0"])})
+    study.enqueue_trial({trials.RUN: "r0"})
+    first = study.ask({trials.RUN: optuna.distributions.CategoricalDistribution(["r0"])})
     study._storage.set_trial_user_attr(first._trial_id, "stale", True)
     study._storage.set_trial_state_values(first._trial_id, TrialState.FAIL)  # A, paused before its enqueue
     calls: list[int] = []
-    sweeps.grid_worker(study, {"r0": lambda t: calls.append(t.number) or 1.0}, poll=0.01, log=lambda s: None)
+    trials.grid_worker(study, {"r0": lambda t: calls.append(t.number) or 1.0}, poll=0.01, log=lambda s: None)
     complete = [t for t in study.get_trials() if t.state == TrialState.COMPLETE]
     assert len(calls) == 1 and len(complete) == 1 and complete[0].user_attrs["retry_of"] == first.number
 
@@ -148,14 +148,14 @@ def test_every_search_space_gives_settings_train_py_takes(algo: str) -> None:
     each rollout shape, ``gae_lambda = 1`` and a small exploration std (the fine-tuning diagnosis)."""
     optuna = pytest.importorskip("optuna")
     pytest.importorskip("sb3_contrib")
-    from ropesway_gym.rl import sweeps
+    from ropesway_gym.rl import trials
     from ropesway_gym.rl.training import ALGOS, algo_kwargs, check_algo_kwargs, check_run_keys, with_overrides
 
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     seen: list[dict] = []
     for _ in range(20):
         trial = study.ask()
-        hp = sweeps.SPACES[algo](trial)
+        hp = trials.SPACES[algo](trial)
         if isinstance(hp.get("net_arch"), str):
             hp["net_arch"] = [int(hp["net_arch"])] * 2
         full = with_overrides({"policy": "MlpLstmPolicy" if algo == "recurrentppo" else "MlpPolicy"}, hp)
@@ -164,5 +164,5 @@ def test_every_search_space_gives_settings_train_py_takes(algo: str) -> None:
         seen.append(hp)
         study.tell(trial, 0.0)
     if algo == "ppo":
-        assert {(h["n_envs"], h["n_steps"]) for h in seen} == set(sweeps.ROLLOUTS.values())
+        assert {(h["n_envs"], h["n_steps"]) for h in seen} == set(trials.ROLLOUTS.values())
         assert any(h["gae_lambda"] == 1.0 for h in seen) and min(h["log_std_init"] for h in seen) < -2.0

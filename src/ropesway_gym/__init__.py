@@ -13,7 +13,7 @@ that imports only point down them):
 * ``control``: the observer and the classical laws behind Stable-Baselines3's ``predict`` (``make_reference``);
 * ``envs``: the batched core, ``RopeSwayEnv`` and ``RopeSwayVectorEnv``, rendering;
 * ``evaluation``: tasks, the rollout loop, metrics, intervals;
-* ``rl``: trained agents (``load_agent``), training, sweeps (Stable-Baselines3, torch, Optuna);
+* ``rl``: trained agents (``load_agent``), training, Optuna trials (Stable-Baselines3, torch, Optuna);
 * ``experiments``: the benchmark of record (``ropesway bench``);
 * ``cli``: the ``ropesway`` command.
 
@@ -70,7 +70,7 @@ MOVED = {
     "scenarios": "excitation.scenarios", "sensors": "devices.sensors", "actuator": "devices.actuator",
     "observer": "control.observer", "policies": "control.policies", "core": "envs.core",
     "rendering": "envs.rendering", "tasks": "evaluation.tasks", "metrics": "evaluation.metrics",
-    "learned": "rl.agents", "sb3_vec": "rl.vec_env", "sweeps": "rl.sweeps", "active": "experiments.active",
+    "learned": "rl.agents", "sb3_vec": "rl.vec_env", "trials": "rl.trials", "active": "experiments.active",
 }  # fmt: skip
 
 

@@ -19,7 +19,7 @@ SQLAlchemy URL, e.g. ``postgresql://user:password@host/db`` (``pip install psyco
 each, with the same ``--storage`` and ``--study-name``: the workers share the trials. ``--workers N`` starts N
 workers on this machine (each trains with one torch thread). An interrupted trial (a killed worker, a lost
 machine) is failed after its heartbeat stops (``--grace`` s) and retried; the retry resumes the run from its
-checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.rl.sweeps``.
+checkpoints when it can read them (the same machine, or a shared ``--runs``). See ``ropesway_gym.rl.trials``.
 ``python sweep.py ...`` at the repository's top is the same command.
 """
 
@@ -42,7 +42,7 @@ import torch
 
 from ropesway_gym._paths import REPO
 from ropesway_gym.experiments import study as study_spec  # the study's runs: budgets, families, run directories
-from ropesway_gym.rl import sweeps
+from ropesway_gym.rl import trials
 
 ROOT = REPO
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
@@ -72,7 +72,7 @@ def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], fl
 
 
 # ---------------------------------------------------------------------------------------------------- search
-SPACES = sweeps.SPACES
+SPACES = trials.SPACES
 
 
 def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[optuna.Trial], float]:
@@ -84,7 +84,7 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         hp = SPACES[args.algo](trial)
         if isinstance(hp.get("net_arch"), str):
             hp["net_arch"] = [int(hp["net_arch"])] * 2
-        log_dir, name = args.runs / args.study_name, f"trial_{sweeps.root_number(trial)}"
+        log_dir, name = args.runs / args.study_name, f"trial_{trials.root_number(trial)}"
         argv = study_spec.train_argv(args.plant, args.algo, args.seed, steps, log_dir, name, hp)
         # what train.py was given: `status` prints it for the best trial
         trial.set_user_attr("hyperparams", study_spec.study_hyperparams(args.plant, args.algo, steps, hp))
@@ -103,7 +103,7 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         if args.objective == "task":
             value = task_value(path, args.plant)
             trial.set_user_attr("best_validation_return", study_spec.best_validation(path))
-            print(f"trial {sweeps.root_number(trial)}: task metric on validation seeds {value:.6g}", flush=True)
+            print(f"trial {trials.root_number(trial)}: task metric on validation seeds {value:.6g}", flush=True)
             return value
         return study_spec.best_validation(path)
 
@@ -140,8 +140,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     common.add_argument("--study-name", default=None)
     common.add_argument("--workers", type=int, default=1, help="worker processes on this machine")
     common.add_argument("--budget-scale", type=float, default=1.0)
-    common.add_argument("--grace", type=float, default=sweeps.GRACE, help="s without heartbeat before a retry")
-    common.add_argument("--heartbeat", type=float, default=sweeps.HEARTBEAT, help="s between heartbeats")
+    common.add_argument("--grace", type=float, default=trials.GRACE, help="s without heartbeat before a retry")
+    common.add_argument("--heartbeat", type=float, default=trials.HEARTBEAT, help="s between heartbeats")
     common.add_argument("--poll", type=float, default=10.0, help="s between looks at trials run elsewhere")
     g = sub.add_parser("grid", parents=[common], help="the learned-agents study's runs, each once")
     g.add_argument("--plants", nargs="+", default=list(study_spec.PLANTS), choices=study_spec.PLANTS)
@@ -206,30 +206,30 @@ def status(args: argparse.Namespace) -> None:
     for prefix in ("sqlite:///", "journal:"):  # a file that is not there holds no study: say so, create nothing
         if args.storage.startswith(prefix) and not Path(args.storage[len(prefix) :]).is_file():
             raise SystemExit(f"--storage={args.storage!r} is not allowed: {args.storage[len(prefix) :]} does not exist")
-    storage = sweeps.make_storage(args.storage)
+    storage = trials.make_storage(args.storage)
     try:
         study = optuna.load_study(study_name=args.study_name, storage=storage)
     except KeyError:
         known = optuna.get_all_study_names(storage)
         raise SystemExit(f"--study-name={args.study_name!r} is not allowed: {args.storage} holds {known}") from None
-    trials = study.get_trials(deepcopy=False)
+    found = study.get_trials(deepcopy=False)
     counts: dict[str, int] = {}
-    for t in trials:
+    for t in found:
         counts[t.state.name] = counts.get(t.state.name, 0) + 1
-    print(f"study {args.study_name!r} in {args.storage}: {len(trials)} trials {counts}")
-    for t in trials:
+    print(f"study {args.study_name!r} in {args.storage}: {len(found)} trials {counts}")
+    for t in found:
         extra = {k: v for k, v in t.user_attrs.items() if k not in ("heartbeat", "hyperparams")}
         value = "" if t.value is None else f" value {t.value:.4g}"
         print(f"  {t.number:4d} {t.state.name:8s}{value} {t.params} {extra}")
-    done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+    done = [t for t in found if t.state == optuna.trial.TrialState.COMPLETE]
     if done:
         best = max(done, key=lambda t: t.value if t.value is not None else -np.inf)
         print(f"best: trial {best.number}, value {best.value:.4g}, {best.params}")
         if "hyperparams" in best.user_attrs:
             given = (f"{k}={json.dumps(v).replace(' ', '')}" for k, v in best.user_attrs["hyperparams"].items())
             print("  train.py --hyperparams " + " ".join(given))
-    for name, value in importances(study).items():
-        print(f"  importance {name:16s} {value:.3f}")
+    for param, weight in importances(study).items():
+        print(f"  importance {param:16s} {weight:.3f}")
 
 
 def importances(study: optuna.Study) -> dict[str, float]:
@@ -258,8 +258,8 @@ def main(argv: list[str] | None = None) -> None:
             # Each run is a train.py child: it dies with this worker (kill -9 too), and its run-folder lock refuses a
             # second training of the folder while it lives.
             os.environ[DIE_WITH_PARENT] = str(os.getpid())
-            study = sweeps.open_study(args.storage, args.study_name)
-            final = sweeps.grid_worker(study, grid_runs(args), grace=args.grace, heartbeat=args.heartbeat,
+            study = trials.open_study(args.storage, args.study_name)
+            final = trials.grid_worker(study, grid_runs(args), grace=args.grace, heartbeat=args.heartbeat,
                                        poll=args.poll)  # fmt: skip
             n = sum(bool(s.get("COMPLETE")) for s in final.values())
             print(f"grid {args.study_name!r}: {n} of {len(final)} runs complete; report: "
@@ -271,9 +271,9 @@ def main(argv: list[str] | None = None) -> None:
             from ropesway_gym.rl import training as train
 
             pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
-            study = sweeps.open_study(args.storage, args.study_name, make_sampler(args.seed, args.worker_id, 0), pruner)
+            study = trials.open_study(args.storage, args.study_name, make_sampler(args.seed, args.worker_id, 0), pruner)
             study.sampler = make_sampler(args.seed, args.worker_id, len(study.trials))
-            n = sweeps.search_worker(study, search_objective(args, train), args.trials, grace=args.grace,
+            n = trials.search_worker(study, search_objective(args, train), args.trials, grace=args.grace,
                                      heartbeat=args.heartbeat, poll=args.poll)  # fmt: skip
             print(f"search {args.study_name!r}: {n} finished trials; best value {study.best_value:.4g}, "
                   f"{study.best_params}")  # fmt: skip
