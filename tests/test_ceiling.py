@@ -145,3 +145,28 @@ def test_n_retained_is_honoured(decay_env):
         ceiling.run_ceiling("decay_1m", n_retained=-1)
     with pytest.raises(SystemExit):
         ceiling.main(["--modes", "x"])
+
+
+def test_impairments_remove_one_at_a_time():
+    """(5) The impairment rows run the law on the task's config with exactly the listed changes: the nominal row is
+    the law's score on the task itself, the oracle row the law's score on :func:`oracle_config`'s device (in the env's
+    own action space), the two differ, and the report has a row per impairment."""
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments.bench import BENCH
+
+    out = ceiling.impairments("decay_1m", episodes=1, quick=True, say=lambda s: None)
+    task = BENCH["decay_1m"].run_task(quick=True)
+    rows = out["rows"]
+    assert list(rows) == list(ceiling.IMPAIRMENTS)
+    nominal = score_task(task, make_reference("negative_stiffness", task.config), out["seeds"]).values
+    assert rows["nominal (noise, 10 Hz filter, 5-sample delay)"]["values"] == pytest.approx(list(nominal), rel=1e-12)
+    cfg = ceiling.oracle_config(task.config).replace(action_space=task.config.action_space)
+    oracle = score_task(task, make_reference("negative_stiffness", cfg), out["seeds"], cfg).values
+    last = rows["oracle env (no noise, filter or delay)"]["values"]
+    assert last == pytest.approx(list(oracle), rel=1e-12)
+    assert abs(last[0] - nominal[0]) > 1e-6
+    md = ceiling.markdown([], [out])
+    assert all(f"| {name} |" in md for name in ceiling.IMPAIRMENTS)
+    with pytest.raises(ValueError, match="episodes"):
+        ceiling.impairments("decay_1m", episodes=0)

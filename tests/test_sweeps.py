@@ -51,8 +51,8 @@ def test_two_workers_train_every_grid_run_exactly_once(tmp_path: Path, kind: str
     study = optuna.load_study(study_name="toy", storage=trials.make_storage(url))
     by_run = runs_of(study)
     assert sorted(by_run) == sorted(f"r{k}" for k in range(n))
-    for run, trials in by_run.items():
-        complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    for run, attempts in by_run.items():
+        complete = [t for t in attempts if t.state == TrialState.COMPLETE]
         assert len(complete) == 1 and complete[0].value == float(run[1:])
         assert all(t.state == TrialState.PRUNED and "duplicate_of" in t.user_attrs for t in trials if t not in complete)
         lines = (tmp_path / f"{run}.log").read_text().split()

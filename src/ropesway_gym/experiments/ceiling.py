@@ -134,6 +134,7 @@ OBJECTIVE_SCALE = 100.0
 #: The horizon's first seconds are one interval per decision; the rest is in intervals of ``COARSE_S`` s with one
 #: damping each (move blocking: the tail is only a forecast, and the solve's cost grows with its intervals).
 FINE_S, COARSE_S = 1.0, 0.5
+MEASURE = "total"
 #: Progress lines every this many seconds of simulated time.
 PROGRESS_S = 60.0
 
@@ -277,6 +278,14 @@ class CeilingOCP:
             eta, v, w = phys(xs)
             return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta) + (w - ca.dot(beta, eta)) ** 2 / (2 * g)
 
+        def E_weighed(xs: Any) -> Any:
+            if MEASURE == "total":
+                return E(xs)
+            eta, v, w = phys(xs)
+            if MEASURE == "first":
+                return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
+            return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta)
+
         w_vars, lbw, ubw, g_eqs = [], [], [], []
         self.ix: list[NDArray[np.intp]] = []  # each node's indices in the variables
         self.iu: list[int] = []
@@ -316,14 +325,14 @@ class CeilingOCP:
                 g_eqs.append((deta - hk * v) / S[:r])  # (S2), first order
                 g_eqs.append((rho * dv - hk * (-c_p * v - lam * eta + beta * F)) / (rho * S[r : 2 * r]))
                 g_eqs.append((uk * dw * (self.h / hk) - (1 - uk) * (s - w)) / S[-1])  # (S3) times U / (U + h / g)
-                running += hk * B[j] * E(pts[j])
-            running += hk * B[0] * E(Xk)
+                running += hk * B[j] * E_weighed(pts[j])
+            running += hk * B[0] * E_weighed(Xk)
             X_end = sum(D[i] * pts[i] for i in range(d + 1))
             Xk = ca.SX.sym(f"X{k + 1}", nx)
             self.ix.append(add(Xk, -np.inf, np.inf))
             g_eqs.append(Xk - X_end)
         mean_E = running / self.horizon
-        J = mean_E + (E(Xk) if objective == "decay" else 0)
+        J = mean_E + (E_weighed(Xk) if objective == "decay" else 0)
         #: The objective as the solver sees it: minus its value at no dissipation (E = E(0) = 1 throughout), times
         #: ``OBJECTIVE_SCALE``: the energy a 10-s horizon takes away is a few per cent of ``E(0)``, a difference
         #: of nearly equal numbers that the solver's tolerances would not resolve otherwise.
@@ -600,9 +609,56 @@ def run_ceiling(
     }  # fmt: skip
 
 
+#: The device's impairments removed one at a time (:func:`impairments`): a name and the config changes.
+IMPAIRMENTS: dict[str, dict[str, Any]] = {
+    "nominal (noise, 10 Hz filter, 5-sample delay)": {},
+    "no noise": {"noise": "none"},
+    "no noise, no delay": {"noise": "none", "delay_steps": 0},
+    "no noise, no filter": {"noise": "none", "cutoff_hz": None},
+    "oracle env (no noise, filter or delay)": {"noise": "none", "delay_steps": 0, "cutoff_hz": None},
+}
+
+
+def impairments(
+    task_name: str,
+    policy: str = "negative_stiffness",
+    episodes: int | None = None,
+    quick: bool = False,
+    say: Callable[[str], Any] = print,
+) -> dict[str, Any]:
+    """What perfect information is worth to a classical law: the reference ``policy`` (its defaults, tuned on the
+    nominal ``decay_1m``) on ``task_name`` with the device's impairments removed one at a time
+    (:data:`IMPAIRMENTS`), on the ceiling's seeds (:func:`run_ceiling`). The last row is the env the oracle acts on
+    (:func:`oracle_config`, in the env's own action space). Returns per impairment the metric per episode, its mean
+    and the mean damping (N s/m)."""
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments.bench import BENCH
+
+    require(task_name in OBJECTIVES, "task_name", task_name, f"one of {sorted(OBJECTIVES)}")
+    require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
+    b = BENCH[task_name]
+    task = b.run_task(quick)
+    n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
+    first, available = b.test
+    seeds = list(range(first, first + min(n_ep, available)))
+    rows: dict[str, Any] = {}
+    for name, change in IMPAIRMENTS.items():
+        cfg = task.config.replace(**change)
+        t0 = time.perf_counter()
+        sc = score_task(task, make_reference(policy, cfg), seeds, config=cfg)
+        rows[name] = {"values": [float(v) for v in sc.values], "mean": float(np.mean(sc.values)),
+                      "mean_damping": float(np.mean(sc.mean_damping))}  # fmt: skip
+        say(f"{task_name}, {policy}, {name}: {task.metric} {rows[name]['mean']:.5g}, mean U "
+            f"{rows[name]['mean_damping'] / 1e3:.0f} kN s/m, {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    return {"task": task_name, "policy": policy, "metric": task.metric, "quick": bool(quick), "seeds": seeds,
+            "rows": rows}  # fmt: skip
+
+
 # ---------------------------------------------------------------------------------------------- the report
-def markdown(results: Sequence[dict[str, Any]]) -> str:
-    """``ceiling.md``: a table of the results of :func:`run_ceiling`, with what the numbers are."""
+def markdown(results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any]] = ()) -> str:
+    """``ceiling.md``: a table of the results of :func:`run_ceiling`, with what the numbers are, and one of
+    :func:`impairments` per task in ``impaired``."""
     lines = [
         "# The semi-active ceiling (an oracle reference)",
         "",
@@ -635,6 +691,25 @@ def markdown(results: Sequence[dict[str, Any]]) -> str:
         f"Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1{flag} --out baselines/results` "
         "(needs `casadi`).",
     ]
+    for imp in impaired:
+        lines += [
+            "",
+            f"## {imp['task']}{' (quick)' if imp['quick'] else ''}: what perfect information is worth to "
+            f"`{imp['policy']}`",
+            "",
+            "The law with its defaults (tuned on the nominal `decay_1m`), the device's impairments removed one at a "
+            f"time, on the seeds above ({imp['seeds'][0]}-{imp['seeds'][-1]}). The last row is the env the oracle "
+            "acts on.",
+            "",
+            f"| device | {imp['metric']} per episode | mean | mean U (kN s/m) |",
+            "|---|---|---|---|",
+        ]
+        for name, row in imp["rows"].items():
+            vals = ", ".join(f"{v:.5g}" for v in row["values"])
+            lines.append(f"| {name} | {vals} | {row['mean']:.5g} | {row['mean_damping'] / 1e3:.0f} |")
+    if impaired:
+        lines += ["", "Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1 --impairments "
+                  "--out baselines/results`."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -650,6 +725,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--quick", action="store_true", help="the benchmark's 60-s tasks (a smoke run)")
     ap.add_argument("--out", type=Path, default=None, help="folder for ceiling.json and ceiling.md")
+    ap.add_argument("--impairments", action="store_true",
+                    help="also run negative stiffness with the device's impairments removed one at a time")
+    ap.add_argument("--impairments-only", action="store_true",
+                    help="run only those; keep the oracle's results of --out's ceiling.json")  # fmt: skip
     args = ap.parse_args(argv)
     if args.out is not None:
         writable_dir("--out", args.out)
@@ -659,11 +738,21 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from ropesway_gym.experiments.stamp import stamp
 
-    results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes) for t in args.tasks]
-    md = markdown(results)
+    if args.impairments_only:
+        old = args.out / "ceiling.json" if args.out is not None else None
+        require(old is not None and old.is_file(), "--impairments-only", True, "an --out folder with a ceiling.json")
+        assert old is not None
+        results = json.loads(old.read_text())["results"]
+    else:
+        results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes) for t in args.tasks]
+    impaired = []
+    if args.impairments or args.impairments_only:
+        impaired = [impairments(t, "negative_stiffness", args.episodes, args.quick, say) for t in args.tasks]
+    md = markdown(results, impaired)
     print(md, flush=True)
     if args.out is not None:
-        (args.out / "ceiling.json").write_text(json.dumps({"stamp": stamp(), "results": results}, indent=1) + "\n")
+        data = {"stamp": stamp(), "results": results, "impairments": impaired}
+        (args.out / "ceiling.json").write_text(json.dumps(data, indent=1) + "\n")
         (args.out / "ceiling.md").write_text(md)
         say(f"wrote {args.out / 'ceiling.json'} and {args.out / 'ceiling.md'}")
     return 0
