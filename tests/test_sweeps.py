@@ -54,7 +54,9 @@ def test_two_workers_train_every_grid_run_exactly_once(tmp_path: Path, kind: str
     for run, attempts in by_run.items():
         complete = [t for t in attempts if t.state == TrialState.COMPLETE]
         assert len(complete) == 1 and complete[0].value == float(run[1:])
-        assert all(t.state == TrialState.PRUNED and "duplicate_of" in t.user_attrs for t in trials if t not in complete)
+        assert all(
+            t.state == TrialState.PRUNED and "duplicate_of" in t.user_attrs for t in attempts if t not in complete
+        )
         lines = (tmp_path / f"{run}.log").read_text().split()
         assert lines == ["start", str(complete[0].number), "end", str(complete[0].number)], "trained more than once"
 
