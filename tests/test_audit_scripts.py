@@ -1,5 +1,5 @@
-"""The audit of issue 29, scripts: --quick does not hide a bad --episodes or --steps; --steps 0 is refused, not a
-division by zero."""
+"""The audit of issue 29, scripts: --quick does not hide a bad count (``ropesway bench --jobs``, bench_env.py's
+--steps); --steps 0 is refused, not a division by zero."""
 
 from __future__ import annotations
 
@@ -9,13 +9,19 @@ import pytest
 from script_loader import load_script
 
 
-@pytest.mark.parametrize(
-    ("argv", "message"), [(["--episodes", "0"], "--episodes=0"), (["--steps", "-1"], "--steps=-1")]
-)
-def test_benchmark_quick_refuses_bad_counts(argv: list[str], message: str) -> None:
-    benchmark = load_script("benchmark", "baselines/benchmark.py")
-    with pytest.raises(SystemExit, match=f"{message} is not allowed"):
-        benchmark.main(["--quick", *argv])
+@pytest.mark.parametrize("jobs", ["0", "-1"])
+def test_bench_quick_refuses_bad_counts(jobs: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ropesway bench --quick`` does not hide a bad count: ``--jobs 0`` is refused before anything runs (the
+    retired baselines/benchmark.py's ``--episodes 0`` and ``--steps -1``; bench has no such counts)."""
+    from ropesway_gym.cli import main
+    from ropesway_gym.experiments import bench
+
+    def no_run(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the benchmark ran before --jobs was checked")
+
+    monkeypatch.setattr(bench, "run", no_run)
+    with pytest.raises(SystemExit, match=f"--jobs={jobs} is not allowed"):
+        main(["bench", "--quick", "--no-shipped", "--tasks", "paper_test1", "--jobs", jobs])
 
 
 @pytest.mark.parametrize(

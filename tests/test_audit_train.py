@@ -172,8 +172,8 @@ def history_4(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_an_agent_is_checked_against_the_env_it_is_to_run_on(history_4: Path) -> None:
-    """Bug 6: an agent trained with n_history=4 passed benchmark.py's up-front check and crashed 40 s later with a
-    raw numpy broadcast error (25 vs 13 numbers), losing the episodes run."""
+    """Bug 6: an agent trained with n_history=4 passed the up-front check of baselines/benchmark.py (retired: ``ropesway
+    bench``) and crashed 40 s later with a raw numpy broadcast error (25 vs 13 numbers), losing the episodes run."""
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.rl.agents import load_agent
 
@@ -182,7 +182,7 @@ def test_an_agent_is_checked_against_the_env_it_is_to_run_on(history_4: Path) ->
         load_agent(history_4, config=EnvConfig())
 
 
-@pytest.mark.parametrize("script", ["benchmark", "building_benchmark", "car_trip_benchmark"])
+@pytest.mark.parametrize("script", ["building_benchmark", "car_trip_benchmark"])
 def test_benchmarks_refuse_an_agent_that_does_not_fit_before_any_episode(
     history_4: Path, script: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -198,12 +198,23 @@ def test_benchmarks_refuse_an_agent_that_does_not_fit_before_any_episode(
     for name in ("rollout", "rms_episodes", "episodes", "run_all"):
         if hasattr(module, name):
             monkeypatch.setattr(module, name, no_episodes)
-    if script == "benchmark":
-        with pytest.raises(SystemExit, match=r"--agent='H4=.*shape \(13,\).* gives \(25,\)"):
-            module.check_agents([f"H4={history_4}"], [])
-    else:
-        with pytest.raises(ValueError, match=r"shape \(13,\).* gives \(2[57],\)"):
-            module.main(["--agent", f"H4={history_4}", "--quick", "--out", str(tmp_path)])
+    with pytest.raises(ValueError, match=r"shape \(13,\).* gives \(2[57],\)"):
+        module.main(["--agent", f"H4={history_4}", "--quick", "--out", str(tmp_path)])
+
+
+def test_bench_runs_an_agent_with_the_history_it_was_trained_with(history_4: Path) -> None:
+    """Bug 6 in ``ropesway bench`` (which retired baselines/benchmark.py): the n_history=4 agent is not refused but
+    run with its own 4-reading history (``bench.INTERFACE``) on each task of its plant, its observation checked
+    against the task's env when it is built; on the default 8-reading env it would not fit (25 vs 13 numbers)."""
+    from ropesway_gym.experiments import bench
+
+    for name in ("paper_test1", "paper_ood"):
+        config = bench.BENCH[name].task.config
+        assert config.n_history == 8
+        assert bench.runs_on(history_4, config) is None
+        agent, cfg = bench.build(bench.Row("H4", "agent", path=str(history_4)), config)
+        assert cfg.n_history == 4 and agent.model.observation_space.shape == (13,)
+        assert cfg.replace(n_history=8) == config  # only its interface differs from the task's env
 
 
 @pytest.mark.parametrize("vec_env", ["dummy", "native"])

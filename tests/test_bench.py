@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,9 @@ from ropesway_gym.experiments import bench
 from ropesway_gym.experiments.bench import BENCH, BenchTask, Leaderboard, agent_config, normalise, with_task
 
 ROOT = Path(__file__).resolve().parents[1]
+#: A line per result as it is measured (bench._report): a passive sweep, or a row on the test seeds.
+SWEPT = re.compile(r"^\w+: best passive damper \S+ kN s/m on the validation seeds$", re.M)
+LINE = re.compile(r"^\w+: [^:\n]+: (-?\d[\d.e+-]*|-) \(mean of \d+\), \d+ s$", re.M)
 #: A short paper-plant task: 10 s of test 2's forcing, RMS sway, 2 validation and 2 test seeds.
 TINY = BenchTask(Task("tiny", "10 s of paper test 2", {"scenario": "resonant"}, 10.0, "steady_rms", (0.0, 10.0)),
                  "paper (2 modes)", (10_000, 2), (1_000_000, 2))  # fmt: skip
@@ -40,6 +44,96 @@ def test_zero_scores_0_and_the_best_passive_damper_1(board: Leaderboard) -> None
     for r in t["rows"].values():
         assert len(r["values"]) == 2 and r["low"] <= r["mean"] <= r["high"]
         assert r["score_low"] <= r["score"] <= r["score_high"]
+    # the rows' effort is the damping applied: none for zero, the constant's own for the passive damper
+    assert t["rows"]["zero"]["mean_damping"] == 0.0
+    assert t["rows"][t["passive_label"]]["mean_damping"] == pytest.approx(t["c_passive"], rel=1e-3)
+
+
+def test_a_rows_interval_is_student_t_over_its_episodes() -> None:
+    """The 95% interval of a row's mean is Student-t over the episodes (t_{0.975, 3} = 3.1824 for 4 of them); a
+    failed episode (NaN) is left out of it, and the row says so."""
+    v = [1.0, 2.0, 3.0, 4.0]
+    half = 3.182446 * np.std(v, ddof=1) / 2
+    r = bench.row_result(bench.Row("x", "reference", "zero"), "zero", v, [0.0] * 4)
+    assert r["mean"] == 2.5 and (r["low"], r["high"]) == pytest.approx((2.5 - half, 2.5 + half), rel=1e-6)
+    r = bench.row_result(bench.Row("x", "reference", "zero"), "zero", [*v, float("nan")], [0.0] * 5)
+    assert (r["mean"], r["low"], r["high"]) == pytest.approx((2.5, 2.5 - half, 2.5 + half), rel=1e-6)
+    assert r["note"] == "1 episodes failed (blow-up)"
+
+
+def test_two_jobs_give_the_same_numbers_and_a_line_per_result(
+    board: Leaderboard, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """In a pool of 2 processes the scores are those of one process; each result is printed as it is measured (a
+    line on stdout per sweep and per row), under the progress bar (stderr)."""
+    again = bench.run(["tiny"], jobs=2, shipped=False, progress=True, say=lambda s: None)
+    rows = board.tasks["tiny"]["rows"]
+    assert list(again.tasks["tiny"]["rows"]) == list(rows)
+    for label, r in rows.items():
+        assert again.tasks["tiny"]["rows"][label]["values"] == r["values"], label
+    out, err = capsys.readouterr()
+    assert len(SWEPT.findall(out)) == 1 and len(LINE.findall(out)) == len(rows)
+    for label, r in rows.items():
+        assert f"tiny: {label}: {np.mean(r['values']):.5g} (mean of 2), " in out
+    assert "test: 100%" in err and f"{len(rows)}/{len(rows)}" in err
+
+
+def _no_work(*args: object, **kwargs: object) -> None:
+    raise AssertionError("an episode ran before the arguments were checked")
+
+
+PPO_DIR = ROOT / "agents" / "ppo" / "RopeSway-PaperRandom-v0_1"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--agent", "X=/nonexistent/path"],
+            "agent='X=/nonexistent/path' is not allowed: agent must be NAME=PATH with PATH a run folder",
+        ),
+        (["--agent", f"={PPO_DIR}"], f"--agent '={PPO_DIR}' is not allowed: give NAME=PATH"),
+        (["--agent", "X="], "--agent 'X=' is not allowed: give NAME=PATH"),
+        (["--agent", "a=agents"], "path='agents' is not allowed: a run folder must contain config.yml"),
+        (["--tasks", "nope"], "argument --tasks: invalid choice: 'nope'"),
+        (["--jobs", "0"], "--jobs=0 is not allowed"),
+    ],
+)
+def test_ropesway_bench_refuses_bad_arguments_before_any_episode(
+    args: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:  # fmt: skip
+    """``ropesway bench --agent X=/nonexistent`` and the like are refused in seconds with a message naming the
+    argument, before any episode and before anything is written."""
+    from ropesway_gym.cli import main
+
+    monkeypatch.setattr(bench, "_work", _no_work)
+    monkeypatch.chdir(ROOT)  # relative agent paths
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--tasks", "paper_test1", "--quick", "--no-shipped", "--jobs", "1", "--no-progress", "--out",
+              str(tmp_path / "out"), *args])  # fmt: skip
+    assert message in f"{e.value.code}\n{capsys.readouterr().err}"
+    assert not (tmp_path / "out").exists()
+
+
+def test_ropesway_bench_end_to_end_without_a_progress_bar(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The command on paper test 1, quick: the leaderboard's files, the summary and a line per result on stdout, no
+    progress bar; and the physics of the task: the uncontrolled rope of test 1 (c_p = 0) keeps its energy."""
+    from ropesway_gym.cli import main
+
+    argv = ["--tasks", "paper_test1", "--quick", "--no-shipped", "--no-progress", "--jobs", "1", "--out", str(tmp_path)]
+    assert main(["bench", *argv]) == 0
+    out, err = capsys.readouterr()
+    data = json.loads((tmp_path / "leaderboard.json").read_text())
+    t = data["tasks"]["paper_test1"]
+    assert data["settings"]["command"] == "ropesway bench " + " ".join(argv) and data["settings"]["quick"]
+    assert "A quick smoke run" in (tmp_path / "leaderboard.md").read_text()
+    assert "## Summary" in out and f"Written: {tmp_path / 'leaderboard.json'}" in out
+    assert len(SWEPT.findall(out)) == 1 and len(LINE.findall(out)) == len(t["rows"]) == 2 + len(bench.CLASSICAL)
+    assert "%|" not in err
+    # free vibration from q(0) = 20, q_dot(0) = 5 without damping: RMS sway about its 1.6-m amplitude / sqrt(2)
+    assert t["rows"]["zero"]["mean"] == pytest.approx(1.6 / np.sqrt(2), rel=0.1)
+    assert t["rows"][t["passive_label"]]["mean"] < 0.5 * t["rows"]["zero"]["mean"]
 
 
 def test_the_best_passive_damper_is_the_best_constant_on_the_validation_seeds(board: Leaderboard) -> None:
