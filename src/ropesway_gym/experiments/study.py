@@ -379,7 +379,8 @@ DECAY_TEST = (1_000_000, 10)
 #: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "wind_clone_long": (1_900_000, 10),
               **{p: DECAY_TEST for p in DECAY_PLANTS}}  # fmt: skip
-#: The paper plant's held-out suite of baselines/benchmark.py: scenario -> (first seed, episodes).
+#: The paper plant's held-out suite (that of the retired 200-s baselines/benchmark.py): scenario -> (first seed,
+#: episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
 #: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
 BUILDING_TESTS = {
@@ -400,7 +401,7 @@ TASK_KWARGS: dict[str, dict[str, Any]] = {
 }
 #: train.py's validation set: seeds 10_000 + i, 10 episodes.
 VALIDATION = (10_000, 10)
-#: Constant dampers swept for the paper plant's best passive damper (N s/m), as benchmark.py's sweep.
+#: Constant dampers swept for the paper plant's best passive damper (N s/m), as ``bench.SWEEP``.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 #: Bumped when what an evaluation records changes: older ``study_eval.json`` files are recomputed.
 EVAL_VERSION = 1

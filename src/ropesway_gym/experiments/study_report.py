@@ -49,7 +49,7 @@ def lower_is_better(plant: str) -> bool:
 
 def strongest(plant: str) -> str:
     """The classical reference a plant's runs are compared with in the report's P(improvement) column, the
-    strongest on its tests: negative stiffness on the converged rope's tasks (decay: ``benchmark_converged.md``;
+    strongest on its tests: negative stiffness on the converged rope's tasks (decay: ``leaderboard.md``'s ``decay_1m``;
     wind: 36% below the best passive damper, this study's references), control_2_t on the paper plant."""
     return "negative stiffness" if plant in TASK_PLANTS else "control_2_t"
 
