@@ -170,3 +170,26 @@ def test_impairments_remove_one_at_a_time():
     assert all(f"| {name} |" in md for name in ceiling.IMPAIRMENTS)
     with pytest.raises(ValueError, match="episodes"):
         ceiling.impairments("decay_1m", episodes=0)
+
+
+def test_the_first_mode_measure_weighs_the_first_mode_only(decay_env):
+    """(6) ``measure="first"``: at a fixed damping the OCP's cost is the first mode's energy over the horizon (its mean
+    plus its end value, over E(0)) as exact (expm) integration of the design model gives it, to the collocation's
+    accuracy; the total-energy measure's cost differs, and an unknown measure is refused by name."""
+    env, cfg, modal, _ = decay_env
+    env.reset(seed=0)
+    m = damper_point_model(cfg, ceiling.N_RETAINED, modal)
+    x = ceiling.design_state(env.core, modal)
+    x[1] += 0.3 * x[0] * np.sqrt(m.lam[0] / m.lam[1])  # energy in mode 2 too, so that the two measures differ
+    h, n, U = cfg.decision_period, 10, 2e4
+    first = ceiling.make_ocp(cfg, m, "decay", n * h, measure="first")
+    total = ceiling.make_ocp(cfg, m, "decay", n * h)
+    xs = ceiling.simulate(m, x, np.full(n, U), h)
+    fine = np.concatenate([ceiling.simulate(m, xk, np.full(20, U), h / 20)[:-1] for xk in xs[:-1]] + [xs[-1:]])
+    e1 = 0.5 * m.rho * fine[:, m.r] ** 2 + 0.5 * m.lam[0] * fine[:, 0] ** 2
+    mean = float(np.sum(0.5 * (e1[1:] + e1[:-1])) / (len(e1) - 1))
+    expected = (mean + e1[-1]) / ceiling.energy(m, x)
+    assert first.solve(x, fixed_U=U).cost == pytest.approx(expected, rel=1e-3)
+    assert abs(total.solve(x, fixed_U=U).cost - expected) > 1e-2
+    with pytest.raises(ValueError, match="measure"):
+        ceiling.make_ocp(cfg, m, "decay", 1.0, measure="sway")

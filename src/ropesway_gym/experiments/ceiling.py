@@ -37,7 +37,8 @@ The optimal control problem
 Over a horizon ``H`` of ``n = H / 0.1 s`` decisions, ``U`` piecewise constant per decision, from the state read now:
 
 * ``decay_1m`` (free decay): minimise ``E(H) + (1 / H) int_0^H E dt``, the energy left at the horizon's end plus its
-  mean over the horizon (the mean keeps the first decisions, those applied, from being traded for the end point);
+  mean over the horizon (the mean keeps the first decisions, those applied, from being traded for the end point),
+  where ``E`` is the measure the objective weighs: the first mode's energy by default (below, "The measure");
 * ``wind_1200s`` (sustained wind): minimise ``(1 / H) int_0^H E dt`` with the machine room's motion over the
   horizon taken as ZERO (the oracle is not told the future wind, nor has it a forecast). The wind row is therefore
   the ceiling of CAUSAL semi-active control with a perfect state, not a strict upper bound on what a damper could do
@@ -62,8 +63,8 @@ oscillation is ``O((omega h)^4)``: below 1e-5 per step for the third retained mo
 The noise-free ``decay_1m`` has no randomness (its start is test 1's, the seed draws only noise): one episode is
 its value. ``wind_1200s`` runs the benchmark's first test seeds (3 episodes by default, 1200 s each).
 
-Measured (Dec 2026, ``python -m ropesway_gym.experiments.ceiling --episodes 1 --out baselines/results``, horizon
-10 s, ``r = 3``; ``baselines/results/ceiling.md``). The horizon's effect, on the benchmark's quick ``decay_1m`` (60 s,
+Measured with the measure ``E`` (Dec 2026, ``python -m ropesway_gym.experiments.ceiling --episodes 1 --measure total
+--out baselines/results``, horizon 10 s, ``r = 3``). The horizon's effect, on the benchmark's quick ``decay_1m`` (60 s,
 ``zeta_eq`` over 5-55 s): 5 s 0.00449 (9 s wall), 10 s 0.00459 (17 s), 20 s 0.00436 (112 s, on a loaded machine); the
 clipped negative-stiffness law on the same noise-free env 0.00414, the best passive damper 0.00162. A longer horizon
 does not help: what limits this oracle is its model and objective (below), not its foresight, so 10 s is the default.
@@ -79,19 +80,33 @@ intervals, about 0.015 /s of mode 3's energy and 0.2 /s of mode 6's, against a t
 of 0.005 /s) did not finish its 60 s within 400 s of wall time (abandoned as unaffordable); ``r = 6`` with a 5-s
 horizon (no coarse interval beyond 5 s) 0.00420 (23 s), below ``r = 3``'s 0.00449 at 5 s.
 
-Not a proven ceiling. On the full ``decay_1m`` (50-550 s) this oracle (``r = 3``) reaches ``zeta_eq`` = 0.00487
-(mean ``U`` 874 kN s/m, 158 s wall; reproduced exactly in Dec 2026 after ``n_retained`` became a parameter): 2.8
-times the best passive damper's 0.00175 but BELOW the clipped negative-stiffness law's 0.00693 (with noise and delay;
-on the quick noise-free run the oracle's 0.00459 is above the law's 0.00414, so the law gains over the long window
-and the oracle does not). The plan is optimal for the design model, in which releasing a locked damper (``U -> 0``)
-dissipates the segment's spring energy ``(w_d - s)^2 / (2 g)`` at once; on the plant that energy goes into the
-left-out modes near the damper. More retained modes do not cure it: ``g`` is the flexibility of the segment between
-the car and the damper, nearly all of it in the modes far above the tenth (each of the first twenty adds only 1.6e-6
-of its 2.3e-4 m/N), so ``g`` and the release loss at ``r = 10`` are within 5% of those at ``r = 3``, and what those
-modes add is a harder problem (more iterations, unconverged solves) and, on the coarse intervals, numerical damping.
-The oracle mostly locks (mean ``U`` about 0.9 MN s/m) and releases briefly: a law the model overrates. A better
-ceiling needs the release modelled (the plant's local modes at the damper, or a model of where the released energy
-goes), not more of the low modes; until then this is a reference, not an upper bound.
+The measure: what the objective weighs (``measure``, ``--measure``; :data:`DEFAULT_MEASURE`). Until Dec 2026 it
+was the design model's whole energy (E), the spring ``(w_d - s)^2 / (2 g)`` of the segment below the damper
+included. With that measure the oracle (``r = 3``) reached ``zeta_eq`` = 0.00487 on the full ``decay_1m`` (50-550 s;
+mean ``U`` 874 kN s/m, 158 s wall): 2.8 times the best passive damper's 0.00175 but BELOW the clipped
+negative-stiffness law's 0.00693, so it was no ceiling. The plan is optimal for the design model, in which releasing
+a locked damper (``U -> 0``) dissipates the segment's spring energy at once; on the plant that energy goes into the
+left-out modes near the damper, and the first mode, which ``zeta_eq`` scores, keeps its own. More retained modes do
+not cure it (above: ``g``, the flexibility of the segment between the car and the damper, is nearly all in the modes
+far above the tenth, each of the first twenty adding only 1.6e-6 of its 2.3e-4 m/N). Weighing the first mode's
+energy alone, ``rho eta_1'^2 / 2 + lam_1 eta_1^2 / 2`` (``measure="first"``), removes the credit for the release
+and asks for what the task scores: the same oracle then reaches 0.00724 on the full ``decay_1m`` (mean ``U`` 856
+kN s/m, 1125 s wall on a loaded machine), 1.045 times the law's 0.00693 and 4.1 times the best passive damper. On
+the quick run: 0.00471 (first mode) against 0.00448 (E) and 0.00447 (the retained modes' energy without the spring).
+The decay's default is therefore ``"first"``. On ``wind_1200s``'s first test episode the first mode's measure sways
+2.738 m, the whole energy 2.681 m (the law 3.235 m on that episode): the wind keeps ``"total"``.
+
+What perfect information is worth to the law (:func:`impairments`, ``--impairments``): the clipped
+negative-stiffness law is NOT better on the oracle's device. On ``decay_1m`` it scores 0.00693 with the nominal
+noise, filter and delay, 0.00667 without noise, 0.00631 without noise and delay, 0.00682 without noise and filter and
+0.00640 on the oracle's device (no noise, filter or delay). Its gains were tuned with the delay and the filter
+there; that a smoothed command (the 10 Hz filter, the noise's dither) releases the damper more gently than one held
+over each 0.1-s decision is a likely reason, not measured here. On ``wind_1200s``'s first test episode the five
+rows are within 1% (3.21-3.25 m). So the oracle's margin over the law is not the value of a perfect state: the law
+does not gain from one; the margin is what optimising the damping over the horizon adds.
+
+Still not a proven upper bound: IPOPT finds a local optimum of a non-convex problem, on a model that leaves out the
+plant's local modes; a law could in principle do better. It is the best causal semi-active reference measured here.
 """
 
 from __future__ import annotations
@@ -134,7 +149,12 @@ OBJECTIVE_SCALE = 100.0
 #: The horizon's first seconds are one interval per decision; the rest is in intervals of ``COARSE_S`` s with one
 #: damping each (move blocking: the tail is only a forecast, and the solve's cost grows with its intervals).
 FINE_S, COARSE_S = 1.0, 0.5
-MEASURE = "total"
+#: What the objective weighs (:class:`CeilingOCP`): ``"total"``, the design model's energy (E), or ``"first"``, the
+#: first mode's alone (``rho eta_1'^2 / 2 + lam_1 eta_1^2 / 2``, what ``zeta_eq`` scores).
+MEASURES = ("total", "first")
+#: The measure per task by default (module docstring, "The measure").
+DEFAULT_MEASURE = {"decay_1m": "first", "wind_1200s": "total"}
+MEASURE_LABEL = {"total": "energy (E)", "first": "first mode's energy"}
 #: Progress lines every this many seconds of simulated time.
 PROGRESS_S = 60.0
 
@@ -229,7 +249,9 @@ class CeilingOCP:
         degree: int = DEGREE,
         options: dict[str, Any] | None = None,
         n_retained: int | None = None,
+        measure: str = "total",
     ) -> None:
+        require(measure in MEASURES, "measure", measure, f"one of {MEASURES}")
         ok_r = n_retained is None or (is_int(n_retained, 1) and int(n_retained) == m.r)
         require(ok_r, "n_retained", n_retained, f"None or the design model's retained modes, m.r = {m.r}")
         require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
@@ -279,12 +301,10 @@ class CeilingOCP:
             return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta) + (w - ca.dot(beta, eta)) ** 2 / (2 * g)
 
         def E_weighed(xs: Any) -> Any:
-            if MEASURE == "total":
+            if measure == "total":
                 return E(xs)
-            eta, v, w = phys(xs)
-            if MEASURE == "first":
-                return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
-            return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta)
+            eta, v, _ = phys(xs)
+            return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
 
         w_vars, lbw, ubw, g_eqs = [], [], [], []
         self.ix: list[NDArray[np.intp]] = []  # each node's indices in the variables
@@ -465,6 +485,7 @@ def make_ocp(
     n_retained: int | None = None,
     degree: int = DEGREE,
     coarse_s: float = COARSE_S,
+    measure: str = "total",
 ) -> CeilingOCP:
     """The OCP of a horizon of ``horizon_s`` s on ``config``'s decisions: the first :data:`FINE_S` s one interval per
     decision, the rest in intervals of ``coarse_s`` s (rounded to whole intervals). ``model``: the design model, or
@@ -480,7 +501,15 @@ def make_ocp(
     n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
     n_coarse = max(0, round((horizon_s - n_fine * h) / coarse_s))
     return CeilingOCP(
-        model, config.c_max, h, n_fine, objective, coarse=(n_coarse, coarse_s), degree=degree, n_retained=n_retained
+        model,
+        config.c_max,
+        h,
+        n_fine,
+        objective,
+        coarse=(n_coarse, coarse_s),
+        degree=degree,
+        n_retained=n_retained,
+        measure=measure,
     )
 
 
@@ -509,12 +538,14 @@ def run_episode(
     n_retained: int = N_RETAINED,
     degree: int = DEGREE,
     coarse_s: float = COARSE_S,
+    measure: str | None = None,
 ) -> Episode:
     """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
     the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
     damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay);
     ``n_retained``: the design model's retained modes; ``degree``, ``coarse_s``: the OCP's collocation degree and
-    coarse interval (:func:`make_ocp`)."""
+    coarse interval (:func:`make_ocp`); ``measure``: what the objective weighs (:data:`MEASURES`; None: the task's,
+    :data:`DEFAULT_MEASURE`, else ``"total"``)."""
     from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 
     cfg = oracle_config(task.config)
@@ -525,7 +556,8 @@ def run_episode(
     core = env.core
     modal = modal_form(core.plant_model)
     model = damper_point_model(cfg, check_n_retained(n_retained, modal.n_modes), modal)
-    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s)
+    what = DEFAULT_MEASURE.get(task.name, "total") if measure is None else measure
+    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s, what)
     n = task.steps
     rec = {k: np.full(n, np.nan) for k in ("t", "q1", "sway_mid", "damping")}
     its, ok = np.zeros(n, np.int64), np.zeros(n, bool)
@@ -571,12 +603,14 @@ def run_ceiling(
     quick: bool = False,
     say: Callable[[str], Any] = print,
     n_retained: int = N_RETAINED,
+    measure: str | None = None,
 ) -> dict[str, Any]:
     """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
     benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
-    (60 s), with ``n_retained`` retained modes in the design model. Returns the task, metric, window, seeds, horizon,
-    retained modes, per episode the metric (``values``), the mean damping
-    (N s/m), the solver's mean iterations and unconverged solves, and the wall times (s)."""
+    (60 s), with ``n_retained`` retained modes in the design model and the objective weighing ``measure`` (None:
+    :data:`DEFAULT_MEASURE`). Returns the task, metric, window, seeds, horizon, retained modes, measure, per episode
+    the metric (``values``), the mean damping (N s/m), the solver's mean iterations and unconverged solves, and the
+    wall times (s)."""
     from ropesway_gym.experiments.bench import BENCH
 
     require(task_name in OBJECTIVES, "task_name", task_name, f"one of {sorted(OBJECTIVES)}")
@@ -584,15 +618,17 @@ def run_ceiling(
     b = BENCH[task_name]
     task = b.run_task(quick)
     r = check_n_retained(n_retained, plant_model(oracle_config(task.config)).n_modes)
+    what = DEFAULT_MEASURE[task_name] if measure is None else measure
+    require(what in MEASURES, "measure", measure, f"None or one of {MEASURES}")
     n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
     first, available = b.test
     seeds = list(range(first, first + min(n_ep, available)))
     say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, {r} retained modes, "
-        f"seeds {seeds}")  # fmt: skip
+        f"measure {what}, seeds {seeds}")  # fmt: skip
     t0 = time.perf_counter()
     eps, values = [], []
     for s in seeds:
-        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r)
+        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r, measure=what)
         eps.append(ep)
         values.append(score(task, ep))
         say(f"{task_name} seed {s}: {task.metric} = {values[-1]:.5g}, mean U {np.nanmean(ep.damping) / 1e3:.1f} kN s/m,"
@@ -600,7 +636,7 @@ def run_ceiling(
     return {
         "task": task_name, "metric": task.metric, "window": list(task.window), "seconds": task.seconds,
         "quick": bool(quick), "horizon_s": float(horizon_s), "n_retained": r, "objective": OBJECTIVES[task_name],
-        "seeds": seeds,
+        "measure": what, "seeds": seeds,
         "values": values, "mean": float(np.mean(values)),
         "mean_damping": [float(np.nanmean(e.damping)) for e in eps],
         "iterations": [float(e.iterations.mean()) for e in eps],
@@ -671,15 +707,16 @@ def markdown(results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any
         "semi-active control with a perfect state, not a strict upper bound. The noise-free `decay_1m` is "
         "deterministic: one episode is its value.",
         "",
-        "| task | metric | horizon (s) | retained modes r | episodes | value per episode | mean | mean U (kN s/m) | "
-        "wall (s) | IPOPT iterations/solve | unconverged solves |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| task | metric | objective weighs | horizon (s) | retained modes r | episodes | value per episode | mean | "
+        "mean U (kN s/m) | wall (s) | IPOPT iterations/solve | unconverged solves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         vals = ", ".join(f"{v:.5g}" for v in r["values"])
         lines.append(
             f"| {r['task']}{' (quick)' if r['quick'] else ''} | {r['metric']} over {r['window'][0]:g}-"
-            f"{r['window'][1]:g} s | {r['horizon_s']:g} | {r.get('n_retained', N_RETAINED)} |"
+            f"{r['window'][1]:g} s | {MEASURE_LABEL[r.get('measure', 'total')]} | {r['horizon_s']:g} |"
+            f" {r.get('n_retained', N_RETAINED)} |"
             f" {len(r['seeds'])} (seeds {r['seeds'][0]}-{r['seeds'][-1]})"
             f" | {vals} | {r['mean']:.5g} | {np.mean(r['mean_damping']) / 1e3:.1f} | {r['wall_total_s']:.0f} | "
             f"{np.mean(r['iterations']):.1f} | {sum(r['not_converged'])} |"
@@ -713,6 +750,12 @@ def markdown(results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any
     return "\n".join(lines) + "\n"
 
 
+def merged(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``old`` results with those of the tasks in ``new`` replaced by ``new``'s, in :data:`OBJECTIVES`' order."""
+    by_task = {r["task"]: r for r in old} | {r["task"]: r for r in new}
+    return [by_task[t] for t in OBJECTIVES if t in by_task]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m ropesway_gym.experiments.ceiling [--tasks ...] [--horizon S] [--episodes N] [--modes R] [--quick]
     [--out DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``."""
@@ -723,12 +766,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--modes", type=int, default=N_RETAINED, help=f"retained modes of the design model (default {N_RETAINED})"
     )
+    ap.add_argument(
+        "--measure",
+        choices=MEASURES,
+        default=None,
+        help="what the objective weighs (default: the task's, "
+        + ", ".join(f"{k} {v}" for k, v in DEFAULT_MEASURE.items())
+        + ")",
+    )
     ap.add_argument("--quick", action="store_true", help="the benchmark's 60-s tasks (a smoke run)")
     ap.add_argument("--out", type=Path, default=None, help="folder for ceiling.json and ceiling.md")
-    ap.add_argument("--impairments", action="store_true",
-                    help="also run negative stiffness with the device's impairments removed one at a time")
+    ap.add_argument(
+        "--impairments",
+        action="store_true",
+        help="also run negative stiffness with the device's impairments removed one at a time",
+    )
     ap.add_argument("--impairments-only", action="store_true",
                     help="run only those; keep the oracle's results of --out's ceiling.json")  # fmt: skip
+    # (a task's result replaces its old one in --out's ceiling.json, the other tasks' are kept)
     args = ap.parse_args(argv)
     if args.out is not None:
         writable_dir("--out", args.out)
@@ -738,16 +793,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from ropesway_gym.experiments.stamp import stamp
 
-    if args.impairments_only:
-        old = args.out / "ceiling.json" if args.out is not None else None
-        require(old is not None and old.is_file(), "--impairments-only", True, "an --out folder with a ceiling.json")
-        assert old is not None
-        results = json.loads(old.read_text())["results"]
-    else:
-        results = [run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes) for t in args.tasks]
+    kept: dict[str, Any] = {"results": [], "impairments": []}
+    if args.out is not None and (args.out / "ceiling.json").is_file():
+        kept = json.loads((args.out / "ceiling.json").read_text())
+    require(not args.impairments_only or args.out is not None, "--impairments-only", True, "an --out folder")
+    results = [] if args.impairments_only else [
+        run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes, args.measure) for t in args.tasks
+    ]  # fmt: skip
     impaired = []
     if args.impairments or args.impairments_only:
         impaired = [impairments(t, "negative_stiffness", args.episodes, args.quick, say) for t in args.tasks]
+    # a task's result replaces its old one in --out's ceiling.json; the other tasks' are kept
+    results, impaired = merged(kept.get("results", []), results), merged(kept.get("impairments", []), impaired)
     md = markdown(results, impaired)
     print(md, flush=True)
     if args.out is not None:
