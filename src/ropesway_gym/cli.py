@@ -1,5 +1,6 @@
-"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``clone``,
-``datasets``, ``curves`` and ``docs`` (``ropesway <command> --help``).
+"""The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``semi-active``,
+``decay-rates``, ``building``, ``car-trip``, ``clone``, ``datasets``, ``curves`` and ``docs``
+(``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -239,7 +240,22 @@ def parser() -> argparse.ArgumentParser:
     )
     sub.add_parser("reproduce", add_help=False,
                    help="the paper's section 4 reproduced (ropesway_gym.experiments.reproduce)")  # fmt: skip
+    for command, what in (
+        ("semi-active", "the semi-active laws against the best passive damper; the active ceiling, what limits cost"),
+        ("decay-rates", "zeta_eq of the references in a free decay of the converged rope"),
+        ("building", "every policy on the building families and the converged rope's wind tasks"),
+        ("car-trip", "every policy while the car travels through resonance"),
+    ):
+        sub.add_parser(command, add_help=False, help=f"{what} (ropesway_gym.experiments.{OWN_PARSERS[command]})")
     return ap
+
+
+#: The subcommands with their own parsers, shared with their scripts: the module of
+#: ``ropesway_gym.experiments`` whose ``main`` each is.
+OWN_PARSERS = {
+    "reproduce": "reproduce", "sweep": "sweep", "ship": "ship", "semi-active": "semi_active",
+    "decay-rates": "decay_rates", "building": "building", "car-trip": "car_trip",
+}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -249,8 +265,8 @@ def main(argv: list[str] | None = None) -> int:
 
         train(argv[1:])
         return 0
-    if argv[:1] in (["reproduce"], ["sweep"], ["ship"]):  # their own parsers, shared with their scripts
-        run = __import__(f"ropesway_gym.experiments.{argv[0]}", fromlist=["main"]).main
+    if argv[:1] and argv[0] in OWN_PARSERS:  # their own parsers, shared with their scripts
+        run = __import__(f"ropesway_gym.experiments.{OWN_PARSERS[argv[0]]}", fromlist=["main"]).main
         return int(run(argv[1:]) or 0)
     args = parser().parse_args(argv)
     args.argv = argv[1:]

@@ -171,3 +171,19 @@ def score_task(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig 
             extra.append([a.drift])
     damping = np.nanmean(run.traces["damping"], axis=0)
     return TaskScores(np.array(values, float), extra, damping, run.terminated.copy())
+
+
+def sway_scores(
+    policy: Any, config: EnvConfig, seeds: Sequence[int], steps: int | None = None
+) -> dict[str, NDArray[np.float64]]:
+    """One deterministic episode of ``policy`` per seed on ``config`` (:func:`rollout`), scored over its whole
+    length: per episode ``"rms"``, the RMS mid-rope sway (m, :meth:`Rollout.rms`), ``"peak"``, its largest magnitude
+    (m), ``"damping"``, the mean damping applied (N s/m), and ``"blowups"``, 1 for an episode that ended in a
+    numerical blow-up (else 0)."""
+    run = rollout(policy, config, list(seeds), steps, keys=("sway_mid", "damping"))
+    return {
+        "rms": run.rms("sway_mid"),
+        "peak": np.nanmax(np.abs(run.traces["sway_mid"]), axis=0),
+        "damping": np.nanmean(run.traces["damping"], axis=0),
+        "blowups": run.terminated.astype(float),
+    }

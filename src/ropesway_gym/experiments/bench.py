@@ -257,6 +257,44 @@ def _best(scores: dict[Any, float], higher_is_better: bool) -> Any:
     return min(scores, key=lambda k: sign * scores[k] if np.isfinite(scores[k]) else np.inf)
 
 
+def best_constant(
+    score: Callable[[float], float], grid: Iterable[float], higher_is_better: bool = False
+) -> tuple[float, dict[float, float]]:
+    """The constant damper of ``grid`` (N s/m) whose ``score`` (its metric on the tuning or validation seeds, a
+    mean over them) is best, and every damper's score: the passive tuning of the studies that sweep a grid of their
+    own (:mod:`ropesway_gym.experiments.building`, :mod:`ropesway_gym.experiments.car_trip`)."""
+    tried = {c: float(score(c)) for c in grid}
+    return _best(tried, higher_is_better), tried
+
+
+def relative_to(values: Sequence[float] | np.ndarray, reference: Sequence[float] | np.ndarray) -> list[float]:
+    """``[mean, low, high]`` of ``values / reference - 1`` over episodes paired by seed (e.g. a row's RMS sway
+    against the best constant damper's), with its 95% Student-t interval (:func:`mean_interval`)."""
+    return list(mean_interval(np.asarray(values, dtype=float) / np.asarray(reference, dtype=float) - 1.0))
+
+
+def constant_label(c: float) -> str:
+    """A constant damper's row label: ``"constant 30 kN s/m"``."""
+    return f"constant {c / 1e3:g} kN s/m"
+
+
+def shipped_agents(ship_id: str, suffix: str, algos: Iterable[str] = tuple(ALGO_LABELS),
+                   agents_dir: Path = AGENTS_DIR) -> dict[str, str]:  # fmt: skip
+    """The shipped agents ``agents_dir/<algo>/<ship_id>`` of ``algos`` that are there (their model file too), as
+    ``"<label> (<suffix>)"`` -> path, in :data:`ALGO_LABELS`' order."""
+    from ropesway_gym.rl.agents import run_files
+
+    found = {}
+    for algo in algos:
+        path = agents_dir / algo / ship_id
+        try:
+            if run_files(path).model.is_file():
+                found[f"{ALGO_LABELS[algo]} ({suffix})"] = str(path)
+        except ValueError:
+            continue
+    return found
+
+
 def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
     """The best constant damper on the validation seeds: the quarter-decade :data:`SWEEP`, then its best's
     neighbours at an eighth and a sixteenth of a decade, each damper on every validation seed, in one rollout."""
@@ -611,7 +649,7 @@ def run(
                 "NAME=PATH with PATH a run folder (train.py's or zoo's layout)")  # fmt: skip
         agent_plant(path)  # reads the run's files now: a bad folder fails before any episode
     t0 = time.perf_counter()
-    bar = _bar(progress)
+    bar = progress_bar(progress)
     pool = ProcessPoolExecutor(jobs, initializer=_init_worker) if jobs > 1 else None
 
     def map_units(units: list[tuple[str, tuple[Any, ...]]], what: str) -> list[Any]:
@@ -756,14 +794,16 @@ class _NoBar:
         print(s, flush=True)
 
 
-def _bar(progress: bool) -> Any:
+def progress_bar(progress: bool, unit: str = "run") -> Any:
+    """A tqdm bar on stderr (``reset``, ``set_description``, ``update``, ``write``, ``close``), or, without
+    ``progress`` or tqdm, an object with the same methods that only prints what is written."""
     if not progress:
         return _NoBar()
     try:
         from tqdm import tqdm
     except ImportError:
         return _NoBar()
-    return tqdm(total=0, unit="run", dynamic_ncols=True)
+    return tqdm(total=0, unit=unit, dynamic_ncols=True)
 
 
 def with_task(b: BenchTask) -> None:
