@@ -182,10 +182,13 @@ def test_an_agent_is_checked_against_the_env_it_is_to_run_on(history_4: Path) ->
         load_agent(history_4, config=EnvConfig())
 
 
-@pytest.mark.parametrize("script", ["benchmark", "building_benchmark", "car_trip_benchmark"])
+@pytest.mark.parametrize("script", ["benchmark", "building", "car_trip"])
 def test_benchmarks_refuse_an_agent_that_does_not_fit_before_any_episode(
     history_4: Path, script: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    """``baselines/benchmark.py``, ``ropesway building`` and ``ropesway car-trip``."""
+    import importlib
+
     from script_loader import load_script
 
     from ropesway_gym.evaluation import episodes
@@ -193,9 +196,12 @@ def test_benchmarks_refuse_an_agent_that_does_not_fit_before_any_episode(
     def no_episodes(*args: object, **kwargs: object) -> None:
         raise AssertionError("an episode ran before the agent was refused")
 
-    module = load_script(script, f"baselines/{script}.py")
+    if script == "benchmark":
+        module = load_script(script, f"baselines/{script}.py")
+    else:
+        module = importlib.import_module(f"ropesway_gym.experiments.{script}")
     monkeypatch.setattr(episodes, "rollout", no_episodes)
-    for name in ("rollout", "rms_episodes", "episodes", "run_all"):
+    for name in ("rollout", "rms_episodes", "episodes", "run_all", "sway_scores", "score_task"):
         if hasattr(module, name):
             monkeypatch.setattr(module, name, no_episodes)
     if script == "benchmark":

@@ -324,18 +324,22 @@ def test_wind_task_scores_steady_rms() -> None:
 
 
 def test_building_benchmark_quick(tmp_path: Path) -> None:
-    """The script's smoke run on one scenario, no agents, no tasks: every policy measured and written."""
+    """``ropesway building``'s smoke run on one scenario, no agents, no tasks: every policy measured and written;
+    ``--report-only`` writes the same report from the json."""
     import json
 
-    from script_loader import load_script
+    from ropesway_gym.experiments import building
 
-    bench = load_script("building_benchmark", "baselines/building_benchmark.py")
-    bench.main(["--quick", "--scenarios", "wind_along", "--tasks", "--agent", "--out", str(tmp_path)])
+    building.main(["--quick", "--scenarios", "wind_along", "--tasks", "--agent", "--out", str(tmp_path)])
     res = json.loads((tmp_path / "building_benchmark.json").read_text())
     pols = res["paper"]["wind_along"]["policies"]
     assert {"zero", "control_1_t", "control_2_t"} <= set(pols) and any("best constant" in k for k in pols)
     assert all(np.isfinite(p["rms"][0]) and p["rms"][0] > 0 for p in pols.values())
-    assert "wind_along" in (tmp_path / "building_benchmark.md").read_text()
+    text = (tmp_path / "building_benchmark.md").read_text()
+    assert "wind_along" in text and "`ropesway building --quick" in text
+    (tmp_path / "building_benchmark.md").unlink()
+    building.main(["--report-only", "--out", str(tmp_path)])
+    assert (tmp_path / "building_benchmark.md").read_text() == text
 
 
 def test_a_scenario_needing_an_extra_fails_when_the_env_is_made(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -1,6 +1,6 @@
-"""The ``ropesway`` command: every subcommand that has its own parser (train, sweep, ship, reproduce) is reached
-through it and is the same command as its script (``train.py``, ``sweep.py``, ``agents/ship.py``,
-``baselines/reproduce_paper.py``)."""
+"""The ``ropesway`` command: every subcommand that has its own parser (train, sweep, ship, reproduce, semi-active,
+decay-rates, building, car-trip) is reached through it and is the same command as its script (``train.py``,
+``sweep.py``, ``agents/ship.py``, ``baselines/reproduce_paper.py``, ``baselines/semi_active.py``, ...)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = {
     "train": "train.py", "sweep": "sweep.py", "ship": "agents/ship.py", "reproduce": "baselines/reproduce_paper.py",
+    "semi-active": "baselines/semi_active.py", "decay-rates": "baselines/decay_rates.py",
+    "building": "baselines/building_benchmark.py", "car-trip": "baselines/car_trip_benchmark.py",
 }  # fmt: skip
 
 
@@ -32,5 +34,5 @@ def test_a_subcommand_is_its_script(command: str) -> None:
 
 def test_the_top_level_help_lists_every_subcommand() -> None:
     text = _help("-m", "ropesway_gym.cli")
-    for command in ("list", "bench", "train", "sweep", "ship", "reproduce", "clone", "datasets", "docs"):
+    for command in ("list", "bench", "train", "sweep", "ship", "reproduce", "clone", "datasets", "docs", *SCRIPTS):
         assert command in text

@@ -69,17 +69,16 @@ def test_converged_plant_with_the_best_passive_damper_decays_at_the_exact_rate()
     assert fit.low < fit.high and fit.high - fit.low < 0.1 * zeta  # tight: the metric separates 1.1x from 1x
 
 
-def test_decay_rates_script(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """baselines/decay_rates.py on a short decay (300 s, 100 elements; a 240 s window holds ~37 peaks, so the fit is
+def test_decay_rates_study(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``ropesway decay-rates`` on a short decay (300 s, 100 elements; a 240 s window holds ~37 peaks, so the fit is
     within a few percent, measured 4%): the passive optimum near its exact ratio, control_1_t above it, zero ~ 0."""
-    from script_loader import load_script
+    from ropesway_gym.experiments import decay_rates
 
-    script = load_script("decay_rates", "baselines/decay_rates.py")
     args = ["--seeds", "0", "--seconds", "300", "--window", "50", "290", "--elements", "100", "--out", str(tmp_path)]
-    found = script.main(args)
+    found = decay_rates.main([*args, "--no-progress"])
     passive = next(v for k, v in found.items() if k.startswith("best passive"))[0]
     assert passive == pytest.approx(0.00175, rel=0.1) and abs(found["zero"][0]) < 2e-4
     assert found["control_1_t (paper)"][0] > 1.3 * passive
     assert (tmp_path / "decay_rates.md").exists()
     with pytest.raises(SystemExit, match="--window"):
-        script.main(["--window", "500", "700", "--out", str(tmp_path)])
+        decay_rates.main(["--window", "500", "700", "--out", str(tmp_path)])

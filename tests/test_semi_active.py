@@ -5,7 +5,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from script_loader import load_script
 
 import ropesway_gym  # noqa: F401  (registers the tasks)
 from ropesway_gym.config import EnvConfig
@@ -210,11 +209,15 @@ def test_observer_laws_refuse_the_state_observation() -> None:
         make_reference("clipped_lqr", DECAY, clip="soft")
 
 
-def test_semi_active_script_runs(tmp_path) -> None:
-    mod = load_script("semi_active_script", "baselines/semi_active.py")
-    found = mod.main(["--quick", "--tasks", "decay_1m", "--seeds", "0", "--out", str(tmp_path)])
+def test_semi_active_study_runs(tmp_path) -> None:
+    """``ropesway semi-active --quick`` on decay_1m: every row, the ceiling; a tuning seed among the seeds refused."""
+    from ropesway_gym.experiments import semi_active
+
+    found = semi_active.main(["--quick", "--tasks", "decay_1m", "--seeds", "0", "--out", str(tmp_path)])
     rows = found["tasks"]["decay_1m"]["rows"]
     assert rows["zero"]["mean"] < 1e-4 and "ceiling" in found
+    with pytest.raises(SystemExit, match="--tune-seed=0 is not allowed"):
+        semi_active.main(["--quick", "--seeds", "0", "--tune-seed", "0", "--out", str(tmp_path)])
 
 
 def test_design_model_is_the_reduced_statespace_model() -> None:

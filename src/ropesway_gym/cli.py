@@ -267,7 +267,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if argv[:1] and argv[0] in OWN_PARSERS:  # their own parsers, shared with their scripts
         run = __import__(f"ropesway_gym.experiments.{OWN_PARSERS[argv[0]]}", fromlist=["main"]).main
-        return int(run(argv[1:]) or 0)
+        code = run(argv[1:])  # an exit code, or None, or (semi-active, decay-rates) what it measured
+        return code if isinstance(code, int) else 0
     args = parser().parse_args(argv)
     args.argv = argv[1:]
     result: Any = args.func(args)

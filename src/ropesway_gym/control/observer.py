@@ -363,7 +363,7 @@ def n_features(config: EnvConfig) -> int:
     max_sway)`` with ``estimate_scale="amplitude"``; 0 without ``estimate``."""
     return (len(FEATURES) + (config.estimate_scale == "amplitude")) if config.estimate else 0
 
-#: The clipped negative-stiffness law's gains, the best of ``baselines/semi_active.py``'s tuning on ``decay_1m``:
+#: The clipped negative-stiffness law's gains, the best of ``ropesway semi-active``'s tuning on ``decay_1m``:
 #: ``k = K_RATIO / g`` (a fraction of the stiffness of the segment below the damper) and ``c`` (N s/m).
 NS_K_RATIO, NS_C = 0.99, 1.0e3
 

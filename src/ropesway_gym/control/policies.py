@@ -364,7 +364,7 @@ class NegativeStiffnessPolicy(ObserverPolicy):
     k_ratio / g`` a fraction of the stiffness of the segment below the damper (eq. S1 of
     :mod:`ropesway_gym.control.observer`, about ``T(l) / l_dp``), given where it dissipates. The default ``k_ratio``
     is the
-    best of ``baselines/semi_active.py``'s tuning on ``decay_1m`` (grid 0.7-0.99, the last three within 2%: the damping
+    best of ``ropesway semi-active``'s tuning on ``decay_1m`` (grid 0.7-0.99, the last three within 2%: the damping
     grows as ``k`` nears the segment's stiffness, and at 1 the point is unrestrained)."""
 
     def __init__(
@@ -390,7 +390,7 @@ class ClippedLQRPolicy(ObserverPolicy):
     """Clipped-optimal control (Dyke et al. 1996): the desired force ``F = -K x`` of a discrete LQR on the design
     model (S2) at the decision period (cost: the retained modes' energy plus ``effort F^2``), given by the damper
     where it dissipates; ``clip="bang_bang"``: ``U = c_max`` there, else 0. The default ``effort`` is the best of
-    ``baselines/semi_active.py``'s tuning of the continuous clip on ``decay_1m`` (grid 1e-6-1, interior; the bang-bang
+    ``ropesway semi-active``'s tuning of the continuous clip on ``decay_1m`` (grid 1e-6-1, interior; the bang-bang
     clip's is 1, on a flat ridge: 0.0048-0.0051 over 1e-5-1)."""
 
     def __init__(
@@ -420,7 +420,7 @@ class ClippedLQRPolicy(ObserverPolicy):
 #: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2), whose defaults are the
 #: paper's gains; ``clipped_lqr`` (clipped-optimal LQR, ``clip="bang_bang"`` for the bang-bang clip) and
 #: ``negative_stiffness`` (clipped negative stiffness), the semi-active laws on the Kalman observer of
-#: :mod:`ropesway_gym.control.observer`, whose defaults are tuned on the converged rope (``baselines/semi_active.py``).
+#: :mod:`ropesway_gym.control.observer`, whose defaults are tuned on the converged rope (``ropesway semi-active``).
 REFERENCES: dict[str, type[ReferencePolicy]] = {
     "zero": ZeroPolicy,
     "constant": ConstantDampingPolicy,

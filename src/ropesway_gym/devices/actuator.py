@@ -118,7 +118,7 @@ class BatchActuator:
             )
         self.c_max = float(c_max)
         #: The least value passed (0 for a damper; ``-inf`` carries a force of either sign, as for the active
-        #: force of ``baselines/semi_active.py``'s bound).
+        #: force of ``ropesway semi-active``'s bound).
         self.low = float(low)
         self.delay_steps = int(delay_steps)
         self.cutoff_hz = cutoff_hz

@@ -4,7 +4,8 @@ A semi-active damper can only resist the damper point's velocity (``F = -U v_d``
 could push either way. :func:`active_lqg` runs LQG with a prescribed decay rate on the converged plant in
 ``statespace.plant_statespace`` form (exact to round-off against the env's plant, ``tests/test_statespace.py``):
 what any damper at that point, semi-active or not, could at best do under the same sensing. Used by
-``ropesway bench`` (the row "active bound" of ``decay_1m``) and ``baselines/semi_active.py``.
+``ropesway bench`` (the row "active bound" of ``decay_1m``) and ``ropesway semi-active``
+(:mod:`ropesway_gym.experiments.semi_active`).
 """
 
 from __future__ import annotations

@@ -794,6 +794,13 @@ class _NoBar:
         print(s, flush=True)
 
 
+def read_results(path: Path) -> dict[str, Any]:
+    """A study's results file, for ``--report-only``; a missing one is refused naming it."""
+    if not path.is_file():
+        raise SystemExit(f"--report-only: {path} is not there: run the study (without --report-only) first")
+    return dict(json.loads(path.read_text()))
+
+
 def progress_bar(progress: bool, unit: str = "run") -> Any:
     """A tqdm bar on stderr (``reset``, ``set_description``, ``update``, ``write``, ``close``), or, without
     ``progress`` or tqdm, an object with the same methods that only prints what is written."""

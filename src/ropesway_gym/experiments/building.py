@@ -58,6 +58,7 @@ from ropesway_gym.experiments.bench import (
     best_constant,
     constant_label,
     progress_bar,
+    read_results,
     relative_to,
     shipped_agents,
 )
@@ -185,7 +186,7 @@ def main(argv: list[str] | None = None) -> None:
     out = writable_dir("--out", args.out)
     stem = "building_benchmark" + ("" if args.damper_velocity == "absolute" else f"_{args.damper_velocity}")
     if args.report_only:
-        write(out, json.loads((out / f"{stem}.json").read_text()))
+        write(out, read_results(out / f"{stem}.json"))
         print(f"wrote {out / (stem + '.md')}")
         return
     from ropesway_gym.rl.agents import load_agent

@@ -45,7 +45,14 @@ from ropesway_gym.config import EnvConfig
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import sway_scores
 from ropesway_gym.evaluation.stats import mean_interval
-from ropesway_gym.experiments.bench import best_constant, constant_label, progress_bar, relative_to, shipped_agents
+from ropesway_gym.experiments.bench import (
+    best_constant,
+    constant_label,
+    progress_bar,
+    read_results,
+    relative_to,
+    shipped_agents,
+)
 from ropesway_gym.experiments.stamp import machine
 
 TEST_SEED, TUNE_SEED = 3_000_000, 3_100_000
@@ -145,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
     stem = ("car_trip_benchmark" + ("_converged" if args.plant == "converged" else "")
             + ("_relative" if args.damper_velocity == "relative" else ""))  # fmt: skip
     if args.report_only:
-        write(out, json.loads((out / f"{stem}.json").read_text()))
+        write(out, read_results(out / f"{stem}.json"))
         print(f"wrote {out / (stem + '.md')}", flush=True)
         return
     from ropesway_gym.rl.agents import load_agent

@@ -14,6 +14,8 @@ metric, :func:`ropesway_gym.evaluation.episodes.score_task`), against the best p
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -44,7 +46,9 @@ def main(argv: list[str] | None = None) -> dict[str, list[float]]:
     ap.add_argument("--elements", type=int, default=200)
     ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
+    command = "ropesway decay-rates" + "".join(" " + shlex.quote(a) for a in argv)
     if not 0 <= args.window[0] < args.window[1] <= args.seconds:
         raise SystemExit(f"--window={args.window} is not allowed: it must lie in [0, --seconds = {args.seconds}]")
     out = writable_dir("--out", args.out)
@@ -80,7 +84,7 @@ def main(argv: list[str] | None = None) -> dict[str, list[float]]:
         f" {args.seeds}. The best passive damper's exact modal ratio is {zeta:.5f} at {c_opt:.0f} N s/m.\n\n"
         "| policy | zeta_eq per seed [95% interval] | / best passive | mean damping (kN s/m) |\n|---|---|---|---|\n"
         + "\n".join(rows)
-        + f"\n\nMade by `python baselines/decay_rates.py` in {time.perf_counter() - t0:.0f} s.\n"
+        + f"\n\nMade by `{command}` in {time.perf_counter() - t0:.0f} s.\n"
     )
     (out / "decay_rates.md").write_text(text)
     print(text)

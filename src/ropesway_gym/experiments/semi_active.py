@@ -49,7 +49,7 @@ from ropesway_gym.evaluation.episodes import score_task
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
 from ropesway_gym.experiments.active import active_lqg, converged_model
-from ropesway_gym.experiments.bench import progress_bar
+from ropesway_gym.experiments.bench import progress_bar, read_results
 
 #: Tuning grids (on decay_1m, the tuning seed).
 NS_GRID = (0.7, 0.8, 0.9, 0.95, 0.97, 0.99)  # at 1 the segment's stiffness is cancelled: the point is unrestrained
@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         raise SystemExit(f"--tune-seed={args.tune_seed} is not allowed: it must not be one of --seeds {args.seeds}")
     out = writable_dir("--out", args.out)
     if args.report_only:
-        found = json.loads((out / "semi_active.json").read_text())
+        found = read_results(out / "semi_active.json")
         (out / "semi_active.md").write_text(report(found))
         print(report(found))
         return found

@@ -179,7 +179,7 @@ def validation_references(agent_dir: Path, n: int = 10) -> dict[str, float]:
         "lyapunov reconstruction (control_2_t)": make_reference("reconstruction", config),
         **{f"constant {c:g} N s/m": make_reference("constant", config, damping=c) for c in (1e4, 1e5, 3e5, 5e5, 1e6)},
     }
-    if config.plant == "converged":  # the strongest semi-active reference there (baselines/semi_active.py)
+    if config.plant == "converged":  # the strongest semi-active reference there (ropesway semi-active)
         policies["negative stiffness (observer)"] = make_reference("negative_stiffness", config)
     seeds = [VALIDATION_SEED + i for i in range(n)]
     return {name: float(rollout(p, config, seeds, steps).total("reward").mean()) for name, p in policies.items()}
