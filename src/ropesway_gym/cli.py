@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -69,7 +68,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         board = bench.Leaderboard.from_dict(json.loads((args.out / "leaderboard.json").read_text()))
     else:
-        command = "ropesway bench" + "".join(" " + shlex.quote(a) for a in args.argv)
+        command = bench.command_line("bench", args.argv)
         try:
             board = bench.run(args.tasks, dict(args.agent), args.quick, args.jobs, not args.no_shipped,
                               progress=not args.no_progress, command=command)  # fmt: skip

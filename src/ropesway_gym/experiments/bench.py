@@ -27,8 +27,10 @@ writes JSON, Markdown and a figure.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import shlex
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -39,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import require
-from ropesway_gym._paths import AGENTS
+from ropesway_gym._paths import AGENTS, RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
@@ -792,6 +794,18 @@ class _NoBar:
 
     def write(self, s: str) -> None:
         print(s, flush=True)
+
+
+def study_flags(ap: argparse.ArgumentParser) -> None:
+    """The studies' shared flags (``ropesway semi-active``, ``decay-rates``, ``building``, ``car-trip``): ``--out``,
+    where results are written (the committed ``baselines/results/``), and ``--no-progress``."""
+    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def command_line(command: str, argv: Sequence[str]) -> str:
+    """What a report says it was made by: ``ropesway <command>`` and the arguments, quoted for a shell."""
+    return f"ropesway {command}" + "".join(" " + shlex.quote(a) for a in argv)
 
 
 def read_results(path: Path) -> dict[str, Any]:

@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shlex
 import sys
 import time
 from collections.abc import Callable
@@ -46,7 +45,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym._paths import RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import score_task, sway_scores
@@ -56,11 +54,13 @@ from ropesway_gym.experiments.active import converged_model
 from ropesway_gym.experiments.bench import (
     CLASSICAL,
     best_constant,
+    command_line,
     constant_label,
     progress_bar,
     read_results,
     relative_to,
     shipped_agents,
+    study_flags,
 )
 from ropesway_gym.experiments.stamp import machine
 from ropesway_gym.params import DamperVelocity, RopeParams
@@ -176,8 +176,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     ap.add_argument("--quick", action="store_true", help="2 episodes of 200 decisions, tasks shortened to 300 s")
     ap.add_argument("--report-only", action="store_true", help="rewrite the .md from the --out .json")
-    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    study_flags(ap)
     argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
     for name in ("episodes", "task_episodes", "tune_episodes"):
@@ -198,7 +197,7 @@ def main(argv: list[str] | None = None) -> None:
     results: dict[str, Any] = {
         "stem": stem, "damper_velocity": args.damper_velocity,
         "episodes": episodes, "task_episodes": args.task_episodes, "paper": {}, "tasks": {}, "best_constant": None,
-        "machine": machine(), "command": "ropesway building" + "".join(" " + shlex.quote(a) for a in argv),
+        "machine": machine(), "command": command_line("building", argv),
     }  # fmt: skip
     old = out / f"{stem}.json"
     if old.exists() and not args.quick:  # what this run does not measure keeps its last measurement

@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -40,18 +39,19 @@ from typing import Any
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym._paths import RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import sway_scores
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.experiments.bench import (
     best_constant,
+    command_line,
     constant_label,
     progress_bar,
     read_results,
     relative_to,
     shipped_agents,
+    study_flags,
 )
 from ropesway_gym.experiments.stamp import machine
 
@@ -141,8 +141,7 @@ def main(argv: list[str] | None = None) -> None:
         "from the --out json of the same plant, damper, episodes and best constant",
     )
     ap.add_argument("--report-only", action="store_true", help="rewrite this plant and damper's .md from its .json")
-    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    study_flags(ap)
     args = ap.parse_args(argv)
     if args.quick:
         args.episodes, args.tune_episodes = 2, 2
@@ -188,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
         argv = sys.argv[1:] if argv is None else argv
         res: dict[str, Any] = {
             "stem": stem, "plant": args.plant, "argv": "".join(f" {a}" for a in argv),
-            "command": "ropesway car-trip" + "".join(" " + shlex.quote(a) for a in argv), "machine": machine(),
+            "command": command_line("car-trip", argv), "machine": machine(),
             "episodes": args.episodes, "tune_episodes": args.tune_episodes, "damper_velocity": args.damper_velocity,
             "best_constant": best, "tuning": tuned, "policies": {},
         }  # fmt: skip

@@ -14,21 +14,18 @@ metric, :func:`ropesway_gym.evaluation.episodes.score_task`), against the best p
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym._paths import RESULTS
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import score_task
 from ropesway_gym.evaluation.tasks import Task
 from ropesway_gym.experiments.active import converged_model
-from ropesway_gym.experiments.bench import progress_bar
+from ropesway_gym.experiments.bench import command_line, progress_bar, study_flags
 
 
 def decay_task(seconds: float = 600.0, window: tuple[float, float] = (50.0, 550.0), elements: int = 200) -> Task:
@@ -44,11 +41,10 @@ def main(argv: list[str] | None = None) -> dict[str, list[float]]:
     ap.add_argument("--seconds", type=float, default=600.0)
     ap.add_argument("--window", type=float, nargs=2, default=[50.0, 550.0])
     ap.add_argument("--elements", type=int, default=200)
-    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    study_flags(ap)
     argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
-    command = "ropesway decay-rates" + "".join(" " + shlex.quote(a) for a in argv)
+    command = command_line("decay-rates", argv)
     if not 0 <= args.window[0] < args.window[1] <= args.seconds:
         raise SystemExit(f"--window={args.window} is not allowed: it must lie in [0, --seconds = {args.seconds}]")
     out = writable_dir("--out", args.out)

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -42,14 +41,13 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import writable_dir
-from ropesway_gym._paths import RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.evaluation.episodes import score_task
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
 from ropesway_gym.experiments.active import active_lqg, converged_model
-from ropesway_gym.experiments.bench import progress_bar, read_results
+from ropesway_gym.experiments.bench import command_line, progress_bar, read_results, study_flags
 
 #: Tuning grids (on decay_1m, the tuning seed).
 NS_GRID = (0.7, 0.8, 0.9, 0.95, 0.97, 0.99)  # at 1 the segment's stiffness is cancelled: the point is unrestrained
@@ -84,8 +82,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--no-tune", action="store_true", help="the laws' tuned defaults instead of tuning again")
     ap.add_argument("--quick", action="store_true", help="60-s episodes, no tuning: a smoke test of the script")
     ap.add_argument("--report-only", action="store_true", help="rewrite semi_active.md from semi_active.json")
-    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    study_flags(ap)
     args = ap.parse_args(argv)
     if args.tune_seed in args.seeds:
         raise SystemExit(f"--tune-seed={args.tune_seed} is not allowed: it must not be one of --seeds {args.seeds}")
@@ -106,7 +103,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.quick:
         short = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0)}
         tasks = {n: t.with_seconds(60.0, short[t.metric]) for n, t in tasks.items()}
-    command = "ropesway semi-active" + "".join(" " + shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    command = command_line("semi-active", sys.argv[1:] if argv is None else argv)
     found = run(tasks, args.seeds, args.tune_seed, not (args.quick or args.no_tune), args.quick,
                 None if args.quick else out, not args.no_progress, command)  # fmt: skip
     print(report(found))
