@@ -1,5 +1,6 @@
 """The ``ropesway`` command: ``list``, ``bench``, ``train``, ``sweep``, ``ship``, ``reproduce``, ``study``,
-``clone``, ``datasets``, ``curves`` and ``docs`` (``ropesway <command> --help``).
+``semi-active``, ``decay-rates``, ``building``, ``car-trip``, ``clone``, ``datasets``, ``curves`` and ``docs``
+(``ropesway <command> --help``).
 
 Conventions shared by every subcommand: ``--out`` where results go, ``--quick`` for a smoke run, ``--jobs`` worker
 processes, ``--no-progress`` to turn the progress bar off, ``--agent NAME=PATH`` for a user's trained run.
@@ -9,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -68,7 +68,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         board = bench.Leaderboard.from_dict(json.loads((args.out / "leaderboard.json").read_text()))
     else:
-        command = "ropesway bench" + "".join(" " + shlex.quote(a) for a in args.argv)
+        command = bench.command_line("bench", args.argv)
         try:
             board = bench.run(args.tasks, dict(args.agent), args.quick, args.jobs, not args.no_shipped,
                               progress=not args.no_progress, command=command)  # fmt: skip
@@ -242,7 +242,22 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("study", add_help=False,
                    help="the learned-agents study: seeds x algorithms x plants, rliable's aggregates over runs "
                    "(ropesway_gym.experiments.study)")  # fmt: skip
+    for command, what in (
+        ("semi-active", "the semi-active laws against the best passive damper; the active ceiling, what limits cost"),
+        ("decay-rates", "zeta_eq of the references in a free decay of the converged rope"),
+        ("building", "every policy on the building families and the converged rope's wind tasks"),
+        ("car-trip", "every policy while the car travels through resonance"),
+    ):
+        sub.add_parser(command, add_help=False, help=f"{what} (ropesway_gym.experiments.{OWN_PARSERS[command]})")
     return ap
+
+
+#: The subcommands with their own parsers, shared with their scripts: the module of
+#: ``ropesway_gym.experiments`` whose ``main`` each is.
+OWN_PARSERS = {
+    "reproduce": "reproduce", "sweep": "sweep", "ship": "ship", "study": "study", "semi-active": "semi_active",
+    "decay-rates": "decay_rates", "building": "building", "car-trip": "car_trip",
+}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -252,9 +267,10 @@ def main(argv: list[str] | None = None) -> int:
 
         train(argv[1:])
         return 0
-    if argv[:1] in (["reproduce"], ["sweep"], ["ship"], ["study"]):  # their own parsers, shared with their scripts
-        run = __import__(f"ropesway_gym.experiments.{argv[0]}", fromlist=["main"]).main
-        return int(run(argv[1:]) or 0)
+    if argv[:1] and argv[0] in OWN_PARSERS:  # their own parsers, shared with their scripts
+        run = __import__(f"ropesway_gym.experiments.{OWN_PARSERS[argv[0]]}", fromlist=["main"]).main
+        code = run(argv[1:])  # an exit code, or None, or (semi-active, decay-rates) what it measured
+        return code if isinstance(code, int) else 0
     args = parser().parse_args(argv)
     args.argv = argv[1:]
     result: Any = args.func(args)

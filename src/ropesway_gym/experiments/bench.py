@@ -27,8 +27,10 @@ writes JSON, Markdown and a figure.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import shlex
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -39,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import require
-from ropesway_gym._paths import AGENTS
+from ropesway_gym._paths import AGENTS, RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
@@ -255,6 +257,44 @@ def _best(scores: dict[Any, float], higher_is_better: bool) -> Any:
     """The key of the best finite score (the largest, or the smallest for a sway)."""
     sign = -1.0 if higher_is_better else 1.0
     return min(scores, key=lambda k: sign * scores[k] if np.isfinite(scores[k]) else np.inf)
+
+
+def best_constant(
+    score: Callable[[float], float], grid: Iterable[float], higher_is_better: bool = False
+) -> tuple[float, dict[float, float]]:
+    """The constant damper of ``grid`` (N s/m) whose ``score`` (its metric on the tuning or validation seeds, a
+    mean over them) is best, and every damper's score: the passive tuning of the studies that sweep a grid of their
+    own (:mod:`ropesway_gym.experiments.building`, :mod:`ropesway_gym.experiments.car_trip`)."""
+    tried = {c: float(score(c)) for c in grid}
+    return _best(tried, higher_is_better), tried
+
+
+def relative_to(values: Sequence[float] | np.ndarray, reference: Sequence[float] | np.ndarray) -> list[float]:
+    """``[mean, low, high]`` of ``values / reference - 1`` over episodes paired by seed (e.g. a row's RMS sway
+    against the best constant damper's), with its 95% Student-t interval (:func:`mean_interval`)."""
+    return list(mean_interval(np.asarray(values, dtype=float) / np.asarray(reference, dtype=float) - 1.0))
+
+
+def constant_label(c: float) -> str:
+    """A constant damper's row label: ``"constant 30 kN s/m"``."""
+    return f"constant {c / 1e3:g} kN s/m"
+
+
+def shipped_agents(ship_id: str, suffix: str, algos: Iterable[str] = tuple(ALGO_LABELS),
+                   agents_dir: Path = AGENTS_DIR) -> dict[str, str]:  # fmt: skip
+    """The shipped agents ``agents_dir/<algo>/<ship_id>`` of ``algos`` that are there (their model file too), as
+    ``"<label> (<suffix>)"`` -> path, in :data:`ALGO_LABELS`' order."""
+    from ropesway_gym.rl.agents import run_files
+
+    found = {}
+    for algo in algos:
+        path = agents_dir / algo / ship_id
+        try:
+            if run_files(path).model.is_file():
+                found[f"{ALGO_LABELS[algo]} ({suffix})"] = str(path)
+        except ValueError:
+            continue
+    return found
 
 
 def _sweep(b: BenchTask, quick: bool) -> dict[str, Any]:
@@ -611,7 +651,7 @@ def run(
                 "NAME=PATH with PATH a run folder (train.py's or zoo's layout)")  # fmt: skip
         agent_plant(path)  # reads the run's files now: a bad folder fails before any episode
     t0 = time.perf_counter()
-    bar = _bar(progress)
+    bar = progress_bar(progress)
     pool = ProcessPoolExecutor(jobs, initializer=_init_worker) if jobs > 1 else None
 
     def map_units(units: list[tuple[str, tuple[Any, ...]]], what: str) -> list[Any]:
@@ -756,14 +796,35 @@ class _NoBar:
         print(s, flush=True)
 
 
-def _bar(progress: bool) -> Any:
+def study_flags(ap: argparse.ArgumentParser) -> None:
+    """The studies' shared flags (``ropesway semi-active``, ``decay-rates``, ``building``, ``car-trip``): ``--out``,
+    where results are written (the committed ``baselines/results/``), and ``--no-progress``."""
+    ap.add_argument("--out", type=Path, default=RESULTS, help=f"where results are written (default: {RESULTS})")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def command_line(command: str, argv: Sequence[str]) -> str:
+    """What a report says it was made by: ``ropesway <command>`` and the arguments, quoted for a shell."""
+    return f"ropesway {command}" + "".join(" " + shlex.quote(a) for a in argv)
+
+
+def read_results(path: Path) -> dict[str, Any]:
+    """A study's results file, for ``--report-only``; a missing one is refused naming it."""
+    if not path.is_file():
+        raise SystemExit(f"--report-only: {path} is not there: run the study (without --report-only) first")
+    return dict(json.loads(path.read_text()))
+
+
+def progress_bar(progress: bool, unit: str = "run") -> Any:
+    """A tqdm bar on stderr (``reset``, ``set_description``, ``update``, ``write``, ``close``), or, without
+    ``progress`` or tqdm, an object with the same methods that only prints what is written."""
     if not progress:
         return _NoBar()
     try:
         from tqdm import tqdm
     except ImportError:
         return _NoBar()
-    return tqdm(total=0, unit="run", dynamic_ncols=True)
+    return tqdm(total=0, unit=unit, dynamic_ncols=True)
 
 
 def with_task(b: BenchTask) -> None:
