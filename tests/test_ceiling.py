@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -193,3 +195,37 @@ def test_the_first_mode_measure_weighs_the_first_mode_only(decay_env):
     assert abs(total.solve(x, fixed_U=U).cost - expected) > 1e-2
     with pytest.raises(ValueError, match="measure"):
         ceiling.make_ocp(cfg, m, "decay", 1.0, measure="sway")
+
+
+def test_fractions_of_the_ceiling(tmp_path):
+    """(7) Every row as a fraction of the ceiling: on a decay zeta_eq over the ceiling's and (row - passive) /
+    (ceiling - passive) over all test seeds; on a sway the reduction of the passive sway over the ceiling's, on the
+    ceiling's seeds only (the other seeds' values must not count); a learned-study record is a row too."""
+    rows = {
+        "zero": {"group": "zero", "values": [0.0, 0.0], "mean_damping": 0.0},
+        "best passive (1 kN s/m)": {"group": "best passive", "values": [0.002, 0.002], "mean_damping": 1e3},
+        "law": {"group": "negative stiffness", "values": [0.006, 0.008], "mean_damping": 5e5},
+    }
+    board = {
+        "tasks": {
+            "decay_1m": {"test_seeds": [7, 8], "rows": rows},
+            "wind_1200s": {
+                "test_seeds": [5, 6],
+                "rows": {
+                    "zero": {"group": "zero", "values": [9.0, 9.0], "mean_damping": 0.0},
+                    "best passive (1 kN s/m)": {"group": "best passive", "values": [4.0, 100.0], "mean_damping": 1e3},
+                    "law": {"group": "negative stiffness", "values": [3.0, -50.0], "mean_damping": 5e5},
+                },
+            },
+        }
+    }
+    (tmp_path / "wind_clone_long" / "ppo").mkdir(parents=True)
+    record = {"tests": {"wind_1200s": {"value": [2.5, 1e3], "damping": [4e5, 0.0]}}}
+    (tmp_path / "wind_clone_long" / "ppo" / "s0.json").write_text(json.dumps(record))
+    results = [{"task": "decay_1m", "metric": "zeta_eq", "seeds": [7], "mean": 0.01},
+               {"task": "wind_1200s", "metric": "steady_rms", "seeds": [5], "mean": 2.0}]  # fmt: skip
+    md = "\n".join(ceiling.fractions(results, board, tmp_path))
+    assert "| law | 0.007 | 0.700 | 0.625 | 500 |" in md  # (0.006 + 0.008) / 2 / 0.01; (0.007 - 0.002) / 0.008
+    assert "| law | 3 | 0.500 | 500 |" in md  # seed 5 only: (4 - 3) / (4 - 2)
+    assert "| wind_clone_long ppo s0 (learned study) | 2.5 | 0.750 | 400 |" in md
+    assert "| zero" not in md

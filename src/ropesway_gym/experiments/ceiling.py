@@ -124,6 +124,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require, writable_dir
+from ropesway_gym._paths import RESULTS
 from ropesway_gym.config import EnvConfig, plant_model
 from ropesway_gym.control.observer import DamperPointModel, damper_point_model
 from ropesway_gym.envs.core import RopeSwayCore
@@ -692,7 +693,9 @@ def impairments(
 
 
 # ---------------------------------------------------------------------------------------------- the report
-def markdown(results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any]] = ()) -> str:
+def markdown(
+    results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any]] = (), against: Sequence[str] = ()
+) -> str:
     """``ceiling.md``: a table of the results of :func:`run_ceiling`, with what the numbers are, and one of
     :func:`impairments` per task in ``impaired``."""
     lines = [
@@ -747,7 +750,79 @@ def markdown(results: Sequence[dict[str, Any]], impaired: Sequence[dict[str, Any
     if impaired:
         lines += ["", "Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1 --impairments "
                   "--out baselines/results`."]  # fmt: skip
+    if against:
+        lines += [*against, "", "Made from the committed results by `python -m ropesway_gym.experiments.ceiling "
+                  "--report-only --out baselines/results`."]  # fmt: skip
     return "\n".join(lines) + "\n"
+
+
+#: The learned study's plants whose runs are set against the ceiling: the recipe of each task (issue 30).
+RECIPES = {"decay_1m": "decay_clone_long", "wind_1200s": "wind_clone_long"}
+
+
+def fractions(results: Sequence[dict[str, Any]], board: dict[str, Any], records: Path | None = None) -> list[str]:
+    """Every row of the leaderboard (``board``: ``leaderboard.json``'s dict) on the ceiling's tasks, and the runs of
+    the learned study's recipe for it (``records``: ``learned_study_runs/``, if given), as a fraction of the ceiling
+    (Markdown lines). On the seeds the ceiling ran: a row's values on those of its test seeds (the noise-free decay's
+    oracle is the same on every seed, so there its one episode stands for all ten). ``of the ceiling``: the row's
+    ``zeta_eq`` over the ceiling's (a decay), or the share of the best passive damper's sway the row takes away over
+    the share the ceiling takes away (a sway: 1 = the ceiling's reduction, 0 = the passive damper's sway); for a
+    decay also ``of the room above passive``, ``(x - passive) / (ceiling - passive)``."""
+    lines: list[str] = []
+    for res in results:
+        task = board.get("tasks", {}).get(res["task"])
+        if task is not None and not res.get("quick"):
+            lines += _fractions(res, task, records)
+    return lines
+
+
+def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) -> list[str]:
+    name, decay = res["task"], res["metric"] == "zeta_eq"
+    test = list(task["test_seeds"])
+    on = list(range(len(test))) if decay else [test.index(s) for s in res["seeds"] if s in test]
+    if not on:
+        return []
+
+    def pick(values: Sequence[float]) -> float:
+        return float(np.mean([values[i] for i in on]))
+
+    passive = next(r for r in task["rows"].values() if r["group"] == "best passive")
+    x_p, x_c = pick(passive["values"]), float(res["mean"])
+    rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", ""))
+            for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)]  # fmt: skip
+    recipe = RECIPES.get(name) if records is not None else None
+    if records is not None and recipe and (records / recipe).is_dir():
+        for f in sorted((records / recipe).glob("*/s*.json")):
+            rec = json.loads(f.read_text())["tests"].get(name)
+            if rec:
+                label = f"{recipe} {f.parent.name} {f.stem} (learned study)"
+                rows.append((label, pick(rec["value"]), pick(rec["damping"]), ""))
+    seeds = ", ".join(str(test[i]) for i in on)
+    where = "all test seeds" if decay else f"seed{'s' if len(on) > 1 else ''} {seeds}"
+    head = (
+        f"The ceiling: {res['metric']} {x_c:.5g} (episode{'s' if len(res['seeds']) > 1 else ''} "
+        f"{', '.join(map(str, res['seeds']))}); the rows of `leaderboard.json` on {where}"
+        + (", and the learned study's recipe runs (`learned_study_runs/`)" if recipe else "")
+        + ". "
+        + (
+            "`of the ceiling`: zeta_eq over the ceiling's; `of the room above passive`: (row - passive) / (ceiling "
+            "- passive)."
+            if decay
+            else "`of the ceiling`: the row's reduction of the best passive damper's sway over the ceiling's "
+            f"({100 * (1 - x_c / x_p):.0f}%)."
+        )
+    )
+    extra = " of the room above passive |" if decay else ""
+    lines = ["", f"## {name}: every row as a fraction of the ceiling", "", head, "",
+             f"| row | {res['metric']} | of the ceiling |{extra} mean U (kN s/m) |",
+             "|---|---|---|" + ("---|" if decay else "") + "---|"]  # fmt: skip
+    for label, x, damping, note in rows:
+        frac = x / x_c if decay else (x_p - x) / (x_p - x_c)
+        room = f" {(x - x_p) / (x_c - x_p):.3f} |" if decay else ""
+        shown = f"{damping / 1e3:.0f}" if np.isfinite(damping) else "-"
+        where_from = f" ({note})" if note and "/" in note else ""
+        lines.append(f"| {label}{where_from} | {x:.5g} | {frac:.3f} |{room} {shown} |")
+    return lines
 
 
 def merged(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -784,6 +859,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--impairments-only", action="store_true",
                     help="run only those; keep the oracle's results of --out's ceiling.json")  # fmt: skip
     # (a task's result replaces its old one in --out's ceiling.json, the other tasks' are kept)
+    ap.add_argument("--report-only", action="store_true", help="run nothing: write ceiling.md from --out's json")
+    ap.add_argument(
+        "--leaderboard",
+        type=Path,
+        default=RESULTS / "leaderboard.json",
+        help="the leaderboard whose rows are set against the ceiling (default: the committed one)",
+    )
+    ap.add_argument(
+        "--records",
+        type=Path,
+        default=RESULTS / "learned_study_runs",
+        help="the learned study's records, for its recipes' runs (default: the committed ones)",
+    )
     args = ap.parse_args(argv)
     if args.out is not None:
         writable_dir("--out", args.out)
@@ -797,7 +885,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out is not None and (args.out / "ceiling.json").is_file():
         kept = json.loads((args.out / "ceiling.json").read_text())
     require(not args.impairments_only or args.out is not None, "--impairments-only", True, "an --out folder")
-    results = [] if args.impairments_only else [
+    require(not args.report_only or args.out is not None, "--report-only", True, "an --out folder with a ceiling.json")
+    results = [] if args.impairments_only or args.report_only else [
         run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes, args.measure) for t in args.tasks
     ]  # fmt: skip
     impaired = []
@@ -805,7 +894,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         impaired = [impairments(t, "negative_stiffness", args.episodes, args.quick, say) for t in args.tasks]
     # a task's result replaces its old one in --out's ceiling.json; the other tasks' are kept
     results, impaired = merged(kept.get("results", []), results), merged(kept.get("impairments", []), impaired)
-    md = markdown(results, impaired)
+    board = json.loads(args.leaderboard.read_text()) if args.leaderboard.is_file() else {}
+    against = fractions(results, board, args.records if args.records.is_dir() else None)
+    md = markdown(results, impaired, against)
     print(md, flush=True)
     if args.out is not None:
         data = {"stamp": stamp(), "results": results, "impairments": impaired}
