@@ -258,3 +258,110 @@ def test_an_agent_given_as_a_model_in_its_run_folder_is_that_model() -> None:
                       shipped=False, progress=False, say=lambda s: None)  # fmt: skip
     rows = board.tasks["tiny"]["rows"]
     assert np.isfinite(rows["folder"]["mean"]) and rows["model"]["values"] == rows["folder"]["values"]
+
+
+def _bench_refuses(args: list[str], out: Path, monkeypatch: pytest.MonkeyPatch,
+                   capsys: pytest.CaptureFixture[str]) -> str:  # fmt: skip
+    """``ropesway bench`` on paper test 1 (quick, no shipped agents) with ``args``: refused (SystemExit) before any
+    episode; the message."""
+    from ropesway_gym.cli import main
+
+    monkeypatch.setattr(bench, "_work", _no_work)
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--tasks", "paper_test1", "--quick", "--no-shipped", "--jobs", "1", "--no-progress", "--out",
+              str(out), *args])  # fmt: skip
+    return f"{e.value.code}\n{capsys.readouterr().err}"
+
+
+@pytest.mark.parametrize(
+    "name", ["zero", "control_1_t", "negative stiffness", "active bound", "best passive", "best passive (30 kN s/m)",
+             "PPO", "SAC", "TQC", "RecurrentPPO"],
+)  # fmt: skip
+def test_ropesway_bench_refuses_an_agent_named_as_a_row_of_its_own(
+    name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--agent zero=PATH`` would overwrite the zero row, every score's origin; ``--agent PPO=PATH`` the shipped
+    agent's (reserved with ``--no-shipped`` too): refused naming --agent, the name and the reserved names."""
+    message = _bench_refuses(["--agent", f"{name}={PPO_DIR}"], tmp_path / "out", monkeypatch, capsys)
+    assert f"--agent {name}={PPO_DIR} is not allowed: NAME {name!r} is a row of the benchmark's own" in message
+    assert "'zero', 'best passive', 'control_1_t'" in message and "'RecurrentPPO'" in message
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("names", [("mine", "mine"), (" mine", "mine")])
+def test_ropesway_bench_refuses_an_agent_name_given_twice(
+    names: tuple[str, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``dict(args.agent)`` kept the last of two ``--agent mine=...``: the first run was silently dropped."""
+    model = PPO_DIR / "RopeSway-PaperRandom-v0.zip"
+    args = ["--agent", f"{names[0]}={PPO_DIR}", "--agent", f"{names[1]}={model}"]
+    message = _bench_refuses(args, tmp_path / "out", monkeypatch, capsys)
+    assert f"--agent mine={model} is not allowed: the name 'mine' is given twice (also --agent mine={PPO_DIR})" in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_bench_refuses_a_blank_agent_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    message = _bench_refuses(["--agent", f"  ={PPO_DIR}"], tmp_path / "out", monkeypatch, capsys)
+    assert f"--agent '  ={PPO_DIR}' is not allowed: give NAME=PATH" in message
+    assert not (tmp_path / "out").exists()
+    for name in ("  ", "", " mine"):
+        with pytest.raises(ValueError, match=f"--agent {name!r}=.* is not allowed: NAME must be a non-blank name"):
+            bench.run(["tiny"], agents={name: str(PPO_DIR)}, shipped=False, progress=False)
+
+
+def test_ropesway_bench_refuses_an_unwritable_out_before_any_episode(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An ``--out`` that cannot be written was found by ``Leaderboard.write``, after the whole run: everything
+    measured was lost in a traceback. (A file where a folder must go: root may write anywhere else.)"""
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "out"
+    message = _bench_refuses([], out, monkeypatch, capsys)
+    assert f"--out={str(out)!r} is not allowed: it must be a writable directory" in message
+
+
+def _copy_agent(tmp_path: Path) -> Path:
+    import shutil
+
+    agent = tmp_path / "agent"
+    shutil.copytree(PPO_DIR, agent)
+    return agent
+
+
+def test_ropesway_bench_refuses_an_agent_that_does_not_load_before_any_episode(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A corrupt model was found on the test seeds, after the validation stage, and became a failed row."""
+    agent = _copy_agent(tmp_path)
+    (agent / "RopeSway-PaperRandom-v0.zip").write_bytes(b"not a zip")
+    message = _bench_refuses(["--agent", f"mine={agent}"], tmp_path / "out", monkeypatch, capsys)
+    assert f"--agent mine={agent} is not allowed: it does not run on task paper_test1: ValueError: " in message
+    assert "RopeSway-PaperRandom-v0.zip does not load as a ppo model" in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_ropesway_bench_refuses_an_agent_whose_observation_does_not_fit_before_any_episode(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run that says it saw 4 observations of history (``n_history: 4``) and a model that takes one: no
+    :data:`bench.INTERFACE` adaptation fits it; refused naming the agent, before any episode."""
+    agent = _copy_agent(tmp_path)
+    args_yml = agent / "RopeSway-PaperRandom-v0" / "args.yml"
+    args_yml.write_text(args_yml.read_text().replace("  scenario: random\n", "  scenario: random\n  n_history: 4\n"))
+    message = _bench_refuses(["--agent", f"mine={agent}"], tmp_path / "out", monkeypatch, capsys)
+    assert f"--agent mine={agent} is not allowed: it does not run on task paper_test1: ValueError: " in message
+    assert "takes observations of shape" in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_agent_is_not_loaded_on_tasks_it_does_not_run_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A paper-plant agent is not a row of a converged task: its model is not tried there (the run goes on to its
+    first episode, here refused by the stub)."""
+    agent = _copy_agent(tmp_path)
+    (agent / "RopeSway-PaperRandom-v0.zip").write_bytes(b"not a zip")
+    monkeypatch.setattr(bench, "_work", _no_work)
+    with pytest.raises(AssertionError, match="an episode ran"):
+        bench.run(["decay_1m"], agents={"mine": str(agent)}, quick=True, shipped=False, progress=False,
+                  say=lambda s: None)  # fmt: skip

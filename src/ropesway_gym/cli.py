@@ -17,6 +17,7 @@ from typing import Any
 
 def _agent(text: str) -> tuple[str, str]:
     name, sep, path = text.partition("=")
+    name = name.strip()
     if not sep or not name or not path:
         raise argparse.ArgumentTypeError(f"--agent {text!r} is not allowed: give NAME=PATH (a run folder)")
     return name, path
@@ -68,11 +69,26 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         board = bench.Leaderboard.from_dict(json.loads((args.out / "leaderboard.json").read_text()))
     else:
+        from ropesway_gym._checks import writable_dir
+
+        seen: dict[str, str] = {}
+        for name, path in args.agent:
+            if name in seen:
+                raise SystemExit(f"--agent {name}={path} is not allowed: the name {name!r} is given twice (also "
+                                 f"--agent {name}={seen[name]}); each NAME must be unique")  # fmt: skip
+            seen[name] = path
         command = bench.command_line("bench", args.argv)
+        made = _missing_dirs(args.out)
+        writable_dir("--out", args.out)  # before any work: a folder that cannot be written loses nothing measured
         try:
-            board = bench.run(args.tasks, dict(args.agent), args.quick, args.jobs, not args.no_shipped,
+            board = bench.run(args.tasks, seen, args.quick, args.jobs, not args.no_shipped,
                               progress=not args.no_progress, command=command)  # fmt: skip
         except ValueError as e:
+            for d in made:  # refused: the folders --out's check made go again, and nothing is left written
+                try:
+                    d.rmdir()
+                except OSError:
+                    break
             raise SystemExit(str(e)) from None
     files = board.write(args.out)
     if args.readme is not None:
@@ -84,6 +100,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(text[text.index("## Summary") : text.index("\nTasks: ")])
     print("Written: " + ", ".join(str(f) for f in files))
     return 0
+
+
+def _missing_dirs(path: Path) -> list[Path]:
+    """``path`` and those of its parents that do not exist, deepest first."""
+    return [p for p in (path, *path.parents) if not p.exists()]
 
 
 def cmd_clone(args: argparse.Namespace) -> int:

@@ -647,9 +647,11 @@ def run(
         require(n in BENCH_TASKS, "task", n, f"one of {list(BENCH_TASKS)}")
     agents = dict(agents or {})
     for label, path in agents.items():
+        check_agent_name(label, path)
         require(Path(path).is_dir() or str(path).endswith(".zip"), "agent", f"{label}={path}",
                 "NAME=PATH with PATH a run folder (train.py's or zoo's layout)")  # fmt: skip
         agent_plant(path)  # reads the run's files now: a bad folder fails before any episode
+    check_agents_load(names, agents, quick)
     t0 = time.perf_counter()
     bar = progress_bar(progress)
     pool = ProcessPoolExecutor(jobs, initializer=_init_worker) if jobs > 1 else None
@@ -768,6 +770,40 @@ def run(
     settings = {"tasks": names, "quick": quick, "jobs": jobs, "shipped": shipped, "agents": agents,
                 "command": command}  # fmt: skip
     return Leaderboard(tasks, settings, stamp(), time.perf_counter() - t0)
+
+
+#: The names of the benchmark's own rows and row groups, which a user's agent (``--agent NAME=PATH``) may not take:
+#: its row would overwrite theirs (``zero`` is every score's origin). The shipped agents' labels are reserved with
+#: or without ``--no-shipped``: a row ``PPO`` is the shipped PPO agent on every leaderboard.
+RESERVED = (*GROUPS, *ALGO_LABELS.values())
+
+
+def check_agent_name(label: str, path: str | Path) -> None:
+    """A ``ValueError`` naming ``--agent`` unless ``label`` is a name a user's agent may take: not blank, without
+    surrounding whitespace, and none of :data:`RESERVED` (nor the passive row's ``best passive (...)``)."""
+    if not isinstance(label, str) or not label.strip() or label != label.strip():
+        raise ValueError(f"--agent {label!r}={path} is not allowed: NAME must be a non-blank name without "
+                         "surrounding whitespace")  # fmt: skip
+    if label in RESERVED or label.startswith("best passive"):
+        raise ValueError(f"--agent {label}={path} is not allowed: NAME {label!r} is a row of the benchmark's own, "
+                         f"which it would overwrite; give another name than {list(RESERVED)} or 'best passive ...'")  # fmt: skip
+
+
+def check_agents_load(names: Sequence[str], agents: dict[str, str], quick: bool = False) -> None:
+    """Each agent built once on each task of ``names`` it runs on (:func:`runs_on`), before any work: a model or
+    statistics file that does not load, or an observation that does not fit even with the agent's
+    :data:`INTERFACE`, is a ``ValueError`` naming the agent, its path, the task and why. The tasks it is not run on
+    are not tried."""
+    for label, path in agents.items():
+        for n in names:
+            config = BENCH_TASKS[n].run_task(quick).config
+            if runs_on(path, config) is not None:
+                continue
+            try:
+                build(Row(label, "agent", path=str(path)), config)
+            except Exception as e:  # a missing or corrupt model, statistics that do not load, another observation
+                raise ValueError(f"--agent {label}={path} is not allowed: it does not run on task {n}: "
+                                 f"{type(e).__name__}: {e}") from e  # fmt: skip
 
 
 def _report(kind: str, args: tuple[Any, ...], r: Any, say: Callable[[str], None], bar: Any) -> None:
