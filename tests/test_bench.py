@@ -296,7 +296,8 @@ def test_ropesway_bench_refuses_an_agent_name_given_twice(
     model = PPO_DIR / "RopeSway-PaperRandom-v0.zip"
     args = ["--agent", f"{names[0]}={PPO_DIR}", "--agent", f"{names[1]}={model}"]
     message = _bench_refuses(args, tmp_path / "out", monkeypatch, capsys)
-    assert f"--agent mine={model} is not allowed: the name 'mine' is given twice (also --agent mine={PPO_DIR})" in message
+    assert f"--agent mine={model} is not allowed: the name 'mine' is given twice" in message
+    assert f"(also --agent mine={PPO_DIR}); each NAME must be unique" in message
     assert not (tmp_path / "out").exists()
 
 

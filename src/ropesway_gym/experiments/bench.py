@@ -786,7 +786,8 @@ def check_agent_name(label: str, path: str | Path) -> None:
                          "surrounding whitespace")  # fmt: skip
     if label in RESERVED or label.startswith("best passive"):
         raise ValueError(f"--agent {label}={path} is not allowed: NAME {label!r} is a row of the benchmark's own, "
-                         f"which it would overwrite; give another name than {list(RESERVED)} or 'best passive ...'")  # fmt: skip
+                         f"which it would overwrite; give another name than {list(RESERVED)} or "
+                         "'best passive ...'")  # fmt: skip
 
 
 def check_agents_load(names: Sequence[str], agents: dict[str, str], quick: bool = False) -> None:
