@@ -122,3 +122,10 @@ def test_importances_rank_the_parameter_the_value_depends_on(sweep, tmp_path: Pa
     assert list(imp) == ["x", "y"] and imp["x"] > 0.8, imp
     sweep.main(["status", "--storage", storage, "--study-name", "imp"])
     assert "importance x" in capsys.readouterr().out
+
+
+def test_the_task_objective_is_not_pruned_on_validation_returns(sweep) -> None:  # type: ignore[no-untyped-def]
+    """Issue 30: with ``--objective task`` a trial's reports are validation returns, which the task metric does not
+    follow, so nothing prunes on them; ``--objective return`` keeps the median pruner."""
+    assert isinstance(sweep.make_pruner("task"), optuna.pruners.NopPruner)
+    assert isinstance(sweep.make_pruner("return"), optuna.pruners.MedianPruner)

@@ -148,7 +148,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     g.add_argument("--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS)
     g.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     g.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
-    s = sub.add_parser("search", parents=[common], help="TPE search with a median pruner")
+    s = sub.add_parser("search", parents=[common], help="TPE search (a median pruner on validation returns)")
     s.add_argument("--algo", required=True, choices=sorted(SPACES))
     s.add_argument("--plant", default="decay_1m", choices=study_spec.PLANTS)
     s.add_argument("--trials", type=int, default=40, help="finished trials over all workers")
@@ -270,8 +270,8 @@ def main(argv: list[str] | None = None) -> None:
         else:
             from ropesway_gym.rl import training as train
 
-            pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
-            study = trials.open_study(args.storage, args.study_name, make_sampler(args.seed, args.worker_id, 0), pruner)
+            study = trials.open_study(args.storage, args.study_name, make_sampler(args.seed, args.worker_id, 0),
+                                     make_pruner(args.objective))  # fmt: skip
             study.sampler = make_sampler(args.seed, args.worker_id, len(study.trials))
             n = trials.search_worker(study, search_objective(args, train), args.trials, grace=args.grace,
                                      heartbeat=args.heartbeat, poll=args.poll)  # fmt: skip
@@ -280,6 +280,17 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         for p in extra:
             p.wait()
+
+
+def make_pruner(objective: str) -> optuna.pruners.BasePruner:
+    """The search's pruner: the median of earlier trials' validation returns at the same step (``--objective
+    return``), or none (``--objective task``). The intermediate values a trial reports are validation returns, and
+    the task objective does not follow them: with the median pruner every trial of ``search_ppo_decay_clone_long_task``
+    from 9 to 13 was stopped at its first validation after the actor's release (400k steps, returns 1029-2582 against
+    a median of 2698), while trial 1, whose return there was 2512, ended at 0.00684, the study's second best."""
+    if objective == "task":
+        return optuna.pruners.NopPruner()
+    return optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
 
 
 def make_sampler(seed: int, worker_id: int, n_trials: int) -> optuna.samplers.TPESampler:
