@@ -129,3 +129,18 @@ def test_the_task_objective_is_not_pruned_on_validation_returns(sweep) -> None: 
     follow, so nothing prunes on them; ``--objective return`` keeps the median pruner."""
     assert isinstance(sweep.make_pruner("task"), optuna.pruners.NopPruner)
     assert isinstance(sweep.make_pruner("return"), optuna.pruners.MedianPruner)
+
+
+def test_status_test_refuses_a_best_trial_without_its_model(sweep, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """``status --test PLANT`` scores the best trial's best model on the task's test seeds; where that model is not
+    on this machine it says so, naming --test, the trial and the run, instead of a raw traceback."""
+    storage = f"journal:{tmp_path / 't.journal'}"
+    study = optuna.create_study(study_name="t", storage=trials.make_storage(storage), direction="maximize")
+
+    def objective(t: optuna.Trial) -> float:
+        t.set_user_attr("run_dir", str(tmp_path / "gone"))
+        return t.suggest_float("x", 0, 1)
+
+    study.optimize(objective, n_trials=2)
+    with pytest.raises(SystemExit, match=r"--test='decay_clone_long' is not allowed here: trial \d's run .*gone"):
+        sweep.main(["status", "--storage", storage, "--study-name", "t", "--test", "decay_clone_long"])

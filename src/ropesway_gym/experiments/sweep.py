@@ -110,12 +110,13 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
     return objective
 
 
-def task_value(path: Path, plant: str) -> float:
+def task_value(path: Path, plant: str, which: str = "validation") -> float:
     """``--objective task``: the run's best model scored by its plant's task (the first of
-    ``study.TASK_PLANTS[plant]``) on that task's validation seeds, the benchmark's (never its test seeds), as a value
-    to maximise: ``zeta_eq`` of a free decay, minus the sway of a forced task. Training's own validation return need
-    not follow it: on ``decay_clone_long`` two trials whose best validation returns were 2816 and 2698 (the recipe's
-    runs: 2540-2577) scored 0.95 and 0.90 of the law's ``zeta_eq`` on ``decay_1m``'s test seeds."""
+    ``study.TASK_PLANTS[plant]``) on that task's validation seeds, the benchmark's (``which="test"``: its test seeds,
+    for ``status --test``, which reports and never chooses), as a value to maximise: ``zeta_eq`` of a free decay,
+    minus the sway of a forced task. Training's own validation return need not follow it: on ``decay_clone_long``
+    two trials whose best validation returns were 2816 and 2698 (the recipe's runs: 2540-2577) scored 0.95 and 0.90
+    of the law's ``zeta_eq`` on ``decay_1m``'s test seeds."""
     from ropesway_gym.evaluation.episodes import score_task
     from ropesway_gym.experiments.bench import BENCH, agent_config
     from ropesway_gym.rl.agents import load_agent
@@ -124,7 +125,7 @@ def task_value(path: Path, plant: str) -> float:
     if not tasks:
         raise SystemExit(f"--objective task is not allowed for --plant={plant!r}: it is not scored on a task")
     b = BENCH[tasks[0]]
-    r = score_task(b.task, load_agent(path, model_file="best_model.zip"), b.seeds("validation"),
+    r = score_task(b.task, load_agent(path, model_file="best_model.zip"), b.seeds(which),
                    agent_config(b.task.config, path))  # fmt: skip
     values = np.where(r.terminated, np.nan, r.values)
     mean = float(np.mean(values)) if np.all(np.isfinite(values)) else -np.inf
@@ -158,7 +159,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     s.add_argument("--objective", choices=("return", "task"), default="return",
                    help="a trial's value: its best validation return, or its task's metric on the task's validation "
                    "seeds (task plants)")  # fmt: skip
-    sub.add_parser("status", parents=[common], help="a study's trials")
+    st = sub.add_parser("status", parents=[common], help="a study's trials")
+    st.add_argument("--test", metavar="PLANT", choices=sorted(study_spec.TASK_PLANTS), default=None,
+                    help="also score the best complete trial's best model on PLANT's task's test seeds")  # fmt: skip
     args = ap.parse_args(argv)
     if args.workers < 1:
         ap.error(f"--workers={args.workers} is not allowed: --workers must be >= 1")
@@ -230,6 +233,13 @@ def status(args: argparse.Namespace) -> None:
             print("  train.py --hyperparams " + " ".join(given))
     for param, weight in importances(study).items():
         print(f"  importance {param:16s} {weight:.3f}")
+    if args.test and done:
+        run = Path(best.user_attrs.get("run_dir", ""))
+        if not (run / "best_model.zip").is_file():
+            raise SystemExit(f"--test={args.test!r} is not allowed here: trial {best.number}'s run {run} has no "
+                             "best_model.zip on this machine")  # fmt: skip
+        on_test = task_value(run, args.test, "test")
+        print(f"  best trial {best.number} on {args.test}'s test seeds: {abs(on_test):.6g}")
 
 
 def importances(study: optuna.Study) -> dict[str, float]:
