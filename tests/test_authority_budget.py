@@ -1,4 +1,5 @@
-"""baselines/authority_budget.py: the rope's own damping against the best passive damper, checked independently."""
+"""``ropesway authority-budget`` (``ropesway_gym.experiments.authority_budget``; baselines/authority_budget.py): the
+rope's own damping against the best passive damper, checked independently."""
 
 from __future__ import annotations
 
@@ -6,12 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from script_loader import load_script
 
+from ropesway_gym.experiments import authority_budget as ab
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.pde import hanging_rope_eigenvalue
-
-ab = load_script("authority_budget", "baselines/authority_budget.py")
 
 
 def test_rope_damping_is_the_exact_eigenvalues() -> None:

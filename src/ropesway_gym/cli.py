@@ -247,6 +247,7 @@ def parser() -> argparse.ArgumentParser:
         ("decay-rates", "zeta_eq of the references in a free decay of the converged rope"),
         ("building", "every policy on the building families and the converged rope's wind tasks"),
         ("car-trip", "every policy while the car travels through resonance"),
+        ("authority-budget", "the rope's own first-mode damping against the best passive damper, per damper post"),
     ):
         sub.add_parser(command, add_help=False, help=f"{what} (ropesway_gym.experiments.{OWN_PARSERS[command]})")
     return ap
@@ -257,6 +258,7 @@ def parser() -> argparse.ArgumentParser:
 OWN_PARSERS = {
     "reproduce": "reproduce", "sweep": "sweep", "ship": "ship", "study": "study", "semi-active": "semi_active",
     "decay-rates": "decay_rates", "building": "building", "car-trip": "car_trip",
+    "authority-budget": "authority_budget",
 }  # fmt: skip
 
 
