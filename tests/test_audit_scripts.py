@@ -1,12 +1,11 @@
-"""The audit of issue 29, scripts: --quick does not hide a bad count (``ropesway bench --jobs``, bench_env.py's
---steps); --steps 0 is refused, not a division by zero."""
+"""The audit of issue 29, scripts: --quick does not hide a bad count (``ropesway bench --jobs``, the throughput
+benchmark's --steps); --steps 0 is refused, not a division by zero."""
 
 from __future__ import annotations
 
-import sys
+import importlib
 
 import pytest
-from script_loader import load_script
 
 
 @pytest.mark.parametrize("jobs", ["0", "-1"])
@@ -25,18 +24,18 @@ def test_bench_quick_refuses_bad_counts(jobs: str, monkeypatch: pytest.MonkeyPat
 
 
 @pytest.mark.parametrize(
-    ("script", "argv", "message"),
+    ("module", "argv", "message"),
     [
-        ("bench_env", ["--steps", "0"], "--steps=0 is not allowed"),
-        ("bench_env", ["--modes", "0"], "--modes=0 is not allowed"),
-        ("bench_converged", ["--seconds", "0"], "--seconds=0.0 --num-envs=64 is not allowed"),
+        ("throughput", ["--steps", "0"], "--steps=0 is not allowed"),
+        ("throughput", ["--modes", "0"], "--modes=0 is not allowed"),
+        ("step_cost", ["--seconds", "0"], "--seconds=0.0 --num-envs=64 is not allowed"),
     ],
 )
-def test_bench_scripts_refuse_empty_measurements(
-    script: str, argv: list[str], message: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    module = load_script(script, f"baselines/{script}.py")
-    monkeypatch.setattr(sys, "argv", [script, *argv])
+def test_bench_scripts_refuse_empty_measurements(module: str, argv: list[str], message: str,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    """The speed benchmarks (``ropesway_gym.experiments.throughput``, ``.step_cost``: ``baselines/bench_env.py``,
+    ``bench_converged.py``) refuse a measurement of nothing before timing anything."""
+    main = importlib.import_module(f"ropesway_gym.experiments.{module}").main
     with pytest.raises(SystemExit):
-        module.main()
+        main(argv)
     assert message in capsys.readouterr().err
