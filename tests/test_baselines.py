@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from script_loader import load_script
 
 from ropesway_gym.experiments import reproduce as repro
 
@@ -118,10 +117,12 @@ def test_simulate_is_the_single_env_episode_loop() -> None:
 
 
 def test_decay_objective_runs_a_residual_agent_on_the_residual_env(tmp_path: Path) -> None:
-    """``decay_objective.py`` reads ``residual: true`` from an agent's config (so its actions mean what they meant in
-    training) and nothing from an agent without it; it refuses ``--episodes 0``."""
+    """``ropesway decay-objective`` (``ropesway_gym.experiments.decay_objective``) reads ``residual: true`` from an
+    agent's config (so its actions mean what they meant in training) and nothing from an agent without it; it refuses
+    ``--episodes 0``."""
     pytest.importorskip("rliable")  # learned_study's
-    obj = load_script("decay_objective", "baselines/decay_objective.py")
+    from ropesway_gym.experiments import decay_objective as obj
+
     (tmp_path / "res").mkdir()
     run = "algo: ppo\nenv: RopeSway-v0\n"  # train.py's config.yml, as load_agent reads it
     (tmp_path / "res" / "config.yml").write_text(run + "env_kwargs:\n  estimate: true\n  residual: true\n")
