@@ -1,51 +1,8 @@
 #!/usr/bin/env python
-"""Speed-up of sweep.py's workers: one grid study trained by 1 worker, then the same grid by N workers.
+"""The speed-up of ``ropesway sweep``'s workers (:mod:`ropesway_gym.experiments.sweep_speedup`; ``python -m
+ropesway_gym.experiments.sweep_speedup`` is the same command)."""
 
-    python baselines/bench_sweep.py [--workers 2] [--seeds 0 1 2 3] [--budget-scale 0.05]
-
-Each measurement is a fresh study (SQLite in a temporary folder) of PPO runs on the paper plant, seeds
-``--seeds``, each ``--budget-scale`` times the learned-agents study's budget (0.05: 100k env steps). It prints the
-wall time of each and their ratio. On a machine with N free cores the ratio approaches N, less the study's own
-overhead (worker start-up, the SQLite lock, runs of unequal length at the end).
-"""
-
-from __future__ import annotations
-
-import argparse
-import os
-import platform
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def timed_grid(workers: int, seeds: list[str], scale: float) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, str(ROOT / "sweep.py"), "grid", "--plants", "paper", "--algos", "ppo", "--seeds",
-               *seeds, "--budget-scale", str(scale), "--runs", f"{tmp}/runs", "--storage", f"sqlite:///{tmp}/s.db",
-               "--workers", str(workers), "--poll", "1"]  # fmt: skip
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)  # per-trial lines show progress; no Optuna log
-        return time.perf_counter() - t0
-
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seeds", nargs="+", default=["0", "1", "2", "3"])
-    ap.add_argument("--budget-scale", type=float, default=0.05)
-    args = ap.parse_args()
-    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; grid of {len(args.seeds)} PPO runs "
-          f"on the paper plant at budget scale {args.budget_scale}", flush=True)  # fmt: skip
-    one = timed_grid(1, args.seeds, args.budget_scale)
-    print(f"1 worker: {one:.0f} s", flush=True)
-    many = timed_grid(args.workers, args.seeds, args.budget_scale)
-    print(f"{args.workers} workers: {many:.0f} s; speed-up {one / many:.2f}x", flush=True)
-
+from ropesway_gym.experiments.sweep_speedup import main
 
 if __name__ == "__main__":
     main()
