@@ -1,4 +1,5 @@
-"""Speed where users feel it: the figures of ``baselines/bench_speed.py`` (printed by scripts, never asserted).
+"""Speed where users feel it: the figures of :mod:`ropesway_gym.experiments.speed_compare` (``bench_speed.py``;
+printed, never asserted).
 
 * :func:`rate`: env-steps per second of a step function.
 * :func:`probe`: in the calling process, steps per second of the single env (paper and converged plant) against
