@@ -18,7 +18,7 @@ SCRIPTS = {
     "semi-active": "baselines/semi_active.py", "decay-rates": "baselines/decay_rates.py",
     "building": "baselines/building_benchmark.py", "car-trip": "baselines/car_trip_benchmark.py",
     "authority-budget": "baselines/authority_budget.py", "decay-objective": "baselines/decay_objective.py",
-    "damping-convergence": "baselines/damping_convergence.py",
+    "damping-convergence": "baselines/damping_convergence.py", "converged-plant": "baselines/converged_plant.py",
 }  # fmt: skip
 
 

@@ -250,6 +250,7 @@ def parser() -> argparse.ArgumentParser:
         ("authority-budget", "the rope's own first-mode damping against the best passive damper, per damper post"),
         ("decay-objective", "the learned agents' training objective against decay_1m's zeta_eq, beside the laws"),
         ("damping-convergence", "the first mode's best damping from the damper against the number of modes"),
+        ("converged-plant", "the converged plant's convergence study: the damper's damping against model size"),
     ):
         sub.add_parser(command, add_help=False, help=f"{what} (ropesway_gym.experiments.{OWN_PARSERS[command]})")
     return ap
@@ -261,7 +262,7 @@ OWN_PARSERS = {
     "reproduce": "reproduce", "sweep": "sweep", "ship": "ship", "study": "study", "semi-active": "semi_active",
     "decay-rates": "decay_rates", "building": "building", "car-trip": "car_trip",
     "authority-budget": "authority_budget", "decay-objective": "decay_objective",
-    "damping-convergence": "damping_convergence",
+    "damping-convergence": "damping_convergence", "converged-plant": "converged_plant",
 }  # fmt: skip
 
 
