@@ -96,12 +96,13 @@ PLANTS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
+    "decay_clone_search",
 )  # fmt: skip
 #: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
 DECAY_PLANTS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
-    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long",
+    "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "decay_clone_search",
 )  # fmt: skip
 #: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
@@ -131,6 +132,7 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_amplitude": {"estimate": True, "estimate_scale": "amplitude"},
     "decay_clone_long": {"estimate": True},
     "wind_clone_long": {"estimate": True},
+    "decay_clone_search": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 #: How the report and the figures name an algorithm.
@@ -202,6 +204,15 @@ BUDGETS["decay_clone_long"] = {
     "ppo": (2_000_000, {**FINE, "actor_hold": 384_000, "n_envs": 32, "n_steps": 6000, "gae_lambda": 1.0,
                         "gamma": 0.9999, "batch_size": 4096}),
 }  # fmt: skip
+#: ``decay_clone_search``: ``decay_clone_long``'s episodes and clone with the hyperparameters of the best trial (19)
+#: of the task-objective search ``search_ppo_decay_clone_long_task`` (``ropesway sweep status``; issue 30, item 3):
+#: short rollouts (512 envs x 16 decisions) with whole-episode advantages (``gae_lambda = 1``), a learning rate of
+#: 1.56e-5, clip 0.1. That trial scored 0.00711 on ``decay_1m``'s test seeds (one run).
+BUDGETS["decay_clone_search"] = {
+    "ppo": (2_000_000, {**FINE, "actor_hold": 384_000, "n_envs": 512, "n_steps": 16, "gae_lambda": 1.0,
+                        "gamma": 0.995, "batch_size": 4096, "learning_rate": "lin_1.56e-05", "n_epochs": 5,
+                        "clip_range": 0.1, "ent_coef": 4.569112545568755e-06, "log_std_init": -0.8880981772056363}),
+}  # fmt: skip
 #: ``wind_clone_long``: ``decay_clone_long``'s recipe on ``wind_estimate``'s episodes (``RopeSway-WindEstimate-v0``:
 #: 300-s ``wind_random`` episodes of both wind ropes, noise and delay randomised), from the wind clone
 #: (``ropesway clone --family wind``): whole episodes per update (64 envs x 3000 decisions, the id's full episode,
@@ -216,7 +227,7 @@ BUDGETS["wind_clone_long"] = {
 #: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
              "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw",
-             "wind_clone_long": "runs/clone/wind"}  # fmt: skip
+             "wind_clone_long": "runs/clone/wind", "decay_clone_search": "runs/clone/raw"}  # fmt: skip
 #: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -269,7 +280,7 @@ for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"),
 #: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
 #: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
 TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
-TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_long"]
+TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_clone_search"] = TRAIN_ON["decay_long"]
 #: ``decay_residual_long``: ``decay_residual`` on 600-s episodes. On 200-s episodes the first run of every algorithm
 #: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
 #: (0.0039-0.0047 against the law's 0.0069).
