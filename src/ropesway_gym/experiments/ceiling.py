@@ -756,8 +756,8 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-#: The learned study's plants whose runs are set against the ceiling: the recipe of each task (issue 30).
-RECIPES = {"decay_1m": "decay_clone_long", "wind_1200s": "wind_clone_long"}
+#: The learned study's plants whose runs are set against the ceiling: the recipes of each task (issue 30).
+RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search"), "wind_1200s": ("wind_clone_long",)}
 
 
 def fractions(results: Sequence[dict[str, Any]], board: dict[str, Any], records: Path | None = None) -> list[str]:
@@ -790,8 +790,9 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     x_p, x_c = pick(passive["values"]), float(res["mean"])
     rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", ""))
             for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)]  # fmt: skip
-    recipe = RECIPES.get(name) if records is not None else None
-    if records is not None and recipe and (records / recipe).is_dir():
+    recipes = [r for r in RECIPES.get(name, ()) if records is not None and (records / r).is_dir()]
+    for recipe in recipes:
+        assert records is not None
         for f in sorted((records / recipe).glob("*/s*.json")):
             rec = json.loads(f.read_text())["tests"].get(name)
             if rec:
@@ -802,7 +803,7 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     head = (
         f"The ceiling: {res['metric']} {x_c:.5g} (episode{'s' if len(res['seeds']) > 1 else ''} "
         f"{', '.join(map(str, res['seeds']))}); the rows of `leaderboard.json` on {where}"
-        + (", and the learned study's recipe runs (`learned_study_runs/`)" if recipe else "")
+        + (", and the learned study's recipe runs (`learned_study_runs/`)" if recipes else "")
         + ". "
         + (
             "`of the ceiling`: zeta_eq over the ceiling's; `of the room above passive`: (row - passive) / (ceiling "
