@@ -597,6 +597,16 @@ def score(task: Task, ep: Episode) -> float:
     return float(steady_rms(t, ep.sway_mid, task.window))
 
 
+def ceiling_seeds(task_name: str, episodes: int | None) -> list[int]:
+    """The ceiling's episodes on ``task_name``: the benchmark's first ``episodes`` test seeds (None:
+    :data:`DEFAULT_EPISODES`), at most as many as it has."""
+    from ropesway_gym.experiments.bench import BENCH
+
+    first, available = BENCH[task_name].test
+    n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
+    return list(range(first, first + min(n_ep, available)))
+
+
 def run_ceiling(
     task_name: str,
     episodes: int | None = None,
@@ -621,9 +631,7 @@ def run_ceiling(
     r = check_n_retained(n_retained, plant_model(oracle_config(task.config)).n_modes)
     what = DEFAULT_MEASURE[task_name] if measure is None else measure
     require(what in MEASURES, "measure", measure, f"None or one of {MEASURES}")
-    n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
-    first, available = b.test
-    seeds = list(range(first, first + min(n_ep, available)))
+    seeds = ceiling_seeds(task_name, episodes)
     say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, {r} retained modes, "
         f"measure {what}, seeds {seeds}")  # fmt: skip
     t0 = time.perf_counter()
@@ -676,9 +684,7 @@ def impairments(
     require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
     b = BENCH[task_name]
     task = b.run_task(quick)
-    n_ep = DEFAULT_EPISODES[task_name] if episodes is None else int(episodes)
-    first, available = b.test
-    seeds = list(range(first, first + min(n_ep, available)))
+    seeds = ceiling_seeds(task_name, episodes)
     rows: dict[str, Any] = {}
     for name, change in IMPAIRMENTS.items():
         cfg = task.config.replace(**change)
@@ -790,10 +796,11 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     x_p, x_c = pick(passive["values"]), float(res["mean"])
     rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", ""))
             for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)]  # fmt: skip
-    recipes = [r for r in RECIPES.get(name, ()) if records is not None and (records / r).is_dir()]
-    for recipe in recipes:
-        assert records is not None
-        for f in sorted((records / recipe).glob("*/s*.json")):
+    folders = [] if records is None else [records / r for r in RECIPES.get(name, ()) if (records / r).is_dir()]
+    recipes = [f.name for f in folders]
+    for folder in folders:
+        recipe = folder.name
+        for f in sorted(folder.glob("*/s*.json")):
             rec = json.loads(f.read_text())["tests"].get(name)
             if rec:
                 label = f"{recipe} {f.parent.name} {f.stem} (learned study)"
