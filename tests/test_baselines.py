@@ -47,7 +47,7 @@ def test_reproduce_paper_quick(tmp_path: Path) -> None:
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_reproduction_reports_each_run(jobs: int, capsys: pytest.CaptureFixture[str]) -> None:
     specs = [
-        repro.RunSpec("free_vibration", "lyapunov", 2.0),
+        repro.RunSpec("free_vibration", "control_1_t", 2.0),
         repro.RunSpec("resonant", "constant", 2.0, observation="state", damping=5e4),
     ]
     res = repro.run_all(specs, jobs, progress=True, desc="tiny")
@@ -99,11 +99,11 @@ def test_simulate_is_the_single_env_episode_loop() -> None:
     replaced: the series at the decision instants, t = 0 included."""
     import gymnasium as gym
 
-    spec = repro.RunSpec("resonant", "reconstruction", 3.0, seed=2, observation="state", dt=0.02)
+    spec = repro.RunSpec("resonant", "control_2_t", 3.0, seed=2, observation="state", dt=0.02)
     got = repro.simulate(spec)
     config = repro.make_config(spec)
     env = gym.make("RopeSway-v0", config=config, max_episode_steps=spec.steps)
-    policy = repro.make_reference("reconstruction", config)
+    policy = repro.make_reference("control_2_t", config)
     obs, info = env.reset(seed=2)
     series = [info]
     while True:

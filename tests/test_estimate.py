@@ -45,7 +45,7 @@ def test_the_features_are_the_observer_laws_own_estimates(name: str) -> None:
 def test_the_features_change_no_trajectory_and_the_references_read_past_them() -> None:
     """With the features in front, every reference acts as without them: same seeds, same sway, same damping (the
     Lyapunov laws read the sensor history after the features, the observer laws from the end)."""
-    for law in ("lyapunov", "reconstruction", "negative_stiffness", "clipped_lqr"):
+    for law in ("control_1_t", "control_2_t", "negative_stiffness", "clipped_lqr"):
         runs = [
             rollout(make_reference(law, c), c, [3, 4], 300, ("sway_mid", "damping"))
             for c in (WIND, WIND.replace(estimate=True))

@@ -31,7 +31,7 @@ def single_env_loop(policy: Any, config: EnvConfig, seed: int, steps: int) -> di
     return out
 
 
-@pytest.mark.parametrize(("name", "observation"), [("lyapunov", "sway"), ("reconstruction", "state")])
+@pytest.mark.parametrize(("name", "observation"), [("control_1_t", "sway"), ("control_2_t", "state")])
 def test_rollout_is_the_single_env_loop(name: str, observation: str) -> None:
     """One seed: bit for bit what a single env reset with that seed gives (the same core with one rope). Seeds
     [3, 7] stepped together: the same to round-off (a batch's matrix products may add in another order)."""
@@ -106,7 +106,7 @@ def test_an_ended_episode_leaves_nothing_of_the_next_one() -> None:
 
 def test_state_passes_through_the_reference_policies() -> None:
     config = EnvConfig()
-    policy = make_reference("lyapunov", config)
+    policy = make_reference("control_1_t", config)
     obs = np.zeros((2, 25))
     a, state = policy.predict(obs)
     b, state2 = policy.predict(obs, state=("kept",), episode_start=np.array([True, False]))

@@ -231,7 +231,7 @@ def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) 
     for name, (c, _, _) in tests.items():
         assert c.noise_level_range is None and c.delay_steps_range is None
         assert (c.rope_variants is None) == (name != "building_random_ropes")
-    r = rollout(make_reference("reconstruction", config), held, seeds[:2], 50, ("sway_mid",))
+    r = rollout(make_reference("control_2_t", config), held, seeds[:2], 50, ("sway_mid",))
     assert np.all(np.isfinite(r.traces["sway_mid"])) and np.any(r.traces["sway_mid"] != 0)
 
 

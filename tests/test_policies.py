@@ -177,20 +177,22 @@ def test_registry_names_its_policies_and_refuses_unknown_ones() -> None:
     assert REFERENCES == {
         "zero": ZeroPolicy,
         "constant": ConstantDampingPolicy,
-        "lyapunov": LyapunovPolicy,
-        "reconstruction": LyapunovReconstructionPolicy,
+        "control_1_t": LyapunovPolicy,
+        "control_2_t": LyapunovReconstructionPolicy,
         "clipped_lqr": ClippedLQRPolicy,
         "negative_stiffness": NegativeStiffnessPolicy,
     }
     config = EnvConfig()
     assert isinstance(make_reference("constant", config, damping=3e4), ConstantDampingPolicy)
-    assert make_reference("reconstruction", config, v1_max=2e5).v1_max == 2e5
+    assert make_reference("control_2_t", config, v1_max=2e5).v1_max == 2e5
+    assert isinstance(make_reference("reconstruction", config), LyapunovReconstructionPolicy)  # the earlier names
+    assert isinstance(make_reference("lyapunov", config), LyapunovPolicy)
     with pytest.raises(ValueError, match=r"name='pid' is not allowed: name must be one of \['clipped_lqr', 'constant'"):
         make_reference("pid", config)
     with pytest.raises(ValueError, match=r"u_max=1\.0 is not allowed: 'zero' \(ZeroPolicy\) takes no arguments"):
         make_reference("zero", config, u_max=1.0)
-    with pytest.raises(ValueError, match=r"gain=2 is not allowed: 'lyapunov' \(LyapunovPolicy\) takes only u_max"):
-        make_reference("lyapunov", config, gain=2)
+    with pytest.raises(ValueError, match=r"gain=2 is not allowed: 'control_1_t' \(LyapunovPolicy\) takes only u_max"):
+        make_reference("control_1_t", config, gain=2)
 
 
 class Hold(ReferencePolicy):

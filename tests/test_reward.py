@@ -19,7 +19,7 @@ def test_the_episode_sum_telescopes_to_the_log_energy_ratio() -> None:
     config = EnvConfig(**DECAY, reward="decay_rate", ctrl_cost_weight=0.0)
     core = RopeSwayCore(config)
     ref = core.model.energy_ref
-    r = rollout(make_reference("lyapunov", config), config, [3], 400, ("energy",))
+    r = rollout(make_reference("control_1_t", config), config, [3], 400, ("energy",))
     v0, vT = r.initial["energy"][0], r.traces["energy"][-1, 0]
     expected = core.rate_scale * np.log((v0 + DECAY_FLOOR * ref) / (vT + DECAY_FLOOR * ref))
     assert r.total("reward")[0] == pytest.approx(expected, rel=1e-9)

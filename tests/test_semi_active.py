@@ -8,7 +8,8 @@ import pytest
 
 import ropesway_gym  # noqa: F401  (registers the tasks)
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.control.observer import DamperObserver, clip_force, damper_point_model, lqr_gain, zoh
+from ropesway_gym.control.laws import clip_force, lqr_gain
+from ropesway_gym.control.observer import DamperObserver, damper_point_model
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.episodes import rollout
@@ -18,6 +19,7 @@ from ropesway_gym.excitation.scenarios import first_frequency
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.converged import ConvergedRopeModel
 from ropesway_gym.physics.model import RopeModel
+from ropesway_gym.physics.statespace import zoh
 
 DECAY = TASKS["decay_1m"].config
 

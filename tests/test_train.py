@@ -369,3 +369,14 @@ def test_the_same_seed_trains_the_same_run(tmp_path: Path, algo: str) -> None:
     other = run(tmp_path / "c", algo, 256, "--seed", "4")
     p4 = train.algo_class(algo).load(other / "model.zip").policy.state_dict()
     assert any(not torch.equal(params[0][k], p4[k]) for k in p4)  # the seed is what makes them equal
+
+
+def test_zoo_algorithm_names_are_accepted_as_ours() -> None:
+    """One name per algorithm (``recurrentppo``); zoo's ``ppo_lstm`` is read as it on every ``--algo``."""
+    from ropesway_gym.experiments import study
+
+    assert train.algo_class("ppo_lstm") is train.algo_class("recurrentppo")
+    assert train.parse_args(["--algo", "ppo_lstm"]).algo == "recurrentppo"
+    assert study.parse_args(["--algos", "ppo", "ppo_lstm"]).algos == ["ppo", "recurrentppo"]
+    with pytest.raises(SystemExit):
+        train.parse_args(["--algo", "lstm"])

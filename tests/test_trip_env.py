@@ -227,7 +227,7 @@ def test_lyapunov_estimate_follows_the_length() -> None:
     the static model's ``q_dot' C~ q_dot`` at 150 m; with the car moving it is the moving damper's velocity times
     its Galerkin part."""
     config = EnvConfig(scenario="car_trip", noise="none")
-    pol = make_reference("lyapunov", config)
+    pol = make_reference("control_1_t", config)
     l, n_h, xi = 150.0, config.n_history, np.asarray(config.positions) / config.rope.l
     q1, q1_dot = 0.8, -0.2
     tau = (np.arange(n_h) - (n_h - 1)) * config.decision_period
@@ -247,7 +247,7 @@ def test_lyapunov_estimate_follows_the_length() -> None:
             chi = (1 - xi_d) * np.sqrt(2) * np.pi * np.cos(np.pi * xi_d) - 0.5 * np.sqrt(2) * np.sin(np.pi * xi_d)
             v_d = v_static + q1 * (l_dot / l) * chi / np.sqrt(l)
             assert s == pytest.approx(v_static * v_d, rel=1e-9)
-    frozen = make_reference("lyapunov", config, follow_car=False)  # the nominal 390 m rope's modes
+    frozen = make_reference("control_1_t", config, follow_car=False)  # the nominal 390 m rope's modes
     q, _ = frozen.estimate(obs)
     assert q[0, 0] == pytest.approx(q1 * np.sqrt(config.rope.l / l), rel=1e-9)
 

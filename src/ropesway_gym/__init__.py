@@ -61,6 +61,7 @@ def submodule(package: str, name: str) -> ModuleType:
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
     return importlib.import_module(f"{package}.{name}")
 
+
 #: Old module path (under ``ropesway_gym``) -> the module that holds its names now.
 MOVED = {
     "model": "physics.model", "integrator": "physics.integrator", "converged": "physics.converged",

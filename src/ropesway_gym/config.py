@@ -105,7 +105,7 @@ class EnvConfig:
             degree 0 in the state, and with this scale its inputs keep one range over a decay of any depth.
         residual: ``estimate=True`` and ``action_space="normalized"`` only: the action is a residual on the clipped
             negative-stiffness law computed from those estimates
-            (:func:`ropesway_gym.control.observer.negative_stiffness`):
+            (:func:`ropesway_gym.control.laws.negative_stiffness`):
             the env adds it to that law's action, in normalised units, and clips the sum, so the zero action is the
             law itself (residual policy learning: Silver et al. 2018, Johannink et al. 2019).
         ctrl_cost_weight: weight of the effort term of the reward.

@@ -31,17 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.control.observer import (
-    NS_C,
-    NS_K_RATIO,
-    DamperObserver,
-    clip_force,
-    damper_point_model,
-    lqr_gain,
-    n_features,
-    negative_stiffness,
-    scheduled_models,
-)
+from ropesway_gym.control.laws import NS_C, NS_K_RATIO, clip_force, lqr_gain, negative_stiffness
+from ropesway_gym.control.observer import DamperObserver, damper_point_model, n_features, scheduled_models
 from ropesway_gym.devices.actuator import DampingMapping
 from ropesway_gym.physics.model import RopeModel, psi
 from ropesway_gym.physics.moving_plant import SPEED_SCALE, damper_modes
@@ -417,24 +408,31 @@ class ClippedLQRPolicy(ObserverPolicy):
 
 
 #: The reference policies by name: ``zero`` (damper off), ``constant`` (a passive damper, ``damping=`` N s/m),
-#: ``lyapunov`` (control_1_t, Theorem 1) and ``reconstruction`` (control_2_t, Theorem 2), whose defaults are the
-#: paper's gains; ``clipped_lqr`` (clipped-optimal LQR, ``clip="bang_bang"`` for the bang-bang clip) and
-#: ``negative_stiffness`` (clipped negative stiffness), the semi-active laws on the Kalman observer of
-#: :mod:`ropesway_gym.control.observer`, whose defaults are tuned on the converged rope (``ropesway semi-active``).
+#: ``control_1_t`` (Theorem 1, eq. control_1_t) and ``control_2_t`` (Theorem 2, eq. control_2_t, by Lyapunov
+#: reconstruction), whose defaults are the paper's gains; ``clipped_lqr`` (clipped-optimal LQR, ``clip="bang_bang"``
+#: for the bang-bang clip) and ``negative_stiffness`` (clipped negative stiffness), the semi-active laws on the
+#: Kalman observer of :mod:`ropesway_gym.control.observer`, whose defaults are tuned on the converged rope
+#: (``ropesway semi-active``).
 REFERENCES: dict[str, type[ReferencePolicy]] = {
     "zero": ZeroPolicy,
     "constant": ConstantDampingPolicy,
-    "lyapunov": LyapunovPolicy,
-    "reconstruction": LyapunovReconstructionPolicy,
+    "control_1_t": LyapunovPolicy,
+    "control_2_t": LyapunovReconstructionPolicy,
     "clipped_lqr": ClippedLQRPolicy,
     "negative_stiffness": NegativeStiffnessPolicy,
 }
 
 
+#: Earlier names of the paper's two laws, still accepted by :func:`make_reference`.
+ALIASES = {"lyapunov": "control_1_t", "reconstruction": "control_2_t"}
+
+
 def make_reference(name: str, config: Any, **kwargs: Any) -> ReferencePolicy:
     """The reference policy ``name`` of :data:`REFERENCES` for ``config`` (an :class:`EnvConfig`, or an env whose
     ``.unwrapped`` has ``.config``), with ``kwargs`` for its constructor (e.g. ``damping=`` for ``constant``).
-    An unknown name or keyword raises ``ValueError`` naming it and what is allowed."""
+    An unknown name or keyword raises ``ValueError`` naming it and what is allowed; the names of :data:`ALIASES`
+    are accepted too."""
+    name = ALIASES.get(name, name) if isinstance(name, str) else name
     if not (isinstance(name, str) and name in REFERENCES):
         raise ValueError(f"name={name!r} is not allowed: name must be one of {sorted(REFERENCES)}")
     cls = REFERENCES[name]

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.control.observer import _process_covariance, damper_point_model, lqr_gain, noise_variance
+from ropesway_gym.control.laws import lqr_gain
+from ropesway_gym.control.observer import _process_covariance, damper_point_model, noise_variance
 from ropesway_gym.devices.actuator import BatchActuator
 from ropesway_gym.evaluation.metrics import envelope_peaks, equivalent_damping
 from ropesway_gym.evaluation.tasks import Task
@@ -34,7 +35,7 @@ def converged_model(config: EnvConfig) -> ConvergedRopeModel:
 
 
 def active_lqg(task: Task, effort: float, decay: float, seeds: Sequence[int], n_retained: int = 3) -> dict[str, Any]:
-    """An active force at the damper point: LQR ``F = -K x_hat`` (``observer.lqr_gain``) on the Kalman estimate of
+    """An active force at the damper point: LQR ``F = -K x_hat`` (``laws.lqr_gain``) on the Kalman estimate of
     the design model's modes (force known, predicted over the delay), the force through the same delay and 10 Hz
     filter (not clipped), on the full converged plant sampled exactly; sensor noise as the env's. Returns
     ``zeta_eq`` per seed, fitted from 5 s until the envelope falls below 2% of its start (or the task's window end;

@@ -58,8 +58,8 @@ INTERFACE = (
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 #: The classical rows: label -> (``make_reference`` name, keyword arguments).
 CLASSICAL: dict[str, tuple[str, dict[str, Any]]] = {
-    "control_1_t": ("lyapunov", {}),
-    "control_2_t": ("reconstruction", {}),
+    "control_1_t": ("control_1_t", {}),
+    "control_2_t": ("control_2_t", {}),
     "clipped LQR": ("clipped_lqr", {}),
     "negative stiffness": ("negative_stiffness", {}),
 }

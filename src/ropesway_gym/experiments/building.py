@@ -92,8 +92,8 @@ def policies_for(config: EnvConfig, agents: dict[str, Any], constants: tuple[flo
     out: dict[str, Any] = {"zero": make_reference("zero", config)}
     for c in constants:
         out[constant_label(c)] = make_reference("constant", config, damping=c)
-    out["control_1_t"] = make_reference("lyapunov", config)
-    out["control_2_t"] = make_reference("reconstruction", config)
+    out["control_1_t"] = make_reference("control_1_t", config)
+    out["control_2_t"] = make_reference("control_2_t", config)
     out.update(agents)
     return out
 

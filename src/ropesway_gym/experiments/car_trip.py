@@ -116,10 +116,10 @@ def references(config: EnvConfig) -> dict[str, Any]:
     nominal length."""
     policies: dict[str, Any] = {"zero": make_reference("zero", config)}
     policies.update({constant_label(c): make_reference("constant", config, damping=c) for c in CONSTANTS})
-    policies["control_1_t (follows l)"] = make_reference("lyapunov", config)
-    policies["control_2_t (follows l)"] = make_reference("reconstruction", config)
-    policies["control_1_t (frozen at nominal l)"] = make_reference("lyapunov", config, follow_car=False)
-    policies["control_2_t (frozen at nominal l)"] = make_reference("reconstruction", config, follow_car=False)
+    policies["control_1_t (follows l)"] = make_reference("control_1_t", config)
+    policies["control_2_t (follows l)"] = make_reference("control_2_t", config)
+    policies["control_1_t (frozen at nominal l)"] = make_reference("control_1_t", config, follow_car=False)
+    policies["control_2_t (frozen at nominal l)"] = make_reference("control_2_t", config, follow_car=False)
     for name, key in (("negative stiffness", "negative_stiffness"), ("clipped LQR", "clipped_lqr")):
         policies[f"{name} (follows l)"] = make_reference(key, config)
         policies[f"{name} (frozen at nominal l)"] = make_reference(key, config, follow_car=False)

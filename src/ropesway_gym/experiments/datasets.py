@@ -73,7 +73,7 @@ def make_policy(policy: str, env: Any, family: str, seed: int) -> Any:
         return _Random(seed)
     if policy == "best_passive":
         return make_reference("constant", env, damping=best_passive(family))
-    return make_reference("lyapunov" if policy == "control_1_t" else policy, env)
+    return make_reference(policy, env)
 
 
 def create(

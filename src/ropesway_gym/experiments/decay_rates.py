@@ -55,8 +55,8 @@ def main(argv: list[str] | None = None) -> dict[str, list[float]]:
     t0 = time.perf_counter()
     policies: tuple[tuple[str, str, dict[str, Any]], ...] = (
         (f"best passive damper ({c_opt / 1e3:.2f} kN s/m)", "constant", {"damping": c_opt}),
-        ("control_1_t (paper)", "lyapunov", {}),
-        ("control_2_t (paper)", "reconstruction", {}),
+        ("control_1_t (paper)", "control_1_t", {}),
+        ("control_2_t (paper)", "control_2_t", {}),
         ("zero", "zero", {}),
     )
     bar = progress_bar(not args.no_progress, unit="policy")

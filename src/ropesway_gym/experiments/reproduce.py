@@ -67,8 +67,8 @@ A_DIST = 0.2  # m, its amplitude
 OBS_LABEL = {"sway": "sensor obs.", "state": "state obs. (paper)"}
 POLICY_LABEL = {
     "zero": "no control",
-    "lyapunov": "controller (control_1_t)",
-    "reconstruction": "controller (control_2_t)",
+    "control_1_t": "controller (control_1_t)",
+    "control_2_t": "controller (control_2_t)",
     "constant": "passive damper",
 }
 
@@ -79,7 +79,7 @@ class RunSpec:
     """One episode. ``frequency`` replaces the resonant scenario's 0.08 Hz when given."""
 
     scenario: str
-    policy: str  # a name of ropesway_gym.control.policies.REFERENCES: zero | constant | lyapunov | reconstruction
+    policy: str  # a name of ropesway_gym.control.policies.REFERENCES: zero | constant | control_1_t | control_2_t
     duration: float  # s
     seed: int = 0
     observation: ObservationMode = "sway"
@@ -456,7 +456,7 @@ def git_state() -> str:
 
 # ----------------------------------------------------------------------------- stage 1: the runs to make
 OBS_MODES = ("sway", "state")
-CTRL = {"free_vibration": "lyapunov", "resonant": "reconstruction"}  # each test's controller
+CTRL = {"free_vibration": "control_1_t", "resonant": "control_2_t"}  # each test's controller
 
 
 @dataclass(frozen=True)
@@ -509,20 +509,20 @@ def phase1_specs(plan: Plan) -> Specs:
     for o in OBS_MODES:
         for sd in seeds:
             main_specs += [
-                S("free_vibration", "lyapunov", observation=o, seed=sd),
-                S("resonant", "reconstruction", observation=o, seed=sd),
+                S("free_vibration", "control_1_t", observation=o, seed=sd),
+                S("resonant", "control_2_t", observation=o, seed=sd),
             ]
-        main_specs.append(S("resonant", "lyapunov", observation=o, seed=seeds[0]))  # comparison only: one seed
+        main_specs.append(S("resonant", "control_1_t", observation=o, seed=seeds[0]))  # comparison only: one seed
     f_peak = resonance_peak(RopeParams(c_p=C_P["resonant"]))[0]
-    natural = [S("resonant", p, frequency=f_peak) for p in ("zero", "reconstruction")]
+    natural = [S("resonant", p, frequency=f_peak) for p in ("zero", "control_2_t")]
     r_sw = swapped_ratio(RopeParams())
     f_sw = resonance_peak(RopeParams(c_p=C_P["resonant"]), 2, f2_ratio=r_sw)[0]
     hyp = [S("resonant", "zero", frequency=f_sw, f2_ratio=r_sw)] + [
         S("resonant", p, frequency=f_sw, f2_ratio=r_sw, damper_velocity=dv)
         for dv in ("absolute", "relative")
-        for p in ("reconstruction", "lyapunov")
+        for p in ("control_2_t", "control_1_t")
     ]
-    rel2 = [S("resonant", p, damper_velocity="relative") for p in ("reconstruction", "lyapunov")]
+    rel2 = [S("resonant", p, damper_velocity="relative") for p in ("control_2_t", "control_1_t")]
     sweeps: dict[str, list[RunSpec]] = {"l_dp": [], "dt": [], "decision": []}
     for scen in ("free_vibration", "resonant"):
         for o in OBS_MODES:
@@ -535,8 +535,8 @@ def phase1_specs(plan: Plan) -> Specs:
 def passive_specs(plan: Plan, m1: dict[RunSpec, dict[str, Any]]) -> list[RunSpec]:
     """Phase 2: passive dampers at the controllers' mean damping (and at test 1's peak), from phase 1's metrics."""
     S, sd0 = plan.S, plan.seeds[0]
-    lyap1 = S("free_vibration", "lyapunov", observation="sway", seed=sd0)
-    rec2 = S("resonant", "reconstruction", observation="sway", seed=sd0)
+    lyap1 = S("free_vibration", "control_1_t", observation="sway", seed=sd0)
+    rec2 = S("resonant", "control_2_t", observation="sway", seed=sd0)
     return [
         S("free_vibration", "constant", damping=round(m1[lyap1]["mean_U"], -1)),
         S("free_vibration", "constant", damping=round(m1[lyap1]["peak_U"], -1)),
@@ -563,11 +563,11 @@ class Study:
         self.z1, self.z2 = S("free_vibration", "zero"), S("resonant", "zero")
         self.unc1 = self.M[self.z1]["max_sway"]  # test 1's uncontrolled maximum
         self.f_n = float(RopeModel(RopeParams(c_p=C_P["resonant"]), 2).natural_frequencies[0])
-        self.c1s = S("free_vibration", "lyapunov", seed=sd0)  # test 1, control_1_t, sensor obs., first seed
-        self.c1x = S("free_vibration", "lyapunov", observation="state", seed=sd0)
-        self.c2s = S("resonant", "reconstruction", seed=sd0)  # test 2, control_2_t, sensor obs., first seed
-        self.c2x = S("resonant", "reconstruction", observation="state", seed=sd0)
-        self.l2 = S("resonant", "lyapunov", seed=sd0)
+        self.c1s = S("free_vibration", "control_1_t", seed=sd0)  # test 1, control_1_t, sensor obs., first seed
+        self.c1x = S("free_vibration", "control_1_t", observation="state", seed=sd0)
+        self.c2s = S("resonant", "control_2_t", seed=sd0)  # test 2, control_2_t, sensor obs., first seed
+        self.c2x = S("resonant", "control_2_t", observation="state", seed=sd0)
+        self.l2 = S("resonant", "control_1_t", seed=sd0)
         #: The settings used, read back from the configuration of a run at the defaults.
         self.env = make_config(S("resonant", "zero"))
 
@@ -679,10 +679,10 @@ def test1_rows(st: Study) -> list[list[str]]:
     C11 = {v: float(RopeModel(RopeParams(l_dp=v, c_p=0.0), 1).C_tilde[0, 0]) for v in (0.5, 1.0, 2.0)}
     unc1_env = M[st.z1]["env"][~np.isnan(M[st.z1]["env"])]
     ratio1 = {
-        o: [M[st.plan.S("free_vibration", "lyapunov", observation=o, seed=sd)]["final_amp"] / unc1 for sd in seeds]
+        o: [M[st.plan.S("free_vibration", "control_1_t", observation=o, seed=sd)]["final_amp"] / unc1 for sd in seeds]
         for o in OBS_MODES
     }
-    th = {o: st.over_seeds("free_vibration", "lyapunov", o, fn=st.t_half) for o in OBS_MODES}
+    th = {o: st.over_seeds("free_vibration", "control_1_t", o, fn=st.t_half) for o in OBS_MODES}
     rows: list[list[str]] = [
         [
             "T1: max sway at 195 m, no control",
@@ -711,12 +711,12 @@ def test1_rows(st: Study) -> list[list[str]]:
         ]
         for o in OBS_MODES
     ]
-    peak_off = abs(np.mean(st.over_seeds("free_vibration", "lyapunov", "sway", "peak_U")) / PAPER["t1_peak_U"] - 1)
+    peak_off = abs(np.mean(st.over_seeds("free_vibration", "control_1_t", "sway", "peak_U")) / PAPER["t1_peak_U"] - 1)
     rows += st.seedrow(
         "T1: peak damping, control_1_t",
         f"{PAPER['t1_peak_U'] / 1e3:g} kN s/m",
         "free_vibration",
-        "lyapunov",
+        "control_1_t",
         "peak_U",
         f"l_dp is not in the paper; U scales with C~_11 = phi_1(l - l_dp)^2 ~ l_dp^2 (C~_11 = {C11[0.5]:.3g}, "
         f"{C11[1.0]:.3g}, {C11[2.0]:.3g} 1/m for l_dp = 0.5, 1, 2 m). l_dp = 1 m is within "
@@ -725,7 +725,7 @@ def test1_rows(st: Study) -> list[list[str]]:
         1e3,
     )
     rows += st.seedrow(
-        "T1: mean damping, control_1_t", "not given", "free_vibration", "lyapunov", "mean_U", "", " kN s/m", 1e3
+        "T1: mean damping, control_1_t", "not given", "free_vibration", "control_1_t", "mean_U", "", " kN s/m", 1e3
     )
     pasv1m, pasv1p, _ = st.passive
     rows += [
@@ -747,7 +747,7 @@ def test1_rows(st: Study) -> list[list[str]]:
 
 def test2_rows(st: Study) -> list[list[str]]:
     M, an, z2, f_n, natural = st.M, st.an, st.z2, st.f_n, st.specs.natural
-    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("reconstruction", st.env))
+    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("control_2_t", st.env))
     pasv2 = st.passive[2]
     rows = [
         [
@@ -764,13 +764,13 @@ def test2_rows(st: Study) -> list[list[str]]:
         "T2: steady max sway, control_2_t",
         f"{PAPER['t2_ctrl']} m",
         "resonant",
-        "reconstruction",
+        "control_2_t",
         "ss_max",
         "Starts from a smaller uncontrolled response (previous row); the relative reduction is the comparable figure.",
     )
     for o in OBS_MODES:
         v = [
-            M[st.plan.S("resonant", "reconstruction", observation=o, seed=sd)]["ss_max"] / M[z2]["ss_max"]
+            M[st.plan.S("resonant", "control_2_t", observation=o, seed=sd)]["ss_max"] / M[z2]["ss_max"]
             for sd in st.plan.seeds
         ]
         rows.append(
@@ -798,7 +798,7 @@ def test2_rows(st: Study) -> list[list[str]]:
         "T2: peak damping, control_2_t",
         "not given",
         "resonant",
-        "reconstruction",
+        "control_2_t",
         "peak_U",
         "Bounded by u_max_p + v_1max + v_2max (clipped at c_max); v_1 and v_2 saturate at "
         f"{kn(rec_pol.v1_max)} each for most of each cycle (test2_damping_zoom.png).",
@@ -806,10 +806,12 @@ def test2_rows(st: Study) -> list[list[str]]:
         1e3,
     )
     rows += st.seedrow(
-        "T2: mean damping, control_2_t", "not given", "resonant", "reconstruction", "mean_U", "", " kN s/m", 1e3
+        "T2: mean damping, control_2_t", "not given", "resonant", "control_2_t", "mean_U", "", " kN s/m", 1e3
     )
-    rows += st.seedrow("T2: steady max sway, control_1_t (for comparison)", "-", "resonant", "lyapunov", "ss_max", "")
-    rows += st.seedrow("T2: peak damping, control_1_t", "-", "resonant", "lyapunov", "peak_U", "", " kN s/m", 1e3)
+    rows += st.seedrow(
+        "T2: steady max sway, control_1_t (for comparison)", "-", "resonant", "control_1_t", "ss_max", ""
+    )
+    rows += st.seedrow("T2: peak damping, control_1_t", "-", "resonant", "control_1_t", "peak_U", "", " kN s/m", 1e3)
     rows.append(
         [
             f"T2: steady max sway, passive damper U = {kn(pasv2.damping)} (control_2_t's mean)",
@@ -953,8 +955,8 @@ def why_not_section(st: Study) -> list[str]:
         "At the stated conditions (0.08 Hz, f2 = "
         f"{a['f2_ratio']:.3f} f1), for comparison: relative-velocity damper, sensor obs., seed "
         f"{sd0}: control_2_t {M[rel2[0]]['ss_max']:.3g} m, control_1_t {M[rel2[1]]['ss_max']:.3g} m "
-        f"(absolute: {M[st.plan.S('resonant', 'reconstruction', seed=sd0)]['ss_max']:.3g} m and "
-        f"{M[st.plan.S('resonant', 'lyapunov', seed=sd0)]['ss_max']:.3g} m).",
+        f"(absolute: {M[st.plan.S('resonant', 'control_2_t', seed=sd0)]['ss_max']:.3g} m and "
+        f"{M[st.plan.S('resonant', 'control_1_t', seed=sd0)]['ss_max']:.3g} m).",
         "",
     ]
 
@@ -1037,7 +1039,7 @@ def sweeps_section(st: Study) -> list[str]:
 
 def checks_section(st: Study, figs: list[str]) -> list[str]:
     M, W2, sd0, c2s, c1s = st.M, st.plan.W2, st.plan.seeds[0], st.c2s, st.c1s
-    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("reconstruction", st.env))
+    rec_pol = cast(LyapunovReconstructionPolicy, make_reference("control_2_t", st.env))
     v_sum = rec_pol.v1_max + rec_pol.v2_max
     p2, m1d = RopeParams(c_p=C_P["resonant"]), RopeModel(RopeParams(c_p=C_P["resonant"]), 1)
     w_d = 2 * np.pi * F_DIST

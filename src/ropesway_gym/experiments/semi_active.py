@@ -198,8 +198,8 @@ def _rows(c_opt: float, best: dict[str, float]) -> list[tuple[str, str, dict[str
         rows.append((f"passive {c_opt * f / 1e3:.2f} kN s/m (sweep)", "constant", {"damping": c_opt * f}))
     return [
         *rows,
-        ("control_1_t (paper)", "lyapunov", {}),
-        ("control_2_t (paper)", "reconstruction", {}),
+        ("control_1_t (paper)", "control_1_t", {}),
+        ("control_2_t (paper)", "control_2_t", {}),
         (f"clipped LQR (effort {best['lqr']:g})", "clipped_lqr", {"effort": best["lqr"]}),
         (f"bang-bang LQR (effort {best['bang']:g})", "clipped_lqr", {"effort": best["bang"], "clip": "bang_bang"}),
         (f"clipped negative stiffness (k = {best['ns']:g}/g)", "negative_stiffness", {"k_ratio": best["ns"]}),

@@ -175,8 +175,8 @@ def validation_references(agent_dir: Path, n: int = 10) -> dict[str, float]:
     policies: dict[str, Any] = {
         "this agent": load_agent(agent_dir),
         "zero": make_reference("zero", config),
-        "lyapunov (control_1_t)": make_reference("lyapunov", config),
-        "lyapunov reconstruction (control_2_t)": make_reference("reconstruction", config),
+        "control_1_t": make_reference("control_1_t", config),
+        "control_2_t": make_reference("control_2_t", config),
         **{f"constant {c:g} N s/m": make_reference("constant", config, damping=c) for c in (1e4, 1e5, 3e5, 5e5, 1e6)},
     }
     if config.plant == "converged":  # the strongest semi-active reference there (ropesway semi-active)

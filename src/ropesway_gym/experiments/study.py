@@ -135,6 +135,15 @@ TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_search": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
+
+
+def algo_name(name: str) -> str:
+    """An ``--algos`` value in this project's name (zoo's ``ppo_lstm`` is ``recurrentppo``)."""
+    from ropesway_gym.rl.agents import canonical_algo
+
+    return canonical_algo(name)
+
+
 #: How the report and the figures name an algorithm.
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 
@@ -455,7 +464,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """``ropesway study``'s arguments (``python baselines/learned_study.py``'s)."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
-    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, type=algo_name)
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                     help="training runs at a time (default: 2)")  # fmt: skip

@@ -168,9 +168,9 @@ def reference_policies(plant: str, config: EnvConfig, c_passive: float) -> dict[
     the classical laws, the best passive damper and, on a task, the agents shipped before this study, trained
     on the paper plant (one run each)."""
     ref = lambda name, **kw: lambda: make_reference(name, config, **kw)  # noqa: E731
-    refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("lyapunov")}
+    refs: dict[str, Callable[[], Any]] = {"zero": ref("zero"), "control_1_t": ref("control_1_t")}
     if plant not in TASK_PLANTS or plant.startswith("wind"):
-        refs["control_2_t"] = ref("reconstruction")
+        refs["control_2_t"] = ref("control_2_t")
     if plant in TASK_PLANTS:
         refs["clipped LQR"] = ref("clipped_lqr")
         refs["negative stiffness"] = ref("negative_stiffness")

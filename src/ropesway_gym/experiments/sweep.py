@@ -146,11 +146,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     common.add_argument("--poll", type=float, default=10.0, help="s between looks at trials run elsewhere")
     g = sub.add_parser("grid", parents=[common], help="the learned-agents study's runs, each once")
     g.add_argument("--plants", nargs="+", default=list(study_spec.PLANTS), choices=study_spec.PLANTS)
-    g.add_argument("--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS)
+    g.add_argument(
+        "--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS, type=study_spec.algo_name
+    )
     g.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     g.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
     s = sub.add_parser("search", parents=[common], help="TPE search (a median pruner on validation returns)")
-    s.add_argument("--algo", required=True, choices=sorted(SPACES))
+    s.add_argument("--algo", required=True, choices=sorted(SPACES), type=study_spec.algo_name)
     s.add_argument("--plant", default="decay_1m", choices=study_spec.PLANTS)
     s.add_argument("--trials", type=int, default=40, help="finished trials over all workers")
     s.add_argument("--seed", type=int, default=0, help="training seed of every trial; the sampler's seed + worker")

@@ -58,6 +58,12 @@ ALGO_NAMES = tuple(sorted({*ALGOS, *CONTRIB}))
 ZOO_ALGO_NAMES = {"ppo_lstm": "recurrentppo"}
 
 
+def canonical_algo(algo: str) -> str:
+    """This project's name for ``algo`` (zoo's ``ppo_lstm`` -> ``recurrentppo``); other names unchanged. Every
+    ``--algo`` and ``--algos`` flag reads its value through this, so zoo's names work wherever ours do."""
+    return ZOO_ALGO_NAMES.get(algo, algo) if isinstance(algo, str) else algo
+
+
 def zoo_name(algo: str) -> str:
     """The name rl-baselines3-zoo gives ``algo`` (``recurrentppo`` -> ``ppo_lstm``): its ``--algo`` and the folder
     ``agents/<name>/`` where its ``enjoy -f agents`` looks."""
@@ -75,7 +81,8 @@ STATS = "vecnormalize.pkl"
 
 def algo_class(name: str) -> type[BaseAlgorithm]:
     """The algorithm ``name`` (one of :data:`ALGO_NAMES`); a ``ValueError`` naming what is allowed, or the extra to
-    install for sb3-contrib's."""
+    install for sb3-contrib's. Zoo's names (:data:`ZOO_ALGO_NAMES`, ``ppo_lstm``) are accepted too."""
+    name = canonical_algo(name)
     if name in ALGOS:
         return ALGOS[name]
     if name in CONTRIB:

@@ -78,7 +78,16 @@ from ropesway_gym._paths import REPO
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.episodes import config_and_steps, rollout
 from ropesway_gym.evaluation.tasks import TASKS, get_task
-from ropesway_gym.rl.agents import ALGO_NAMES, ALGOS, PROJECT_KEYS, SB3Agent, algo_class, is_rope_env, make_kwargs
+from ropesway_gym.rl.agents import (
+    ALGO_NAMES,
+    ALGOS,
+    PROJECT_KEYS,
+    SB3Agent,
+    algo_class,
+    canonical_algo,
+    is_rope_env,
+    make_kwargs,
+)
 from ropesway_gym.rl.vec_env import FrozenRunningMeanStd, SB3VecEnvAdapter
 
 #: The repository (this file is ``src/ropesway_gym/rl/training.py`` in it): its ``agents/hyperparams``.
@@ -755,7 +764,7 @@ class HoldActor(BaseCallback):
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ropesway train", description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("--algo", required=True, choices=ALGO_NAMES)
+    ap.add_argument("--algo", required=True, choices=ALGO_NAMES, type=canonical_algo)
     ap.add_argument("--env", default="RopeSway-v0")
     ap.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the yml)")
     ap.add_argument("--seed", type=int, default=0)
