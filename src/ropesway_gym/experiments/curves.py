@@ -4,7 +4,7 @@ final model is within the validation noise of the best, and the value function's
 (``train/explained_variance`` of the run's TensorBoard log; ``1 - Var[return - value] / Var[return]`` over each
 rollout, SB3's definition: 1 a perfect critic, 0 no better than a constant, below 0 worse).
 
-``ropesway curves RUN [RUN ...] --name NAME [--out baselines/results]`` writes ``curves_<NAME>.{json,md,png}``.
+``ropesway curves RUN [RUN ...] --name NAME [--out ropesway-results]`` writes ``curves_<NAME>.{json,md,png}``.
 
 The noise of one validation is its standard error, ``std / sqrt(n)`` over its ``n`` episodes. The same episodes are
 validated each time, so that is an upper bound of the noise of the difference between two validations of similar
