@@ -64,14 +64,14 @@ def test_a_grid_whose_runs_failed_exits_non_zero(sweep, tmp_path: Path, monkeypa
     monkeypatch.setattr(sweep.trials, "grid_worker", lambda *a, **k: {"paper/ppo/s0": {"FAIL": 3}})
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
     with pytest.raises(SystemExit, match=r"\['paper/ppo/s0'\] failed"):
-        sweep.main(["grid", "--storage", url, "--plants", "paper", "--algos", "ppo", "--seeds", "0"])
+        sweep.main(["grid", "--storage", url, "--setups", "paper", "--algos", "ppo", "--seeds", "0"])
 
 
-def test_objective_task_needs_a_task_plant(sweep, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
+def test_objective_task_needs_a_task_setup(sweep, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(SystemExit):
-        sweep.parse_args(["search", "--algo", "ppo", "--plant", "paper", "--objective", "task"])
-    assert "--objective task is not allowed with --plant='paper'" in capsys.readouterr().err
-    args = sweep.parse_args(["search", "--algo", "ppo", "--plant", "decay_clone_long", "--objective", "task"])
+        sweep.parse_args(["search", "--algo", "ppo", "--setup", "paper", "--objective", "task"])
+    assert "--objective task is not allowed with --setup='paper'" in capsys.readouterr().err
+    args = sweep.parse_args(["search", "--algo", "ppo", "--setup", "decay_clone_long", "--objective", "task"])
     assert args.objective == "task"
 
 
@@ -132,7 +132,7 @@ def test_the_task_objective_is_not_pruned_on_validation_returns(sweep) -> None: 
 
 
 def test_status_test_refuses_a_best_trial_without_its_model(sweep, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    """``status --test PLANT`` scores the best trial's best model on the task's test seeds; where that model is not
+    """``status --test SETUP`` scores the best trial's best model on the task's test seeds; where that model is not
     on this machine it says so, naming --test, the trial and the run, instead of a raw traceback."""
     storage = f"journal:{tmp_path / 't.journal'}"
     study = optuna.create_study(study_name="t", storage=trials.make_storage(storage), direction="maximize")

@@ -85,26 +85,26 @@ def test_init_from_refuses_what_does_not_fit(tmp_path: Path, clone: Path) -> Non
         _train(tmp_path, clone, 128, "net_arch=[8]", name="small")
 
 
-def test_the_clone_plants_start_from_their_clone_and_train_ppo_only(tmp_path: Path) -> None:
+def test_the_clone_setups_start_from_their_clone_and_train_ppo_only(tmp_path: Path) -> None:
     """The study's ``decay_clone*`` runs start from ``INIT_FROM``'s clone (a resumed run from its checkpoint), on
     their variant's observation; the other algorithms have no run there."""
     from ropesway_gym.experiments import study
 
-    for plant, clone_dir in study.INIT_FROM.items():
-        argv = study.train_argv(plant, "ppo", 0, 1000, tmp_path / plant, "s0", {})
+    for setup, clone_dir in study.INIT_FROM.items():
+        argv = study.train_argv(setup, "ppo", 0, 1000, tmp_path / setup, "s0", {})
         assert argv[argv.index("--init-from") + 1] == str(study.ROOT / clone_dir)
-        assert study.has_budget(plant, "ppo") and not study.has_budget(plant, "sac")
-        (tmp_path / plant / "ppo" / "s0" / "checkpoints" / "step_000000000500").mkdir(parents=True)
-        resumed = study.train_argv(plant, "ppo", 0, 1000, tmp_path / plant, "s0", {})
+        assert study.has_budget(setup, "ppo") and not study.has_budget(setup, "sac")
+        (tmp_path / setup / "ppo" / "s0" / "checkpoints" / "step_000000000500").mkdir(parents=True)
+        resumed = study.train_argv(setup, "ppo", 0, 1000, tmp_path / setup, "s0", {})
         assert "--resume" in resumed and "--init-from" not in resumed
     assert study.train_env_kwargs("decay_clone_amplitude")["estimate_scale"] == "amplitude"
-    # the wind clone's plant: wind_estimate's training and test episodes, whole training episodes per update
+    # the wind clone's set-up: wind_estimate's training and test episodes, whole training episodes per update
     assert study.train_env_kwargs("wind_clone_long") == study.train_env_kwargs("wind_estimate")
-    assert study.TASK_PLANTS["wind_clone_long"] == study.TASK_PLANTS["wind_estimate"]
+    assert study.TASK_SETUPS["wind_clone_long"] == study.TASK_SETUPS["wind_estimate"]
     assert study.TASK_TESTS["wind_clone_long"] == study.TASK_TESTS["wind_estimate"]
     hp = study.BUDGETS["wind_clone_long"]["ppo"][1]
     assert hp["n_steps"] == study.train_env_kwargs("wind_clone_long")["max_episode_steps"] and hp["gae_lambda"] == 1
-    assert "wind_clone_long" in study.NOT_SHIPPED and "wind_clone_long" not in study.DECAY_PLANTS
+    assert "wind_clone_long" in study.NOT_SHIPPED and "wind_clone_long" not in study.DECAY_SETUPS
     assert "--init-from" not in study.train_argv("decay_estimate", "ppo", 0, 1000, tmp_path / "other", "s0", {})
 
 

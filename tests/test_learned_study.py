@@ -47,23 +47,23 @@ def test_train_command_resumes_only_a_run_with_checkpoints(tmp_path: Path) -> No
     assert "--task" not in paper and paper[paper.index("--env-kwargs") + 1] == "scenario=random"
 
 
-def test_building_plants_train_randomised_and_test_nominal(tmp_path: Path) -> None:
-    """The building plants' runs train on the building mixture with noise and delay randomised (the kwargs train.py
+def test_building_setups_train_randomised_and_test_nominal(tmp_path: Path) -> None:
+    """The building set-ups' runs train on the building mixture with noise and delay randomised (the kwargs train.py
     parses back are the study's and a valid EnvConfig), and are tested on held-out seeds under nominal noise and
     delay, on their own plant."""
     from ropesway_gym.config import EnvConfig
     from ropesway_gym.rl import training as train
 
-    for plant in ("building", "building_converged"):
-        cmd = study.train_command(tmp_path, plant, "ppo", 0, 1.0)[0]
+    for setup in ("building", "building_converged"):
+        cmd = study.train_command(tmp_path, setup, "ppo", 0, 1.0)[0]
         assert "--task" not in cmd
         kv = train.parse_kv(cmd[cmd.index("--env-kwargs") + 1 : cmd.index("--hyperparams")], "--env-kwargs")
-        assert kv == study.TRAIN_ON[plant] and EnvConfig(**kv).delay_steps_range == (3, 8)
-        tests = study.test_tasks(plant)
+        assert kv == study.TRAIN_ON[setup] and EnvConfig(**kv).delay_steps_range == (3, 8)
+        tests = study.test_tasks(setup)
         assert set(tests) == {"building_random", "building_heldout", "disturbed_ood"}
         for config, _, seeds in tests.values():
             assert config.noise_level_range is None and config.delay_steps_range is None and min(seeds) >= 1_000_000
-            assert config.plant == ("converged" if plant == "building_converged" else "paper")
+            assert config.plant == ("converged" if setup == "building_converged" else "paper")
 
 
 def test_scores_are_higher_for_better_policies_even_where_passive_hurts() -> None:
@@ -163,14 +163,14 @@ def test_a_finished_run_leaves_a_record_the_study_goes_on_from(tmp_path: Path, m
     )
     (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 60.0}) + "\n")
     fake = fake_run(2, 0.2, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}
-    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, plant: dict(fake))
+    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, setup: dict(fake))
     ev = study_runs.run_result(args, "car_trip", "sac", 2)
     assert ev is not None and ev["seed"] == 2 and ev["path"] == "car_trip/sac/s2"
     rec = study_runs.record_path(args.records, "car_trip", "sac", 2)
     assert json.loads(rec.read_text()) == ev
     (path / "train_time.txt").unlink()
     monkeypatch.setattr(
-        study_runs, "evaluate_run", lambda p, plant: pytest.fail("a recorded run is not evaluated again")
+        study_runs, "evaluate_run", lambda p, setup: pytest.fail("a recorded run is not evaluated again")
     )
     assert study_runs.finished(args, "car_trip", "sac", 2) and study_report.collect(args, "car_trip") == {"sac": [ev]}
     assert not study_runs.finished(study.parse_args([*sys_args(args), "--budget-scale", "2"]), "car_trip", "sac", 2)
@@ -182,29 +182,46 @@ def sys_args(args: Any) -> list[str]:
     return ["--runs", str(args.runs), "--records", str(args.records), "--seeds", *map(str, args.seeds)]
 
 
-def test_a_plant_without_runs_or_records_keeps_the_last_report(tmp_path: Path, monkeypatch: Any) -> None:
-    """Runs from before the records: the report carries the plant's last analysis over, says so, and evaluates
-    nothing; a plant with neither runs nor an analysis is left out."""
+@pytest.mark.parametrize("key", ["setups", "plants"])
+def test_a_setup_without_runs_or_records_keeps_the_last_report(tmp_path: Path, monkeypatch: Any, key: str) -> None:
+    """Runs from before the records: the report carries the set-up's last analysis over, says so, and evaluates
+    nothing; a set-up with neither runs nor an analysis is left out. A ``learned_study.json`` written before the
+    set-ups were called so keeps them under ``"plants"``: read the same (the report writes ``"setups"``)."""
     refs = fake_refs()
     a = study_report.analyse(
         "decay_1m", refs, {"sac": [fake_run(s, 0.004 + 0.001 * s, 1e5) for s in range(3)]}, reps=200
     )
     out = tmp_path / "out"
     out.mkdir()
-    previous = {"git": "abc1234", "plants": {"decay_1m": a}, "references": {"decay_1m": refs}}
+    previous = {"git": "abc1234", key: {"decay_1m": a}, "references": {"decay_1m": refs}}
     (out / "learned_study.json").write_text(json.dumps(previous))
     monkeypatch.setattr(study_report, "evaluate_references", lambda *x: pytest.fail("nothing to evaluate"))
-    args = study.parse_args(["--plants", "decay_1m", "paper", "--algos", "sac", "--runs", str(tmp_path / "runs"),
+    args = study.parse_args(["--setups", "decay_1m", "paper", "--algos", "sac", "--runs", str(tmp_path / "runs"),
                              "--records", str(tmp_path / "rec"), "--out", str(out), "--reps", "200"])  # fmt: skip
     results = study_report.report_all(args)
-    assert list(results["plants"]) == ["decay_1m"]  # paper: neither runs nor an analysis to carry, left out
-    assert results["plants"]["decay_1m"]["carried_from"] == "abc1234"
-    assert results["plants"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
+    assert list(results["setups"]) == ["decay_1m"]  # paper: neither runs nor an analysis to carry, left out
+    assert results["setups"]["decay_1m"]["carried_from"] == "abc1234"
+    assert results["setups"]["decay_1m"]["algorithms"] == json.loads(json.dumps(a))["algorithms"]
     md = (out / "learned_study.md").read_text()
     assert "Carried over from the report of git abc1234" in md and "| SAC | 3 |" in md
-    # A call on other plants keeps this one as it is.
-    args.plants = ["paper"]
-    assert study_report.report_all(args)["plants"]["decay_1m"] == results["plants"]["decay_1m"]
+    # A call on other set-ups keeps this one as it is.
+    args.setups = ["paper"]
+    assert study_report.report_all(args)["setups"]["decay_1m"] == results["setups"]["decay_1m"]
+    assert "plants" not in json.loads((out / "learned_study.json").read_text())
+
+
+def test_the_old_flag_spellings_still_parse() -> None:
+    """The set-ups were once called plants: ``ropesway study --plants`` and ``ropesway decay-objective --plant`` give
+    what ``--setups`` and ``--setup`` give (``tests/test_sweeps.py``: ``ropesway sweep``'s)."""
+    from ropesway_gym.experiments import decay_objective
+
+    new = study.parse_args(["--setups", "decay_clone_long", "wind_clone_long", "--algos", "ppo"])
+    old = study.parse_args(["--plants", "decay_clone_long", "wind_clone_long", "--algos", "ppo"])
+    assert new.setups == ["decay_clone_long", "wind_clone_long"] and vars(old) == vars(new)
+    assert study.parse_args([]).setups == list(study.SETUPS)
+    for flag in ("--setup", "--plant"):
+        assert decay_objective.parse_args([flag, "decay_long"]).setup == "decay_long"
+    assert decay_objective.parse_args([]).setup == "decay_estimate"
 
 
 def test_building_variants_train_on_16_ropes_and_test_on_others(tmp_path: Path) -> None:
@@ -264,7 +281,7 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.TRAIN_ON["wind_estimate"] == {**study.TRAIN_ON["wind"], "estimate": True}
     for name, (c, _, _) in study.test_tasks("wind_estimate").items():
         assert c == get_task(name).config.replace(estimate=True)
-    # decay_estimate: decay_1m's training and test, with the estimates; both keep the plain plants' references
+    # decay_estimate: decay_1m's training and test, with the estimates; both keep the plain set-ups' references
     assert study.TRAIN_ON["decay_estimate"] == {**study.TRAIN_ON["decay_1m"], "estimate": True}
     ((c, steps, seeds),) = study.test_tasks("decay_estimate").values()
     assert (
@@ -280,21 +297,21 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
     long = {**study.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
     assert study.TRAIN_ON["decay_residual_long"] == long
-    same = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in study.DECAY_PLANTS[1:]}}
+    same = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in study.DECAY_SETUPS[1:]}}
     assert study_runs.SAME_REFERENCES == same
 
 
-@pytest.mark.parametrize("plant", sorted(study_runs.SHIP_AS))
-def test_every_plant_ships_to_a_folder_ship_py_accepts(plant: str) -> None:
+@pytest.mark.parametrize("setup", sorted(study_runs.SHIP_AS))
+def test_every_setup_ships_to_a_folder_ship_py_accepts(setup: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the
-    plant's training kwargs is the env the runs train (``write_zoo_files``' check), and no two plants share one."""
-    env_id = ship.folder_env(Path("agents") / "ppo" / study_runs.SHIP_AS[plant])
-    assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(plant))
-    assert list(study_runs.SHIP_AS.values()).count(study_runs.SHIP_AS[plant]) == 1
+    set-up's training kwargs is the env the runs train (``write_zoo_files``' check), and no two set-ups share one."""
+    env_id = ship.folder_env(Path("agents") / "ppo" / study_runs.SHIP_AS[setup])
+    assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(setup))
+    assert list(study_runs.SHIP_AS.values()).count(study_runs.SHIP_AS[setup]) == 1
 
 
-def test_every_plant_ships_or_says_why_not() -> None:
-    assert set(study_runs.SHIP_AS) | set(study.NOT_SHIPPED) == set(study.PLANTS)
+def test_every_setup_ships_or_says_why_not() -> None:
+    assert set(study_runs.SHIP_AS) | set(study.NOT_SHIPPED) == set(study.SETUPS)
     assert not set(study_runs.SHIP_AS) & set(study.NOT_SHIPPED)
 
 
@@ -303,7 +320,7 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
     reported and nothing is trained or shipped, unless ``--retrain``, which trains that seed (and no other), compares
     its held-out scores with the record's and ships it."""
     base = ["--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "rec"), "--seeds", "0", "1"]
-    base += ["--plants", "decay_1m", "--algos", "sac"]
+    base += ["--setups", "decay_1m", "--algos", "sac"]
     steps = study.budget("decay_1m", "sac", 1.0)
     for seed, zeta in ((0, 0.002), (1, 0.004)):  # s1 has the higher validation return
         rec = study_runs.record_path(tmp_path / "rec", "decay_1m", "sac", seed)
@@ -312,16 +329,16 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
     trained: list[int] = []
     shipped: list[list[str]] = []
 
-    def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
+    def train_one(runs: Path, setup: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
         trained.append(seed)
-        path = study.run_dir(runs, plant, algo, seed)
+        path = study.run_dir(runs, setup, algo, seed)
         path.mkdir(parents=True)
         (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 1.0}) + "\n")
-        return f"{plant}/{algo}/s{seed}", 1.0, "done; validation ..."
+        return f"{setup}/{algo}/s{seed}", 1.0, "done; validation ..."
 
     monkeypatch.setattr(study_runs, "train_one", train_one)
     monkeypatch.setattr(study_runs, "shipped_seed", lambda dest: None)
-    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, plant: fake_run(1, 0.004, 1e4))
+    monkeypatch.setattr(study_runs, "evaluate_run", lambda p, setup: fake_run(1, 0.004, 1e4))
     monkeypatch.setattr(study_runs.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
     study_runs.ship_best(study.parse_args(base))
     assert trained == [] and shipped == []
@@ -331,15 +348,15 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
                                str(AGENTS / "sac" / study_runs.SHIP_AS["decay_1m"])]  # fmt: skip
 
 
-def test_every_shipped_plant_trains_on_its_registered_family() -> None:
-    """A plant's runs train on exactly the env of its family's id (what ``rl_zoo3.train --env <id>`` makes)."""
+def test_every_shipped_setup_trains_on_its_registered_family() -> None:
+    """A set-up's runs train on exactly the env of its family's id (what ``rl_zoo3.train --env <id>`` makes)."""
     from ropesway_gym.evaluation.tasks import FAMILIES
     from ropesway_gym.rl.agents import make_kwargs
 
-    assert set(study.PLANT_FAMILY) == set(study.PLANTS) - set(study.NOT_SHIPPED)
-    for plant, family in study.PLANT_FAMILY.items():
+    assert set(study.SETUP_FAMILY) == set(study.SETUPS) - set(study.NOT_SHIPPED)
+    for setup, family in study.SETUP_FAMILY.items():
         f = FAMILIES[family]
-        assert make_kwargs("RopeSway-v0", study.train_env_kwargs(plant)) == f.make_kwargs(), plant
+        assert make_kwargs("RopeSway-v0", study.train_env_kwargs(setup)) == f.make_kwargs(), setup
         assert make_kwargs(f.gym_id, {}) == f.make_kwargs()
 
 

@@ -41,6 +41,15 @@ def test_readme_generated_blocks_are_made_again_identically() -> None:
     assert not board.settings["quick"] and set(board.tasks) == set(BENCH)
 
 
+def test_the_env_table_names_agents_by_the_projects_algorithm_names() -> None:
+    """One name per algorithm: the table says ``recurrentppo``; ``ppo_lstm`` is only zoo's folder."""
+    from ropesway_gym.rl.agents import canonical_algo, zoo_name
+
+    assert all(canonical_algo(z) == ours and zoo_name(ours) == z for z, ours in catalog.ZOO_ALGOS.items())
+    table = catalog.env_table()
+    assert "ppo_lstm" not in table and "recurrentppo" in table
+
+
 def test_a_stale_block_is_found_and_rewritten() -> None:
     stale = README.replace("| `RopeSway-v0` | default |", "| `RopeSway-v0` | typed by hand |")
     assert stale != README and catalog.readme(stale) == README

@@ -103,14 +103,29 @@ def test_bad_storage_names_the_parameter(tmp_path: Path) -> None:
 
 def test_sweep_grid_is_the_learned_studys_runs() -> None:
     sweep = importlib.import_module("ropesway_gym.experiments.sweep")
-    args = sweep.parse_args(["grid", "--plants", "paper", "decay_1m", "--algos", "ppo", "sac", "--seeds", "0", "3"])
+    args = sweep.parse_args(["grid", "--setups", "paper", "decay_1m", "--algos", "ppo", "sac", "--seeds", "0", "3"])
     assert args.study_name == "learned_study" and args.runs == sweep.ROOT / "runs" / "study"
     assert sorted(sweep.grid_runs(args)) == sorted(
         f"{p}/{a}/s{s}" for p in ("paper", "decay_1m") for a in ("ppo", "sac") for s in (0, 3)
     )
     assert sweep.strip_workers(["grid", "--workers", "2", "--seeds", "1", "--workers=3"]) == ["grid", "--seeds", "1"]
-    search = sweep.parse_args(["search", "--algo", "sac", "--plant", "paper"])
+    search = sweep.parse_args(["search", "--algo", "sac", "--setup", "paper"])
     assert search.study_name == "search_sac_paper" and search.trials == 40
+
+
+def test_sweep_takes_the_old_spellings_of_its_setup_flags() -> None:
+    """The set-ups were once called plants: ``--plants`` and ``--plant`` parse to what ``--setups`` and ``--setup``
+    give, and a search's default study name (the journals' ``search_<algo>_<set-up>``) is unchanged."""
+    sweep = importlib.import_module("ropesway_gym.experiments.sweep")
+    grid = [sweep.parse_args(["grid", flag, "decay_clone_long", "--algos", "ppo"]) for flag in ("--setups", "--plants")]
+    assert vars(grid[0]) == vars(grid[1]) and grid[1].setups == ["decay_clone_long"]
+    search = [
+        sweep.parse_args(["search", "--algo", "ppo", flag, "decay_clone_long"]) for flag in ("--setup", "--plant")
+    ]
+    assert vars(search[0]) == vars(search[1]) and search[1].setup == "decay_clone_long"
+    assert search[1].study_name == "search_ppo_decay_clone_long"
+    task = sweep.parse_args(["search", "--algo", "ppo", "--plant", "decay_clone_long", "--objective", "task"])
+    assert task.setup == "decay_clone_long" and task.objective == "task"
 
 
 @pytest.mark.parametrize(

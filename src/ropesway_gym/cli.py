@@ -261,7 +261,7 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("reproduce", add_help=False,
                    help="the paper's section 4 reproduced (ropesway_gym.experiments.reproduce)")  # fmt: skip
     sub.add_parser("study", add_help=False,
-                   help="the learned-agents study: seeds x algorithms x plants, rliable's aggregates over runs "
+                   help="the learned-agents study: seeds x algorithms x set-ups, rliable's aggregates over runs "
                    "(ropesway_gym.experiments.study)")  # fmt: skip
     for command, what in (
         ("semi-active", "the semi-active laws against the best passive damper; the active ceiling, what limits cost"),

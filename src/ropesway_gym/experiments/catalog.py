@@ -21,7 +21,9 @@ from ropesway_gym._paths import AGENTS, RESULTS
 
 #: ``RopeSway-v0``'s line in the tables (the tasks and families describe themselves).
 DEFAULT_ID = ("RopeSway-v0", "the paper's setting: Table 1's rope, its 2-mode model, test 2 (machine room at 0.08 Hz)")
-ZOO_ALGOS = ("ppo", "sac", "tqc", "ppo_lstm")
+#: The shipped agents' folders ``agents/<zoo's algo name>/`` and the project's name of each algorithm
+#: (``ropesway_gym.rl.agents.ZOO_ALGO_NAMES``; this module does not import Stable-Baselines3).
+ZOO_ALGOS = {"ppo": "ppo", "sac": "sac", "tqc": "tqc", "ppo_lstm": "recurrentppo"}
 
 
 # ---------------------------------------------------------------------------------------------- the registry
@@ -49,10 +51,11 @@ def env_ids() -> list[dict[str, Any]]:
 
 
 def env_table() -> str:
-    """The env ids as a Markdown table (the README's and the docs' index)."""
+    """The env ids as a Markdown table (the README's and the docs' index); the shipped agents by this project's
+    algorithm names (``recurrentppo``, whose folder is zoo's ``agents/ppo_lstm/``)."""
     lines = ["| id | kind | what | decisions (0.1 s) | shipped agents |", "|---|---|---|---|---|"]
     for r in env_ids():
-        shipped = ", ".join(r["shipped"]) or "-"
+        shipped = ", ".join(ZOO_ALGOS[a] for a in r["shipped"]) or "-"
         lines.append(f"| `{r['id']}` | {r['kind']} | {r['description']} | {r['steps']} | {shipped} |")
     return "\n".join(lines)
 

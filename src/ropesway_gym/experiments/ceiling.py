@@ -762,7 +762,7 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-#: The learned study's plants whose runs are set against the ceiling: the recipes of each task (issue 30).
+#: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
 RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search"), "wind_1200s": ("wind_clone_long",)}
 
 

@@ -3,7 +3,7 @@ task's metric, on ``decay_1m`` (the converged rope, ``c_p = 0``, the damper 1 m 
 
 For each policy it prints
 
-- its return on the learned study's validation episodes of a plant (``--plant``, default ``decay_estimate``:
+- its return on the learned study's validation episodes of a set-up (``--setup``, default ``decay_estimate``:
   200-s random free decays, ``reward="decay_rate"``), with the default effort term and without it;
 - on the task's own held-out episodes (600 s from the paper's test-1 start; the first ``--episodes`` seeds of
   ``ropesway_gym.experiments.study.DECAY_TEST``), the energy's decay rate per decision (the ``decay_rate`` reward
@@ -14,7 +14,7 @@ Policies: the references ``negative_stiffness`` and ``best passive`` (the task's
 agent directories given (``load_agent``; a run directory's ``best_model.zip``, as the study scores it; an agent
 trained with ``residual=True`` is run on the residual env).
 
-    ropesway decay-objective [agents/ppo_lstm/RopeSway-DecayEstimate-v0_1 ...] [--plant decay_estimate]
+    ropesway decay-objective [agents/ppo_lstm/RopeSway-DecayEstimate-v0_1 ...] [--setup decay_estimate]
                              [--episodes 4] [--segments 0 50 200 400 600]
 
 ``python baselines/decay_objective.py`` is the same command.
@@ -42,17 +42,25 @@ def agent_kwargs(path: Path) -> dict[str, Any]:
     return {"residual": True} if run_files(path).env_kwargs.get("residual") else {}
 
 
-def main(argv: list[str] | None = None) -> None:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """``ropesway decay-objective``'s arguments."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("agents", nargs="*", type=Path, help="agent directories (load_agent)")
-    ap.add_argument("--plant", default="decay_estimate", choices=study.DECAY_PLANTS)
+    ap.add_argument("--setup", "--plant", dest="setup", default="decay_estimate", choices=study.DECAY_SETUPS,
+                    help="the study's set-up whose validation episodes score the returns (--plant: the old "
+                    "spelling)")  # fmt: skip
     ap.add_argument("--episodes", type=int, default=4)
     ap.add_argument("--segments", nargs="+", type=float, default=[0.0, 50.0, 200.0, 400.0, 600.0])
     args = ap.parse_args(argv)
     if args.episodes < 1:
         ap.error(f"--episodes={args.episodes} is not allowed: --episodes must be >= 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
     task = get_task("decay_1m")
-    val_config, val_steps = config_and_steps(study.train_env_kwargs(args.plant))
+    val_config, val_steps = config_and_steps(study.train_env_kwargs(args.setup))
     val_config = val_config.replace(residual=False)
     val_seeds = list(range(study.VALIDATION[0], study.VALIDATION[0] + study.VALIDATION[1]))
     test_config = task.config.replace(estimate=True)
@@ -70,7 +78,7 @@ def main(argv: list[str] | None = None) -> None:
         )
     edges = np.asarray(args.segments)
     decisions = np.round(edges / test_config.decision_period).astype(int)
-    print(f"validation episodes of {args.plant}: seeds {val_seeds[0]}+ ({len(val_seeds)}), {val_steps} decisions")
+    print(f"validation episodes of {args.setup}: seeds {val_seeds[0]}+ ({len(val_seeds)}), {val_steps} decisions")
     print(f"test: decay_1m, seeds {test_seeds[0]}+ ({len(test_seeds)}); segments {edges.tolist()} s")
     for name, (policy, kw) in policies.items():
         returns = []

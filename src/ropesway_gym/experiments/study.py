@@ -1,8 +1,8 @@
-"""The learned-agents study: several training seeds per algorithm on each plant, scored against the classical
+"""The learned-agents study: several training seeds per algorithm on each set-up, scored against the classical
 references with the aggregate statistics of Agarwal et al. (2021, "Deep RL at the edge of the statistical
 precipice"; the ``rliable`` library).
 
-Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--seeds`` (default 0-4). Plants:
+Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--setups`` x ``--seeds`` (default 0-4). Set-ups:
 
 - ``decay_1m``: the converged rope's free decay with ``c_p = 0`` and the damper 1 m above the car
   (``ropesway_gym.evaluation.tasks``), where the damper is the only damping; trained with ``train.py --task
@@ -33,11 +33,11 @@ Grid: ``--algos`` (default PPO, SAC, TQC, RecurrentPPO) x ``--plants`` x ``--see
   (:data:`BUDGETS`).
 
 Each run is ``train.py`` with the budget of :data:`BUDGETS` (env steps, and overrides of the algorithm's yml
-recorded in the run's ``config.yml``) in ``<runs>/<plant>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
+recorded in the run's ``config.yml``) in ``<runs>/<setup>/<algo>/s<seed>/``, ``--jobs`` at a time. A run
 that is complete is skipped; an interrupted one resumes from its newest checkpoint set (``train.py --resume``),
 so the study runs in chunks: run the same command again. ``--budget-scale`` multiplies every budget (a finished
 run then extends). Each run that finishes is evaluated at once into its record,
-``baselines/results/learned_study_runs/<plant>/<algo>/s<seed>.json`` (``--records``; committed, unlike the run
+``baselines/results/learned_study_runs/<setup>/<algo>/s<seed>.json`` (``--records``; committed, unlike the run
 directories): a run with a record counts as finished, so a study whose sessions end, or that is spread over
 machines, goes on from the committed records, and the report is regenerated from them.
 
@@ -49,26 +49,29 @@ with stratified bootstrap 95% intervals, the probability of improvement over eac
 profiles and sample-efficiency curves (validation returns, normalised the same way). Writes
 ``baselines/results/learned_study.{md,json}`` and figures ``learned_study_*.png``::
 
-    ropesway study [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4] [--jobs 2]
+    ropesway study [--setups decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4] [--jobs 2]
                    [--runs runs/study] [--budget-scale 1] [--report-only] [--no-report] [--ship] [--reps 2000]
                    [--out DIR]
 
 (``python baselines/learned_study.py`` is the same command.) ``--ship`` copies the best run (by validation return)
-of each plant and algorithm to ``agents/<algo>/`` (:data:`~ropesway_gym.experiments.study_runs.SHIP_AS`) with
+of each set-up and algorithm to ``agents/<algo>/`` (:data:`~ropesway_gym.experiments.study_runs.SHIP_AS`) with
 ``ropesway ship``; while training, as each run finishes. A best run of which only the record is left (its directory
-on another machine, or lost) is trained again first with ``--retrain``. A plant with no runs or records (runs that
-predate the records) keeps its last report's analysis, marked as carried over, and so do the plants a ``--plants``
+on another machine, or lost) is trained again first with ``--retrain``. A set-up with no runs or records (runs that
+predate the records) keeps its last report's analysis, marked as carried over, and so do the set-ups a ``--setups``
 subset leaves out.
 
-This module is the study's design: its set-ups ("plants"), their training families and budgets, run folders, the
-training command of one run, the held-out test episodes, and the command (:func:`main`).
+This module is the study's design: its set-ups (:data:`SETUPS`; "plants" in older records and flags, and
+``--plants`` is still accepted), their training families and budgets, run folders, the training command of one run,
+the held-out test episodes, and the command (:func:`main`). A set-up is a named combination of the env kwargs its
+runs train on, their budgets and their test episodes; the physical model it runs on is its ``plant``
+(``EnvConfig.plant``: ``"paper"`` or ``"converged"``).
 :mod:`~ropesway_gym.experiments.study_runs` trains the runs, evaluates them and the references into the records
 and ships the best; :mod:`~ropesway_gym.experiments.study_report` aggregates them (the statistics of
 :mod:`~ropesway_gym.evaluation.stats`) into the report and its figures; ``sweep.py`` drives the same runs as Optuna
 trials.
 
-A run is ``ropesway train`` (:mod:`ropesway_gym.rl.training`) with a plant's budget (:data:`BUDGETS`: env steps and
-overrides of the algorithm's yml) in ``<runs>/<plant>/<algo>/s<seed>/``.
+A run is ``ropesway train`` (:mod:`ropesway_gym.rl.training`) with a set-up's budget (:data:`BUDGETS`: env steps and
+overrides of the algorithm's yml) in ``<runs>/<setup>/<algo>/s<seed>/``.
 """
 
 from __future__ import annotations
@@ -92,35 +95,35 @@ from ropesway_gym.evaluation.tasks import RANDOMISED, ROPES_TRAIN, WIND_ROPES, g
 #: The repository (its ``agents/hyperparams`` are the runs' yml; runs start there).
 ROOT = REPO
 
-PLANTS = (
+SETUPS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
     "decay_clone_search",
 )  # fmt: skip
-#: The plants scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
-#: :data:`TASK_PLANT_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
-DECAY_PLANTS = (
+#: The set-ups scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
+#: :data:`TASK_SETUP_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
+DECAY_SETUPS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "decay_clone_search",
 )  # fmt: skip
-#: Plants scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
+#: Set-ups scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
 #: kwargs their test episodes add to the scenario.
-SCENARIO_PLANTS: dict[str, dict[str, Any]] = {
+SCENARIO_SETUPS: dict[str, dict[str, Any]] = {
     "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
     "car_trip": {},
 }  # fmt: skip
-#: Plants scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
+#: Set-ups scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
 #: is the one
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
-TASK_PLANTS: dict[str, tuple[str, ...]] = {
+TASK_SETUPS: dict[str, tuple[str, ...]] = {
     "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
-    "wind_clone_long": ("wind_1200s", "wind_lowcp_1200s"), **{p: ("decay_1m",) for p in DECAY_PLANTS},
+    "wind_clone_long": ("wind_1200s", "wind_lowcp_1200s"), **{p: ("decay_1m",) for p in DECAY_SETUPS},
 }  # fmt: skip
-#: What a task plant's runs see besides the task (their training and test episodes alike): ``wind_estimate``
+#: What a task set-up's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.control.observer``).
-TASK_PLANT_KWARGS: dict[str, dict[str, Any]] = {
+TASK_SETUP_KWARGS: dict[str, dict[str, Any]] = {
     "wind_estimate": {"estimate": True},
     "decay_estimate": {"estimate": True},
     "decay_residual": {"estimate": True, "residual": True},
@@ -147,7 +150,7 @@ def algo_name(name: str) -> str:
 #: How the report and the figures name an algorithm.
 LABEL = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "recurrentppo": "RecurrentPPO", "a2c": "A2C", "td3": "TD3"}
 
-#: Per plant and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
+#: Per set-up and algorithm: env steps and overrides of ``agents/hyperparams/<algo>.yml``. Chosen so that a run
 #: takes ~6 min on one core of this 2-core machine: on-policy algorithms by env steps (the native vector env),
 #: off-policy ones by gradient steps (8 native envs, one gradient step per 8 transitions, a [64, 64] network:
 #: 2.9x faster per gradient step than [256, 256] here, TQC 1.9x).
@@ -166,8 +169,8 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-for _plant in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
-    BUDGETS[_plant] = BUDGETS["paper"]
+for _setup in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
+    BUDGETS[_setup] = BUDGETS["paper"]
 #: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
 #: budgets (first study, git b0cd76d) its RecurrentPPO runs took ~2 min (106-123 s) and its PPO runs 2-6 min against
 #: SAC's 3-9 and TQC's 4-12, and every RecurrentPPO run's validation return was still rising at its last validation
@@ -232,12 +235,12 @@ BUDGETS["wind_clone_long"] = {
     "ppo": (2_880_000, {**FINE, "actor_hold": 384_000, "n_envs": 64, "n_steps": 3000, "gae_lambda": 1.0,
                         "gamma": 0.9999, "batch_size": 4096}),
 }  # fmt: skip
-#: The clone each ``decay_clone*`` (and ``wind_clone*``) plant's runs start from (``train.py --init-from``), under
+#: The clone each ``decay_clone*`` (and ``wind_clone*``) set-up's runs start from (``train.py --init-from``), under
 #: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
              "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw",
              "wind_clone_long": "runs/clone/wind", "decay_clone_search": "runs/clone/raw"}  # fmt: skip
-#: What a plant's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
+#: What a set-up's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
 #: energy's decay rate (``reward="decay_rate"``: the damping ratio in percent per decision, whose episode sum is
@@ -247,8 +250,8 @@ INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone
 #: energy), returns barely tell dampers apart (validation: zero -1613, best passive -1364, negative stiffness
 #: -1294, across-episode spread +-800); every algorithm's best model was its first validation, the untrained
 #: policy, whose middle action is 10 kN s/m, about the best passive damper, and its returns fell after that.
-#: The paper plant's runs train on its ``random`` scenario, as the shipped agents.
-#: The building plants train on the building mixture with the sensor noise and the actuator delay randomised.
+#: The ``paper`` set-up's runs train on the paper plant's ``random`` scenario, as the shipped agents.
+#: The building set-ups train on the building mixture with the sensor noise and the actuator delay randomised.
 # (RANDOMISED, ROPES_TRAIN and WIND_ROPES are the package's: ropesway_gym.evaluation.tasks, with the training families.)
 #: ``building_variants`` also randomises the rope (``rope_variants``, one drawn per episode, issue 15): the car's
 #: floor (rope length 200-390 m, so the rope's frequency moves by 40%), the rope's damping (Table 1's 0.0315 and
@@ -261,7 +264,7 @@ ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.01
 #: sway, in 300-s episodes (the tasks' 1200 s start at rest, and their sway takes ~1200 s to build up), rewarded
 #: by the energy's decay rate (``reward="decay_rate"``: under forcing the log-energy decrement of each decision, the
 #: damper's dissipation less what the building feeds in, as a damping ratio). With the default reward (minus the
-#: energy) a first PPO run of each plant fell from its first validation, the untrained policy (about the best passive
+#: energy) a first PPO run of each set-up fell from its first validation, the untrained policy (about the best passive
 #: damper), and stayed below it: on 300-s episodes the energy is set by where the episode starts, and what a
 #: decision changes of it is a small part (validation returns: zero -107k, best passive -83k, negative stiffness
 #: -69k, across episodes +-60k). The decay rate credits each decision with what it does; summed over an episode it
@@ -281,9 +284,9 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
         "rope_variants": WIND_ROPES,
     },
 }
-for _plant, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m"),
+for _setup, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m"),
                       *((p, "wind" if p.startswith("wind") else "decay_1m") for p in INIT_FROM)):  # fmt: skip
-    TRAIN_ON[_plant] = {**TRAIN_ON[_base], **TASK_PLANT_KWARGS[_plant]}
+    TRAIN_ON[_setup] = {**TRAIN_ON[_base], **TASK_SETUP_KWARGS[_setup]}
 #: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
 #: RecurrentPPO of ``decay_estimate`` (s4) matches clipped negative stiffness's energy decay rate over the first
 #: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
@@ -295,9 +298,9 @@ TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_clone_search"] = TRAIN_ON["decay_
 #: (0.0039-0.0047 against the law's 0.0069).
 TRAIN_ON["decay_residual_long"] = {**TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
 TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
-#: The registered training family (``ropesway_gym.evaluation.tasks.FAMILIES``) of each shipped plant: its runs train on
+#: The registered training family (``ropesway_gym.evaluation.tasks.FAMILIES``) of each shipped set-up: its runs train on
 #: exactly that id's env (``tests/test_learned_study.py``), and its best runs ship as ``agents/<algo>/<id>_1``.
-PLANT_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
+SETUP_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
                 "building_converged": "building_converged", "building_variants": "building_variants",
                 "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
                 "decay_estimate": "decay_estimate", "decay_long": "decay_long"}  # fmt: skip
@@ -305,23 +308,23 @@ PLANT_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": 
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
 
-def run_dir(runs: Path, plant: str, algo: str, seed: int) -> Path:
-    return runs / plant / algo / f"s{seed}"
+def run_dir(runs: Path, setup: str, algo: str, seed: int) -> Path:
+    return runs / setup / algo / f"s{seed}"
 
 
-def has_budget(plant: str, algo: str) -> bool:
-    """Whether ``plant`` trains ``algo`` (the clone plants train PPO only: the clone is a PPO policy)."""
-    return algo in BUDGETS[plant]
+def has_budget(setup: str, algo: str) -> bool:
+    """Whether ``setup`` trains ``algo`` (the clone set-ups train PPO only: the clone is a PPO policy)."""
+    return algo in BUDGETS[setup]
 
 
-def budget(plant: str, algo: str, scale: float) -> int:
+def budget(setup: str, algo: str, scale: float) -> int:
     """A run's env steps: its :data:`BUDGETS` entry times ``--budget-scale``."""
-    return round(BUDGETS[plant][algo][0] * scale)
+    return round(BUDGETS[setup][algo][0] * scale)
 
 
-def train_env_kwargs(plant: str) -> dict[str, Any]:
-    """The env kwargs a plant's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
-    return {**(get_task(TASK_PLANTS[plant][0]).make_kwargs() if plant in TASK_PLANTS else {}), **TRAIN_ON[plant]}
+def train_env_kwargs(setup: str) -> dict[str, Any]:
+    """The env kwargs a set-up's runs train (and ``train.py`` validates) on: :data:`TRAIN_ON` over the task's."""
+    return {**(get_task(TASK_SETUPS[setup][0]).make_kwargs() if setup in TASK_SETUPS else {}), **TRAIN_ON[setup]}
 
 
 def sessions(path: Path) -> list[dict[str, Any]]:
@@ -336,39 +339,39 @@ def steps_done(path: Path) -> int:
     return int(done[-1]["to"]) if done else 0
 
 
-def study_hyperparams(plant: str, algo: str, steps: int, hyperparams: dict[str, Any]) -> dict[str, Any]:
-    """The overrides of ``agents/hyperparams/<algo>.yml`` a run of ``steps`` gets: :data:`BUDGETS`' for ``plant``,
+def study_hyperparams(setup: str, algo: str, steps: int, hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """The overrides of ``agents/hyperparams/<algo>.yml`` a run of ``steps`` gets: :data:`BUDGETS`' for ``setup``,
     ``N_VALIDATIONS`` validations and ``N_CHECKPOINTS`` checkpoint sets, then ``hyperparams``."""
-    return {**BUDGETS[plant][algo][1], "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS,
+    return {**BUDGETS[setup][algo][1], "eval_freq": steps // N_VALIDATIONS, "checkpoint_freq": steps // N_CHECKPOINTS,
             **hyperparams}  # fmt: skip
 
 
 def train_argv(
-    plant: str, algo: str, seed: int, steps: int, log_dir: Path, run_name: str, hyperparams: dict[str, Any]
+    setup: str, algo: str, seed: int, steps: int, log_dir: Path, run_name: str, hyperparams: dict[str, Any]
 ) -> list[str]:
-    """``train.py``'s arguments for a run on ``plant``'s study settings (:func:`study_hyperparams`, :data:`TRAIN_ON`)
+    """``train.py``'s arguments for a run on ``setup``'s study settings (:func:`study_hyperparams`, :data:`TRAIN_ON`)
     in ``<log_dir>/<algo>/<run_name>``; ``--resume`` when that run has checkpoint sets."""
-    hp = study_hyperparams(plant, algo, steps, hyperparams)
+    hp = study_hyperparams(setup, algo, steps, hyperparams)
     argv = ["--algo", algo, "--seed", str(seed), "--timesteps", str(steps)]
     argv += ["--log-dir", str(log_dir), "--run-name", run_name, "--no-progress"]
-    argv += ["--task", TASK_PLANTS[plant][0]] if plant in TASK_PLANTS else []
+    argv += ["--task", TASK_SETUPS[setup][0]] if setup in TASK_SETUPS else []
     argv += [
         "--env-kwargs",
-        *(f"{k}={json.dumps(v) if isinstance(v, list) else v}" for k, v in TRAIN_ON[plant].items()),
+        *(f"{k}={json.dumps(v) if isinstance(v, list) else v}" for k, v in TRAIN_ON[setup].items()),
     ]
     argv += ["--hyperparams", *(f"{k}={json.dumps(v)}" for k, v in hp.items())]
     checkpoints = log_dir / algo / run_name / "checkpoints"
     if checkpoints.is_dir() and any(checkpoints.glob("step_*")):
         argv.append("--resume")
-    elif plant in INIT_FROM:
-        argv += ["--init-from", str(ROOT / INIT_FROM[plant])]
+    elif setup in INIT_FROM:
+        argv += ["--init-from", str(ROOT / INIT_FROM[setup])]
     return argv
 
 
-def train_command(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
+def train_command(runs: Path, setup: str, algo: str, seed: int, scale: float) -> tuple[list[str], int]:
     """The ``train.py`` command of one run and its budget in env steps."""
-    steps = budget(plant, algo, scale)
-    argv = train_argv(plant, algo, seed, steps, runs / plant, f"s{seed}", {})
+    steps = budget(setup, algo, scale)
+    argv = train_argv(setup, algo, seed, steps, runs / setup, f"s{seed}", {})
     return [sys.executable, "-m", "ropesway_gym.rl.training", *argv], steps
 
 
@@ -377,10 +380,10 @@ def best_validation(path: Path) -> float:
     return float(np.load(path / "evaluations.npz")["results"].mean(axis=1).max())
 
 
-def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
+def train_one(runs: Path, setup: str, algo: str, seed: int, scale: float) -> tuple[str, float, str]:
     """Train (or resume) one run; returns its name, wall time and the last lines of its output."""
-    cmd, steps = train_command(runs, plant, algo, seed, scale)
-    path = run_dir(runs, plant, algo, seed)
+    cmd, steps = train_command(runs, setup, algo, seed, scale)
+    path = run_dir(runs, setup, algo, seed)
     path.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with (path / "study_log.txt").open("a") as log:
@@ -391,22 +394,22 @@ def train_one(runs: Path, plant: str, algo: str, seed: int, scale: float) -> tup
     lines = (path / "study_log.txt").read_text().splitlines()
     status = "done" if proc.returncode == 0 and steps_done(path) >= steps else f"FAILED (exit {proc.returncode})"
     vals = [line for line in lines if line.startswith("validation")]
-    return f"{plant}/{algo}/s{seed}", wall, f"{status}; {vals[-1] if vals else 'no validation'}"
+    return f"{setup}/{algo}/s{seed}", wall, f"{status}; {vals[-1] if vals else 'no validation'}"
 
 
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
-#: Per task plant: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
+#: Per task set-up: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "wind_clone_long": (1_900_000, 10),
-              **{p: DECAY_TEST for p in DECAY_PLANTS}}  # fmt: skip
-#: The paper plant's held-out suite (that of the retired 200-s baselines/benchmark.py): scenario -> (first seed,
+              **{p: DECAY_TEST for p in DECAY_SETUPS}}  # fmt: skip
+#: The ``paper`` set-up's held-out suite (that of the retired 200-s baselines/benchmark.py): scenario -> (first seed,
 #: episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
-#: The building plants' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
+#: The building set-ups' held-out suite (nominal noise and delay): scenario -> (first seed, episodes).
 BUILDING_TESTS = {
     "building_random": (1_500_000, 20), "building_heldout": (1_600_000, 20), "disturbed_ood": (1_400_000, 20),
 }  # fmt: skip
-#: Per scenario plant: its test suite, and the test the targets are read on (in the training range, held out).
+#: Per scenario set-up: its test suite, and the test the targets are read on (in the training range, held out).
 #: The moving car's held-out trips (nominal noise and delay).
 CAR_TESTS = {"car_trip": (1_700_000, 20)}
 #: ``building_variants``: the building suite on the nominal rope, and the training mixture on the held-out ropes.
@@ -421,40 +424,40 @@ TASK_KWARGS: dict[str, dict[str, Any]] = {
 }
 #: train.py's validation set: seeds 10_000 + i, 10 episodes.
 VALIDATION = (10_000, 10)
-#: Constant dampers swept for the paper plant's best passive damper (N s/m), as ``bench.SWEEP``.
+#: Constant dampers swept for a scenario set-up's best passive damper (N s/m), as ``bench.SWEEP``.
 SWEEP = tuple(float(c) for c in np.round(10.0 ** np.arange(3.0, 6.01, 0.25), 1))
 #: Bumped when what an evaluation records changes: older ``study_eval.json`` files are recomputed.
 EVAL_VERSION = 1
 
 
-#: Plants whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
+#: Set-ups whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
 NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", *INIT_FROM)
 
 
-def test_tasks(plant: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:
-    """The held-out test episodes of a plant: name -> (config, steps, seeds)."""
-    if plant in SCENARIO_PLANTS:
+def test_tasks(setup: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:
+    """The held-out test episodes of a set-up: name -> (config, steps, seeds)."""
+    if setup in SCENARIO_SETUPS:
         return {
             name: (
-                EnvConfig(**TASK_KWARGS.get(name, {"scenario": name}), **SCENARIO_PLANTS[plant]),
+                EnvConfig(**TASK_KWARGS.get(name, {"scenario": name}), **SCENARIO_SETUPS[setup]),
                 None,
                 list(range(seed, seed + n)),
             )
-            for name, (seed, n) in SUITES[plant][0].items()
+            for name, (seed, n) in SUITES[setup][0].items()
         }
-    seed, n = TASK_TESTS[plant]
-    kw = TASK_PLANT_KWARGS.get(plant, {})
+    seed, n = TASK_TESTS[setup]
+    kw = TASK_SETUP_KWARGS.get(setup, {})
     return {
         name: (get_task(name).config.replace(**kw), get_task(name).steps, list(range(seed, seed + n)))
-        for name in TASK_PLANTS[plant]
+        for name in TASK_SETUPS[setup]
     }
 
 
 # ------------------------------------------------------------------------------------------- the command
 #: Where the study keeps what outlives the machine that trained it (committed): per finished run, its evaluation
-#: (``<records>/<plant>/<algo>/s<seed>.json``: held-out test scores and validation curve), and per plant the
+#: (``<records>/<setup>/<algo>/s<seed>.json``: held-out test scores and validation curve), and per set-up the
 #: references' (``references.json``). Run directories (``--runs``: models, checkpoints, logs) are not committed; a
 #: run with a record counts as finished, so a study spread over machines or sessions goes on from the records.
 RECORDS = RESULTS / "learned_study_runs"
@@ -463,7 +466,8 @@ RECORDS = RESULTS / "learned_study_runs"
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """``ropesway study``'s arguments (``python baselines/learned_study.py``'s)."""
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("--plants", nargs="+", default=list(PLANTS), choices=PLANTS)
+    ap.add_argument("--setups", "--plants", dest="setups", nargs="+", default=list(SETUPS), choices=SETUPS,
+                    help="the set-ups to train and report (--plants: the old spelling)")  # fmt: skip
     ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, type=algo_name)
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
@@ -474,7 +478,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--report-only", action="store_true", help="evaluate finished runs and write the report")
     ap.add_argument("--no-report", action="store_true", help="train only")
     ap.add_argument("--out", type=Path, default=RESULTS, help="where the report and its figures are written")
-    ap.add_argument("--ship", action="store_true", help="ship the best run per plant and algorithm (agents/)")
+    ap.add_argument("--ship", action="store_true", help="ship the best run per set-up and algorithm (agents/)")
     ap.add_argument("--retrain", action="store_true", help="with --ship: train a best run that is only a record")
     ap.add_argument("--reps", type=int, default=REPS, help="bootstrap replications of the intervals")
     args = ap.parse_args(argv)

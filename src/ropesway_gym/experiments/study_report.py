@@ -1,9 +1,9 @@
-"""The learned-agents study's report (:mod:`~ropesway_gym.experiments.study`): per plant, the runs' held-out scores
+"""The learned-agents study's report (:mod:`~ropesway_gym.experiments.study`): per set-up, the runs' held-out scores
 normalised against the references' (:func:`normalise`) and aggregated over runs with the statistics of
 :mod:`ropesway_gym.evaluation.stats` (:func:`analyse`: IQM and mean with stratified-bootstrap intervals, the
 probability of improvement, performance profiles, sample-efficiency curves), the issue's targets checked on them
 (:func:`targets`), the Markdown report (:func:`report`) and the figures (:func:`plot`). :func:`report_all` writes
-``learned_study.{md,json}`` and ``learned_study_<plant>.png`` from the records of
+``learned_study.{md,json}`` and ``learned_study_<setup>.png`` from the records of
 :mod:`~ropesway_gym.experiments.study_runs` (``ropesway study --report-only``).
 """
 
@@ -25,12 +25,12 @@ from ropesway_gym.experiments.stamp import machine
 from ropesway_gym.experiments.study import (
     ALGOS,
     BUDGETS,
-    DECAY_PLANTS,
+    DECAY_SETUPS,
     LABEL,
-    PLANTS,
-    SCENARIO_PLANTS,
+    SCENARIO_SETUPS,
+    SETUPS,
     SUITES,
-    TASK_PLANTS,
+    TASK_SETUPS,
     has_budget,
 )
 from ropesway_gym.experiments.study_runs import evaluate_references, fmt_tests, run_result
@@ -42,53 +42,54 @@ def mean_of(tests: dict[str, dict[str, list[float]]], key: str = "value") -> np.
     return np.array([np.mean(v[key]) for v in tests.values()])
 
 
-def lower_is_better(plant: str) -> bool:
-    """A plant scored by sway (lower better), not by ``zeta_eq`` (higher better)."""
-    return plant not in TASK_PLANTS or get_task(TASK_PLANTS[plant][0]).metric != "zeta_eq"
+def lower_is_better(setup: str) -> bool:
+    """A set-up scored by sway (lower better), not by ``zeta_eq`` (higher better)."""
+    return setup not in TASK_SETUPS or get_task(TASK_SETUPS[setup][0]).metric != "zeta_eq"
 
 
-def strongest(plant: str) -> str:
-    """The classical reference a plant's runs are compared with in the report's P(improvement) column, the
+def strongest(setup: str) -> str:
+    """The classical reference a set-up's runs are compared with in the report's P(improvement) column, the
     strongest on its tests: negative stiffness on the converged rope's tasks (decay: ``leaderboard.md``'s ``decay_1m``;
-    wind: 36% below the best passive damper, this study's references), control_2_t on the paper plant."""
-    return "negative stiffness" if plant in TASK_PLANTS else "control_2_t"
+    wind: 36% below the best passive damper, this study's references), control_2_t on the scenario set-ups
+    (:data:`~ropesway_gym.experiments.study.SCENARIO_SETUPS`)."""
+    return "negative stiffness" if setup in TASK_SETUPS else "control_2_t"
 
 
-def normalise(plant: str, refs: dict[str, Any], values: np.ndarray) -> np.ndarray:
+def normalise(setup: str, refs: dict[str, Any], values: np.ndarray) -> np.ndarray:
     """Per test task: 0 = no damping (``zero``), the best passive damper's difference from it the unit, and higher
     always better (``zeta_eq`` up, RMS sway down): the best passive damper scores 1 where it helps, and -1 on a task
     where it is worse than no damping (``disturbed_ood``, ``building_heldout``), so that a policy better than none
     never scores below 0 there."""
     z, p = mean_of(refs["tests"]["zero"]), mean_of(refs["tests"][refs["passive"]])
-    better = -1.0 if lower_is_better(plant) else 1.0  # RMS sway: lower is better; zeta_eq: higher
+    better = -1.0 if lower_is_better(setup) else 1.0  # RMS sway: lower is better; zeta_eq: higher
     return better * (values - z) / np.abs(p - z)
 
 
-def collect(args: argparse.Namespace, plant: str) -> dict[str, list[dict[str, Any]]]:
-    """Every finished run of a plant, evaluated or from its record: algorithm -> runs (seed order)."""
+def collect(args: argparse.Namespace, setup: str) -> dict[str, list[dict[str, Any]]]:
+    """Every finished run of a set-up, evaluated or from its record: algorithm -> runs (seed order)."""
     out: dict[str, list[dict[str, Any]]] = {}
-    for algo in (a for a in args.algos if has_budget(plant, a)):
+    for algo in (a for a in args.algos if has_budget(setup, a)):
         for seed in args.seeds:
             t0 = time.perf_counter()
-            ev = run_result(args, plant, algo, seed)
+            ev = run_result(args, setup, algo, seed)
             if ev is None:
                 continue
             out.setdefault(algo, []).append(ev)
-            print(f"  {plant}/{algo}/s{seed}: {fmt_tests(ev['tests'])} ({time.perf_counter() - t0:.0f} s)", flush=True)
+            print(f"  {setup}/{algo}/s{seed}: {fmt_tests(ev['tests'])} ({time.perf_counter() - t0:.0f} s)", flush=True)
     return out
 
 
 def analyse(
-    plant: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any]]], reps: int = REPS
+    setup: str, refs: dict[str, Any], runs: dict[str, list[dict[str, Any]]], reps: int = REPS
 ) -> dict[str, Any]:
-    """The study's statistics of one plant (everything the report and the figures show); ``reps`` bootstrap
+    """The study's statistics of one set-up (everything the report and the figures show); ``reps`` bootstrap
     replications per interval (:func:`ropesway_gym.evaluation.stats.interval`)."""
-    names = list(study.test_tasks(plant))
+    names = list(study.test_tasks(setup))
     raw = {a: np.array([mean_of(r["tests"]) for r in rs]) for a, rs in runs.items()}  # (runs, tasks)
     damping = {a: np.array([mean_of(r["tests"], "damping") for r in rs]) for a, rs in runs.items()}
-    scores = {a: normalise(plant, refs, v) for a, v in raw.items()}
+    scores = {a: normalise(setup, refs, v) for a, v in raw.items()}
     ref_raw = {k: mean_of(v) for k, v in refs["tests"].items()}
-    ref_scores = {k: normalise(plant, refs, v)[None, :] for k, v in ref_raw.items()}
+    ref_scores = {k: normalise(setup, refs, v)[None, :] for k, v in ref_raw.items()}
     out: dict[str, Any] = {"tasks": names, "references": {}, "algorithms": {}}
     for k in refs["tests"]:
         out["references"][k] = {
@@ -138,12 +139,12 @@ def analyse(
 
 
 # ------------------------------------------------------------------------------------------- report
-#: Per plant: what its test tasks are scored by, and the format of a value.
-METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_PLANTS}
+#: Per set-up: what its test tasks are scored by, and the format of a value.
+METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_SETUPS}
 METRIC |= {
     p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate", "wind_clone_long")
 }
-METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_PLANTS}
+METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_SETUPS}
 
 
 def ci(v: list[float], f: str = "{:.2f}") -> str:
@@ -151,7 +152,7 @@ def ci(v: list[float], f: str = "{:.2f}") -> str:
     return f"{f.format(v[0])} [{f.format(v[1])}, {f.format(v[2])}]"
 
 
-def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
+def targets(setup: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
     """The issue's targets, checked on this study's numbers."""
     lines = []
     algos = a["algorithms"]
@@ -159,7 +160,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
         return ["- no finished runs yet"]
     best = max(algos, key=lambda k: algos[k]["score"]["iqm"][0])
     b = algos[best]
-    if plant in DECAY_PLANTS:
+    if setup in DECAY_SETUPS:
         zp = a["references"][refs["passive"]]["value"][0]
         ns = a["references"]["negative stiffness"]
         z, zl, zh = b["value_iqm"][0]
@@ -175,7 +176,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
             f"{'met' if zl > 1.2 * ns['value'][0] else 'missed'}; the agent's mean damping {u / 1e3:.0f} kN s/m "
             f"({'no more' if u <= ns['damping'][0] else 'more'} than the reference's)"
         )
-    elif plant.startswith("wind"):  # issue 30: at least as far below the best passive damper as the best law; 40%
+    elif setup.startswith("wind"):  # issue 30: at least as far below the best passive damper as the best law; 40%
         for j, task in enumerate(a["tasks"]):
             p_rms = a["references"][refs["passive"]]["value"][j]
             ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
@@ -197,7 +198,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
                     f"{r_best}"
                 )
     else:
-        test = SUITES[plant][1]
+        test = SUITES[setup][1]
         j = a["tasks"].index(test)
         ref_rms = {k: v["value"][j] for k, v in a["references"].items() if k != "zero"}
         r_best = min(ref_rms, key=lambda k: ref_rms[k])
@@ -216,7 +217,7 @@ def targets(plant: str, a: dict[str, Any], refs: dict[str, Any]) -> list[str]:
 
 
 def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
-    """The Markdown report of ``results`` (:func:`report_all`'s): the budgets, then per plant its targets, its
+    """The Markdown report of ``results`` (:func:`report_all`'s): the budgets, then per set-up its targets, its
     table of algorithms and references, its runs and the algorithms against each other."""
     lines = [
         "# Learned agents against the classical references",
@@ -229,25 +230,25 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         f"stratified bootstrap 95% intervals over runs (rliable, {args.reps} replications); P(improvement) = P(a run "
         "of the row beats the column), with its interval. References: the mean over the same test episodes.",
         "",
-        "| plant | algorithm | env steps | overrides of the yml | train wall time per run (s, mean) |",
+        "| set-up | algorithm | env steps | overrides of the yml | train wall time per run (s, mean) |",
         "|---|---|---|---|---|",
     ]
-    for plant, r in results["plants"].items():
-        for algo in (a for a in ALGOS if has_budget(plant, a)):  # every plant's runs, not only this call's
-            steps, hp = BUDGETS[plant][algo]
+    for setup, r in results["setups"].items():
+        for algo in (a for a in ALGOS if has_budget(setup, a)):  # every set-up's runs, not only this call's
+            steps, hp = BUDGETS[setup][algo]
             walls = r["algorithms"].get(algo, {}).get("train_wall_s", [])
             lines.append(
-                f"| {plant} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
+                f"| {setup} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
                 f"{json.dumps(hp) if hp else '-'} | {np.mean(walls):.0f} |"
                 if walls
-                else f"| {plant} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
+                else f"| {setup} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
                 f"{json.dumps(hp) if hp else '-'} | not finished |"
             )
-    for plant, r in results["plants"].items():
-        refs = results["references"][plant]
-        metric, f = METRIC[plant]
+    for setup, r in results["setups"].items():
+        refs = results["references"][setup]
+        metric, f = METRIC[setup]
         tasks = r["tasks"]
-        lines += ["", f"## {plant}", ""]
+        lines += ["", f"## {setup}", ""]
         if "carried_from" in r:
             lines += [
                 f"Carried over from the report of git {r['carried_from']}: these runs predate the committed records "
@@ -255,10 +256,10 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
                 "",
             ]
         lines.append("Targets:")
-        lines += targets(plant, r, refs)
+        lines += targets(setup, r, refs)
         lines += ["", f"Metric per test task: {metric}; mean damping in kN s/m.", ""]
         head = "| policy | runs | score IQM | score mean | " + " | ".join(f"{t}: IQM" for t in tasks)
-        head += f" | mean U (IQM) | P(> best passive) | P(> {strongest(plant)}) |"
+        head += f" | mean U (IQM) | P(> best passive) | P(> {strongest(setup)}) |"
         lines += [head, "|" + "---|" * (head.count("|") - 1)]
         for algo, s in r["algorithms"].items():
             vals = " | ".join(ci(v, f) for v in s["value_iqm"])
@@ -266,7 +267,7 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
             imp = s["improvement"]
             lines.append(
                 f"| {LABEL[algo]} | {s['runs']} | {ci(s['score']['iqm'])} | {ci(s['score']['mean'])} | {vals} | "
-                f"{u} | {ci(imp[refs['passive']])} | {ci(imp[strongest(plant)])} |"
+                f"{u} | {ci(imp[refs['passive']])} | {ci(imp[strongest(setup)])} |"
             )
         for name, s in r["references"].items():
             vals = " | ".join(f.format(v) for v in s["value"])
@@ -286,12 +287,12 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
             for x in names:
                 imp = r["algorithms"][x]["improvement"]
                 lines.append(f"| {LABEL[x]} | " + " | ".join("-" if x == y else ci(imp[y]) for y in names) + " |")
-        lines += ["", f"![{plant}](learned_study_{plant}.png)"]
+        lines += ["", f"![{setup}](learned_study_{setup}.png)"]
     return "\n".join(lines) + "\n"
 
 
-def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> None:
-    """A plant's figure (its :func:`analyse`): the normalised scores' IQM and mean against the references, the
+def plot(setup: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> None:
+    """A set-up's figure (its :func:`analyse`): the normalised scores' IQM and mean against the references, the
     performance profiles and the sample-efficiency curves."""
     from ropesway_gym.experiments.figures import legend_under, pyplot
 
@@ -371,13 +372,13 @@ def plot(plant: str, r: dict[str, Any], refs: dict[str, Any], file: Path) -> Non
     ax[2].set_ylabel("normalised validation return")
     ax[2].set_title("sample efficiency (IQM over runs, 95% CI)")
     legend_under(ax[2], ncol=2)
-    fig.suptitle(f"Learned agents, {plant} ({TITLE[plant]})")
+    fig.suptitle(f"Learned agents, {setup} ({TITLE[setup]})")
     fig.tight_layout()
     fig.savefig(file)
     plt.close(fig)
 
 
-#: What each plant's figure says it is.
+#: What each set-up's figure says it is.
 TITLE = {
     "decay_1m": "converged rope, c_p = 0, damper 1 m above the car",
     "decay_estimate": "as decay_1m, the agents observing the observer laws' Kalman estimates too",
@@ -402,48 +403,55 @@ TITLE = {
 }
 
 
+def setups_of(results: dict[str, Any]) -> dict[str, Any]:
+    """A ``learned_study.json``'s analyses by set-up: its ``"setups"``, or ``"plants"`` in a file written before the
+    set-ups were called so (the same content)."""
+    return dict(results.get("setups", results.get("plants", {})))
+
+
 def report_all(args: argparse.Namespace) -> dict[str, Any]:
-    """Evaluate every finished run of ``args.plants`` (:func:`collect`) and the references, analyse them, and write
-    ``learned_study.{json,md}`` and the figures to ``args.out``; plants without runs carry their last report's
-    analysis over, and plants ``args.plants`` leaves out keep theirs."""
+    """Evaluate every finished run of ``args.setups`` (:func:`collect`) and the references, analyse them, and write
+    ``learned_study.{json,md}`` and the figures to ``args.out``; set-ups without runs carry their last report's
+    analysis over, and set-ups ``args.setups`` leaves out keep theirs."""
     results: dict[str, Any] = {
         "machine": machine(),
         "git": git_rev(),
         "budgets": BUDGETS,
-        "plants": {},
+        "setups": {},
         "references": {},
     }
     args.out.mkdir(parents=True, exist_ok=True)
     previous_file = args.out / "learned_study.json"
     previous = json.loads(previous_file.read_text()) if previous_file.exists() else {}
-    for plant in args.plants:
-        print(f"evaluating {plant}", flush=True)
-        runs = collect(args, plant)
-        old = previous.get("plants", {}).get(plant, {})
+    before = setups_of(previous)
+    for setup in args.setups:
+        print(f"evaluating {setup}", flush=True)
+        runs = collect(args, setup)
+        old = before.get(setup, {})
         if not runs and old.get("algorithms"):
             # Runs from before the records, whose directories are not on this machine: the last report's numbers.
             origin = old.get("carried_from", old.get("git", previous.get("git")))
-            results["plants"][plant] = old | {"carried_from": origin}
-            results["references"][plant] = previous["references"][plant]
-            print(f"  no run of {plant} here: its analysis carried over from git {origin}", flush=True)
+            results["setups"][setup] = old | {"carried_from": origin}
+            results["references"][setup] = previous["references"][setup]
+            print(f"  no run of {setup} here: its analysis carried over from git {origin}", flush=True)
             continue
         if not runs:
-            print(f"  no finished run of {plant}: left out of the report", flush=True)
+            print(f"  no finished run of {setup}: left out of the report", flush=True)
             continue
-        refs = evaluate_references(args.records, plant)
-        results["references"][plant] = refs
-        results["plants"][plant] = analyse(plant, refs, runs, args.reps) | {"git": results["git"]}
-        for line in targets(plant, results["plants"][plant], refs):
+        refs = evaluate_references(args.records, setup)
+        results["references"][setup] = refs
+        results["setups"][setup] = analyse(setup, refs, runs, args.reps) | {"git": results["git"]}
+        for line in targets(setup, results["setups"][setup], refs):
             print(line, flush=True)
-    for plant in previous.get("plants", {}):  # plants this call leaves out (``--plants``) keep the last report's
-        if plant not in args.plants and plant in PLANTS:
-            results["plants"][plant] = previous["plants"][plant]
-            results["references"][plant] = previous["references"][plant]
-    order = [p for p in PLANTS if p in results["plants"]]
-    results["plants"] = {p: results["plants"][p] for p in order}
+    for setup in before:  # set-ups this call leaves out (``--setups``) keep the last report's
+        if setup not in args.setups and setup in SETUPS:
+            results["setups"][setup] = before[setup]
+            results["references"][setup] = previous["references"][setup]
+    order = [p for p in SETUPS if p in results["setups"]]
+    results["setups"] = {p: results["setups"][p] for p in order}
     results["references"] = {p: results["references"][p] for p in order}
-    for plant in order:  # every plant's figure from its analysis, the carried and kept ones too
-        plot(plant, results["plants"][plant], results["references"][plant], args.out / f"learned_study_{plant}.png")
+    for setup in order:  # every set-up's figure from its analysis, the carried and kept ones too
+        plot(setup, results["setups"][setup], results["references"][setup], args.out / f"learned_study_{setup}.png")
     (args.out / "learned_study.json").write_text(json.dumps(results, indent=1))
     (args.out / "learned_study.md").write_text(report(args, results))
     print(f"wrote {args.out / 'learned_study.md'}", flush=True)

@@ -1,15 +1,15 @@
 """Seed sweeps and hyperparameter searches as Optuna studies, on one machine or many::
 
-    ropesway sweep grid   [--plants decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4]
-    ropesway sweep search --algo ppo --plant decay_1m --trials 40
+    ropesway sweep grid   [--setups decay_1m paper] [--algos ppo sac tqc recurrentppo] [--seeds 0 1 2 3 4]
+    ropesway sweep search --algo ppo --setup decay_1m --trials 40
     ropesway sweep status [--study-name NAME]                     # what a study holds; the best search trial
     common: [--storage URL] [--study-name NAME] [--workers N] [--budget-scale X]
 
 ``grid`` trains the runs of the learned-agents study (``ropesway study``, :mod:`~ropesway_gym.experiments.study`: its
-budgets, training distributions and run directories ``<runs>/<plant>/<algo>/s<seed>``), each once, as the trials of
+budgets, training distributions and run directories ``<runs>/<setup>/<algo>/s<seed>``), each once, as the trials of
 one study; ``ropesway study --report-only`` then evaluates them and writes the rliable tables. ``search`` tunes one
-algorithm on one plant's training distribution: TPE proposes hyperparameters (:data:`SPACES`, over the study's
-own settings for that plant), a median pruner stops trials whose validation return falls below the median of
+algorithm on one set-up's training distribution: TPE proposes hyperparameters (:data:`SPACES`, over the study's
+own settings for that set-up), a median pruner stops trials whose validation return falls below the median of
 earlier trials at the same step, and a trial's value is its best validation return (train.py's fixed
 validation set). Runs go to ``<runs>/<study name>/trial_<n>`` (``runs/sweeps``).
 
@@ -55,19 +55,19 @@ MIN_STEPS, MAX_BUDGET_SCALE = 10_000, 100.0
 def grid_runs(args: argparse.Namespace) -> dict[str, Callable[[optuna.Trial], float]]:
     """The study's runs by name, each a function that trains (or resumes, or finds finished) the run."""
 
-    def train(plant: str, algo: str, seed: int) -> Callable[[optuna.Trial], float]:
+    def train(setup: str, algo: str, seed: int) -> Callable[[optuna.Trial], float]:
         def run(trial: optuna.Trial) -> float:
-            name, wall, status = study_spec.train_one(args.runs, plant, algo, seed, args.budget_scale)
+            name, wall, status = study_spec.train_one(args.runs, setup, algo, seed, args.budget_scale)
             trial.set_user_attr("wall_s", round(wall, 1))
             trial.set_user_attr("host", socket.gethostname())
             print(f"{name}: {wall:.0f} s, {status}", flush=True)
             if not status.startswith("done"):
                 raise RuntimeError(f"{name}: {status}")
-            return study_spec.best_validation(study_spec.run_dir(args.runs, plant, algo, seed))
+            return study_spec.best_validation(study_spec.run_dir(args.runs, setup, algo, seed))
 
         return run
 
-    return {f"{p}/{a}/s{s}": train(p, a, s) for p in args.plants for a in args.algos for s in args.seeds
+    return {f"{p}/{a}/s{s}": train(p, a, s) for p in args.setups for a in args.algos for s in args.seeds
             if study_spec.has_budget(p, a)}  # fmt: skip
 
 
@@ -76,18 +76,18 @@ SPACES = trials.SPACES
 
 
 def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[optuna.Trial], float]:
-    """A trial: train ``args.algo`` on ``args.plant`` with the study's settings and the trial's hyperparameters,
+    """A trial: train ``args.algo`` on ``args.setup`` with the study's settings and the trial's hyperparameters,
     report each validation to the pruner; its value is the best validation return."""
-    steps = study_spec.budget(args.plant, args.algo, args.budget_scale)
+    steps = study_spec.budget(args.setup, args.algo, args.budget_scale)
 
     def objective(trial: optuna.Trial) -> float:
         hp = SPACES[args.algo](trial)
         if isinstance(hp.get("net_arch"), str):
             hp["net_arch"] = [int(hp["net_arch"])] * 2
         log_dir, name = args.runs / args.study_name, f"trial_{trials.root_number(trial)}"
-        argv = study_spec.train_argv(args.plant, args.algo, args.seed, steps, log_dir, name, hp)
+        argv = study_spec.train_argv(args.setup, args.algo, args.seed, steps, log_dir, name, hp)
         # what train.py was given: `status` prints it for the best trial
-        trial.set_user_attr("hyperparams", study_spec.study_hyperparams(args.plant, args.algo, steps, hp))
+        trial.set_user_attr("hyperparams", study_spec.study_hyperparams(args.setup, args.algo, steps, hp))
         pruned = False
 
         def report(step: int, mean: float) -> bool:
@@ -101,7 +101,7 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
         if pruned:
             raise optuna.TrialPruned()
         if args.objective == "task":
-            value = task_value(path, args.plant)
+            value = task_value(path, args.setup)
             trial.set_user_attr("best_validation_return", study_spec.best_validation(path))
             print(f"trial {trials.root_number(trial)}: task metric on validation seeds {value:.6g}", flush=True)
             return value
@@ -110,9 +110,9 @@ def search_objective(args: argparse.Namespace, train: ModuleType) -> Callable[[o
     return objective
 
 
-def task_value(path: Path, plant: str, which: str = "validation") -> float:
-    """``--objective task``: the run's best model scored by its plant's task (the first of
-    ``study.TASK_PLANTS[plant]``) on that task's validation seeds, the benchmark's (``which="test"``: its test seeds,
+def task_value(path: Path, setup: str, which: str = "validation") -> float:
+    """``--objective task``: the run's best model scored by its set-up's task (the first of
+    ``study.TASK_SETUPS[setup]``) on that task's validation seeds, the benchmark's (``which="test"``: its test seeds,
     for ``status --test``, which reports and never chooses), as a value to maximise: ``zeta_eq`` of a free decay,
     minus the sway of a forced task. Training's own validation return need not follow it: on ``decay_clone_long``
     two trials whose best validation returns were 2816 and 2698 (the recipe's runs: 2540-2577) scored 0.95 and 0.90
@@ -121,9 +121,9 @@ def task_value(path: Path, plant: str, which: str = "validation") -> float:
     from ropesway_gym.experiments.bench import BENCH, agent_config
     from ropesway_gym.rl.agents import load_agent
 
-    tasks = study_spec.TASK_PLANTS.get(plant)
+    tasks = study_spec.TASK_SETUPS.get(setup)
     if not tasks:
-        raise SystemExit(f"--objective task is not allowed for --plant={plant!r}: it is not scored on a task")
+        raise SystemExit(f"--objective task is not allowed for --setup={setup!r}: it is not scored on a task")
     b = BENCH[tasks[0]]
     r = score_task(b.task, load_agent(path, model_file="best_model.zip"), b.seeds(which),
                    agent_config(b.task.config, path))  # fmt: skip
@@ -145,7 +145,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     common.add_argument("--heartbeat", type=float, default=trials.HEARTBEAT, help="s between heartbeats")
     common.add_argument("--poll", type=float, default=10.0, help="s between looks at trials run elsewhere")
     g = sub.add_parser("grid", parents=[common], help="the learned-agents study's runs, each once")
-    g.add_argument("--plants", nargs="+", default=list(study_spec.PLANTS), choices=study_spec.PLANTS)
+    g.add_argument("--setups", "--plants", dest="setups", nargs="+", default=list(study_spec.SETUPS),
+                   choices=study_spec.SETUPS, help="the study's set-ups (--plants: the old spelling)")  # fmt: skip
     g.add_argument(
         "--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS, type=study_spec.algo_name
     )
@@ -153,17 +154,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     g.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
     s = sub.add_parser("search", parents=[common], help="TPE search (a median pruner on validation returns)")
     s.add_argument("--algo", required=True, choices=sorted(SPACES), type=study_spec.algo_name)
-    s.add_argument("--plant", default="decay_1m", choices=study_spec.PLANTS)
+    s.add_argument("--setup", "--plant", dest="setup", default="decay_1m", choices=study_spec.SETUPS,
+                   help="the study's set-up whose training the search tunes (--plant: the old spelling)")  # fmt: skip
     s.add_argument("--trials", type=int, default=40, help="finished trials over all workers")
     s.add_argument("--seed", type=int, default=0, help="training seed of every trial; the sampler's seed + worker")
     s.add_argument("--worker-id", type=int, default=0, help="distinguishes the samplers of this machine's workers")
     s.add_argument("--runs", type=Path, default=ROOT / "runs" / "sweeps")
     s.add_argument("--objective", choices=("return", "task"), default="return",
                    help="a trial's value: its best validation return, or its task's metric on the task's validation "
-                   "seeds (task plants)")  # fmt: skip
+                   "seeds (task set-ups)")  # fmt: skip
     st = sub.add_parser("status", parents=[common], help="a study's trials")
-    st.add_argument("--test", metavar="PLANT", choices=sorted(study_spec.TASK_PLANTS), default=None,
-                    help="also score the best complete trial's best model on PLANT's task's test seeds")  # fmt: skip
+    st.add_argument("--test", metavar="SETUP", choices=sorted(study_spec.TASK_SETUPS), default=None,
+                    help="also score the best complete trial's best model on SETUP's task's test seeds")  # fmt: skip
     args = ap.parse_args(argv)
     if args.workers < 1:
         ap.error(f"--workers={args.workers} is not allowed: --workers must be >= 1")
@@ -172,27 +174,27 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                  f"<= {MAX_BUDGET_SCALE:g}")  # fmt: skip
     if args.mode in ("grid", "search"):
         if args.mode == "grid":
-            pairs = [(p, a) for p in args.plants for a in args.algos if study_spec.has_budget(p, a)]
+            pairs = [(p, a) for p in args.setups for a in args.algos if study_spec.has_budget(p, a)]
             if not pairs:
-                ap.error(f"--plants {args.plants} with --algos {args.algos}: no plant trains any of these algorithms")
-        elif study_spec.has_budget(args.plant, args.algo):
-            pairs = [(args.plant, args.algo)]
+                ap.error(f"--setups {args.setups} with --algos {args.algos}: no set-up trains any of these algorithms")
+        elif study_spec.has_budget(args.setup, args.algo):
+            pairs = [(args.setup, args.algo)]
         else:
-            ap.error(f"--algo={args.algo!r} is not allowed with --plant={args.plant!r}: it trains "
-                     f"{sorted(study_spec.BUDGETS[args.plant])}")  # fmt: skip
-        steps, plant, algo = min((study_spec.budget(p, a, args.budget_scale), p, a) for p, a in pairs)
+            ap.error(f"--algo={args.algo!r} is not allowed with --setup={args.setup!r}: it trains "
+                     f"{sorted(study_spec.BUDGETS[args.setup])}")  # fmt: skip
+        steps, setup, algo = min((study_spec.budget(p, a, args.budget_scale), p, a) for p, a in pairs)
         if steps < MIN_STEPS:
-            ap.error(f"--budget-scale={args.budget_scale} is not allowed: it gives {plant}/{algo} {steps} env steps, "
+            ap.error(f"--budget-scale={args.budget_scale} is not allowed: it gives {setup}/{algo} {steps} env steps, "
                      f"and a run needs at least {MIN_STEPS:,}")  # fmt: skip
     if not (args.heartbeat > 0 and args.grace > args.heartbeat):
         ap.error(f"--grace={args.grace} with --heartbeat={args.heartbeat} is not allowed: need grace > heartbeat > 0")
-    if args.mode == "search" and args.objective == "task" and args.plant not in study_spec.TASK_PLANTS:
-        ap.error(f"--objective task is not allowed with --plant={args.plant!r}: it needs a plant scored on a task "
-                 f"({', '.join(study_spec.TASK_PLANTS)})")  # fmt: skip
+    if args.mode == "search" and args.objective == "task" and args.setup not in study_spec.TASK_SETUPS:
+        ap.error(f"--objective task is not allowed with --setup={args.setup!r}: it needs a set-up scored on a task "
+                 f"({', '.join(study_spec.TASK_SETUPS)})")  # fmt: skip
     if args.mode == "search" and args.trials < 1:
         ap.error(f"--trials={args.trials} is not allowed: --trials must be >= 1")
     if args.study_name is None:
-        args.study_name = "learned_study" if args.mode in ("grid", "status") else f"search_{args.algo}_{args.plant}"
+        args.study_name = "learned_study" if args.mode in ("grid", "status") else f"search_{args.algo}_{args.setup}"
     return args
 
 

@@ -4,10 +4,10 @@
 
 ``python baselines/bench_sweep.py`` is the same command.
 
-Each measurement is a fresh study (SQLite in a temporary folder) of PPO runs on the paper plant, seeds
-``--seeds``, each ``--budget-scale`` times the learned-agents study's budget (0.05: 100k env steps). It prints the
-wall time of each and their ratio. On a machine with N free cores the ratio approaches N, less the study's own
-overhead (worker start-up, the SQLite lock, runs of unequal length at the end).
+Each measurement is a fresh study (SQLite in a temporary folder) of PPO runs of the learned-agents study's ``paper``
+set-up (the paper plant), seeds ``--seeds``, each ``--budget-scale`` times that study's budget (0.05: 100k env
+steps). It prints the wall time of each and their ratio. On a machine with N free cores the ratio approaches N,
+less the study's own overhead (worker start-up, the SQLite lock, runs of unequal length at the end).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import time
 
 def timed_grid(workers: int, seeds: list[str], scale: float) -> float:
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "ropesway_gym.experiments.sweep", "grid", "--plants", "paper", "--algos", "ppo",
+        cmd = [sys.executable, "-m", "ropesway_gym.experiments.sweep", "grid", "--setups", "paper", "--algos", "ppo",
                "--seeds", *seeds, "--budget-scale", str(scale), "--runs", f"{tmp}/runs", "--storage",
                f"sqlite:///{tmp}/s.db", "--workers", str(workers), "--poll", "1"]  # fmt: skip
         t0 = time.perf_counter()

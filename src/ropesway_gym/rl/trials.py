@@ -2,7 +2,7 @@
 
 ``sweep.py`` drives two kinds of study with this module:
 
-- **grid**: a fixed set of named runs (``"<plant>/<algo>/s<seed>"`` of the learned-agents study), each trained to
+- **grid**: a fixed set of named runs (``"<setup>/<algo>/s<seed>"`` of the learned-agents study), each trained to
   completion once. Every worker enqueues the runs the study lacks, then takes waiting trials until each run has a
   complete trial (:func:`grid_worker`);
 - **search**: trials sampled by the study's sampler (TPE) and stopped early by its pruner, up to a number of
@@ -360,7 +360,7 @@ def ppo_space(t: Trial) -> dict[str, Any]:
 
 
 def recurrent_ppo_space(t: Trial) -> dict[str, Any]:
-    """RecurrentPPO: its own rollout lengths (the LSTM's sequences) on the plant's ``n_envs``, the rest as PPO's."""
+    """RecurrentPPO: its own rollout lengths (the LSTM's sequences) on the set-up's ``n_envs``, the rest as PPO's."""
     hp = {k: v for k, v in ppo_space(t).items() if k not in ("n_envs", "n_steps")}
     return {**hp, "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
             "lstm_hidden_size": t.suggest_categorical("lstm_hidden_size", [32, 64, 128])}  # fmt: skip
@@ -382,7 +382,7 @@ def sac_space(t: Trial) -> dict[str, Any]:
     }
 
 
-#: Per algorithm: trial -> overrides of the study's hyperparameters for its plant. Our own ranges, around the
+#: Per algorithm: trial -> overrides of the study's hyperparameters for its set-up. Our own ranges, around the
 #: shipped settings (agents/hyperparams), SB3's defaults and the fine-tuning diagnosis. A study made with an
 #: earlier space (before the rollout shapes: ``search_recurrentppo_decay_estimate``, one trial) does not resume
 #: with this one: start it under a new ``--study-name``.
