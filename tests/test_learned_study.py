@@ -304,10 +304,13 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
 @pytest.mark.parametrize("setup", sorted(study_runs.SHIP_AS))
 def test_every_setup_ships_to_a_folder_ship_py_accepts(setup: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the
-    set-up's training kwargs is the env the runs train (``write_zoo_files``' check), and no two set-ups share one."""
+    set-up's training kwargs is the env the runs train (``write_zoo_files``' check); set-ups that share one train on
+    one env (``ship_best`` ships the best run of them all there)."""
     env_id = ship.folder_env(Path("agents") / "ppo" / study_runs.SHIP_AS[setup])
     assert ship.same_env("RopeSway-v0", env_id, study.train_env_kwargs(setup))
-    assert list(study_runs.SHIP_AS.values()).count(study_runs.SHIP_AS[setup]) == 1
+    for other, folder in study_runs.SHIP_AS.items():
+        if folder == study_runs.SHIP_AS[setup]:
+            assert study.train_env_kwargs(other) == study.train_env_kwargs(setup), (setup, other)
 
 
 def test_every_setup_ships_or_says_why_not() -> None:
@@ -346,6 +349,29 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
     assert trained == [1] and len(shipped) == 1
     assert shipped[0][-2:] == [str(study.run_dir(tmp_path / "runs", "decay_1m", "sac", 1)),
                                str(AGENTS / "sac" / study_runs.SHIP_AS["decay_1m"])]  # fmt: skip
+
+
+def test_setups_that_share_a_folder_ship_the_best_run_of_them_all(tmp_path: Path, monkeypatch: Any) -> None:
+    """``decay_long`` and ``decay_clone_search`` both ship to ``RopeSway-DecayLong-v0_1``: shipping either ships the
+    run with the best validation return of both, never one over a better one of the other."""
+    assert study_runs.SHIP_AS["decay_long"] == study_runs.SHIP_AS["decay_clone_search"]
+    base = ["--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "rec"), "--seeds", "0", "--algos", "ppo"]
+    for setup, zeta in (("decay_long", 0.004), ("decay_clone_search", 0.007)):
+        steps = study.budget(setup, "ppo", 1.0)
+        rec = study_runs.record_path(tmp_path / "rec", setup, "ppo", 0)
+        rec.parent.mkdir(parents=True, exist_ok=True)
+        rec.write_text(json.dumps(fake_run(0, zeta, 1e4) | {"version": study.EVAL_VERSION, "steps": steps}))
+        path = study.run_dir(tmp_path / "runs", setup, "ppo", 0)
+        path.mkdir(parents=True)
+        (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 1.0}) + "\n")
+    shipped: list[list[str]] = []
+    monkeypatch.setattr(study_runs, "steps_done", lambda p: 10**9)
+    monkeypatch.setattr(study_runs.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
+    for setup in ("decay_long", "decay_clone_search"):
+        study_runs.ship_best(study.parse_args([*base, "--setups", setup]))
+    best = str(study.run_dir(tmp_path / "runs", "decay_clone_search", "ppo", 0))
+    assert [cmd[-2] for cmd in shipped] == [best, best]
+    assert shipped[0][-1] == str(AGENTS / "ppo" / "RopeSway-DecayLong-v0_1")
 
 
 def test_every_shipped_setup_trains_on_its_registered_family() -> None:

@@ -303,7 +303,8 @@ TRAIN_ON["decay_residual_gamma"] = TRAIN_ON["decay_residual_long"]
 SETUP_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": "building",
                 "building_converged": "building_converged", "building_variants": "building_variants",
                 "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
-                "decay_estimate": "decay_estimate", "decay_long": "decay_long"}  # fmt: skip
+                "decay_estimate": "decay_estimate", "decay_long": "decay_long",
+                "decay_clone_search": "decay_long"}  # fmt: skip
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -433,7 +434,10 @@ EVAL_VERSION = 1
 #: Set-ups whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
-NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", *INIT_FROM)
+#: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipe of record,
+#: ``decay_clone_search`` (the search's best settings), shipped as ``RopeSway-DecayLong-v0_1``, the family it trains on.
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma",
+               *(s for s in INIT_FROM if s != "decay_clone_search"))  # fmt: skip
 
 
 def test_tasks(setup: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:

@@ -280,41 +280,47 @@ def retrain(args: argparse.Namespace, setup: str, algo: str, seed: int) -> None:
 def ship_best(args: argparse.Namespace, setups: list[str] | None = None, algos: list[str] | None = None) -> None:
     """Per set-up and algorithm, the finished run with the best validation return (not the test score: the test
     episodes pick nothing), shipped by ``ropesway ship`` (:mod:`ropesway_gym.experiments.ship`) to
-    ``agents/<algo>/<SHIP_AS[setup]>``. Runs are compared by their records; the best must be trained here (its model
-    is in ``--runs``) unless it is the one shipped, or ``--retrain`` trains it (:func:`retrain`)."""
+    ``agents/<algo>/<SHIP_AS[setup]>``. Set-ups that ship to one folder (they train on one family's env, so their
+    validation episodes are the same) compete for it: the best run of all of them is shipped. Runs are compared by
+    their records; the best must be trained here (its model is in ``--runs``) unless it is the one shipped, or
+    ``--retrain`` trains it (:func:`retrain`)."""
     for setup in setups or args.setups:
         if setup in NOT_SHIPPED:
             print(f"ship: {setup}'s agents are not shipped (NOT_SHIPPED)", flush=True)
             continue
+        rivals = [s for s in SHIP_AS if SHIP_AS[s] == SHIP_AS[setup]]
         for algo in algos or args.algos:
             best, best_return = None, -np.inf
-            for seed in args.seeds:  # by the records; a run trained here without one is evaluated into one first
-                ev = read_record(args.records, setup, algo, seed, args.budget_scale) or run_result(
-                    args, setup, algo, seed
-                )
+            for s, seed in ((s, seed) for s in rivals for seed in args.seeds):
+                # by the records; a run trained here without one is evaluated into one first
+                ev = read_record(args.records, s, algo, seed, args.budget_scale) or run_result(args, s, algo, seed)
                 if ev is not None and max(ev["validation"]["returns"]) > best_return:
-                    best, best_return = seed, max(ev["validation"]["returns"])
+                    best, best_return = (s, seed), max(ev["validation"]["returns"])
             if best is None:
                 print(f"ship: no finished {setup}/{algo} run", flush=True)
                 continue
+            if best[0] != setup:
+                print(f"ship: the best {SHIP_AS[setup]} {algo} run is {best[0]}'s s{best[1]} ({best_return:.1f})",
+                      flush=True)  # fmt: skip
+            winner, seed = best
             dest = AGENTS / zoo_name(algo) / SHIP_AS[setup]
-            path = run_dir(args.runs, setup, algo, best)
-            steps = budget(setup, algo, args.budget_scale)
+            path = run_dir(args.runs, winner, algo, seed)
+            steps = budget(winner, algo, args.budget_scale)
             if steps_done(path) < steps:  # only its record is here
-                if shipped_seed(dest) == best:
+                if shipped_seed(dest) == seed:
                     print(
-                        f"ship: the best {setup}/{algo} run is s{best} ({best_return:.1f}), the one shipped", flush=True
+                        f"ship: the best {winner}/{algo} run is s{seed} ({best_return:.1f}), the one shipped", flush=True
                     )
                     continue
                 if not args.retrain:
                     kept = f"{dest} kept" if dest.exists() else "nothing shipped"
                     print(
-                        f"ship: the best {setup}/{algo} run is s{best} ({best_return:.1f}); its model is not in "
+                        f"ship: the best {winner}/{algo} run is s{seed} ({best_return:.1f}); its model is not in "
                         f"{args.runs}: {kept} (--retrain trains it again here)",
                         flush=True,
                     )
                     continue
-                retrain(args, setup, algo, best)
+                retrain(args, winner, algo, seed)
                 if steps_done(path) < steps:  # the training failed
                     continue
             print(f"ship: {path} (best validation return {best_return:.1f}) -> {dest}", flush=True)
