@@ -217,6 +217,28 @@ RopeSway-WindEstimate-v0:
     net_arch: [64, 64]
     log_std_init: -0.5
 
+RopeSway-DecayLong-v0:
+  # the agent of agents/ppo/RopeSway-DecayLong-v0_1 (seed 2): the learned study's decay_clone_search, the settings
+  # of trial 19 of the search search_ppo_decay_clone_long_task (baselines/results/search/). It starts from the
+  # behaviour clone of negative stiffness (`ropesway clone --family decay --variants raw`, then `ropesway train
+  # ... --init-from runs/clone/raw`; `ropesway study --setups decay_clone_search` does both); rl_zoo3.train with
+  # this entry starts from a random policy instead.
+  policy: MlpPolicy
+  n_timesteps: 2000000
+  n_envs: 512
+  normalize: true
+  n_steps: 16
+  batch_size: 4096
+  n_epochs: 5
+  gamma: 0.995
+  gae_lambda: 1.0
+  learning_rate: lin_1.56e-05
+  clip_range: 0.1
+  ent_coef: 4.569112545568755e-06
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -0.8880981772056363
+
 ropesway_gym:
   default: &run
     eval_freq: 100000
@@ -278,3 +300,9 @@ ropesway_gym:
     eval_freq: 400000
     n_eval_episodes: 10
     checkpoint_freq: 500000
+  RopeSway-DecayLong-v0:
+    vec_env: native
+    eval_freq: 400000
+    n_eval_episodes: 10
+    checkpoint_freq: 500000
+    actor_hold: 384000

@@ -133,6 +133,8 @@ def _shipped(*ids: str, algos: Sequence[str] = tuple(ALGO_LABELS)) -> dict[str, 
 
 PAPER_AGENTS = _shipped("RopeSway-PaperRandom-v0_1")
 DECAY_AGENTS = {**_shipped("RopeSway-DecayTrain-v0_1", "RopeSway-DecayEstimate-v0_1"),
+                "ppo": ("ppo/RopeSway-DecayTrain-v0_1", "ppo/RopeSway-DecayEstimate-v0_1",
+                        "ppo/RopeSway-DecayLong-v0_1"),
                 "ppo_lstm": ("ppo_lstm/RopeSway-DecayTrain-v0_1", "ppo_lstm/RopeSway-DecayEstimate-v0_1",
                              "ppo_lstm/RopeSway-DecayLong-v0_1")}  # fmt: skip
 WIND_AGENTS = _shipped("RopeSway-WindTrain-v0_1", "RopeSway-WindEstimate-v0_1")

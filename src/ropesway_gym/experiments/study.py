@@ -433,7 +433,8 @@ EVAL_VERSION = 1
 
 #: Set-ups whose agents are not shipped: with ``residual=True`` the closed loop runs through the negative-stiffness
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
-#: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (``MAX_RTOL`` 1e-4).
+#: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (a spread below
+#: ``MAX_RTOL / SAFETY`` = 1e-4).
 #: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipe of record,
 #: ``decay_clone_search`` (the search's best settings), shipped as ``RopeSway-DecayLong-v0_1``, the family it trains on.
 NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma",
