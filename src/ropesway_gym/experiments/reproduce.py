@@ -45,6 +45,7 @@ from ropesway_gym.config import EnvConfig, ObservationMode
 from ropesway_gym.control.policies import LyapunovReconstructionPolicy, make_reference
 from ropesway_gym.evaluation.episodes import rollout
 from ropesway_gym.excitation.scenarios import Episode, Scenario
+from ropesway_gym.experiments.bench import command_line
 from ropesway_gym.experiments.figures import apply_style, legend_below
 from ropesway_gym.experiments.stamp import cpu_name
 from ropesway_gym.params import DamperVelocity, RopeParams
@@ -1121,8 +1122,7 @@ def main(argv: list[str] | None = None) -> int:
     st = Study(plan, specs, passive, res)  # 3. metrics
     figs = figures(st, out)  # 4. figures
     wall = time.perf_counter() - t_start  # 5. report
-    given = " ".join(sys.argv[1:] if argv is None else argv)
-    cmd = "ropesway reproduce" + (" " + given if given else "")
+    cmd = command_line("reproduce", sys.argv[1:] if argv is None else argv)
     (out / "reproduction.md").write_text(report(st, cmd, args.jobs, wall, figs))
     (out / "results.json").write_text(json.dumps(raw_results(st, wall), indent=1, default=float))
     print(f"wrote {out}/reproduction.md, results.json and {len(figs)} figures in {wall:.0f} s")
