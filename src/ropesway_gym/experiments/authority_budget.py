@@ -21,6 +21,7 @@ Writes ``baselines/results/authority_budget.md`` (``--out``) and prints it.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ import numpy as np
 from ropesway_gym._checks import writable_dir
 from ropesway_gym._paths import RESULTS
 from ropesway_gym.excitation.scenarios import SCENARIOS
+from ropesway_gym.experiments.bench import command_line
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.converged import DEFAULT_ELEMENTS, ConvergedRopeModel
 from ropesway_gym.physics.model import RopeModel
@@ -82,7 +84,7 @@ def scenarios_with(c_p: float) -> str:
     return ", ".join(f"`{s.name}`" for s in SCENARIOS.values() if s.c_p == c_p)
 
 
-def report(rows: list[dict[str, Any]], n_elements: int, wall: float) -> str:
+def report(rows: list[dict[str, Any]], n_elements: int, wall: float, command: str = "ropesway authority-budget") -> str:
     head = (
         "| scenarios | c_p (N s/m^2) | l_dp (m) | rope's own zeta_1 | converged: c_opt (kN s/m) | zeta_1 with the best"
         " damper (exact) | damper's share | paper 2-mode plant: c_opt (kN s/m) | zeta_1 | damper's share |\n"
@@ -102,7 +104,7 @@ def report(rows: list[dict[str, Any]], n_elements: int, wall: float) -> str:
         " (Bessel functions) at the same coefficient. The damper's share is (zeta_1 - zeta_rope) / zeta_1. The"
         f" 2-mode plant's optimum is searched in [{C_RANGE[0]:g}, {C_RANGE[1]:g}] N s/m (the env's c_max): its"
         " damping is an artifact of two global sine modes (README, 'The 2-mode plant overstates what the damper"
-        " can do').\n\n" + head + body + f"\nMade by `python baselines/authority_budget.py` in {wall:.1f} s.\n"
+        " can do').\n\n" + head + body + f"\nMade by `{command}` in {wall:.1f} s.\n"
     )
 
 
@@ -111,6 +113,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     ap.add_argument("--posts", type=float, nargs="+", default=[1.0, 2.0, 3.0], help="l_dp values (m)")
     ap.add_argument("--elements", type=int, default=DEFAULT_ELEMENTS, help="elements of the converged plant")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
     if args.elements < 10:
         raise SystemExit(f"--elements={args.elements} is not allowed: --elements must be >= 10")
@@ -129,7 +132,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                 f" (damper's share {100 * r['converged']['share']:.0f}%)",
                 flush=True,
             )
-    text = report(rows, args.elements, time.perf_counter() - t0)
+    text = report(rows, args.elements, time.perf_counter() - t0, command_line("authority-budget", argv))
     (out / "authority_budget.md").write_text(text)
     print(text)
     return rows
