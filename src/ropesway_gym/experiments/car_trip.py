@@ -61,6 +61,8 @@ SHIPPED_AS = "RopeSway-CarTrip-v0_1"  # learned_study.SHIP_AS["car_trip"]
 PLANTS = {"paper": "the 2-mode paper plant", "converged": "the converged plant (200 moving elements)"}
 #: The command the committed reports were made by (a report whose json does not say).
 SCRIPT = "python baselines/car_trip_benchmark.py"
+#: Where a json's numbers were made by :data:`SCRIPT`, its key ``committed_in`` says in which commits they were
+#: committed (added by hand; the script recorded no commit).
 
 
 def _made_by(res: dict[str, Any], key: str) -> str:
@@ -74,14 +76,15 @@ def _command(res: dict[str, Any]) -> str:
     return _made_by(res, "command" if "command" in res else "argv")
 
 
-def write(out: Path, res: dict[str, Any]) -> None:
+def write(out: Path, res: dict[str, Any], rebuilt: str | None = None) -> None:
     stem = res["stem"]
     (out / f"{stem}.json").write_text(json.dumps(res, indent=1))
-    (out / f"{stem}.md").write_text(report(res))
+    (out / f"{stem}.md").write_text(report(res, rebuilt))
 
 
-def report(res: dict[str, Any]) -> str:
-    """The Markdown report of ``res`` (what :func:`main` measured, or its ``.json``)."""
+def report(res: dict[str, Any], rebuilt: str | None = None) -> str:
+    """The Markdown report of ``res`` (what :func:`main` measured, or its ``.json``). ``rebuilt``: the command that
+    rewrites it from the ``.json`` (``--report-only``), said in the report where the numbers are an old script's."""
     lines = [
         "# The car travelling through resonance: every policy",
         "",
@@ -95,6 +98,15 @@ def report(res: dict[str, Any]) -> str:
         "trips [Student-t 95% intervals]; the last two columns are paired by trip against the best constant "
         f"({res['best_constant'] / 1e3:g} kN s/m, the least RMS sway on {res['tune_episodes']} tuning trips).",
         "",
+    ]
+    if rebuilt is not None and not _command(res).startswith("ropesway "):
+        lines += [
+            "The numbers are those of the old script's runs named above"
+            + (f", committed in {res['committed_in']}" if "committed_in" in res else "")
+            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
+            "",
+        ]
+    lines += [
         "| policy | RMS sway (m) | peak sway (m) | mean U (kN s/m) | RMS vs best constant | peak vs best constant |",
         "|---|---|---|---|---|---|",
     ]
@@ -151,7 +163,7 @@ def main(argv: list[str] | None = None) -> None:
     stem = ("car_trip_benchmark" + ("_converged" if args.plant == "converged" else "")
             + ("_relative" if args.damper_velocity == "relative" else ""))  # fmt: skip
     if args.report_only:
-        write(out, read_results(out / f"{stem}.json"))
+        write(out, read_results(out / f"{stem}.json"), command_line("car-trip", sys.argv[1:] if argv is None else argv))
         print(f"wrote {out / (stem + '.md')}", flush=True)
         return
     from ropesway_gym.rl.agents import load_agent
