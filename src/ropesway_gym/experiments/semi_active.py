@@ -58,6 +58,8 @@ ACTIVE_GRID = ((1e-4, 0.0), (1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05), (1e-6, 0.1),
 SEMI_ACTIVE_TASKS = tuple(n for n, t in TASKS.items() if t.metric != "steady_rms")
 #: The command the committed report was made by (a report whose json does not say).
 SCRIPT = "python baselines/semi_active.py"
+#: Where a json's numbers were made by :data:`SCRIPT`, its key ``committed_in`` says in which commit they were
+#: committed (added by hand; the script recorded no commit).
 
 
 def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> dict[str, Any]:
@@ -83,14 +85,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--quick", action="store_true", help="60-s episodes, no tuning: a smoke test of the script")
     ap.add_argument("--report-only", action="store_true", help="rewrite semi_active.md from semi_active.json")
     study_flags(ap)
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
     if args.tune_seed in args.seeds:
         raise SystemExit(f"--tune-seed={args.tune_seed} is not allowed: it must not be one of --seeds {args.seeds}")
     out = writable_dir("--out", args.out)
     if args.report_only:
         found = read_results(out / "semi_active.json")
-        (out / "semi_active.md").write_text(report(found))
-        print(report(found))
+        text = report(found, command_line("semi-active", argv))
+        (out / "semi_active.md").write_text(text)
+        print(text)
         return found
     tasks = {n: TASKS[n] for n in args.tasks}
     for n, t in tasks.items():
@@ -103,7 +107,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.quick:
         short = {"zeta_eq": (5.0, 55.0), "steady_amplitude": (30.0, 60.0)}
         tasks = {n: t.with_seconds(60.0, short[t.metric]) for n, t in tasks.items()}
-    command = command_line("semi-active", sys.argv[1:] if argv is None else argv)
+    command = command_line("semi-active", argv)
     found = run(tasks, args.seeds, args.tune_seed, not (args.quick or args.no_tune), args.quick,
                 None if args.quick else out, not args.no_progress, command)  # fmt: skip
     print(report(found))
@@ -235,7 +239,9 @@ def write(out: Path, found: dict[str, Any]) -> None:
     (out / "semi_active.md").write_text(report(found))
 
 
-def report(found: dict[str, Any]) -> str:
+def report(found: dict[str, Any], rebuilt: str | None = None) -> str:
+    """The Markdown report of ``found`` (what :func:`run` measured, or its ``.json``). ``rebuilt``: the command that
+    rewrites it from the ``.json`` (``--report-only``), said in the report where the numbers are an old script's."""
     lines = [
         "# Semi-active control of the converged rope against the best classical references\n",
         "Converged plant (200 elements), the env's sensors (l/4, l/2, 3l/4, +-1 cm uniform noise), 10 Hz filter,"
@@ -283,5 +289,12 @@ def report(found: dict[str, Any]) -> str:
         for label, r in c["costs"].items():
             lines.append(f"| clipped negative stiffness, {label} | {r['mean']:.5f} | {r['mean'] / ref:.2f} |")
     done = "" if found.get("complete") else " so far (the run goes on)"
-    lines.append(f"\nMade by `{found.get('command', SCRIPT)}` in {found['wall_s']:.0f} s{done}.\n")
+    command = found.get("command", SCRIPT)
+    lines.append(f"\nMade by `{command}` in {found['wall_s']:.0f} s{done}.\n")
+    if rebuilt is not None and not command.startswith("ropesway "):
+        lines.append(
+            "The numbers are those of the old script"
+            + (f", committed in {found['committed_in']}" if "committed_in" in found else "")
+            + f"; this report was rebuilt from its .json by `{rebuilt}`.\n"
+        )
     return "\n".join(lines)
