@@ -14,8 +14,9 @@ the converged plant (linear elements on the moving grid, :class:`~ropesway_gym.p
 for constant damper coefficients, and reports the peak deflection at mid-span (m) and the rope length where it
 happened. Writes ``baselines/results/car_trip.{md,json}`` (``--out``).
 
-    python -m ropesway_gym.experiments.car_trip_passive            # about 15 min on this 2-core machine
-    python -m ropesway_gym.experiments.car_trip_passive --quick    # a smoke run
+    python -m ropesway_gym.experiments.car_trip_passive                # about 15 min on this 2-core machine
+    python -m ropesway_gym.experiments.car_trip_passive --quick        # a smoke run
+    python -m ropesway_gym.experiments.car_trip_passive --report-only  # car_trip.md again from car_trip.json
 
 ``python baselines/car_trip.py`` is the same command. (Every policy on the car trip, the env's task, is
 :mod:`ropesway_gym.experiments.car_trip`, ``ropesway car-trip``.)
@@ -26,6 +27,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -37,6 +40,41 @@ from ropesway_gym._paths import RESULTS
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import RopeModel
 from ropesway_gym.physics.moving_model import CarTrip, MovingElements, MovingModes, building_ends, simulate
+
+#: This study's command (it is no ``ropesway`` subcommand).
+COMMAND = "python -m ropesway_gym.experiments.car_trip_passive"
+#: The command the committed report was made by (a json that does not say); where a json's numbers were made by
+#: it, its key ``committed_in`` says in which commit they were committed (added by hand).
+SCRIPT = "python baselines/car_trip.py"
+
+
+def report(found: dict[str, Any], rebuilt: str | None = None) -> str:
+    """The Markdown report of ``found`` (``{"meta": ..., "rows": ...}``, what :func:`main` measured, or its
+    ``.json``). ``rebuilt``: the command that rewrites it from the ``.json`` (``--report-only``), said in the report
+    where the numbers are an old script's."""
+    m, rows = found["meta"], found["rows"]
+    command = found.get("command", SCRIPT)
+    lines = [
+        f"# Sway during car trips through the resonant length (`{command}`)",
+        "",
+        f"Building sway at {m['f_res_Hz']:.4f} Hz (the rope's first frequency at l = {m['resonant_length']:g} m, "
+        f"static car), roof amplitude {m['roof_m']} m, paper mode shape; rope at rest at t = 0; constant damper "
+        f"coefficients. Trips between l = {m['top_m']:g} m and 390 m (1 m/s^2, 2 m/s^3), then {m['after_s']:g} s at "
+        f"rest; `parked`: {m['parked_s']:g} s at the resonant length. Peak deflection at mid-span relative to the line "
+        "between the rope's ends (m), and the rope length when it happened.",
+        "",
+    ]
+    if rebuilt is not None and not command.startswith(COMMAND):
+        lines += [
+            "The numbers are those of the old script named above"
+            + (f", committed in {found['committed_in']}" if "committed_in" in found else "")
+            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
+            "",
+        ]
+    lines += ["| case | plant | U (N s/m) | peak sway (m) | at l (m) | last 10 s (m) |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r['case']} | {r['plant']} | {r['U']:.0f} | {r['peak']:.3f} | {r['at_l']:.0f} | {r['final']:.3f} |"
+              for r in rows]  # fmt: skip
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -51,7 +89,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--dt", type=float, default=0.02)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--report-only", action="store_true", help="rewrite car_trip.md from --out's car_trip.json")
+    argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
+    command = COMMAND + "".join(" " + shlex.quote(a) for a in argv)
+    if args.report_only:
+        path = args.out / "car_trip.json"
+        if not path.is_file():
+            raise SystemExit(f"--report-only: {path} is not there: run the study (without --report-only) first")
+        (args.out / "car_trip.md").write_text(report(json.loads(path.read_text()), command))
+        print(f"wrote {args.out / 'car_trip.md'}")
+        return
     if args.quick:
         args.parked, args.after, args.dampers, args.elements = 60.0, 10.0, [0.0, 8.8e3], 40
 
@@ -113,23 +161,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.quick:
         return
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "car_trip.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
-    lines = [
-        "# Sway during car trips through the resonant length (`python baselines/car_trip.py`)",
-        "",
-        f"Building sway at {f_res:.4f} Hz (the rope's first frequency at l = {args.resonant_length:g} m, static car), "
-        f"roof amplitude {X} m, paper mode shape; rope at rest at t = 0; constant damper coefficients. Trips between "
-        f"l = {args.top:g} m and 390 m (1 m/s^2, 2 m/s^3), then {args.after:g} s at rest; `parked`: "
-        f"{args.parked:g} s at the resonant length. Peak deflection at mid-span relative to the line between the "
-        "rope's ends (m), and the "
-        "rope length when it happened.",
-        "",
-        "| case | plant | U (N s/m) | peak sway (m) | at l (m) | last 10 s (m) |",
-        "|---|---|---|---|---|---|",
-    ]
-    lines += [f"| {r['case']} | {r['plant']} | {r['U']:.0f} | {r['peak']:.3f} | {r['at_l']:.0f} | {r['final']:.3f} |"
-              for r in rows]  # fmt: skip
-    (args.out / "car_trip.md").write_text("\n".join(lines) + "\n")
+    found = {"meta": meta, "rows": rows, "command": command}
+    (args.out / "car_trip.json").write_text(json.dumps(found, indent=1))
+    (args.out / "car_trip.md").write_text(report(found))
     print(f"wrote {args.out / 'car_trip.md'}")
 
 
