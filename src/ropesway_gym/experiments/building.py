@@ -74,10 +74,9 @@ TEST_SEED = 2_000_000
 TUNE_SEED = 100_000
 CONSTANTS = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
 WIND_TASKS = ("wind_1200s", "wind_lowcp_1200s")
-#: The command the committed reports were made by (a report whose json does not say).
+#: The command the committed reports were made by (a report whose json does not say); such a json's key
+#: ``committed_in`` (added by hand: the script recorded no commit) says in which commits its numbers were committed.
 SCRIPT = "python baselines/building_benchmark.py"
-#: Where a json's numbers were made by :data:`SCRIPT`, its key ``committed_in`` says in which commits they were
-#: committed (added by hand; the script recorded no commit).
 
 
 def shipped() -> dict[str, str]:

@@ -16,12 +16,12 @@ relative to the line between the ends, as the sensors read it: :func:`ropesway_g
 and the mean damping applied. Means over episodes with Student-t 95% intervals, and each policy's RMS and peak
 against the best constant's, paired by episode (:func:`ropesway_gym.experiments.bench.relative_to`).
 ``--damper-velocity relative`` runs the same with a damper resisting the rope's velocity relative to the car,
-``--plant converged`` on the converged plant (200 elements on the moving grid; about 30 min). Writes
+``--plant converged`` on the converged plant (200 elements on the moving grid; about 6 min). Writes
 ``car_trip_benchmark[_converged][_relative].{md,json}`` to ``--out`` and prints each row as it goes, under a progress
 bar. ``--agents-only`` runs the agents again (with the best constant they are paired with) and keeps the references'
 rows of the json already there, for when the shipped agents change.
 
-    ropesway car-trip [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 10 min
+    ropesway car-trip [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 2 min
 
 ``python baselines/car_trip_benchmark.py`` is the same command.
 """
@@ -59,10 +59,9 @@ TEST_SEED, TUNE_SEED = 3_000_000, 3_100_000
 CONSTANTS = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
 SHIPPED_AS = "RopeSway-CarTrip-v0_1"  # learned_study.SHIP_AS["car_trip"]
 PLANTS = {"paper": "the 2-mode paper plant", "converged": "the converged plant (200 moving elements)"}
-#: The command the committed reports were made by (a report whose json does not say).
+#: The command the committed reports were made by (a report whose json does not say); such a json's key
+#: ``committed_in`` (added by hand: the script recorded no commit) says in which commits its numbers were committed.
 SCRIPT = "python baselines/car_trip_benchmark.py"
-#: Where a json's numbers were made by :data:`SCRIPT`, its key ``committed_in`` says in which commits they were
-#: committed (added by hand; the script recorded no commit).
 
 
 def _made_by(res: dict[str, Any], key: str) -> str:

@@ -56,10 +56,9 @@ ACTIVE_GRID = ((1e-4, 0.0), (1e-6, 0.0), (1e-8, 0.0), (1e-6, 0.05), (1e-6, 0.1),
 #: The tasks of this study: those scored by ``zeta_eq`` or the steady amplitude (the wind tasks, scored by the
 #: steady RMS sway, are :mod:`ropesway_gym.experiments.building`'s).
 SEMI_ACTIVE_TASKS = tuple(n for n, t in TASKS.items() if t.metric != "steady_rms")
-#: The command the committed report was made by (a report whose json does not say).
+#: The command the committed report was made by (a report whose json does not say); such a json's key
+#: ``committed_in`` (added by hand: the script recorded no commit) says in which commits its numbers were committed.
 SCRIPT = "python baselines/semi_active.py"
-#: Where a json's numbers were made by :data:`SCRIPT`, its key ``committed_in`` says in which commit they were
-#: committed (added by hand; the script recorded no commit).
 
 
 def score(task: Task, policy: Any, seeds: Sequence[int], config: EnvConfig | None = None) -> dict[str, Any]:
