@@ -14,7 +14,7 @@ the converged plant (linear elements on the moving grid, :class:`~ropesway_gym.p
 for constant damper coefficients, and reports the peak deflection at mid-span (m) and the rope length where it
 happened. Writes ``baselines/results/car_trip.{md,json}`` (``--out``).
 
-    python -m ropesway_gym.experiments.car_trip_passive                # about 15 min on this 2-core machine
+    python -m ropesway_gym.experiments.car_trip_passive                # about 6 min on this 2-core machine
     python -m ropesway_gym.experiments.car_trip_passive --quick        # a smoke run
     python -m ropesway_gym.experiments.car_trip_passive --report-only  # car_trip.md again from car_trip.json
 
