@@ -16,12 +16,12 @@ relative to the line between the ends, as the sensors read it: :func:`ropesway_g
 and the mean damping applied. Means over episodes with Student-t 95% intervals, and each policy's RMS and peak
 against the best constant's, paired by episode (:func:`ropesway_gym.experiments.bench.relative_to`).
 ``--damper-velocity relative`` runs the same with a damper resisting the rope's velocity relative to the car,
-``--plant converged`` on the converged plant (200 elements on the moving grid; about 30 min). Writes
+``--plant converged`` on the converged plant (200 elements on the moving grid; about 6 min). Writes
 ``car_trip_benchmark[_converged][_relative].{md,json}`` to ``--out`` and prints each row as it goes, under a progress
 bar. ``--agents-only`` runs the agents again (with the best constant they are paired with) and keeps the references'
 rows of the json already there, for when the shipped agents change.
 
-    ropesway car-trip [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 10 min
+    ropesway car-trip [--episodes 20] [--agent NAME=PATH ...] [--quick]   # about 2 min
 
 ``python baselines/car_trip_benchmark.py`` is the same command.
 """
@@ -59,7 +59,8 @@ TEST_SEED, TUNE_SEED = 3_000_000, 3_100_000
 CONSTANTS = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
 SHIPPED_AS = "RopeSway-CarTrip-v0_1"  # learned_study.SHIP_AS["car_trip"]
 PLANTS = {"paper": "the 2-mode paper plant", "converged": "the converged plant (200 moving elements)"}
-#: The command the committed reports were made by (a report whose json does not say).
+#: The command the committed reports were made by (a report whose json does not say); such a json's key
+#: ``committed_in`` (added by hand: the script recorded no commit) says in which commits its numbers were committed.
 SCRIPT = "python baselines/car_trip_benchmark.py"
 
 
@@ -74,14 +75,15 @@ def _command(res: dict[str, Any]) -> str:
     return _made_by(res, "command" if "command" in res else "argv")
 
 
-def write(out: Path, res: dict[str, Any]) -> None:
+def write(out: Path, res: dict[str, Any], rebuilt: str | None = None) -> None:
     stem = res["stem"]
     (out / f"{stem}.json").write_text(json.dumps(res, indent=1))
-    (out / f"{stem}.md").write_text(report(res))
+    (out / f"{stem}.md").write_text(report(res, rebuilt))
 
 
-def report(res: dict[str, Any]) -> str:
-    """The Markdown report of ``res`` (what :func:`main` measured, or its ``.json``)."""
+def report(res: dict[str, Any], rebuilt: str | None = None) -> str:
+    """The Markdown report of ``res`` (what :func:`main` measured, or its ``.json``). ``rebuilt``: the command that
+    rewrites it from the ``.json`` (``--report-only``), said in the report where the numbers are an old script's."""
     lines = [
         "# The car travelling through resonance: every policy",
         "",
@@ -95,6 +97,15 @@ def report(res: dict[str, Any]) -> str:
         "trips [Student-t 95% intervals]; the last two columns are paired by trip against the best constant "
         f"({res['best_constant'] / 1e3:g} kN s/m, the least RMS sway on {res['tune_episodes']} tuning trips).",
         "",
+    ]
+    if rebuilt is not None and not _command(res).startswith("ropesway "):
+        lines += [
+            "The numbers are those of the old script's runs named above"
+            + (f", committed in {res['committed_in']}" if "committed_in" in res else "")
+            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
+            "",
+        ]
+    lines += [
         "| policy | RMS sway (m) | peak sway (m) | mean U (kN s/m) | RMS vs best constant | peak vs best constant |",
         "|---|---|---|---|---|---|",
     ]
@@ -151,7 +162,7 @@ def main(argv: list[str] | None = None) -> None:
     stem = ("car_trip_benchmark" + ("_converged" if args.plant == "converged" else "")
             + ("_relative" if args.damper_velocity == "relative" else ""))  # fmt: skip
     if args.report_only:
-        write(out, read_results(out / f"{stem}.json"))
+        write(out, read_results(out / f"{stem}.json"), command_line("car-trip", sys.argv[1:] if argv is None else argv))
         print(f"wrote {out / (stem + '.md')}", flush=True)
         return
     from ropesway_gym.rl.agents import load_agent
