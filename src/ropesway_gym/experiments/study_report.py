@@ -222,7 +222,7 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
     lines = [
         "# Learned agents against the classical references",
         "",
-        f"`python baselines/learned_study.py` ({results['machine']}, git {results['git']}). Every learned row is "
+        f"Made by `ropesway study` ({results['machine']}, git {results['git']}). Every learned row is "
         f"over training runs (seeds {args.seeds}); each run is its best model by validation return, scored on "
         "held-out episodes. Normalised score per test task: 0 = no damping, the best passive damper's difference "
         "from it the unit, higher better (the best passive damper scores 1 where it helps and -1 where it is worse "
