@@ -308,9 +308,8 @@ def ship_best(args: argparse.Namespace, setups: list[str] | None = None, algos: 
             steps = budget(winner, algo, args.budget_scale)
             if steps_done(path) < steps:  # only its record is here
                 if shipped_seed(dest) == seed:
-                    print(
-                        f"ship: the best {winner}/{algo} run is s{seed} ({best_return:.1f}), the one shipped", flush=True
-                    )
+                    print(f"ship: the best {winner}/{algo} run is s{seed} ({best_return:.1f}), the one shipped",
+                          flush=True)  # fmt: skip
                     continue
                 if not args.retrain:
                     kept = f"{dest} kept" if dest.exists() else "nothing shipped"
