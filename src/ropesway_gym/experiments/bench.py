@@ -847,6 +847,16 @@ def command_line(command: str, argv: Sequence[str]) -> str:
     return f"ropesway {command}" + "".join(" " + shlex.quote(a) for a in argv)
 
 
+def rebuilt_note(results: dict[str, Any], command: str, rebuilt: str | None, ours: str = "ropesway ") -> str | None:
+    """The sentence a report rebuilt by ``--report-only`` (the command ``rebuilt``) adds when its numbers were made by
+    an old script: the ``command`` its json records does not start with ``ours``. None otherwise."""
+    if rebuilt is None or command.startswith(ours):
+        return None
+    committed = f", committed in {results['committed_in']}" if "committed_in" in results else ""
+    return (f"The numbers are those of the old script named above{committed}; this report was rebuilt from its .json "
+            f"by `{rebuilt}`.")  # fmt: skip
+
+
 def read_results(path: Path) -> dict[str, Any]:
     """A study's results file, for ``--report-only``; a missing one is refused naming it."""
     if not path.is_file():

@@ -58,6 +58,7 @@ from ropesway_gym.experiments.bench import (
     constant_label,
     progress_bar,
     read_results,
+    rebuilt_note,
     relative_to,
     shipped_agents,
     study_flags,
@@ -121,13 +122,8 @@ def report(results: dict[str, Any], rebuilt: str | None = None) -> str:
         "on the tuning seeds of building_random (paper plant) or of the task (converged plant).",
         "",
     ]
-    if rebuilt is not None and not command.startswith("ropesway "):
-        lines += [
-            "The numbers are those of the old script named above"
-            + (f", committed in {results['committed_in']}" if "committed_in" in results else "")
-            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
-            "",
-        ]
+    note = rebuilt_note(results, command, rebuilt)
+    lines += [note, ""] if note else []
     lines += [
         "## Paper plant, 200 s: RMS mid-rope sway (m) [95% CI], mean damping (kN s/m)",
         "",

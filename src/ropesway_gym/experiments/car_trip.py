@@ -49,6 +49,7 @@ from ropesway_gym.experiments.bench import (
     constant_label,
     progress_bar,
     read_results,
+    rebuilt_note,
     relative_to,
     shipped_agents,
     study_flags,
@@ -98,13 +99,8 @@ def report(res: dict[str, Any], rebuilt: str | None = None) -> str:
         f"({res['best_constant'] / 1e3:g} kN s/m, the least RMS sway on {res['tune_episodes']} tuning trips).",
         "",
     ]
-    if rebuilt is not None and not _command(res).startswith("ropesway "):
-        lines += [
-            "The numbers are those of the old script's runs named above"
-            + (f", committed in {res['committed_in']}" if "committed_in" in res else "")
-            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
-            "",
-        ]
+    note = rebuilt_note(res, _command(res), rebuilt)
+    lines += [note, ""] if note else []
     lines += [
         "| policy | RMS sway (m) | peak sway (m) | mean U (kN s/m) | RMS vs best constant | peak vs best constant |",
         "|---|---|---|---|---|---|",

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._paths import RESULTS
+from ropesway_gym.experiments.bench import rebuilt_note
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import RopeModel
 from ropesway_gym.physics.moving_model import CarTrip, MovingElements, MovingModes, building_ends, simulate
@@ -64,13 +65,8 @@ def report(found: dict[str, Any], rebuilt: str | None = None) -> str:
         "between the rope's ends (m), and the rope length when it happened.",
         "",
     ]
-    if rebuilt is not None and not command.startswith(COMMAND):
-        lines += [
-            "The numbers are those of the old script named above"
-            + (f", committed in {found['committed_in']}" if "committed_in" in found else "")
-            + f"; this report was rebuilt from its .json by `{rebuilt}`.",
-            "",
-        ]
+    note = rebuilt_note(found, command, rebuilt, ours=COMMAND)
+    lines += [note, ""] if note else []
     lines += ["| case | plant | U (N s/m) | peak sway (m) | at l (m) | last 10 s (m) |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['case']} | {r['plant']} | {r['U']:.0f} | {r['peak']:.3f} | {r['at_l']:.0f} | {r['final']:.3f} |"
               for r in rows]  # fmt: skip

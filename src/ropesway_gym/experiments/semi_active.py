@@ -47,7 +47,7 @@ from ropesway_gym.evaluation.episodes import score_task
 from ropesway_gym.evaluation.stats import mean_interval
 from ropesway_gym.evaluation.tasks import TASKS, Task
 from ropesway_gym.experiments.active import active_lqg, converged_model
-from ropesway_gym.experiments.bench import command_line, progress_bar, read_results, study_flags
+from ropesway_gym.experiments.bench import command_line, progress_bar, read_results, rebuilt_note, study_flags
 
 #: Tuning grids (on decay_1m, the tuning seed).
 NS_GRID = (0.7, 0.8, 0.9, 0.95, 0.97, 0.99)  # at 1 the segment's stiffness is cancelled: the point is unrestrained
@@ -290,10 +290,6 @@ def report(found: dict[str, Any], rebuilt: str | None = None) -> str:
     done = "" if found.get("complete") else " so far (the run goes on)"
     command = found.get("command", SCRIPT)
     lines.append(f"\nMade by `{command}` in {found['wall_s']:.0f} s{done}.\n")
-    if rebuilt is not None and not command.startswith("ropesway "):
-        lines.append(
-            "The numbers are those of the old script"
-            + (f", committed in {found['committed_in']}" if "committed_in" in found else "")
-            + f"; this report was rebuilt from its .json by `{rebuilt}`.\n"
-        )
+    note = rebuilt_note(found, command, rebuilt)
+    lines += [note + "\n"] if note else []
     return "\n".join(lines)
