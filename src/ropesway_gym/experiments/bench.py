@@ -384,10 +384,10 @@ def runs_on(path: str | Path, config: EnvConfig) -> str | None:
 
 def _loadable(algo: str) -> bool:
     """Whether the algorithm of zoo's folder name ``algo`` imports (SB3, and sb3-contrib for TQC, RecurrentPPO)."""
-    from ropesway_gym.rl.agents import ZOO_ALGO_NAMES, algo_class
+    from ropesway_gym.rl.agents import algo_class
 
     try:
-        algo_class(ZOO_ALGO_NAMES.get(algo, algo))
+        algo_class(algo)
     except (ImportError, ValueError):
         return False
     return True
@@ -842,9 +842,10 @@ def study_flags(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def command_line(command: str, argv: Sequence[str]) -> str:
-    """What a report says it was made by: ``ropesway <command>`` and the arguments, quoted for a shell."""
-    return f"ropesway {command}" + "".join(" " + shlex.quote(a) for a in argv)
+def command_line(command: str, argv: Sequence[str], program: str = "ropesway") -> str:
+    """What a report says it was made by: ``ropesway <command>`` (``program``'s, e.g. ``python -m <module>`` with
+    ``command=""``) and the arguments, quoted for a shell."""
+    return " ".join(filter(None, (program, command))) + "".join(" " + shlex.quote(a) for a in argv)
 
 
 def rebuilt_note(results: dict[str, Any], command: str, rebuilt: str | None, ours: str = "ropesway ") -> str | None:

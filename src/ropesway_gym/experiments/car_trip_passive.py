@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shlex
 import sys
 import time
 from dataclasses import replace
@@ -37,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._paths import RESULTS
-from ropesway_gym.experiments.bench import rebuilt_note
+from ropesway_gym.experiments.bench import command_line, rebuilt_note
 from ropesway_gym.params import RopeParams
 from ropesway_gym.physics.model import RopeModel
 from ropesway_gym.physics.moving_model import CarTrip, MovingElements, MovingModes, building_ends, simulate
@@ -88,7 +87,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--report-only", action="store_true", help="rewrite car_trip.md from --out's car_trip.json")
     argv = sys.argv[1:] if argv is None else argv
     args = ap.parse_args(argv)
-    command = COMMAND + "".join(" " + shlex.quote(a) for a in argv)
+    command = command_line("", argv, program=COMMAND)
     if args.report_only:
         path = args.out / "car_trip.json"
         if not path.is_file():

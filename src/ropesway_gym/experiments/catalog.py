@@ -18,12 +18,12 @@ from typing import Any
 
 from ropesway_gym._checks import require
 from ropesway_gym._paths import AGENTS, RESULTS
+from ropesway_gym.rl.names import canonical_algo
 
 #: ``RopeSway-v0``'s line in the tables (the tasks and families describe themselves).
 DEFAULT_ID = ("RopeSway-v0", "the paper's setting: Table 1's rope, its 2-mode model, test 2 (machine room at 0.08 Hz)")
-#: The shipped agents' folders ``agents/<zoo's algo name>/`` and the project's name of each algorithm
-#: (``ropesway_gym.rl.agents.ZOO_ALGO_NAMES``; this module does not import Stable-Baselines3).
-ZOO_ALGOS = {"ppo": "ppo", "sac": "sac", "tqc": "tqc", "ppo_lstm": "recurrentppo"}
+#: The shipped agents' folders ``agents/<zoo's algo name>/`` and the project's name of each algorithm.
+ZOO_ALGOS = {z: canonical_algo(z) for z in ("ppo", "sac", "tqc", "ppo_lstm")}
 
 
 # ---------------------------------------------------------------------------------------------- the registry

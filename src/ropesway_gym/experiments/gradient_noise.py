@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ropesway_gym._checks import require
+from ropesway_gym.experiments.bench import command_line
 from ropesway_gym.experiments.stamp import describe, stamp
 
 
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
         if not m.is_file():
             ap.error(f"MODEL={str(m)!r} is not allowed: no such file")
     given = sys.argv[1:] if argv is None else argv
-    command = "python -m ropesway_gym.experiments.gradient_noise" + "".join(" " + shlex.quote(a) for a in given)
+    command = command_line("", given, program="python -m ropesway_gym.experiments.gradient_noise")
     result: dict[str, Any] = {"name": args.name, "batches": args.batches, "gap": args.gap, "stamp": stamp(),
                               "command": command,
                               "models": []}  # fmt: skip

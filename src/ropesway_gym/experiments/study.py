@@ -91,6 +91,7 @@ from ropesway_gym._paths import REPO, RESULTS
 from ropesway_gym.config import EnvConfig
 from ropesway_gym.evaluation.stats import REPS
 from ropesway_gym.evaluation.tasks import RANDOMISED, ROPES_TRAIN, WIND_ROPES, get_task
+from ropesway_gym.rl.names import canonical_algo
 
 #: The repository (its ``agents/hyperparams`` are the runs' yml; runs start there).
 ROOT = REPO
@@ -138,13 +139,6 @@ TASK_SETUP_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_search": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
-
-
-def algo_name(name: str) -> str:
-    """An ``--algos`` value in this project's name (zoo's ``ppo_lstm`` is ``recurrentppo``)."""
-    from ropesway_gym.rl.agents import canonical_algo
-
-    return canonical_algo(name)
 
 
 #: How the report and the figures name an algorithm.
@@ -473,7 +467,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("--setups", "--plants", dest="setups", nargs="+", default=list(SETUPS), choices=SETUPS,
                     help="the set-ups to train and report (--plants: the old spelling)")  # fmt: skip
-    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, type=algo_name)
+    ap.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, type=canonical_algo)
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                     help="training runs at a time (default: 2)")  # fmt: skip

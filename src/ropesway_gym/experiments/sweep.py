@@ -43,6 +43,7 @@ import torch
 from ropesway_gym._paths import REPO
 from ropesway_gym.experiments import study as study_spec  # the study's runs: budgets, families, run directories
 from ropesway_gym.rl import trials
+from ropesway_gym.rl.names import canonical_algo
 
 ROOT = REPO
 DEFAULT_STORAGE = f"sqlite:///{ROOT / 'runs' / 'sweeps' / 'optuna.db'}"
@@ -147,13 +148,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     g = sub.add_parser("grid", parents=[common], help="the learned-agents study's runs, each once")
     g.add_argument("--setups", "--plants", dest="setups", nargs="+", default=list(study_spec.SETUPS),
                    choices=study_spec.SETUPS, help="the study's set-ups (--plants: the old spelling)")  # fmt: skip
-    g.add_argument(
-        "--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS, type=study_spec.algo_name
-    )
+    g.add_argument("--algos", nargs="+", default=list(study_spec.ALGOS), choices=study_spec.ALGOS, type=canonical_algo)
     g.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     g.add_argument("--runs", type=Path, default=ROOT / "runs" / "study")
     s = sub.add_parser("search", parents=[common], help="TPE search (a median pruner on validation returns)")
-    s.add_argument("--algo", required=True, choices=sorted(SPACES), type=study_spec.algo_name)
+    s.add_argument("--algo", required=True, choices=sorted(SPACES), type=canonical_algo)
     s.add_argument("--setup", "--plant", dest="setup", default="decay_1m", choices=study_spec.SETUPS,
                    help="the study's set-up whose training the search tunes (--plant: the old spelling)")  # fmt: skip
     s.add_argument("--trials", type=int, default=40, help="finished trials over all workers")

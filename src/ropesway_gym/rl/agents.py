@@ -38,6 +38,10 @@ from stable_baselines3 import A2C, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
+from ropesway_gym.rl.names import ZOO_ALGO_NAMES as ZOO_ALGO_NAMES  # re-exported: tools import them from here
+from ropesway_gym.rl.names import canonical_algo as canonical_algo
+from ropesway_gym.rl.names import zoo_name as zoo_name
+
 if TYPE_CHECKING:
     from ropesway_gym.config import EnvConfig
 
@@ -54,22 +58,6 @@ except ImportError:  # the optional extra is not installed
     pass
 #: Every algorithm name the tools accept.
 ALGO_NAMES = tuple(sorted({*ALGOS, *CONTRIB}))
-#: rl-baselines3-zoo's names for algorithms this project names otherwise.
-ZOO_ALGO_NAMES = {"ppo_lstm": "recurrentppo"}
-
-
-def canonical_algo(algo: str) -> str:
-    """This project's name for ``algo`` (zoo's ``ppo_lstm`` -> ``recurrentppo``); other names unchanged. Every
-    ``--algo`` and ``--algos`` flag reads its value through this, so zoo's names work wherever ours do."""
-    return ZOO_ALGO_NAMES.get(algo, algo) if isinstance(algo, str) else algo
-
-
-def zoo_name(algo: str) -> str:
-    """The name rl-baselines3-zoo gives ``algo`` (``recurrentppo`` -> ``ppo_lstm``): its ``--algo`` and the folder
-    ``agents/<name>/`` where its ``enjoy -f agents`` looks."""
-    return {v: k for k, v in ZOO_ALGO_NAMES.items()}.get(algo, algo)
-
-
 #: Keys of a hyperparameter entry that only ropesway_gym's ``train.py`` reads: rl-baselines3-zoo reads the keys it knows
 #: (``n_timesteps``, ``n_envs``, ``normalize``, ``env_kwargs``, ``policy``, ``noise_type``, ...) and passes every other
 #: one to the algorithm's constructor. In ``agents/hyperparams/*.yml`` these sit under the top-level ``ropesway_gym``
@@ -269,7 +257,7 @@ def _stats_of(model: Path) -> Path:
 
 
 def _algo_name(name: Any) -> str:
-    return ZOO_ALGO_NAMES.get(str(name), str(name))
+    return canonical_algo(str(name))
 
 
 def _zoo_env_dir(p: Path) -> Path | None:
