@@ -352,8 +352,9 @@ def test_ship_retrains_a_best_run_that_is_only_a_record(tmp_path: Path, monkeypa
 
 
 def test_setups_that_share_a_folder_ship_the_best_run_of_them_all(tmp_path: Path, monkeypatch: Any) -> None:
-    """``decay_long`` and ``decay_clone_search`` both ship to ``RopeSway-DecayLong-v0_1``: shipping either ships the
-    run with the best validation return of both, never one over a better one of the other."""
+    """``decay_long`` and ``decay_clone_search`` both ship to ``RopeSway-DecayLong-v0_1`` (with ``decay_clone_final``,
+    which has no run here): shipping either ships the run with the best validation return of both, never one over a
+    better one of the other."""
     assert study_runs.SHIP_AS["decay_long"] == study_runs.SHIP_AS["decay_clone_search"]
     base = ["--runs", str(tmp_path / "runs"), "--records", str(tmp_path / "rec"), "--seeds", "0", "--algos", "ppo"]
     for setup, zeta in (("decay_long", 0.004), ("decay_clone_search", 0.007)):
@@ -365,7 +366,7 @@ def test_setups_that_share_a_folder_ship_the_best_run_of_them_all(tmp_path: Path
         path.mkdir(parents=True)
         (path / "train_time.txt").write_text(json.dumps({"from": 0, "to": steps, "wall_s": 1.0}) + "\n")
     shipped: list[list[str]] = []
-    monkeypatch.setattr(study_runs, "steps_done", lambda p: 10**9)
+    monkeypatch.setattr(study_runs, "steps_done", lambda p: 10**9 if p.exists() else 0)
     monkeypatch.setattr(study_runs.subprocess, "run", lambda cmd, check: shipped.append([str(c) for c in cmd]))
     for setup in ("decay_long", "decay_clone_search"):
         study_runs.ship_best(study.parse_args([*base, "--setups", setup]))

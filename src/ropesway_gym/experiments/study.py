@@ -100,13 +100,14 @@ SETUPS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
-    "decay_clone_search",
+    "decay_clone_search", "decay_clone_final",
 )  # fmt: skip
 #: The set-ups scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_SETUP_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
 DECAY_SETUPS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "decay_clone_search",
+    "decay_clone_final",
 )  # fmt: skip
 #: Set-ups scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
@@ -137,6 +138,7 @@ TASK_SETUP_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_long": {"estimate": True},
     "wind_clone_long": {"estimate": True},
     "decay_clone_search": {"estimate": True},
+    "decay_clone_final": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -219,6 +221,14 @@ BUDGETS["decay_clone_search"] = {
                         "gamma": 0.995, "batch_size": 4096, "learning_rate": "lin_1.56e-05", "n_epochs": 5,
                         "clip_range": 0.1, "ent_coef": 4.569112545568755e-06, "log_std_init": -0.8880981772056363}),
 }  # fmt: skip
+#: ``decay_clone_final``: the same with the best trial (44) of the finished search (40 trials, 34 complete): a
+#: horizon longer than the episode (``gamma = 0.9999``), clip 0.3, a learning rate of 1.31e-5 and a wider exploration
+#: noise (``log_std_init = -0.59``). That trial scored 0.00713 on ``decay_1m``'s test seeds (one run).
+BUDGETS["decay_clone_final"] = {
+    "ppo": (2_000_000, {**FINE, "actor_hold": 384_000, "n_envs": 512, "n_steps": 16, "gae_lambda": 1.0,
+                        "gamma": 0.9999, "batch_size": 4096, "learning_rate": "lin_1.31e-05", "n_epochs": 5,
+                        "clip_range": 0.3, "ent_coef": 7.725124042783944e-07, "log_std_init": -0.5922556060670234}),
+}  # fmt: skip
 #: ``wind_clone_long``: ``decay_clone_long``'s recipe on ``wind_estimate``'s episodes (``RopeSway-WindEstimate-v0``:
 #: 300-s ``wind_random`` episodes of both wind ropes, noise and delay randomised), from the wind clone
 #: (``ropesway clone --family wind``): whole episodes per update (64 envs x 3000 decisions, the id's full episode,
@@ -233,7 +243,8 @@ BUDGETS["wind_clone_long"] = {
 #: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
              "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw",
-             "wind_clone_long": "runs/clone/wind", "decay_clone_search": "runs/clone/raw"}  # fmt: skip
+             "wind_clone_long": "runs/clone/wind", "decay_clone_search": "runs/clone/raw",
+             "decay_clone_final": "runs/clone/raw"}  # fmt: skip
 #: What a set-up's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -286,7 +297,7 @@ for _setup, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"),
 #: 200 s (0.31-0.37% a decision against 0.32-0.36%) but not after (0.38% against 0.45-0.55%), and on 200-s
 #: validation episodes its return is above the law's (698 against 573; 714 against 667 without the effort term).
 TRAIN_ON["decay_long"] = {**TRAIN_ON["decay_estimate"], "max_episode_steps": 6000}
-TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_clone_search"] = TRAIN_ON["decay_long"]
+TRAIN_ON["decay_clone_long"] = TRAIN_ON["decay_clone_search"] = TRAIN_ON["decay_clone_final"] = TRAIN_ON["decay_long"]
 #: ``decay_residual_long``: ``decay_residual`` on 600-s episodes. On 200-s episodes the first run of every algorithm
 #: left the law it starts from (the law's validation return 573, the runs' best 573-676) for a lower ``zeta_eq``
 #: (0.0039-0.0047 against the law's 0.0069).
@@ -298,7 +309,7 @@ SETUP_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": 
                 "building_converged": "building_converged", "building_variants": "building_variants",
                 "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
                 "decay_estimate": "decay_estimate", "decay_long": "decay_long",
-                "decay_clone_search": "decay_long"}  # fmt: skip
+                "decay_clone_search": "decay_long", "decay_clone_final": "decay_long"}  # fmt: skip
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -429,10 +440,11 @@ EVAL_VERSION = 1
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (a spread below
 #: ``MAX_RTOL / SAFETY`` = 1e-4).
-#: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipe of record,
-#: ``decay_clone_search`` (the search's best settings), shipped as ``RopeSway-DecayLong-v0_1``, the family it trains on.
+#: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipes of record,
+#: ``decay_clone_search`` and ``decay_clone_final`` (the search's best settings at 19 and at 40 trials), which
+#: compete for ``RopeSway-DecayLong-v0_1``, the family they train on.
 NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma",
-               *(s for s in INIT_FROM if s != "decay_clone_search"))  # fmt: skip
+               *(s for s in INIT_FROM if s not in ("decay_clone_search", "decay_clone_final")))  # fmt: skip
 
 
 def test_tasks(setup: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:

@@ -391,6 +391,7 @@ TITLE = {
     "decay_clone_amplitude": "as decay_clone, the estimates scaled by the first mode's amplitude",
     "decay_clone_long": "as decay_clone, whole 600-s episodes, discount 0.9999",
     "decay_clone_search": "as decay_clone_long, with the search's best trial's hyperparameters (trial 19)",
+    "decay_clone_final": "as decay_clone_long, with the finished search's best trial's hyperparameters (trial 44)",
     "paper": "2-mode paper plant, held-out scenarios",
     "building": "2-mode paper plant, building families",
     "building_converged": "converged plant, building families",
