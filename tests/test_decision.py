@@ -3,7 +3,8 @@
 Both step the same ropes from the same seeds with the same actions; every observation, reward, flag and info value
 must be equal bit for bit (they share the compiled pieces and add in the same order), over every static-car
 scenario, both plants, both observations, both rewards, both action spaces, every noise kind, domain randomisation,
-blow-ups and the vector env's autoreset. A single differing bit fails.
+the observer's features (``estimate=True``, both scales), blow-ups and the vector env's autoreset. A single
+differing bit fails.
 """
 
 from __future__ import annotations
@@ -83,6 +84,16 @@ def test_every_scenario_bit_for_bit(scenario: str, plant: str) -> None:
         {"noise_level_range": (0.0, 0.05), "delay_steps_range": (0, 8)},
         {"sensor_y": (97.5, 292.5), "n_modes": 5, "scenario": "wind_random"},
         {"plant": "converged", "n_elements": 30, "observation": "state", "reward": "decay_rate"},
+        {"estimate": True},
+        {"estimate": True, "estimate_scale": "amplitude", "noise": "gaussian", "delay_steps": 0},
+        {
+            "plant": "converged",
+            "n_elements": 30,
+            "estimate": True,
+            "reward": "decay_rate",
+            "delay_steps_range": (0, 8),
+            "noise_level_range": (0.0, 0.05),
+        },
     ],
     ids=lambda kw: ",".join(f"{k}={v}" for k, v in kw.items()),
 )
@@ -116,9 +127,11 @@ def test_blowups_bit_for_bit_single_and_vector() -> None:
     assert terminated > 0  # the test saw blow-ups
 
 
-@pytest.mark.parametrize("scenario", ["random", "wind_random", "building_random"])
+@pytest.mark.parametrize("scenario", ["random", "wind_random", "building_random", "estimate"])
 def test_vector_env_bit_for_bit_with_autoreset(scenario: str) -> None:
-    config = EnvConfig(scenario=scenario)
+    """``estimate``: the observer's features (``estimate=True``) on ``wind_random``."""
+    estimate = scenario == "estimate"
+    config = EnvConfig(scenario="wind_random" if estimate else scenario, estimate=estimate)
     fast, slow = _pair(lambda: RopeSwayVectorEnv(3, config=config, max_episode_steps=9))
     _same(fast.reset(seed=[4, 5, 6]), slow.reset(seed=[4, 5, 6]), "reset")
     for k, a in enumerate(_actions(config, STEPS, (3, 1))):

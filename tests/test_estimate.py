@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ropesway_gym.config import EnvConfig
-from ropesway_gym.control.observer import FEATURES
+from ropesway_gym.control.observer import FEATURES, ObserverFeatures
 from ropesway_gym.control.policies import make_reference
 from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 from ropesway_gym.evaluation.episodes import rollout
@@ -124,3 +124,35 @@ def test_residual_is_refused_without_the_estimates_or_normalised_actions() -> No
         EnvConfig(residual=True, estimate=True, action_space="physical")
     with pytest.raises(ValueError, match="residual"):
         EnvConfig(residual=1, estimate=True)  # type: ignore[arg-type]
+
+
+def test_the_compiled_observer_is_the_numpy_observer_to_rounding() -> None:
+    """The env steps its observer by the compiled loops of ``ropesway_gym.control.kalman`` (its numpy path and its
+    compiled decision alike, ``tests/test_decision.py``); the observer laws by ``DamperObserver``'s numpy
+    (``einsum``, BLAS, LAPACK). Fed the same readings and commands for 3000 decisions (locking and releasing), their
+    features agree to 6.4e-9 relative (measured on the development machine: the subtraction ``P - L C P`` of the
+    Kalman update loses digits of the round-off the two summation orders leave; it does not grow with time). The
+    bound, 1e-7, is 15 times that and near float32's resolution (6e-8), which is what the observation keeps; a
+    wrong sign, index or gain is off by far more."""
+    cfg = get_task("decay_1m").config.replace(estimate=True, estimate_scale="amplitude")
+    fast, slow = ObserverFeatures(cfg, 4), ObserverFeatures(cfg, 4)
+    assert fast.compiled
+    slow.compiled = False
+    rng = np.random.default_rng(0)
+    idx = np.arange(4)
+    n_s = fast.C.shape[0]
+    y = rng.normal(0, 0.5, (4, n_s))
+    fast.reset(idx, y)
+    slow.reset(idx, y)
+    worst = 0.0
+    for t in range(3000):
+        U = rng.uniform(0, cfg.c_max, 4) * (rng.random(4) < 0.7)
+        fast.advance(U)
+        slow.advance(U)
+        y = np.sin(0.05 * t + np.arange(4))[:, None] * np.ones(n_s) + rng.normal(0, 0.01, (4, n_s))
+        fast.correct(idx, y)
+        slow.correct(idx, y)
+        a, b = fast.values(idx), slow.values(idx)
+        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-3))))
+    assert worst < 1e-7
+    np.testing.assert_allclose(fast.observer.P, slow.observer.P, rtol=1e-6, atol=1e-9)

@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 
 from ropesway_gym._checks import is_finite, is_int, require
 from ropesway_gym.config import EnvConfig, plant_model
+from ropesway_gym.control import kalman
 from ropesway_gym.devices.actuator import BatchActuator
 from ropesway_gym.physics.statespace import ModalForm, modal_form
 
@@ -375,24 +376,69 @@ class ObserverFeatures:
         self.scale = np.array([d_1, d_1 * w_1, d_1, 1.0 / phi_mid, w_1 / phi_mid])
         self.amplitude = c.estimate_scale == "amplitude"
         self.max_sway = float(c.max_sway)
+        #: Whether the observer is stepped by the compiled loops of :mod:`ropesway_gym.control.kalman` (also inside
+        #: the env's compiled decision); with ``residual=True`` by :class:`DamperObserver`'s numpy methods, so that
+        #: the zero residual is the negative-stiffness law's own trajectory bit for bit.
+        self.compiled = not c.residual
+        self.frame_skip = int(c.frame_skip)
+        o = self.observer
+        #: What the compiled loops read: the model's tables, its matrices and :data:`kalman.CONSTANTS`.
+        self.tables = np.ascontiguousarray(o._tables[0])
+        self.Qd, self.C = np.ascontiguousarray(o._Qd[0]), np.ascontiguousarray(o._C[0])
+        self.R, self.beta = np.ascontiguousarray(o.R), np.ascontiguousarray(o._beta[0])
+        act = o.actuator
+        self.constants = np.array([act.alpha, act.c_max, U_FLOOR, GRID_PER_DECADE, float(o._g[0]), self.max_sway,
+                                   AMPLITUDE_FLOOR, float(self.amplitude), float(self.lead)])  # fmt: skip
 
     def reset(self, idx: NDArray[np.intp], readings: Array) -> None:
         """Start ropes ``idx`` afresh with their first readings (len(idx), n_s)."""
-        rows = np.zeros(self.n_envs, bool)
-        rows[idx] = True
-        full = np.zeros((self.n_envs, readings.shape[1]))
-        full[idx] = readings
-        self.observer.reset(rows, full)
+        o = self.observer
+        if not self.compiled:
+            rows = np.zeros(self.n_envs, bool)
+            rows[idx] = True
+            full = np.zeros((self.n_envs, readings.shape[1]))
+            full[idx] = readings
+            o.reset(rows, full)
+            return
+        idx = np.asarray(idx, dtype=np.intp)
+        for a in (o.x, o.U, o.last_cmd):  # as DamperObserver.reset, in place
+            a[idx] = 0
+        o.P[idx] = o._P0[0]
+        o.actuator.reset(idx)
+        self.correct(idx, readings)
+        o.x[idx, -1] = o.s[idx]  # the damper off: the point moves with the rope
 
     def advance(self, U_cmd: Array) -> None:
         """One decision with the commands ``U_cmd`` (n_envs,) N s/m the env applies."""
-        self.observer.advance(U_cmd)
+        o = self.observer
+        if not self.compiled:
+            o.advance(U_cmd)
+            return
+        act = o.actuator
+        cmd = np.ascontiguousarray(U_cmd, dtype=float)
+        kalman.advance(o.x, o.P, o.U, o.last_cmd, act.U, act._line, act.delays, cmd, self.frame_skip,
+                       self.tables, self.Qd, self.constants)  # fmt: skip
 
     def correct(self, idx: NDArray[np.intp], readings: Array) -> None:
         """Correct ropes ``idx`` with their new readings (len(idx), n_s)."""
-        full = np.zeros((self.n_envs, readings.shape[1]))
-        full[idx] = readings
-        self.observer.correct(full, idx)
+        o = self.observer
+        if not self.compiled:
+            full = np.zeros((self.n_envs, readings.shape[1]))
+            full[idx] = readings
+            o.correct(full, idx)
+            return
+        y = np.ascontiguousarray(readings, dtype=float)
+        kalman.correct(np.asarray(idx, dtype=np.intp), y, o.x, o.P, self.C, self.R)
+
+    def decide(self, active: NDArray[np.bool_], blown: NDArray[np.bool_], obs: NDArray[np.float32], col: int,
+               bound: float, U_cmd: Array) -> None:  # fmt: skip
+        """The env's compiled decision's observer part (:func:`ropesway_gym.control.kalman.decide`): advance every
+        rope with ``U_cmd``, correct the ropes read (active, not blown up) with the readings at ``obs[:, col:]``
+        and put their features, clipped to ``+-bound``, in front of their observation."""
+        o, act = self.observer, self.observer.actuator
+        kalman.decide(active, blown, obs, col, self.C.shape[0], bound, o.x, o.P, o.U, o.last_cmd, act.U, act._line,
+                      act.delays, U_cmd, self.frame_skip, self.tables, self.Qd, self.C, self.R, self.beta,
+                      self.scale, self.constants)  # fmt: skip
 
     def negative_stiffness(self, c_max: float) -> Array:
         """The clipped negative-stiffness law's command (n_envs,) on the estimates predicted over the delay, as
@@ -406,6 +452,13 @@ class ObserverFeatures:
         """The features (len(idx), :func:`n_features`) of ropes ``idx``, predicted ``delay_steps`` samples ahead:
         in metres, or with ``estimate_scale="amplitude"`` over the first mode's amplitude, then its ``log10(A /
         max_sway)``."""
+        if self.compiled:
+            o, act = self.observer, self.observer.actuator
+            idx = np.asarray(idx, dtype=np.intp)
+            out = np.empty((idx.size, len(FEATURES) + self.amplitude))
+            kalman.values(idx, o.x, o.U, o.last_cmd, act.U, act._line, act.delays, self.tables, self.beta,
+                          self.scale, self.constants, out)  # fmt: skip
+            return out
         est = self.observer.predicted(self.lead) if self.lead > 0 else self.observer
         r = est.m.r
         raw = np.stack([est.w_d, est.v_d, est.s, est.x[:, 0], est.x[:, r]], axis=1)[idx]

@@ -8,8 +8,9 @@ times (:func:`ropesway_gym.physics.disturbances.sines_grid`, ``splines_grid``), 
 noise, the history, the observation and the info's numbers. It calls the same compiled pieces the numpy path calls,
 so the physics is written once; :class:`CompiledDecision` holds what it reads (tables made at construction or at an
 episode's reset) and :meth:`RopeSwayCore.step` uses it whenever the configuration allows (:func:`supports`),
-the numpy path otherwise (moving car, rope variants, the observer's estimates, residual actions, a disturbance
-without a compiled form).
+the numpy path otherwise (moving car, rope variants, residual actions, a disturbance without a compiled form). The
+observer's features (``estimate=True``) are stepped by :func:`ropesway_gym.control.kalman.decide` right after, from
+the readings the decision took.
 
 The sums are those of the numpy path in the same order (``np.sum``'s pairwise summation included); the matrix
 products of the sensor readings and the info are plain loops where numpy calls BLAS, so those numbers may differ
@@ -39,10 +40,11 @@ _NOISE = {"uniform": 0, "gaussian": 1, "none": 2}
 
 
 def supports(core: RopeSwayCore) -> bool:
-    """Whether :func:`decide` can step ``core``'s configuration (static car, one rope model, no observer
-    features, no residual actions); :meth:`CompiledDecision.ready` adds the per-episode condition."""
+    """Whether :func:`decide` can step ``core``'s configuration (static car, one rope model, no residual actions;
+    the observer's features, ``estimate=True``, by :func:`ropesway_gym.control.kalman.decide`);
+    :meth:`CompiledDecision.ready` adds the per-episode condition."""
     c = core.config
-    return not core.moving and c.rope_variants is None and core.features is None and not c.residual
+    return not core.moving and c.rope_variants is None and not c.residual
 
 
 @njit(cache=True)
@@ -148,15 +150,15 @@ def _noise(u: float, kind: int, level: float) -> float:
 
 # Slots of the integer workspace ``IW``: the configuration's numbers, then the offsets of the float workspace's
 # parts (:data:`F_PARTS`), then those of its own parts (``delays``, ``pos``).
-_NORMALIZED, _FRAMES, _SUBSTEPS, _NCH, _DECAY, _KIND, _STATE, _IDENTITY, _B, _N, _NS, _NQ, _HIST, _D = range(14)
+_NORMALIZED, _FRAMES, _SUBSTEPS, _NCH, _DECAY, _KIND, _STATE, _IDENTITY, _B, _N, _NS, _NQ, _HIST, _D, _NF = range(15)
 #: The float workspace ``F``: the configuration's numbers ``P``, the model's tables, then the per-rope state the
 #: Python objects see as views (``core.U_cmd``, ``actuator.U``, ``core.history``, ...) and the info's numbers.
 F_PARTS = ("P", "lam", "own", "Phi", "to_q", "bound", "phi_mid", "phi_d", "U_cmd", "prev_action", "last_U",
            "act_U", "line", "level", "history", "info", "q", "q_dot")  # fmt: skip
 (O_P, O_LAM, O_OWN, O_PHI, O_TOQ, O_BOUND, O_PMID, O_PD, O_UCMD, O_PREV, O_LASTU, O_ACTU, O_LINE, O_LEVEL,
- O_HISTORY, O_INFO, O_Q, O_QDOT) = range(14, 14 + len(F_PARTS))  # fmt: skip
-O_DELAYS, O_POS = 14 + len(F_PARTS), 15 + len(F_PARTS)
-_HEADER = 16 + len(F_PARTS)
+ O_HISTORY, O_INFO, O_Q, O_QDOT) = range(15, 15 + len(F_PARTS))  # fmt: skip
+O_DELAYS, O_POS = 15 + len(F_PARTS), 16 + len(F_PARTS)
+_HEADER = 17 + len(F_PARTS)
 #: ``P``: c_max, k = decades ln 10, expm1(k), the action bounds, the filter's alpha, dt, rho, the integrator's step,
 #: the energy reference, the decay-rate scale, its floor, ctrl_cost_weight, BLOWUP_ENERGY, rho / 2, phi_1(l / 2)
 #: of the state noise, max_sway.
@@ -176,9 +178,9 @@ def observe(
 ) -> None:  # fmt: skip
     """``RopeSwayCore.read`` of ropes ``rows``: sensors (``w = own(eta) Phi'`` plus noise from the buffered draws
     ``buf[i, pos[i]]``, ``pos`` advanced), their history (``fill``: all of it), the observation (the clipped
-    history, or the noisy state ``(q, q_dot)`` at the noise level over ``phi_1(l / 2)`` in q, then the previous
-    action)."""
-    B, N, n_s, n_q, H = IW[_B], IW[_N], IW[_NS], IW[_NQ], IW[_HIST]
+    history after the observer's ``n_f`` features (written by :func:`ropesway_gym.control.kalman.decide`), or the
+    noisy state ``(q, q_dot)`` at the noise level over ``phi_1(l / 2)`` in q, then the previous action)."""
+    B, N, n_s, n_q, H, n_f = IW[_B], IW[_N], IW[_NS], IW[_NQ], IW[_HIST], IW[_NF]
     kind, identity = IW[_KIND], IW[_IDENTITY] == 1
     n_own = N
     P = _part(F, IW, O_P, N_P)
@@ -233,7 +235,7 @@ def observe(
         else:
             for k in range(H):
                 for s in range(n_s):
-                    obs[i, k * n_s + s] = min(max(history[i, k, s], -max_sway), max_sway)
+                    obs[i, n_f + k * n_s + s] = min(max(history[i, k, s], -max_sway), max_sway)
         obs[i, obs.shape[1] - 1] = prev_action[i]
 
 
@@ -425,7 +427,7 @@ class CompiledDecision:
     :attr:`q_dot`) for ``core.info`` until the next reset (:attr:`fresh`)."""
 
     def __init__(self, core: RopeSwayCore) -> None:
-        from ropesway_gym.envs.core import BLOWUP_ENERGY, DECAY_FLOOR
+        from ropesway_gym.envs.core import BLOWUP_ENERGY, DECAY_FLOOR, FEATURE_BOUND
 
         c = self.config = core.config
         self.core = core
@@ -452,10 +454,14 @@ class CompiledDecision:
             "line": act._line, "level": core.noise_level, "history": core.history, "info": np.zeros((B, len(INFO))),
             "q": np.zeros((B, n_q)), "q_dot": np.zeros((B, n_q)),
         }  # fmt: skip
+        #: ``estimate=True``: where the newest readings sit in the observation, and the features' bound.
+        self._newest = core.n_features + (c.n_history - 1) * n_s
+        self._feature_bound = FEATURE_BOUND * core.feature_unit
         self.F, offsets = _pack([values[name] for name in F_PARTS], float)
         off = dict(zip(F_PARTS, offsets, strict=True))
         header = [c.action_space == "normalized", c.frame_skip, c.substeps, 3, c.reward == "decay_rate",
-                  _NOISE[c.noise], state_obs, identity, B, N, n_s, n_q, c.n_history, act.max_delay]  # fmt: skip
+                  _NOISE[c.noise], state_obs, identity, B, N, n_s, n_q, c.n_history, act.max_delay,
+                  core.n_features]  # fmt: skip
         self.IW = np.zeros(_HEADER + 2 * B, np.intp)
         self.IW[: len(header)] = header
         self.IW[O_P : O_P + len(F_PARTS)] = offsets
@@ -538,6 +544,8 @@ class CompiledDecision:
             actions, active, self.F, self.IW, self.G, self.DF, self.DC, self.DI, z, plant.t, z_new, t_new, reward,
             blown, energy, nb._buf, core.obs,
         )  # fmt: skip
+        if core.features is not None:  # the observer's features, from the readings just taken
+            core.features.decide(active, blown, core.obs, self._newest, self._feature_bound, core.U_cmd)
         plant.z, plant.t = z_new, t_new
         self.fresh = True
         return reward, blown, energy
