@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 from ropesway_gym.experiments import gradient_noise
+from ropesway_gym.experiments.stamp import stamp
 from ropesway_gym.rl import training as train
 
 
@@ -44,3 +45,18 @@ def test_refuses_what_it_cannot_measure(tiny_run: Path, capsys: pytest.CaptureFi
     with pytest.raises(SystemExit):
         gradient_noise.main([str(tiny_run / "nothing.zip"), "--name", "x"])
     assert "no such file" in capsys.readouterr().err
+
+
+def test_compares_the_runs_gradients_with_whole_episodes(tiny_run: Path) -> None:
+    """``reference``: whole 50-decision episodes from their reset, 2 ropes a batch; cosines are of unit vectors and
+    the run's batches are compared with their mean."""
+    r = gradient_noise.measure(tiny_run / "model.zip", batches=2, gap=0, reference=2, reference_envs=2)
+    assert (
+        r["reference"]["steps"] == 50 and r["reference"]["envs"] == 2 and len(r["reference"]["explained_variance"]) == 2
+    )
+    lo, hi = r["cosine_reference_min_max"]
+    assert -1.0 <= lo <= r["cosine_reference"] <= hi <= 1.0
+    assert -1.0 <= r["cosine_mean_reference"] <= 1.0 and -1.0 <= r["cosine_within_reference"] <= 1.0
+    assert r["cosine_within_reference"] < 1.0  # two different sets of episodes
+    assert "Against whole episodes" in gradient_noise.markdown({"name": "t", "batches": 2, "gap": 0, "command": "c",
+                                                                "stamp": stamp(), "models": [r]})  # fmt: skip

@@ -9,7 +9,9 @@ printed, never asserted).
   ``gym.make`` + ``reset`` + ``step``, with numba's disk cache warm or empty.
 * :func:`ppo_wall`: the wall time of PPO with the shipped hyperparameters of ``RopeSway-v0`` through
   rl-baselines3-zoo's path (``rl_zoo3.train``: a ``DummyVecEnv`` of ``gym.make`` envs) and through
-  ``ropesway train`` (the native vector env).
+  ``ropesway train`` (the native vector env); and, as the floor of both, zoo's path on a zero-cost env with the same
+  spaces, episode length and hyperparameters (:data:`NULL_ENV`): what is left is Stable-Baselines3's own time.
+* :func:`import_numba`: a fresh process's ``import numba``, the floor of any first step that runs compiled code.
 
 Each runs against the checkout whose ``src`` is given (``PYTHONPATH``), so one run can time an earlier commit beside
 this one. This module imports nothing of ``ropesway_gym`` at its top: :func:`probe` runs it as a script under
@@ -82,6 +84,10 @@ def _measure_in_process(seconds: float, rounds: int, sizes: list[int]) -> dict[s
         "single/Pendulum-v1": (single("Pendulum-v1"), 1),
         "single/RopeSway-v0 paper": (single("RopeSway-v0"), 1),
         "single/RopeSway-v0 converged": (single("RopeSway-v0", plant="converged"), 1),
+        # the observer's features (compiled), and the numpy path: a moving car, rope variants
+        "single/RopeSway-DecayEstimate-v0": (single("RopeSway-DecayEstimate-v0"), 1),
+        "single/RopeSway-v0 car_trip": (single("RopeSway-v0", scenario="car_trip"), 1),
+        "single/RopeSway-BuildingVariants-v0": (single("RopeSway-BuildingVariants-v0"), 1),
     }
     for n in sizes:
         steppers[f"vector/CartPoleVectorEnv {n}"] = (vector("CartPole-v1", n), n)
@@ -133,24 +139,72 @@ def first_step(src: Path | None, plant: str, cache: Path | None = None) -> tuple
     return float(a), float(b)
 
 
+#: A zero-cost env with ``RopeSway-v0``'s spaces and episode length, registered as ``RopeSwayNull-v0`` when imported:
+#: zoo's path on it is the floor of PPO's wall time whatever the env (:func:`ppo_wall`, ``path="null"``).
+NULL_ENV = """
+import gymnasium as gym
+import numpy as np
+import ropesway_gym  # noqa: F401
+
+_like = gym.make("RopeSway-v0")
+
+class NullEnv(gym.Env):
+    observation_space, action_space = _like.observation_space, _like.action_space
+
+    def __init__(self, **kwargs):
+        self._zero = np.zeros(self.observation_space.shape, np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return self._zero, {}
+
+    def step(self, action):
+        return self._zero, 0.0, False, False, {}
+
+gym.register("RopeSwayNull-v0", entry_point=NullEnv, max_episode_steps=_like.spec.max_episode_steps)
+"""
+
+
 def ppo_wall(src: Path | None, path: str, timesteps: int, conf: Path) -> float:
     """Wall time (s) of ``timesteps`` steps of PPO on ``RopeSway-v0`` with the hyperparameters of ``conf``:
-    ``path`` "zoo" (``rl_zoo3.train``, a DummyVecEnv of single envs) or "native" (``ropesway_gym.rl.training``, the
-    native vector env), in a fresh process under the package of ``src``."""
+    ``path`` "zoo" (``rl_zoo3.train``, a DummyVecEnv of single envs), "native" (``ropesway_gym.rl.training``, the
+    native vector env) or "null" (zoo's path on :data:`NULL_ENV` with ``RopeSway-v0``'s entry of ``conf``), in a
+    fresh process under the package of ``src``."""
+    import yaml
+
     with tempfile.TemporaryDirectory() as tmp:
-        if path == "zoo":
-            cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "RopeSway-v0", "--gym-packages",
-                   "ropesway_gym", "-conf", str(conf), "-n", str(timesteps), "--eval-freq", "-1", "-f", tmp,
+        env = _env(src)
+        env_id = "RopeSway-v0"
+        if path == "null":
+            Path(tmp, "ropesway_null.py").write_text(NULL_ENV)
+            entry = yaml.safe_load(conf.read_text())[env_id]
+            entry.pop("env_kwargs", None)
+            conf = Path(tmp, "null.yml")
+            conf.write_text(yaml.safe_dump({"RopeSwayNull-v0": entry}))
+            env["PYTHONPATH"] = tmp + os.pathsep + env.get("PYTHONPATH", "")
+            env_id, package = "RopeSwayNull-v0", "ropesway_null"
+        else:
+            package = "ropesway_gym"
+        if path in ("zoo", "null"):
+            cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id, "--gym-packages",
+                   package, "-conf", str(conf), "-n", str(timesteps), "--eval-freq", "-1", "-f", tmp,
                    "--seed", "0", "--num-threads", "1", "--log-interval", "-2", "--device", "cpu"]  # fmt: skip
         else:
             cmd = [sys.executable, "-m", "ropesway_gym.rl.training", "--algo", "ppo", "--env", "RopeSway-v0",
                    "--timesteps", str(timesteps), "--log-dir", tmp, "--no-progress"]  # fmt: skip
         t0 = time.perf_counter()
-        out = subprocess.run(cmd, env=_env(src), capture_output=True, text=True, check=False, cwd=tmp)
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False, cwd=tmp)
         wall = time.perf_counter() - t0
     if out.returncode:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{out.stderr[-3000:]}")
     return wall
+
+
+def import_numba(src: Path | None) -> float:
+    """A fresh process's ``import numba`` (s): the floor of the first step of any env that runs compiled code."""
+    code = "import time; t0 = time.perf_counter(); import numba; print(time.perf_counter() - t0)"
+    out = subprocess.run([sys.executable, "-c", code], env=_env(src), capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
 
 
 if __name__ == "__main__" and sys.argv[1:2] == ["probe"]:

@@ -30,6 +30,8 @@ def measure(name: str, src: Path, root: Path, args: argparse.Namespace) -> dict[
     out: dict[str, Any] = {"rates": speed.probe(src, args.seconds, args.rounds)}
     for key, value in out["rates"].items():
         print(f"  {key}: {value:,.0f} env-steps/s", flush=True)
+    out["import numba"] = min(speed.import_numba(src) for _ in range(3))
+    print(f"  import numba: {out['import numba']:.2f} s", flush=True)
     with tempfile.TemporaryDirectory() as cold:
         for plant in ("paper", "converged"):
             speed.first_step(src, plant)  # warms the default cache
@@ -39,7 +41,7 @@ def measure(name: str, src: Path, root: Path, args: argparse.Namespace) -> dict[
                   flush=True)  # fmt: skip
     if args.timesteps:
         conf = root / "agents" / "hyperparams" / "ppo.yml"
-        for path in ("zoo", "native"):
+        for path in ("zoo", "native", "null"):
             out[f"ppo/{path}"] = speed.ppo_wall(src, path, args.timesteps, conf)
             print(f"  PPO {args.timesteps} steps, {path}: {out[f'ppo/{path}']:.1f} s", flush=True)
     return out
@@ -82,10 +84,18 @@ def main(argv: list[str] | None = None) -> None:
     row("single env, converged plant / Pendulum-v1",
         lambda c: f"{r(c, 'single/RopeSway-v0 converged') / r(c, 'single/Pendulum-v1'):.2f}x")  # fmt: skip
     row("single env, paper plant (env-steps/s)", lambda c: f"{r(c, 'single/RopeSway-v0 paper'):,.0f}")
+    for key, label in (("RopeSway-DecayEstimate-v0", "RopeSway-DecayEstimate-v0 (the observer's features)"),
+                       ("RopeSway-v0 car_trip", "moving car (numpy path)"),
+                       ("RopeSway-BuildingVariants-v0", "rope variants (numpy path)")):  # fmt: skip
+        row(f"single env, {label} / Pendulum-v1",
+            lambda c, k=key: f"{r(c, 'single/' + k) / r(c, 'single/Pendulum-v1'):.3f}x"
+            if "single/" + k in c["rates"] else "-")  # fmt: skip
     for n in (1, 64, 1024):
         ratio = lambda c, n=n: r(c, f"vector/RopeSwayVectorEnv {n}") / r(c, f"vector/CartPoleVectorEnv {n}")  # noqa: E731
         row(f"native vector env, {n} envs / CartPoleVectorEnv", lambda c, f=ratio: f"{f(c):.2f}x")
     row("native vector env, 1024 envs (env-steps/s)", lambda c: f"{r(c, 'vector/RopeSwayVectorEnv 1024'):,.0f}")
+    row("import numba alone, fresh process (s): the floor of a first step", lambda c: (
+        f"{c['import numba']:.2f}" if "import numba" in c else "-"))  # fmt: skip
     for plant in ("paper", "converged"):
         row(f"import ropesway_gym beyond gymnasium (s), then first step of {plant}: warm cache",
             lambda c, p=plant: "{:.2f} + {:.2f}".format(*c[f"first/{p}/warm"]))  # fmt: skip
@@ -94,8 +104,10 @@ def main(argv: list[str] | None = None) -> None:
             lambda c, p=plant: "{:.2f} + {:.2f}".format(*c[f"first/{p}/cold"]),
         )
     if args.timesteps:
-        for path in ("zoo", "native"):
-            row(f"PPO {args.timesteps:,} steps, {path} path (s)", lambda c, p=path: f"{c[f'ppo/{p}']:.0f}")
+        for path, label in (("zoo", "zoo path"), ("native", "native path"),
+                            ("null", "zoo path on a zero-cost env (the floor)")):  # fmt: skip
+            row(f"PPO {args.timesteps:,} steps, {label} (s)",
+                lambda c, p=path: f"{c[f'ppo/{p}']:.0f}" if f"ppo/{p}" in c else "-")  # fmt: skip
 
 
 if __name__ == "__main__":
