@@ -229,3 +229,26 @@ def test_fractions_of_the_ceiling(tmp_path):
     assert "| law | 3 | 0.500 | 500 |" in md  # seed 5 only: (4 - 3) / (4 - 2)
     assert "| wind_clone_long ppo s0 (learned study) | 2.5 | 0.750 | 400 |" in md
     assert "| zero" not in md
+
+
+def test_a_cut_off_run_resumes_from_its_finished_episodes(tmp_path, monkeypatch):
+    """Each finished episode goes to the store as it ends; run again, the stored ones are read, not run, and a
+    changed setting (here the horizon) is a different episode."""
+    calls = []
+
+    def fake_episode(task, seed, horizon_s, objective, say, r, measure=None):
+        calls.append((seed, horizon_s))
+        n = task.steps
+        t = task.config.decision_period * np.arange(1, n + 1)
+        sway = np.full(n, 0.01 * seed % 7 + horizon_s)
+        return ceiling.Episode(seed, t, sway, sway, np.full(n, 1e5), np.ones(n, np.int64), np.ones(n, bool), 1.0)
+
+    monkeypatch.setattr(ceiling, "run_episode", fake_episode)
+    store = tmp_path / ceiling.EPISODES_FILE
+    first = ceiling.run_ceiling("wind_1200s", 2, quick=True, say=lambda m: None, store=store)
+    assert len(calls) == 2 and len(json.loads(store.read_text())) == 2
+    again = ceiling.run_ceiling("wind_1200s", 3, quick=True, say=lambda m: None, store=store)
+    assert len(calls) == 3 and calls[-1][0] == first["seeds"][-1] + 1
+    assert again["values"][:2] == first["values"] and again["mean_damping"][:2] == first["mean_damping"]
+    ceiling.run_ceiling("wind_1200s", 1, horizon_s=5.0, quick=True, say=lambda m: None, store=store)
+    assert calls[-1] == (first["seeds"][0], 5.0) and len(json.loads(store.read_text())) == 4

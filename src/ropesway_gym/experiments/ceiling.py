@@ -158,6 +158,8 @@ DEFAULT_MEASURE = {"decay_1m": "first", "wind_1200s": "total"}
 MEASURE_LABEL = {"total": "energy (E)", "first": "first mode's energy"}
 #: Progress lines every this many seconds of simulated time.
 PROGRESS_S = 60.0
+#: The finished episodes of ``--out`` (:func:`run_ceiling`'s ``store``): a cut-off run resumes from them.
+EPISODES_FILE = "ceiling_episodes.json"
 
 
 # ---------------------------------------------------------------------------------------------- the env and its state
@@ -615,13 +617,17 @@ def run_ceiling(
     say: Callable[[str], Any] = print,
     n_retained: int = N_RETAINED,
     measure: str | None = None,
+    store: Path | None = None,
 ) -> dict[str, Any]:
     """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
     benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
     (60 s), with ``n_retained`` retained modes in the design model and the objective weighing ``measure`` (None:
     :data:`DEFAULT_MEASURE`). Returns the task, metric, window, seeds, horizon, retained modes, measure, per episode
     the metric (``values``), the mean damping (N s/m), the solver's mean iterations and unconverged solves, and the
-    wall times (s)."""
+    wall times (s).
+
+    ``store``: a JSON file of finished episodes (:func:`episode_key`). Each episode is written there as it ends and
+    an episode already there is read instead of run, so that a run cut off resumes at the episode it was in."""
     from ropesway_gym.experiments.bench import BENCH
 
     require(task_name in OBJECTIVES, "task_name", task_name, f"one of {sorted(OBJECTIVES)}")
@@ -635,23 +641,42 @@ def run_ceiling(
     say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, {r} retained modes, "
         f"measure {what}, seeds {seeds}")  # fmt: skip
     t0 = time.perf_counter()
-    eps, values = [], []
+    done = json.loads(store.read_text()) if store is not None and store.is_file() else {}
+    eps = []
     for s in seeds:
+        key = episode_key(task_name, quick, horizon_s, r, what, s)
+        if key in done:
+            eps.append(done[key])
+            say(f"{task_name} seed {s}: {task.metric} = {done[key]['value']:.5g}, read from {store}")
+            continue
         ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r, measure=what)
-        eps.append(ep)
-        values.append(score(task, ep))
-        say(f"{task_name} seed {s}: {task.metric} = {values[-1]:.5g}, mean U {np.nanmean(ep.damping) / 1e3:.1f} kN s/m,"
-            f" {ep.wall:.0f} s wall")  # fmt: skip
+        eps.append({"value": score(task, ep), "mean_damping": float(np.nanmean(ep.damping)),
+                    "iterations": float(ep.iterations.mean()), "not_converged": int((~ep.ok).sum()),
+                    "wall_s": ep.wall})  # fmt: skip
+        say(f"{task_name} seed {s}: {task.metric} = {eps[-1]['value']:.5g}, mean U "
+            f"{eps[-1]['mean_damping'] / 1e3:.1f} kN s/m, {ep.wall:.0f} s wall")  # fmt: skip
+        if store is not None:
+            done[key] = eps[-1]
+            tmp = store.with_name(store.name + ".tmp")
+            tmp.write_text(json.dumps(done, indent=1) + "\n")
+            tmp.replace(store)
+    values = [e["value"] for e in eps]
     return {
         "task": task_name, "metric": task.metric, "window": list(task.window), "seconds": task.seconds,
         "quick": bool(quick), "horizon_s": float(horizon_s), "n_retained": r, "objective": OBJECTIVES[task_name],
         "measure": what, "seeds": seeds,
         "values": values, "mean": float(np.mean(values)),
-        "mean_damping": [float(np.nanmean(e.damping)) for e in eps],
-        "iterations": [float(e.iterations.mean()) for e in eps],
-        "not_converged": [int((~e.ok).sum()) for e in eps],
-        "wall_s": [e.wall for e in eps], "wall_total_s": time.perf_counter() - t0,
+        "mean_damping": [e["mean_damping"] for e in eps],
+        "iterations": [e["iterations"] for e in eps],
+        "not_converged": [e["not_converged"] for e in eps],
+        "wall_s": [e["wall_s"] for e in eps], "wall_total_s": time.perf_counter() - t0,
     }  # fmt: skip
+
+
+def episode_key(task_name: str, quick: bool, horizon_s: float, n_retained: int, measure: str, seed: int) -> str:
+    """The name of one ceiling episode in :func:`run_ceiling`'s ``store``: everything its value depends on."""
+    setting = f"quick={bool(quick)} horizon={float(horizon_s):g} r={int(n_retained)} measure={measure}"
+    return f"{task_name} {setting} seed={int(seed)}"
 
 
 #: The device's impairments removed one at a time (:func:`impairments`): a name and the config changes.
@@ -842,7 +867,8 @@ def merged(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m ropesway_gym.experiments.ceiling [--tasks ...] [--horizon S] [--episodes N] [--modes R] [--quick]
-    [--out DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``."""
+    [--out DIR]``: run the ceiling, print progress, write ``ceiling.json`` and ``ceiling.md`` to ``DIR``, and each
+    episode as it ends to ``DIR``'s :data:`EPISODES_FILE`, from which the same command resumes."""
     ap = argparse.ArgumentParser(prog="ropesway_gym.experiments.ceiling", description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="+", default=list(OBJECTIVES), choices=list(OBJECTIVES))
     ap.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, help="the OCP's horizon, s")
@@ -896,7 +922,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     require(not args.impairments_only or args.out is not None, "--impairments-only", True, "an --out folder")
     require(not args.report_only or args.out is not None, "--report-only", True, "an --out folder with a ceiling.json")
     results = [] if args.impairments_only or args.report_only else [
-        run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes, args.measure) for t in args.tasks
+        run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes, args.measure,
+                    None if args.out is None else args.out / EPISODES_FILE)
+        for t in args.tasks
     ]  # fmt: skip
     impaired = []
     if args.impairments or args.impairments_only:
