@@ -121,6 +121,11 @@ def cmd_clone(args: argparse.Namespace) -> int:
             raise SystemExit(f"--finetune: {e}") from None
         return 0
     variants = args.variants or (["raw", "amplitude"] if args.family == "decay" else ["raw"])
+    import torch
+
+    # a [64, 64] network in batches of 1024: a second thread only spins; with the other core busy (the ceiling),
+    # round 0 of the wind clone took 1472 s on torch's two threads and 110 s on one (same loss, 0.006973)
+    torch.set_num_threads(1)
     clone.run(args.out, variants, args.rounds, seed=args.seed, quick=args.quick, runs=args.runs, family=args.family)
     return 0
 
