@@ -96,6 +96,13 @@ the quick run: 0.00471 (first mode) against 0.00448 (E) and 0.00447 (the retaine
 The decay's default is therefore ``"first"``. On ``wind_1200s``'s first test episode the first mode's measure sways
 2.738 m, the whole energy 2.681 m (the law 3.235 m on that episode): the wind keeps ``"total"``.
 
+On the wind the oracle is no ceiling (Dec 2026, ``--tasks wind_1200s --episodes 10``, 4,935 s of wall time): on the
+ten test episodes it sways 3.601 m, the law 3.660 m, better on five episodes and worse on five, and two learned
+runs sway less than it. With a zero forecast each plan is the best free decay from the state read, not the best
+response to the buffeting to come; the first episode alone (2.60 against the law's 3.24 m) overstated its margin
+twelvefold (20% against 1.6%). A wind-aware oracle (the machine room's future motion in the OCP) is what
+would bound the wind.
+
 What perfect information is worth to the law (:func:`impairments`, ``--impairments``): the clipped
 negative-stiffness law is NOT better on the oracle's device. On ``decay_1m`` it scores 0.00693 with the nominal
 noise, filter and delay, 0.00667 without noise, 0.00631 without noise and delay, 0.00682 without noise and filter and
@@ -757,11 +764,12 @@ def markdown(
         )
     modes = sorted({int(r.get("n_retained", N_RETAINED)) for r in results})
     flag = "" if modes == [N_RETAINED] else " --modes " + "/".join(map(str, modes))
-    lines += [
-        "",
-        f"Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1{flag} --out baselines/results` "
-        "(needs `casadi`).",
-    ]
+    runs = "; ".join(
+        f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}{flag}"
+        f"{' --quick' if r['quick'] else ''} --out baselines/results`"
+        for r in results
+    )
+    lines += ["", f"Reproduce: {runs} (needs `casadi`; a cut-off run resumes from `{EPISODES_FILE}`)."]
     for imp in impaired:
         lines += [
             "",
@@ -779,8 +787,12 @@ def markdown(
             vals = ", ".join(f"{v:.5g}" for v in row["values"])
             lines.append(f"| {name} | {vals} | {row['mean']:.5g} | {row['mean_damping'] / 1e3:.0f} |")
     if impaired:
-        lines += ["", "Reproduce: `python -m ropesway_gym.experiments.ceiling --episodes 1 --impairments "
-                  "--out baselines/results`."]  # fmt: skip
+        runs = "; ".join(
+            f"`python -m ropesway_gym.experiments.ceiling --tasks {imp['task']} --episodes {len(imp['seeds'])}"
+            f"{' --quick' if imp['quick'] else ''} --impairments-only --out baselines/results`"
+            for imp in impaired
+        )
+        lines += ["", f"Reproduce: {runs}."]
     if against:
         lines += [*against, "", "Made from the committed results by `python -m ropesway_gym.experiments.ceiling "
                   "--report-only --out baselines/results`."]  # fmt: skip
