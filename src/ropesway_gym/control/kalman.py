@@ -78,13 +78,7 @@ def _advance(
     n_table = tables.shape[0]
     for i in range(B):
         last_cmd[i] = U_cmd[i]
-    if line.shape[1] > 0:
-        delayed = delay_line(line, delays, U_cmd, n)
-    else:
-        delayed = np.empty((B, n))
-        for i in range(B):
-            for k in range(n):
-                delayed[i, k] = U_cmd[i]
+    delayed = delay_line(line, delays, U_cmd, n)  # with no delay line (D = 0): the commands themselves
     U_k = first_order_lag(act_U, delayed, alpha, 0.0, c_max)
     Phi, T, xn = np.empty((m, m)), np.empty((m, m)), np.empty(m)
     for i in range(B):

@@ -323,13 +323,7 @@ def decide(
     if decay:
         for i in range(B):
             e_before[i] = _energy(z[i, 0], z[i, 1], half_rho, lam, tmp)
-    if D > 0:
-        delayed = delay_line(line, delays, U_cmd, n)
-    else:
-        delayed = np.empty((B, n))
-        for i in range(B):
-            for k in range(n):
-                delayed[i, k] = U_cmd[i]
+    delayed = delay_line(line, delays, U_cmd, n)  # with no delay line (D = 0): the commands themselves
     U_k = first_order_lag(U_last, delayed, alpha, 0.0, c_max)
     for i in range(B):
         U_last[i] = U_k[i, n - 1]
