@@ -68,6 +68,17 @@ def _product(A: Array, B: Array, out: Array) -> None:
 
 
 @njit(cache=True)
+def _symmetrise(P: Array) -> None:
+    """``P <- (P + P') / 2`` of a square matrix, in place."""
+    m = P.shape[0]
+    for a in range(m):
+        for b in range(a + 1, m):
+            s = 0.5 * (P[a, b] + P[b, a])
+            P[a, b] = s
+            P[b, a] = s
+
+
+@njit(cache=True)
 def _advance(
     x: Array, P: Array, U: Array, last_cmd: Array, act_U: Array, line: Array, delays: NDArray[np.intp],
     U_cmd: Array, n: int, tables: Array, Qd: Array, K: Array,
@@ -101,11 +112,7 @@ def _advance(
                 for c in range(m):
                     acc += T[a, c] * Phi[b, c]
                 Pi[a, b] = acc + Qd[a, b]
-        for a in range(m):
-            for b in range(a + 1, m):
-                s = 0.5 * (Pi[a, b] + Pi[b, a])
-                Pi[a, b] = s
-                Pi[b, a] = s
+        _symmetrise(Pi)
 
 
 @njit(cache=True)
@@ -169,11 +176,7 @@ def _correct(rows: NDArray[np.intp], y: Array, x: Array, P: Array, C: Array, R: 
                 for s in range(n_s):
                     acc += X[s, a] * CP[s, b]
                 Pi[a, b] -= acc
-        for a in range(m):
-            for b in range(a + 1, m):
-                s2 = 0.5 * (Pi[a, b] + Pi[b, a])
-                Pi[a, b] = s2
-                Pi[b, a] = s2
+        _symmetrise(Pi)
 
 
 @njit(cache=True)

@@ -76,6 +76,16 @@ def _gradient(model: Any, buf: Any, params: list[Any]) -> Any:
     return torch.cat([x.flatten() for x in g]).detach().numpy().astype(np.float64)
 
 
+def _take(model: Any, buf: Any, params: list[Any], ev: list[float], grads: list[Any], label: str, t0: float) -> None:
+    """Append the value function's explained variance on the batch in ``buf`` to ``ev`` and :func:`_gradient` of it
+    to ``grads``, and print ``label`` with the explained variance and the seconds since ``t0``."""
+    from stable_baselines3.common.utils import explained_variance
+
+    ev.append(float(explained_variance(buf.values.flatten(), buf.returns.flatten())))
+    grads.append(_gradient(model, buf, params))
+    print(f"{label}, explained variance {ev[-1]:.3f} ({time.perf_counter() - t0:.0f} s)", flush=True)
+
+
 def _unit(G: Any) -> Any:
     return G / np.linalg.norm(G, axis=-1, keepdims=True)
 
@@ -87,7 +97,6 @@ def measure(
     whole-episode batches of ``reference_envs`` ropes (module docstring)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.buffers import RolloutBuffer
-    from stable_baselines3.common.utils import explained_variance
     from stable_baselines3.common.vec_env import VecNormalize
 
     from ropesway_gym.rl.agents import read_zoo_yaml
@@ -110,11 +119,7 @@ def measure(
     for k in range(batches):
         for _ in range(gap + 1):  # ``gap`` rollouts between two measured ones, so that they are not of one stretch
             model.collect_rollouts(env, callback, model.rollout_buffer, model.n_steps)
-        buf = model.rollout_buffer
-        ev.append(float(explained_variance(buf.values.flatten(), buf.returns.flatten())))
-        grads.append(_gradient(model, buf, params))
-        print(f"{model_path}: batch {k + 1}/{batches}, explained variance {ev[-1]:.3f} "
-              f"({time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+        _take(model, model.rollout_buffer, params, ev, grads, f"{model_path}: batch {k + 1}/{batches}", t0)
     env.close()
     G = np.stack(grads)
     unit = _unit(G)
@@ -137,10 +142,8 @@ def measure(
             model._last_obs = ref_env.reset()  # type: ignore[assignment]
             model._last_episode_starts = np.ones(reference_envs, bool)
             model.collect_rollouts(ref_env, callback, ref_buf, length)
-            ref_ev.append(float(explained_variance(ref_buf.values.flatten(), ref_buf.returns.flatten())))
-            ref.append(_gradient(model, ref_buf, params))
-            print(f"{model_path}: whole-episode batch {k + 1}/{reference} ({reference_envs} x {length}), "
-                  f"explained variance {ref_ev[-1]:.3f} ({time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+            label = f"{model_path}: whole-episode batch {k + 1}/{reference} ({reference_envs} x {length})"
+            _take(model, ref_buf, params, ref_ev, ref, label, t0)
         ref_env.close()
         R = np.stack(ref)
         r_mean = _unit(R.mean(axis=0))
