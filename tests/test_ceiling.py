@@ -236,8 +236,8 @@ def test_a_cut_off_run_resumes_from_its_finished_episodes(tmp_path, monkeypatch)
     changed setting (here the horizon) is a different episode."""
     calls = []
 
-    def fake_episode(task, seed, horizon_s, objective, say, r, measure=None):
-        calls.append((seed, horizon_s))
+    def fake_episode(task, seed, horizon_s, objective, say, r, measure=None, forecast="zero"):
+        calls.append((seed, horizon_s, forecast))
         n = task.steps
         t = task.config.decision_period * np.arange(1, n + 1)
         sway = np.full(n, 0.01 * seed % 7 + horizon_s)
@@ -251,4 +251,58 @@ def test_a_cut_off_run_resumes_from_its_finished_episodes(tmp_path, monkeypatch)
     assert len(calls) == 3 and calls[-1][0] == first["seeds"][-1] + 1
     assert again["values"][:2] == first["values"] and again["mean_damping"][:2] == first["mean_damping"]
     ceiling.run_ceiling("wind_1200s", 1, horizon_s=5.0, quick=True, say=lambda m: None, store=store)
-    assert calls[-1] == (first["seeds"][0], 5.0) and len(json.loads(store.read_text())) == 4
+    assert calls[-1] == (first["seeds"][0], 5.0, "zero") and len(json.loads(store.read_text())) == 4
+    # the forecast is a setting too; the zero forecast's names are those of before there was a choice
+    told = ceiling.run_ceiling("wind_1200s", 1, quick=True, say=lambda m: None, store=store, forecast="exact")
+    assert calls[-1] == (first["seeds"][0], 10.0, "exact") and told["forecast"] == "exact"
+    keys = list(json.loads(store.read_text()))
+    assert len(keys) == 5 and sum("forecast=exact" in k for k in keys) == 1 and "forecast" not in keys[0]
+    # a task's results are kept per forecast: the exact one joins the zero one, and replaces only its own
+    both = ceiling.merged([first], [told])
+    assert [r.get("forecast", "zero") for r in both] == ["zero", "exact"]
+    assert ceiling.merged(both, [again])[0] is again and ceiling.merged(both, [again])[1] is told
+    md = ceiling.markdown(both)
+    assert "--forecast exact --quick" in md and md.count("| wind_1200s (quick) |") == 2
+
+
+def test_the_exact_forecast_predicts_the_forced_plant():
+    """(8) The wind-aware oracle's design model: from the true state 200 s into a wind_1200s episode at a constant
+    damping, the OCP's collocation told the episode's own machine-room motion predicts the plant's first mode 10 s on
+    to 1% (measured 0.1% on the machine it was written on; the rest is the coarse intervals' Radau damping and the
+    left-out modes), and told a zero forecast it misses by more than 5% (measured 8.6%): the forcing
+    is in the model, with its sign. A forecast of the wrong shape, or one given to a problem without forcing, is
+    refused by name."""
+    cfg = ceiling.oracle_config(TASKS["wind_1200s"].config)
+    env = RopeSwayVectorEnv(1, 12000, config=cfg)
+    env.reset(seed=1_900_000)
+    core = env.core
+    modal = modal_form(core.plant_model)
+    m = damper_point_model(cfg, ceiling.N_RETAINED, modal)
+    U = np.array([[8.66e3]], np.float32)
+    for _ in range(2000):
+        env.step(U)
+    x0 = ceiling.design_state(core, modal)
+    plans = {}
+    for told in ceiling.FORECASTS:
+        ocp = ceiling.make_ocp(cfg, m, "sway", 10.0, forecast=told)
+        assert (ocp.forcing is None) == (told == "zero")
+        plans[told] = (ocp, ocp.solve(x0, fixed_U=float(U[0, 0]), forecast=ceiling._forecast(ocp, core)))
+    for _ in range(100):
+        env.step(U)
+    x1 = ceiling.design_state(core, modal)
+    i = [0, m.r]  # the first mode's coordinate and velocity, in units of unit energy
+    errors = {}
+    for told, (ocp, plan) in plans.items():
+        assert plan.ok and ocp.horizon == pytest.approx(10.0)
+        pred = plan.states[-1] * plan.scale
+        errors[told] = np.linalg.norm((pred[i] - x1[i]) / ocp.S[i]) / np.linalg.norm(x1[i] / ocp.S[i])
+    assert errors["exact"] < 0.01 and errors["zero"] > 0.05, errors
+    ocp = plans["exact"][0]
+    with pytest.raises(ValueError, match="forecast"):
+        ocp.solve(x0)
+    with pytest.raises(ValueError, match="forecast"):
+        ocp.solve(x0, forecast=np.zeros((ocp.n_forecast - 1, 3)))
+    with pytest.raises(ValueError, match="forecast"):
+        plans["zero"][0].solve(x0, forecast=np.zeros((ocp.n_forecast, 3)))
+    with pytest.raises(ValueError, match="forecast"):
+        ceiling.make_ocp(cfg, m, "sway", 10.0, forecast="perfect")

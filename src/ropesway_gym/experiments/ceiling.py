@@ -40,9 +40,10 @@ Over a horizon ``H`` of ``n = H / 0.1 s`` decisions, ``U`` piecewise constant pe
   mean over the horizon (the mean keeps the first decisions, those applied, from being traded for the end point),
   where ``E`` is the measure the objective weighs: the first mode's energy by default (below, "The measure");
 * ``wind_1200s`` (sustained wind): minimise ``(1 / H) int_0^H E dt`` with the machine room's motion over the
-  horizon taken as ZERO (the oracle is not told the future wind, nor has it a forecast). The wind row is therefore
-  the ceiling of CAUSAL semi-active control with a perfect state, not a strict upper bound on what a damper could do
-  on that episode: an oracle that knew the wind could do better, and a law could, in principle, be luckier.
+  horizon taken as ZERO by default (the oracle is not told the future wind, nor has it a forecast). That row is
+  therefore the ceiling of CAUSAL semi-active control with a perfect state, not a strict upper bound on what a
+  damper could do on that episode: an oracle that knows the wind does better (below, "The wind-aware oracle"),
+  and a law could, in principle, be luckier.
 
 Both are divided by ``E(0)``: the problem is homogeneous in ``x`` for a given ``U`` (the optimal ``U`` does not
 depend on the sway's scale), so the solver always sees ``E(0) = 1``; the states are scaled to unit energy per
@@ -102,6 +103,23 @@ runs sway less than it. With a zero forecast each plan is the best free decay fr
 response to the buffeting to come; the first episode alone (2.60 against the law's 3.24 m) overstated its margin
 twelvefold (20% against 1.6%). A wind-aware oracle (the machine room's future motion in the OCP) is what
 would bound the wind.
+
+The wind-aware oracle (``forecast="exact"``, ``--forecast exact``)
+-------------------------------------------------------------------
+Told the episode's own machine-room motion ``f = (f1, f1', f1'')`` over the horizon (read from the plant's
+disturbance, which is a known function of time once the episode is drawn), the oracle optimises against the wind to
+come. The design model then carries (M)'s forcing ``G0 f`` (:mod:`ropesway_gym.physics.statespace`): the left-out
+modes, quasi-static, deflect by ``eta_j = (beta_j F + G0_j f) / lam_j``, so that with ``s = beta_r' eta_r + p' f``,
+``p = sum_{j > r} beta_j G0_j / lam_j``,
+
+    rho eta_r'' + c_p eta_r' + diag(lam_r) eta_r = beta_r F + G0_r f,   F = (w_d - s) / g,           (S1f), (S2f)
+    g U (w_d' + ubar_d' f) = s - w_d,                                                               (S3f)
+
+where ``ubar_d' f`` is the velocity of the line joining the rope's ends at the damper (the damper resists the
+stroke velocity ``w_d' + ubar_d' f``; :func:`forcing_terms`). The forecast enters each solve as a parameter at
+every collocation point; the problem is homogeneous in the state and ``f`` together, so both are divided by one
+scale (:meth:`CeilingOCP.scaled`). ``tests/test_ceiling.py`` checks that the forced model predicts the plant's first
+mode 10 s ahead at a constant damping to 1% (0.1% measured) where the zero forecast misses it by 8.6%.
 
 What perfect information is worth to the law (:func:`impairments`, ``--impairments``): the clipped
 negative-stiffness law is NOT better on the oracle's device. On ``decay_1m`` it scores 0.00693 with the nominal
@@ -163,6 +181,9 @@ MEASURES = ("total", "first")
 #: The measure per task by default (module docstring, "The measure").
 DEFAULT_MEASURE = {"decay_1m": "first", "wind_1200s": "total"}
 MEASURE_LABEL = {"total": "energy (E)", "first": "first mode's energy"}
+#: What the oracle is told of the machine room's motion over its horizon: ``"zero"`` (nothing: at rest, a causal
+#: oracle) or ``"exact"`` (the episode's own future motion: the wind-aware oracle).
+FORECASTS = ("zero", "exact")
 #: Progress lines every this many seconds of simulated time.
 PROGRESS_S = 60.0
 #: The finished episodes of ``--out`` (:func:`run_ceiling`'s ``store``): a cut-off run resumes from them.
@@ -220,14 +241,15 @@ def simulate(m: DamperPointModel, x0: Array, U: Array, h: float) -> Array:
 @dataclass(frozen=True)
 class Plan:
     """One solve: the damping ``U`` (n,) N s/m per decision of the horizon, the predicted normalised cost, the
-    predicted design-model states (n + 1, 2r + 1, in units of the normalised start), IPOPT's status and
-    iterations."""
+    predicted design-model states (n + 1, 2r + 1, in units of the normalised start: times ``scale`` they are
+    physical), IPOPT's status and iterations, and the solve's ``scale`` (``sigma`` of :meth:`CeilingOCP.scaled`)."""
 
     U: Array
     cost: float
     states: Array
     status: str
     iterations: int
+    scale: float = 1.0
 
     @property
     def ok(self) -> bool:
@@ -246,6 +268,10 @@ class CeilingOCP:
         objective: ``"decay"`` (``E(H) + mean E``) or ``"sway"`` (``mean E``), each over ``E(0)``.
         degree: collocation points per decision.
         n_retained: the retained modes the problem is for, if given: must be ``m.r`` (the model's).
+        forcing: None (the machine room taken at rest over the horizon, a zero forecast), or the forecast's
+            coupling ``(G0_r, p, ubar_d)`` of :func:`forcing_terms`: the problem then takes the machine-room motion
+            ``f = (f1, f1', f1'')`` at :meth:`forecast_times` as a parameter of each solve (module docstring,
+            "The wind-aware oracle").
     """
 
     def __init__(
@@ -260,8 +286,12 @@ class CeilingOCP:
         options: dict[str, Any] | None = None,
         n_retained: int | None = None,
         measure: str = "total",
+        forcing: tuple[Array, Array, Array] | None = None,
     ) -> None:
         require(measure in MEASURES, "measure", measure, f"one of {MEASURES}")
+        ok_f = forcing is None or (len(forcing) == 3 and np.shape(forcing[0]) == (m.r, 3)
+                                   and np.shape(forcing[1]) == np.shape(forcing[2]) == (3,))  # fmt: skip
+        require(ok_f, "forcing", forcing, f"None or (G0_r ({m.r}, 3), p (3,), ubar_d (3,))")
         ok_r = n_retained is None or (is_int(n_retained, 1) and int(n_retained) == m.r)
         require(ok_r, "n_retained", n_retained, f"None or the design model's retained modes, m.r = {m.r}")
         require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
@@ -301,6 +331,19 @@ class CeilingOCP:
         self.tau = tau
 
         lam, beta, rho, c_p, g = (ca.DM(m.lam), ca.DM(m.beta), m.rho, m.c_p, m.g)
+        #: The forecast's coupling (None: a zero forecast) and its parameter: ``f`` at each interval's start and
+        #: collocation points, then at the horizon's end, divided by the solve's scale (:meth:`scaled`).
+        self.forcing = None if forcing is None else tuple(np.asarray(a, float) for a in forcing)
+        self.n_forecast = self.n * (d + 1) + 1
+        P = ca.SX.sym("f", self.n_forecast, 3) if forcing is not None else None
+
+        def forced(idx: int) -> tuple[Any, Any, Any]:
+            """At forecast point ``idx``: ``G0_r f``, ``p' f`` and ``ubar_d' f`` (zeros for a zero forecast)."""
+            if P is None:
+                return 0, 0, 0
+            G0r, pv, ub = (ca.DM(a) for a in self.forcing)  # type: ignore[union-attr]
+            f = P[idx, :].T
+            return ca.mtimes(G0r, f), ca.dot(pv, f), ca.dot(ub, f)
 
         def phys(xs: Any) -> tuple[Any, Any, Any]:
             x = xs * ca.DM(S)
@@ -310,10 +353,13 @@ class CeilingOCP:
             eta, v, w = phys(xs)
             return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta) + (w - ca.dot(beta, eta)) ** 2 / (2 * g)
 
-        def E_weighed(xs: Any) -> Any:
-            if measure == "total":
+        def E_weighed(xs: Any, idx: int) -> Any:
+            if measure == "total" and P is None:
                 return E(xs)
-            eta, v, _ = phys(xs)
+            eta, v, w = phys(xs)
+            if measure == "total":  # the left-out modes' energy is g F^2 / 2, F = (w_d - s - p' f) / g   (S1)
+                F = (w - ca.dot(beta, eta) - forced(idx)[1]) / g
+                return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(lam * eta, eta) + 0.5 * g * F**2
             return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
 
         w_vars, lbw, ubw, g_eqs = [], [], [], []
@@ -350,19 +396,21 @@ class CeilingOCP:
                 xp = sum(C[i, j] * pts[i] for i in range(d + 1))  # hk x' at point j, scaled
                 eta, v, w = phys(pts[j])
                 deta, dv, dw = phys(xp)
-                F = (w - ca.dot(beta, eta)) / g
-                s = ca.dot(beta, eta)
+                Gf, pf, uf = forced(k * (d + 1) + j)
+                s = ca.dot(beta, eta) + pf  # w_d with the damper free: the retained modes' and the static forced
+                F = (w - s) / g
                 g_eqs.append((deta - hk * v) / S[:r])  # (S2), first order
-                g_eqs.append((rho * dv - hk * (-c_p * v - lam * eta + beta * F)) / (rho * S[r : 2 * r]))
-                g_eqs.append((uk * dw * (self.h / hk) - (1 - uk) * (s - w)) / S[-1])  # (S3) times U / (U + h / g)
-                running += hk * B[j] * E_weighed(pts[j])
-            running += hk * B[0] * E_weighed(Xk)
+                g_eqs.append((rho * dv - hk * (-c_p * v - lam * eta + beta * F + Gf)) / (rho * S[r : 2 * r]))
+                # (S3) times U / (U + h / g): g U (w_d' + ubar_d' f) = s - w_d
+                g_eqs.append((uk * (dw + hk * uf) * (self.h / hk) - (1 - uk) * (s - w)) / S[-1])
+                running += hk * B[j] * E_weighed(pts[j], k * (d + 1) + j)
+            running += hk * B[0] * E_weighed(Xk, k * (d + 1))
             X_end = sum(D[i] * pts[i] for i in range(d + 1))
             Xk = ca.SX.sym(f"X{k + 1}", nx)
             self.ix.append(add(Xk, -np.inf, np.inf))
             g_eqs.append(Xk - X_end)
         mean_E = running / self.horizon
-        J = mean_E + (E_weighed(Xk) if objective == "decay" else 0)
+        J = mean_E + (E_weighed(Xk, self.n_forecast - 1) if objective == "decay" else 0)
         #: The objective as the solver sees it: minus its value at no dissipation (E = E(0) = 1 throughout), times
         #: ``OBJECTIVE_SCALE``: the energy a 10-s horizon takes away is a few per cent of ``E(0)``, a difference
         #: of nearly equal numbers that the solver's tolerances would not resolve otherwise.
@@ -380,10 +428,11 @@ class CeilingOCP:
             **opts, "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6, "ipopt.mu_init": 1e-5,
         }  # fmt: skip
-        nlp = {"x": ca.vertcat(*w_vars), "f": J, "g": G}
+        nlp = {"x": ca.vertcat(*w_vars), "f": J, "g": G} | ({} if P is None else {"p": ca.vec(P)})
         self._cold = ca.nlpsol("ceiling_cold", "ipopt", nlp, opts)
         self._warm = ca.nlpsol("ceiling_warm", "ipopt", nlp, warm)
         self._prev: dict[str, Array] | None = None
+        self._sigma = 1.0  # the previous solve's scale (:meth:`scaled`)
         self._E = ca.Function("E", [Xk], [E(Xk)])
 
     # -------------------------------------------------------------- solving
@@ -397,20 +446,42 @@ class CeilingOCP:
         th = np.clip(np.asarray(theta, float), 0.0, self.theta_max)
         return np.asarray(np.clip(self.h * th / (self.m.g * (1.0 - th)), 0.0, self.c_max))
 
-    def scaled(self, x: Array) -> tuple[Array, float]:
-        """``x`` (physical) in the solver's units, divided by ``sqrt(E(x))``, and ``E(x)`` (J)."""
+    def forecast_times(self, t0: float) -> Array:
+        """The times (s) at which a solve from time ``t0`` takes the forecast (:attr:`n_forecast`,): each
+        interval's start and collocation points, then the horizon's end."""
+        starts = t0 + np.concatenate([[0.0], np.cumsum(self.lengths)[:-1]])
+        pts = starts[:, None] + self.tau[None, :] * self.lengths[:, None]
+        return np.append(pts.ravel(), t0 + self.horizon)
+
+    def scaled(self, x: Array, forecast: Array | None = None) -> tuple[Array, float]:
+        """``x`` (physical) in the solver's units divided by ``sigma``, and ``sigma^2`` (J): ``sigma^2 = E(x)``,
+        with a ``forecast`` (:meth:`forecast_times`' points, 3) plus the largest static energy ``sum_i (G0_r f)_i^2
+        / (2 lam_i)`` of the retained modes over it (the rope may start at rest); the forecast is divided by the
+        same ``sigma``, the problem being homogeneous in the state and ``f`` together."""
         e = float(energy(self.m, np.asarray(x, float)))
+        if forecast is not None and self.forcing is not None:
+            static = np.asarray(forecast, float) @ self.forcing[0].T  # (points, r)
+            e += float(np.max(np.sum(static**2 / (2 * self.m.lam), axis=1)))
         return np.asarray(x, float) / self.S / np.sqrt(max(e, 1e-300)), e
 
     def reset(self) -> None:
         """Forget the previous solution (the next solve starts cold)."""
         self._prev = None
 
-    def solve(self, x: Array, fixed_U: float | Array | None = None) -> Plan:
+    def solve(self, x: Array, fixed_U: float | Array | None = None, forecast: Array | None = None) -> Plan:
         """The plan from the physical design-model state ``x`` (2r + 1,): warm-started from the previous solve's
         plan shifted by one decision, else cold from the damper locked. ``fixed_U`` (N s/m, a number or (n,)):
-        the damping held at that instead (the objective of a feasible point; not kept for warm starts)."""
-        x0, _ = self.scaled(x)
+        the damping held at that instead (the objective of a feasible point; not kept for warm starts).
+        ``forecast``: the machine-room motion ``f`` (:attr:`n_forecast`, 3) at :meth:`forecast_times`, for (and
+        only for) a problem made with ``forcing``."""
+        if self.forcing is not None:
+            ok = forecast is not None and np.shape(forecast) == (self.n_forecast, 3)
+            ok = ok and bool(np.all(np.isfinite(np.asarray(forecast, float))))
+            require(ok, "forecast", forecast, f"finite (n_forecast = {self.n_forecast}, 3) of f at forecast_times")
+        else:
+            require(forecast is None, "forecast", forecast, "None for a problem made without forcing")
+        x0, e = self.scaled(x, forecast)
+        sigma = float(np.sqrt(max(e, 1e-300)))
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         lbw[self.ix[0]] = ubw[self.ix[0]] = x0
         if fixed_U is not None:
@@ -420,8 +491,10 @@ class CeilingOCP:
             u = self.theta(U_fix)
             lbw[self.iu] = ubw[self.iu] = u
         args: dict[str, Any] = {"lbx": lbw, "ubx": ubw, "lbg": 0.0, "ubg": 0.0}
+        if forecast is not None:
+            args["p"] = (np.asarray(forecast, float) / sigma).ravel(order="F")  # ca.vec is column-major
         if self._prev is not None and fixed_U is None:
-            args |= self._shifted(x0)
+            args |= self._shifted(x0, None if self.forcing is None else self._sigma / sigma)
             solver = self._warm
         else:
             args["x0"] = self._guess(x0, None if fixed_U is None else u)
@@ -431,6 +504,7 @@ class CeilingOCP:
         w = np.asarray(sol["x"]).ravel()
         if fixed_U is None:
             self._prev = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel()}
+            self._sigma = sigma
         U = self.damping(w[self.iu])
         states = np.array([w[i] for i in self.ix]) * self.S
         return Plan(
@@ -439,9 +513,10 @@ class CeilingOCP:
             states,
             str(stats["return_status"]),
             int(stats.get("iter_count", -1)),
+            sigma,
         )
 
-    def _guess(self, x0: Array, u: Array | None) -> Array:
+    def _guess(self, x0: Array, u: Array | None) -> Array:  # (the free design model, also for a forced one)
         """A cold start: the design model simulated from ``x0`` with the controls ``u`` (None: the best passive
         damper, ``omega_1 g U = 1``), the collocation points on the chords."""
         if u is None:
@@ -459,10 +534,11 @@ class CeilingOCP:
         w[self.ix[-1]] = xs_s[-1]
         return w
 
-    def _shifted(self, x0: Array) -> dict[str, Array]:
-        """The previous solution one decision on, rescaled to unit start energy: the fine intervals shifted by one,
-        the last of them from the first coarse one (or the end state, without coarse intervals), the coarse ones
-        kept (0.1 s off in time, within their length)."""
+    def _shifted(self, x0: Array, alpha: float | None = None) -> dict[str, Array]:
+        """The previous solution one decision on, rescaled to unit start energy (or by ``alpha``, the previous
+        scale over this one, for a forced problem): the fine intervals shifted by one, the last of them from the
+        first coarse one (or the end state, without coarse intervals), the coarse ones kept (0.1 s off in time,
+        within their length)."""
         assert self._prev is not None
         w, lam_g, lam_x = (self._prev[k] for k in ("x", "lam_g", "lam_x"))
         nx = self.nx
@@ -478,8 +554,8 @@ class CeilingOCP:
         node = w[end_w + per_w - nx : end_w + per_w]  # the old end of the fine part
         k_next = nf if self.n > nf else nf - 1
         ws[end_w : end_w + per_w] = np.concatenate([[w[self.iu[k_next]]], np.tile(node, len(self.ic[0])), node])
-        e = float(self._E(ws[:nx]))
-        alpha = 1.0 / np.sqrt(max(e, 1e-300))
+        if alpha is None:
+            alpha = 1.0 / np.sqrt(max(float(self._E(ws[:nx])), 1e-300))
         scale = np.full(ws.size, alpha)
         scale[self.iu] = 1.0
         ws *= scale
@@ -496,17 +572,22 @@ def make_ocp(
     degree: int = DEGREE,
     coarse_s: float = COARSE_S,
     measure: str = "total",
+    forecast: str = "zero",
 ) -> CeilingOCP:
     """The OCP of a horizon of ``horizon_s`` s on ``config``'s decisions: the first :data:`FINE_S` s one interval per
     decision, the rest in intervals of ``coarse_s`` s (rounded to whole intervals). ``model``: the design model, or
     None for :func:`~ropesway_gym.control.observer.damper_point_model` of ``config`` with ``n_retained`` modes (None:
-    :data:`N_RETAINED`); given both, ``n_retained`` must be the model's."""
+    :data:`N_RETAINED`); given both, ``n_retained`` must be the model's. ``forecast``: ``"zero"`` (the machine
+    room at rest over the horizon) or ``"exact"`` (its motion a parameter of each solve, :func:`forcing_terms`)."""
     require(is_finite(horizon_s) and horizon_s > 0, "horizon_s", horizon_s, "a finite number > 0 s")
     require(is_finite(coarse_s) and coarse_s > 0, "coarse_s", coarse_s, "a finite number > 0 s")
+    require(forecast in FORECASTS, "forecast", forecast, f"one of {FORECASTS}")
+    modal = modal_form(plant_model(config)) if model is None or forecast == "exact" else None
     if model is None:
-        modal = modal_form(plant_model(config))
+        assert modal is not None
         r = check_n_retained(N_RETAINED if n_retained is None else n_retained, modal.n_modes)
         model = damper_point_model(config, r, modal)
+    forcing = None if modal is None or forecast == "zero" else forcing_terms(modal, model.r)
     h = config.decision_period
     n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
     n_coarse = max(0, round((horizon_s - n_fine * h) / coarse_s))
@@ -520,7 +601,19 @@ def make_ocp(
         degree=degree,
         n_retained=n_retained,
         measure=measure,
+        forcing=forcing,
     )
+
+
+def forcing_terms(modal: ModalForm, n_retained: int) -> tuple[Array, Array, Array]:
+    """The machine room's motion ``f = (f1, f1', f1'')`` in the design model (module docstring, "The wind-aware
+    oracle"): ``G0_r`` (r, 3), the retained modes' forcing (the first ``r`` rows of (M)'s ``G0``); ``p`` (3,), the
+    left-out modes' static deflection at the damper, ``sum_{j > r} beta_j G0_j / lam_j``; ``ubar_d`` (3,), the
+    velocity of the line joining the rope's ends at the damper, ``ubar_t(y_d) = ubar_d' f``
+    (:attr:`~ropesway_gym.physics.statespace.ModalForm.ubar_d`)."""
+    r = check_n_retained(n_retained, modal.n_modes)
+    p = modal.beta[r:] @ (modal.G0[r:] / modal.lam[r:, None])
+    return modal.G0[:r].copy(), np.asarray(p, float), np.asarray(modal.ubar_d, float)
 
 
 # ---------------------------------------------------------------------------------------------- episodes
@@ -549,13 +642,15 @@ def run_episode(
     degree: int = DEGREE,
     coarse_s: float = COARSE_S,
     measure: str | None = None,
+    forecast: str = "zero",
 ) -> Episode:
     """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
     the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
     damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay);
     ``n_retained``: the design model's retained modes; ``degree``, ``coarse_s``: the OCP's collocation degree and
     coarse interval (:func:`make_ocp`); ``measure``: what the objective weighs (:data:`MEASURES`; None: the task's,
-    :data:`DEFAULT_MEASURE`, else ``"total"``)."""
+    :data:`DEFAULT_MEASURE`, else ``"total"``); ``forecast``: what the oracle is told of the machine room's motion
+    over its horizon (:data:`FORECASTS`; ``"exact"``: the episode's own, read from the plant's disturbance)."""
     from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 
     cfg = oracle_config(task.config)
@@ -567,13 +662,13 @@ def run_episode(
     modal = modal_form(core.plant_model)
     model = damper_point_model(cfg, check_n_retained(n_retained, modal.n_modes), modal)
     what = DEFAULT_MEASURE.get(task.name, "total") if measure is None else measure
-    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s, what)
+    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s, what, forecast)
     n = task.steps
     rec = {k: np.full(n, np.nan) for k in ("t", "q1", "sway_mid", "damping")}
     its, ok = np.zeros(n, np.int64), np.zeros(n, bool)
     next_say = PROGRESS_S
     for k in range(n):
-        plan = ocp.solve(design_state(core, modal, model.r))
+        plan = ocp.solve(design_state(core, modal, model.r), forecast=_forecast(ocp, core))
         its[k], ok[k] = plan.iterations, plan.ok
         _, _, terminated, _, info = env.step(np.array([[plan.U[0]]], np.float32))
         for key, v in (("t", info["t"][0]), ("q1", info["q"][0, 0]), ("sway_mid", info["sway_mid"][0])):
@@ -591,6 +686,16 @@ def run_episode(
                 f"{(~ok[j]).sum()} not converged, {time.perf_counter() - t0:.0f} s wall")  # fmt: skip
     env.close()
     return Episode(int(seed), rec["t"], rec["q1"], rec["sway_mid"], rec["damping"], its, ok, time.perf_counter() - t0)
+
+
+def _forecast(ocp: CeilingOCP, core: RopeSwayCore) -> Array | None:
+    """The machine room's motion ``f`` (ocp.n_forecast, 3) at the OCP's forecast times from rope 0's time now, as
+    its plant will see it (None for a problem without forcing)."""
+    if ocp.forcing is None:
+        return None
+    f = core.plant.disturbances(ocp.forecast_times(float(core.plant.t[0]))[None, :])[0]
+    require(f.shape[1] == 3, "disturbance", core.plant.disturbances.disturbances[0], "one moving the machine room only")
+    return np.asarray(f, float)
 
 
 def score(task: Task, ep: Episode) -> float:
@@ -625,11 +730,13 @@ def run_ceiling(
     n_retained: int = N_RETAINED,
     measure: str | None = None,
     store: Path | None = None,
+    forecast: str = "zero",
 ) -> dict[str, Any]:
     """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
     benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
-    (60 s), with ``n_retained`` retained modes in the design model and the objective weighing ``measure`` (None:
-    :data:`DEFAULT_MEASURE`). Returns the task, metric, window, seeds, horizon, retained modes, measure, per episode
+    (60 s), with ``n_retained`` retained modes in the design model, the objective weighing ``measure`` (None:
+    :data:`DEFAULT_MEASURE`) and the machine room's motion over the horizon told as ``forecast``
+    (:data:`FORECASTS`). Returns the task, metric, window, seeds, horizon, retained modes, measure, per episode
     the metric (``values``), the mean damping (N s/m), the solver's mean iterations and unconverged solves, and the
     wall times (s).
 
@@ -644,19 +751,20 @@ def run_ceiling(
     r = check_n_retained(n_retained, plant_model(oracle_config(task.config)).n_modes)
     what = DEFAULT_MEASURE[task_name] if measure is None else measure
     require(what in MEASURES, "measure", measure, f"None or one of {MEASURES}")
+    require(forecast in FORECASTS, "forecast", forecast, f"one of {FORECASTS}")
     seeds = ceiling_seeds(task_name, episodes)
     say(f"{task_name}: {len(seeds)} episode(s) of {task.seconds:g} s, horizon {horizon_s:g} s, {r} retained modes, "
-        f"measure {what}, seeds {seeds}")  # fmt: skip
+        f"measure {what}, forecast {forecast}, seeds {seeds}")  # fmt: skip
     t0 = time.perf_counter()
     done = json.loads(store.read_text()) if store is not None and store.is_file() else {}
     eps = []
     for s in seeds:
-        key = episode_key(task_name, quick, horizon_s, r, what, s)
+        key = episode_key(task_name, quick, horizon_s, r, what, s, forecast)
         if key in done:
             eps.append(done[key])
             say(f"{task_name} seed {s}: {task.metric} = {done[key]['value']:.5g}, read from {store}")
             continue
-        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r, measure=what)
+        ep = run_episode(task, s, horizon_s, OBJECTIVES[task_name], say, r, measure=what, forecast=forecast)
         eps.append({"value": score(task, ep), "mean_damping": float(np.nanmean(ep.damping)),
                     "iterations": float(ep.iterations.mean()), "not_converged": int((~ep.ok).sum()),
                     "wall_s": ep.wall})  # fmt: skip
@@ -671,7 +779,7 @@ def run_ceiling(
     return {
         "task": task_name, "metric": task.metric, "window": list(task.window), "seconds": task.seconds,
         "quick": bool(quick), "horizon_s": float(horizon_s), "n_retained": r, "objective": OBJECTIVES[task_name],
-        "measure": what, "seeds": seeds,
+        "measure": what, "forecast": forecast, "seeds": seeds,
         "values": values, "mean": float(np.mean(values)),
         "mean_damping": [e["mean_damping"] for e in eps],
         "iterations": [e["iterations"] for e in eps],
@@ -680,9 +788,13 @@ def run_ceiling(
     }  # fmt: skip
 
 
-def episode_key(task_name: str, quick: bool, horizon_s: float, n_retained: int, measure: str, seed: int) -> str:
-    """The name of one ceiling episode in :func:`run_ceiling`'s ``store``: everything its value depends on."""
+def episode_key(
+    task_name: str, quick: bool, horizon_s: float, n_retained: int, measure: str, seed: int, forecast: str = "zero"
+) -> str:
+    """The name of one ceiling episode in :func:`run_ceiling`'s ``store``: everything its value depends on (the
+    zero forecast's episodes keep the names they had before there was a choice)."""
     setting = f"quick={bool(quick)} horizon={float(horizon_s):g} r={int(n_retained)} measure={measure}"
+    setting += "" if forecast == "zero" else f" forecast={forecast}"
     return f"{task_name} {setting} seed={int(seed)}"
 
 
@@ -743,20 +855,22 @@ def markdown(
         "model (S1)-(S3) of `control/observer.py`: `r` retained modes and the damper point with the static "
         "correction), "
         "re-solved every 0.1-s decision from the plant's TRUE state, applied to the full converged plant without "
-        "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`). Under wind the future machine-"
-        "room motion is NOT known to the oracle (zero forecast over the horizon): that row is the ceiling of causal "
-        "semi-active control with a perfect state, not a strict upper bound. The noise-free `decay_1m` is "
-        "deterministic: one episode is its value.",
+        "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`). `forecast`: what the oracle "
+        "is told of the machine room's motion over its horizon: `zero` (nothing: the ceiling of causal semi-active "
+        "control with a perfect state, not a strict upper bound under wind) or `exact` (the episode's own future "
+        "motion: the wind-aware oracle, a bound on what any damper law could do on that episode, up to IPOPT's local "
+        "optimum and the design model). The noise-free `decay_1m` is deterministic: one episode is its value.",
         "",
-        "| task | metric | objective weighs | horizon (s) | retained modes r | episodes | value per episode | mean | "
-        "mean U (kN s/m) | wall (s) | IPOPT iterations/solve | unconverged solves |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| task | metric | objective weighs | forecast | horizon (s) | retained modes r | episodes | value per episode "
+        "| mean | mean U (kN s/m) | wall (s) | IPOPT iterations/solve | unconverged solves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         vals = ", ".join(f"{v:.5g}" for v in r["values"])
         lines.append(
             f"| {r['task']}{' (quick)' if r['quick'] else ''} | {r['metric']} over {r['window'][0]:g}-"
-            f"{r['window'][1]:g} s | {MEASURE_LABEL[r.get('measure', 'total')]} | {r['horizon_s']:g} |"
+            f"{r['window'][1]:g} s | {MEASURE_LABEL[r.get('measure', 'total')]} | {r.get('forecast', 'zero')} |"
+            f" {r['horizon_s']:g} |"
             f" {r.get('n_retained', N_RETAINED)} |"
             f" {len(r['seeds'])} (seeds {r['seeds'][0]}-{r['seeds'][-1]})"
             f" | {vals} | {r['mean']:.5g} | {np.mean(r['mean_damping']) / 1e3:.1f} | {r['wall_total_s']:.0f} | "
@@ -766,7 +880,8 @@ def markdown(
     flag = "" if modes == [N_RETAINED] else " --modes " + "/".join(map(str, modes))
     runs = "; ".join(
         f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}{flag}"
-        f"{' --quick' if r['quick'] else ''} --out baselines/results`"
+        + ("" if r.get("forecast", "zero") == "zero" else f" --forecast {r['forecast']}")
+        + f"{' --quick' if r['quick'] else ''} --out baselines/results`"
         for r in results
     )
     lines += ["", f"Reproduce: {runs} (needs `casadi`; a cut-off run resumes from `{EPISODES_FILE}`)."]
@@ -859,7 +974,8 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
         )
     )
     extra = " of the room above passive |" if decay else ""
-    lines = ["", f"## {name}: every row as a fraction of the ceiling", "", head, "",
+    told = "" if res.get("forecast", "zero") == "zero" else f" (the ceiling told the {res['forecast']} forecast)"
+    lines = ["", f"## {name}: every row as a fraction of the ceiling{told}", "", head, "",
              f"| row | {res['metric']} | of the ceiling |{extra} mean U (kN s/m) |",
              "|---|---|---|" + ("---|" if decay else "") + "---|"]  # fmt: skip
     for label, x, damping, note in rows:
@@ -872,9 +988,15 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
 
 
 def merged(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """``old`` results with those of the tasks in ``new`` replaced by ``new``'s, in :data:`OBJECTIVES`' order."""
-    by_task = {r["task"]: r for r in old} | {r["task"]: r for r in new}
-    return [by_task[t] for t in OBJECTIVES if t in by_task]
+    """``old`` results with those of the (task, forecast) pairs in ``new`` replaced by ``new``'s, in
+    :data:`OBJECTIVES`' then :data:`FORECASTS`' order (an impairments result, which has no forecast, counts as
+    ``"zero"``)."""
+
+    def key(r: dict[str, Any]) -> tuple[str, str]:
+        return r["task"], r.get("forecast", "zero")
+
+    by_key = {key(r): r for r in old} | {key(r): r for r in new}
+    return [by_key[(t, f)] for t in OBJECTIVES for f in FORECASTS if (t, f) in by_key]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -896,6 +1018,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         + ", ".join(f"{k} {v}" for k, v in DEFAULT_MEASURE.items())
         + ")",
     )
+    ap.add_argument("--forecast", choices=FORECASTS, default="zero",
+                    help="what the oracle is told of the machine room's motion over its horizon: zero (nothing, "
+                         "the default) or exact (the episode's own: the wind-aware oracle)")  # fmt: skip
     ap.add_argument("--quick", action="store_true", help="the benchmark's 60-s tasks (a smoke run)")
     ap.add_argument("--out", type=Path, default=None, help="folder for ceiling.json and ceiling.md")
     ap.add_argument(
@@ -935,7 +1060,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     require(not args.report_only or args.out is not None, "--report-only", True, "an --out folder with a ceiling.json")
     results = [] if args.impairments_only or args.report_only else [
         run_ceiling(t, args.episodes, args.horizon, args.quick, say, args.modes, args.measure,
-                    None if args.out is None else args.out / EPISODES_FILE)
+                    None if args.out is None else args.out / EPISODES_FILE, args.forecast)
         for t in args.tasks
     ]  # fmt: skip
     impaired = []

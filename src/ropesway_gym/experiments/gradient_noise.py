@@ -115,7 +115,9 @@ def measure(
     _, callback = model._setup_learn(10**12, None, reset_num_timesteps=True, progress_bar=False)
     callback.on_training_start(locals(), globals())
     params = [*model.policy.mlp_extractor.policy_net.parameters(), *model.policy.action_net.parameters()]
-    grads, ev, t0 = [], [], time.perf_counter()
+    grads: list[Any] = []
+    ev: list[float] = []
+    t0 = time.perf_counter()
     for k in range(batches):
         for _ in range(gap + 1):  # ``gap`` rollouts between two measured ones, so that they are not of one stretch
             model.collect_rollouts(env, callback, model.rollout_buffer, model.n_steps)
@@ -137,7 +139,8 @@ def measure(
             ref_env.training = False
         ref_buf = RolloutBuffer(length, model.observation_space, model.action_space, device="cpu", gamma=model.gamma,
                                 gae_lambda=1.0, n_envs=reference_envs)  # fmt: skip
-        ref, ref_ev = [], []
+        ref: list[Any] = []
+        ref_ev: list[float] = []
         for k in range(reference):  # whole episodes from their reset: the env truncates them at ``length``
             model._last_obs = ref_env.reset()  # type: ignore[assignment]
             model._last_episode_starts = np.ones(reference_envs, bool)
