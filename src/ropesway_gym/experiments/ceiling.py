@@ -97,12 +97,11 @@ the quick run: 0.00471 (first mode) against 0.00448 (E) and 0.00447 (the retaine
 The decay's default is therefore ``"first"``. On ``wind_1200s``'s first test episode the first mode's measure sways
 2.738 m, the whole energy 2.681 m (the law 3.235 m on that episode): the wind keeps ``"total"``.
 
-On the wind the oracle is no ceiling (Dec 2026, ``--tasks wind_1200s --episodes 10``, 4,935 s of wall time): on the
-ten test episodes it sways 3.601 m, the law 3.660 m, better on five episodes and worse on five, and two learned
-runs sway less than it. With a zero forecast each plan is the best free decay from the state read, not the best
-response to the buffeting to come; the first episode alone (2.60 against the law's 3.24 m) overstated its margin
-twelvefold (20% against 1.6%). A wind-aware oracle (the machine room's future motion in the OCP) is what
-would bound the wind.
+On the wind the zero-forecast oracle is no ceiling (Dec 2026, ``--tasks wind_1200s --episodes 10``, 4,935 s of
+wall time): on the ten test episodes it sways 3.601 m, the law 3.660 m, better on five episodes and worse on five,
+and two learned runs sway less than it. With a zero forecast each plan is the best free decay from the state read,
+not the best response to the buffeting to come; the first episode alone (2.60 against the law's 3.24 m) overstated
+its margin twelvefold (20% against 1.6%). The wind-aware oracle (below) does better, by 2%.
 
 The wind-aware oracle (``forecast="exact"``, ``--forecast exact``)
 -------------------------------------------------------------------
@@ -120,6 +119,17 @@ stroke velocity ``w_d' + ubar_d' f``; :func:`forcing_terms`). The forecast enter
 every collocation point; the problem is homogeneous in the state and ``f`` together, so both are divided by one
 scale (:meth:`CeilingOCP.scaled`). ``tests/test_ceiling.py`` checks that the forced model predicts the plant's first
 mode 10 s ahead at a constant damping to 1% (0.1% measured) where the zero forecast misses it by 8.6%.
+
+Measured (Dec 2026, ``--tasks wind_1200s --episodes 10 --forecast exact``, 4,933 s of wall time on a shared
+machine): 3.530 m steady RMS on the ten test episodes, against the zero forecast's 3.601 m and the law's 3.660 m;
+better than the zero forecast on nine episodes, than the law on six (worse on four: 4.93 against 3.87 m on the
+ninth, where the law leads most). No learned run sways less (the best, 3.552 m, is 0.99 of its reduction). So
+knowing the wind to come is worth 2% to a 10-s plan, and a longer plan does not add to it: with a 30-s horizon
+(``run_episode(task, seed, 30.0, forecast="exact")``, about 5 times the wall time) the first episode sways 2.700 m
+(10 s: 2.614 m) and the ninth 4.962 m (10 s, zero forecast: 4.970 m). The objective's measure matters more: on the
+ninth episode, weighing the first mode's energy (``measure="first"``) gives 4.197 m against the whole energy's
+4.926 m, still above the law's 3.868 m. What holds the oracle back on the wind is its design model and objective,
+not its information; it is the strongest reference measured there, not a proven bound.
 
 What perfect information is worth to the law (:func:`impairments`, ``--impairments``): the clipped
 negative-stiffness law is NOT better on the oracle's device. On ``decay_1m`` it scores 0.00693 with the nominal
