@@ -261,8 +261,12 @@ def test_a_cut_off_run_resumes_from_its_finished_episodes(tmp_path, monkeypatch)
     both = ceiling.merged([first], [told])
     assert [r.get("forecast", "zero") for r in both] == ["zero", "exact"]
     assert ceiling.merged(both, [again])[0] is again and ceiling.merged(both, [again])[1] is told
+    first = {**told, "measure": "first"}  # another measure is another row, after the total energy's
+    assert ceiling.merged(both, [first]) == [both[0], told, first]
+    assert "--forecast exact --measure first --quick" in ceiling.markdown([first])
     md = ceiling.markdown(both)
     assert "--forecast exact --quick" in md and md.count("| wind_1200s (quick) |") == 2
+    assert "--measure" not in md  # the task's own measure is not repeated
 
 
 def test_the_exact_forecast_predicts_the_forced_plant():

@@ -891,6 +891,11 @@ def markdown(
     runs = "; ".join(
         f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}{flag}"
         + ("" if r.get("forecast", "zero") == "zero" else f" --forecast {r['forecast']}")
+        + (
+            ""
+            if r.get("measure", DEFAULT_MEASURE.get(r["task"])) == DEFAULT_MEASURE.get(r["task"])
+            else f" --measure {r['measure']}"
+        )
         + f"{' --quick' if r['quick'] else ''} --out baselines/results`"
         for r in results
     )
@@ -985,6 +990,9 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     )
     extra = " of the room above passive |" if decay else ""
     told = "" if res.get("forecast", "zero") == "zero" else f" (the ceiling told the {res['forecast']} forecast)"
+    measure = res.get("measure", DEFAULT_MEASURE.get(name, "total"))  # a result of before the measures: the default
+    if measure != DEFAULT_MEASURE.get(name):
+        told += f" (its objective weighing the {MEASURE_LABEL[measure]})"
     lines = ["", f"## {name}: every row as a fraction of the ceiling{told}", "", head, "",
              f"| row | {res['metric']} | of the ceiling |{extra} mean U (kN s/m) |",
              "|---|---|---|" + ("---|" if decay else "") + "---|"]  # fmt: skip
@@ -998,15 +1006,15 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
 
 
 def merged(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """``old`` results with those of the (task, forecast) pairs in ``new`` replaced by ``new``'s, in
-    :data:`OBJECTIVES`' then :data:`FORECASTS`' order (an impairments result, which has no forecast, counts as
-    ``"zero"``)."""
+    """``old`` results with those of the same task, forecast and measure in ``new`` replaced by ``new``'s, in
+    :data:`OBJECTIVES`', :data:`FORECASTS`' then :data:`MEASURES`' order (an impairments result, which has neither,
+    counts as ``"zero"`` and ``"total"``)."""
 
-    def key(r: dict[str, Any]) -> tuple[str, str]:
-        return r["task"], r.get("forecast", "zero")
+    def key(r: dict[str, Any]) -> tuple[str, str, str]:
+        return r["task"], r.get("forecast", "zero"), r.get("measure", "total")
 
     by_key = {key(r): r for r in old} | {key(r): r for r in new}
-    return [by_key[(t, f)] for t in OBJECTIVES for f in FORECASTS if (t, f) in by_key]
+    return [by_key[k] for k in ((t, f, m) for t in OBJECTIVES for f in FORECASTS for m in MEASURES) if k in by_key]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
