@@ -45,9 +45,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+import ropesway_gym.control.kalman as kalman
 from ropesway_gym._checks import is_finite, is_int, require
 from ropesway_gym.config import EnvConfig, plant_model
-from ropesway_gym.control import kalman
 from ropesway_gym.devices.actuator import BatchActuator
 from ropesway_gym.physics.statespace import ModalForm, modal_form
 
