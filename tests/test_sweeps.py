@@ -180,6 +180,15 @@ def test_every_search_space_gives_settings_train_py_takes(algo: str) -> None:
         check_algo_kwargs(ALGOS[algo], algo_kwargs(full))
         seen.append(hp)
         study.tell(trial, 0.0)
+        # every parameter the sampler drew reaches the run (a drawn value that is dropped is a dimension of the
+        # search with no effect: RecurrentPPO's space drew PPO's rollout shape until Dec 2026)
+        reaches = {
+            "rollout": ("n_envs", "n_steps"),
+            "rnn_steps": ("n_steps",),
+            "gradient_steps_per_step": ("gradient_steps",),
+        }
+        for name in trial.params:
+            assert all(k in hp for k in reaches.get(name, (name,))), (algo, name, hp)
     if algo == "ppo":
         assert {(h["n_envs"], h["n_steps"]) for h in seen} == set(trials.ROLLOUTS.values())
         assert any(h["gae_lambda"] == 1.0 for h in seen) and min(h["log_std_init"] for h in seen) < -2.0

@@ -345,9 +345,12 @@ def ppo_space(t: Trial) -> dict[str, Any]:
     """PPO: the rollout shape (:data:`ROLLOUTS`), discount up to a horizon longer than any episode, ``gae_lambda``
     up to 1 (no bootstrapping inside a rollout), exploration std from 0.05 to 0.6 of the normalised action."""
     n_envs, n_steps = ROLLOUTS[t.suggest_categorical("rollout", list(ROLLOUTS))]
+    return {"n_envs": n_envs, "n_steps": n_steps, **_policy_gradient_space(t)}
+
+
+def _policy_gradient_space(t: Trial) -> dict[str, Any]:
+    """What PPO and RecurrentPPO search alike: everything but the rollout's shape."""
     return {
-        "n_envs": n_envs,
-        "n_steps": n_steps,
         "learning_rate": f"lin_{t.suggest_float('learning_rate', 1e-5, 1e-3, log=True):.3g}",
         "batch_size": t.suggest_categorical("batch_size", [512, 2048, 4096]),
         "n_epochs": t.suggest_categorical("n_epochs", [5, 10, 20]),
@@ -360,9 +363,10 @@ def ppo_space(t: Trial) -> dict[str, Any]:
 
 
 def recurrent_ppo_space(t: Trial) -> dict[str, Any]:
-    """RecurrentPPO: its own rollout lengths (the LSTM's sequences) on the set-up's ``n_envs``, the rest as PPO's."""
-    hp = {k: v for k, v in ppo_space(t).items() if k not in ("n_envs", "n_steps")}
-    return {**hp, "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
+    """RecurrentPPO: its own rollout lengths (the LSTM's sequences) on the set-up's ``n_envs`` and the LSTM's width,
+    the rest as PPO's. No ``rollout`` parameter: until Dec 2026 this space drew PPO's too and dropped its value,
+    a dimension of the search with no effect on the run."""
+    return {**_policy_gradient_space(t), "n_steps": t.suggest_categorical("rnn_steps", [64, 128, 256]),
             "lstm_hidden_size": t.suggest_categorical("lstm_hidden_size", [32, 64, 128])}  # fmt: skip
 
 
