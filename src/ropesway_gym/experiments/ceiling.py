@@ -989,10 +989,11 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
         )
     )
     extra = " of the room above passive |" if decay else ""
-    told = "" if res.get("forecast", "zero") == "zero" else f" (the ceiling told the {res['forecast']} forecast)"
     measure = res.get("measure", DEFAULT_MEASURE.get(name, "total"))  # a result of before the measures: the default
-    if measure != DEFAULT_MEASURE.get(name):
-        told += f" (its objective weighing the {MEASURE_LABEL[measure]})"
+    said = ([] if res.get("forecast", "zero") == "zero" else [f"told the {res['forecast']} forecast"]) + (
+        [] if measure == DEFAULT_MEASURE.get(name) else [f"weighing the {MEASURE_LABEL[measure]}"]
+    )
+    told = f" (the ceiling {', '.join(said)})" if said else ""
     lines = ["", f"## {name}: every row as a fraction of the ceiling{told}", "", head, "",
              f"| row | {res['metric']} | of the ceiling |{extra} mean U (kN s/m) |",
              "|---|---|---|" + ("---|" if decay else "") + "---|"]  # fmt: skip
