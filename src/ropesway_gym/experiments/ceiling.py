@@ -95,7 +95,9 @@ and asks for what the task scores: the same oracle then reaches 0.00724 on the f
 kN s/m, 1125 s wall on a loaded machine), 1.045 times the law's 0.00693 and 4.1 times the best passive damper. On
 the quick run: 0.00471 (first mode) against 0.00448 (E) and 0.00447 (the retained modes' energy without the spring).
 The decay's default is therefore ``"first"``. On ``wind_1200s``'s first test episode the first mode's measure sways
-2.738 m, the whole energy 2.681 m (the law 3.235 m on that episode): the wind keeps ``"total"``.
+2.738 m, the whole energy 2.681 m (the law 3.235 m on that episode): the wind keeps ``"total"`` by default. That
+was one episode: over ten, with the exact forecast, the first mode's measure sways 7% less than the whole energy
+(below, "The wind-aware oracle"); with the zero forecast only the first episode has been run with it.
 
 On the wind the zero-forecast oracle is no ceiling (Dec 2026, ``--tasks wind_1200s --episodes 10``, 4,935 s of
 wall time): on the ten test episodes it sways 3.601 m, the law 3.660 m, better on five episodes and worse on five,
@@ -126,10 +128,16 @@ better than the zero forecast on nine episodes, than the law on six (worse on fo
 ninth, where the law leads most). No learned run sways less (the best, 3.552 m, is 0.99 of its reduction). So
 knowing the wind to come is worth 2% to a 10-s plan, and a longer plan does not add to it: with a 30-s horizon
 (``run_episode(task, seed, 30.0, forecast="exact")``, about 5 times the wall time) the first episode sways 2.700 m
-(10 s: 2.614 m) and the ninth 4.962 m (10 s, zero forecast: 4.970 m). The objective's measure matters more: on the
-ninth episode, weighing the first mode's energy (``measure="first"``) gives 4.197 m against the whole energy's
-4.926 m, still above the law's 3.868 m. What holds the oracle back on the wind is its design model and objective,
-not its information; it is the strongest reference measured there, not a proven bound.
+(10 s: 2.614 m) and the ninth 4.962 m (10 s, zero forecast: 4.970 m). The objective's measure matters more.
+Weighing the first mode's energy (``measure="first"``, ``--forecast exact --measure first``, Dec 2026, 10 episodes,
+about 250 s of wall time each with a training run beside it) the wind-aware oracle sways **3.275 m**: 42.8% below the
+best passive damper's 5.721 m, against the whole energy's 3.530 m (38.3%) and the law's 3.660 m (36.0%); better
+than the whole energy on eight episodes and than the law on seven. The law still leads on three (the seventh 3.52
+against 3.62 m, the ninth 3.87 against 4.20 m, the tenth 1.039 against 1.047 m), so it is no proven bound either;
+it is the wind's ceiling of record, the strongest reference measured there (mean ``U`` 928 kN s/m, 13 of 120,000
+solves unconverged). The whole energy credits the release of the locked segment's spring, which on the plant goes
+into the local modes near the damper (as on the decay, "The measure"); the sway the task scores is the first
+mode's. What held the oracle back on the wind was its objective, not its information or its horizon.
 
 What perfect information is worth to the law (:func:`impairments`, ``--impairments``): the clipped
 negative-stiffness law is NOT better on the oracle's device. On ``decay_1m`` it scores 0.00693 with the nominal
