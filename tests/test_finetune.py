@@ -88,7 +88,7 @@ def test_init_from_refuses_what_does_not_fit(tmp_path: Path, clone: Path) -> Non
 def test_the_clone_setups_start_from_their_clone_and_train_ppo_only(tmp_path: Path) -> None:
     """The study's ``decay_clone*`` runs start from ``INIT_FROM``'s clone (a resumed run from its checkpoint), on
     their variant's observation; the other algorithms have no run there."""
-    from ropesway_gym.experiments import study
+    from ropesway_gym.experiments import study, study_runs
 
     for setup, clone_dir in study.INIT_FROM.items():
         argv = study.train_argv(setup, "ppo", 0, 1000, tmp_path / setup, "s0", {})
@@ -105,6 +105,13 @@ def test_the_clone_setups_start_from_their_clone_and_train_ppo_only(tmp_path: Pa
     hp = study.BUDGETS["wind_clone_long"]["ppo"][1]
     assert hp["n_steps"] == study.train_env_kwargs("wind_clone_long")["max_episode_steps"] and hp["gae_lambda"] == 1
     assert "wind_clone_long" in study.NOT_SHIPPED and "wind_clone_long" not in study.DECAY_SETUPS
+    # the wind search's recipe: the same episodes, tests and clone, shipped to wind_estimate's folder
+    final = "wind_clone_final"
+    assert study.train_env_kwargs(final) == study.train_env_kwargs("wind_estimate")
+    assert study.TASK_SETUPS[final] == study.TASK_SETUPS["wind_estimate"]
+    assert study.TASK_TESTS[final] == study.TASK_TESTS["wind_estimate"]
+    assert study.INIT_FROM[final] == study.INIT_FROM["wind_clone_long"]
+    assert final not in study.NOT_SHIPPED and study_runs.SHIP_AS[final] == study_runs.SHIP_AS["wind_estimate"]
     assert "--init-from" not in study.train_argv("decay_estimate", "ppo", 0, 1000, tmp_path / "other", "s0", {})
 
 

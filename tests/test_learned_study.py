@@ -297,7 +297,8 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study.test_tasks("decay_long") == study.test_tasks("decay_estimate")
     long = {**study.TRAIN_ON["decay_residual"], "max_episode_steps": 6000}
     assert study.TRAIN_ON["decay_residual_long"] == long
-    same = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in study.DECAY_SETUPS[1:]}}
+    same = {"wind_estimate": "wind", "wind_clone_long": "wind", "wind_clone_final": "wind",
+            **{p: "decay_1m" for p in study.DECAY_SETUPS[1:]}}  # fmt: skip
     assert study_runs.SAME_REFERENCES == same
 
 

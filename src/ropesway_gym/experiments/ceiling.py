@@ -939,7 +939,7 @@ def markdown(
 
 #: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
 RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search", "decay_clone_final"),
-           "wind_1200s": ("wind_clone_long",)}  # fmt: skip
+           "wind_1200s": ("wind_clone_long", "wind_clone_final")}  # fmt: skip
 
 
 def fractions(results: Sequence[dict[str, Any]], board: dict[str, Any], records: Path | None = None) -> list[str]:

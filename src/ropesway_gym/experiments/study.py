@@ -100,7 +100,7 @@ SETUPS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
-    "decay_clone_search", "decay_clone_final",
+    "decay_clone_search", "decay_clone_final", "wind_clone_final",
 )  # fmt: skip
 #: The set-ups scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_SETUP_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
@@ -109,6 +109,8 @@ DECAY_SETUPS = (
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "decay_clone_search",
     "decay_clone_final",
 )  # fmt: skip
+#: The set-ups scored on the wind tasks ``wind_1200s`` and ``wind_lowcp_1200s`` (the first is the one of record).
+WIND_SETUPS = ("wind", "wind_estimate", "wind_clone_long", "wind_clone_final")
 #: Set-ups scored by RMS sway on held-out scenarios (the others are tasks of ``ropesway_gym.evaluation.tasks``), and
 #: the env
 #: kwargs their test episodes add to the scenario.
@@ -120,8 +122,7 @@ SCENARIO_SETUPS: dict[str, dict[str, Any]] = {
 #: is the one
 #: the runs' env kwargs start from. ``wind``: the converged rope, ``c_p = 0`` and low, in 1200 s of wind sway.
 TASK_SETUPS: dict[str, tuple[str, ...]] = {
-    "wind": ("wind_1200s", "wind_lowcp_1200s"), "wind_estimate": ("wind_1200s", "wind_lowcp_1200s"),
-    "wind_clone_long": ("wind_1200s", "wind_lowcp_1200s"), **{p: ("decay_1m",) for p in DECAY_SETUPS},
+    **{p: ("wind_1200s", "wind_lowcp_1200s") for p in WIND_SETUPS}, **{p: ("decay_1m",) for p in DECAY_SETUPS},
 }  # fmt: skip
 #: What a task set-up's runs see besides the task (their training and test episodes alike): ``wind_estimate``
 #: observes the observer laws' Kalman estimates too (``EnvConfig(estimate=True)``, ``ropesway_gym.control.observer``).
@@ -139,6 +140,7 @@ TASK_SETUP_KWARGS: dict[str, dict[str, Any]] = {
     "wind_clone_long": {"estimate": True},
     "decay_clone_search": {"estimate": True},
     "decay_clone_final": {"estimate": True},
+    "wind_clone_final": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -239,12 +241,22 @@ BUDGETS["wind_clone_long"] = {
     "ppo": (2_880_000, {**FINE, "actor_hold": 384_000, "n_envs": 64, "n_steps": 3000, "gae_lambda": 1.0,
                         "gamma": 0.9999, "batch_size": 4096}),
 }  # fmt: skip
+#: ``wind_clone_final``: ``wind_clone_long``'s episodes, clone and budget with the best trial (30) of the finished
+#: task-objective search ``search_ppo_wind_clone_long_task`` (40 trials; ``ropesway sweep status``, issue 30, item 3):
+#: rollouts of 32 envs x 6000 decisions (two 300-s episodes each), GAE ``lambda = 0.95`` under a horizon longer
+#: than the episode (``gamma = 0.9999``), 5 epochs, clip 0.3, a learning rate of 4.36e-4. That trial swayed 3.133 m on
+#: ``wind_1200s``'s three validation seeds (the clone: 3.277 m; one run).
+BUDGETS["wind_clone_final"] = {
+    "ppo": (2_880_000, {**FINE, "actor_hold": 384_000, "n_envs": 32, "n_steps": 6000, "gae_lambda": 0.95,
+                        "gamma": 0.9999, "batch_size": 4096, "learning_rate": "lin_0.000436", "n_epochs": 5,
+                        "clip_range": 0.3, "ent_coef": 0.0007781889059490084, "log_std_init": -2.4490142347731556}),
+}  # fmt: skip
 #: The clone each ``decay_clone*`` (and ``wind_clone*``) set-up's runs start from (``train.py --init-from``), under
 #: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
              "decay_clone_amplitude": "runs/clone/amplitude", "decay_clone_long": "runs/clone/raw",
              "wind_clone_long": "runs/clone/wind", "decay_clone_search": "runs/clone/raw",
-             "decay_clone_final": "runs/clone/raw"}  # fmt: skip
+             "decay_clone_final": "runs/clone/raw", "wind_clone_final": "runs/clone/wind"}  # fmt: skip
 #: What a set-up's runs train on (env kwargs, over the task's own for a task). A task: random free decays of its
 #: rope (the ``free_random`` initial sway, 0-1.5 m at mid-rope in any phase; the task starts at 1.6 m), 200-s
 #: episodes, rewarded by the
@@ -309,7 +321,8 @@ SETUP_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": 
                 "building_converged": "building_converged", "building_variants": "building_variants",
                 "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
                 "decay_estimate": "decay_estimate", "decay_long": "decay_long",
-                "decay_clone_search": "decay_long", "decay_clone_final": "decay_long"}  # fmt: skip
+                "decay_clone_search": "decay_long", "decay_clone_final": "decay_long",
+                "wind_clone_final": "wind_estimate"}  # fmt: skip
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -406,8 +419,7 @@ def train_one(runs: Path, setup: str, algo: str, seed: int, scale: float) -> tup
 #: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
 DECAY_TEST = (1_000_000, 10)
 #: Per task set-up: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
-TASK_TESTS = {"wind": (1_900_000, 10), "wind_estimate": (1_900_000, 10), "wind_clone_long": (1_900_000, 10),
-              **{p: DECAY_TEST for p in DECAY_SETUPS}}  # fmt: skip
+TASK_TESTS = {**{p: (1_900_000, 10) for p in WIND_SETUPS}, **{p: DECAY_TEST for p in DECAY_SETUPS}}
 #: The ``paper`` set-up's held-out suite (that of the retired 200-s baselines/benchmark.py): scenario -> (first seed,
 #: episodes).
 PAPER_TESTS = {"free_random": (1_200_000, 20), "disturbed_random": (1_300_000, 20), "disturbed_ood": (1_400_000, 20)}
@@ -440,11 +452,13 @@ EVAL_VERSION = 1
 #: law's switch, and one float32 ulp of the observation moves an episode's return by ~8e-4 (measured, PPO s0 of
 #: ``decay_residual``), past what ``tests/test_agents.py`` can check a recording against (a spread below
 #: ``MAX_RTOL / SAFETY`` = 1e-4).
-#: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipes of record,
-#: ``decay_clone_search`` and ``decay_clone_final`` (the search's best settings at 19 and at 40 trials), which
-#: compete for ``RopeSway-DecayLong-v0_1``, the family they train on.
+#: The clone set-ups were steps of the diagnosis (issue 30) and are not shipped, but for the recipes of record:
+#: ``decay_clone_search`` and ``decay_clone_final`` (the decay search's best settings at 19 and at 40 trials), which
+#: compete for ``RopeSway-DecayLong-v0_1``, the family they train on, and ``wind_clone_final`` (the wind search's),
+#: which competes with ``wind_estimate``'s runs for ``RopeSway-WindEstimate-v0_1``.
+RECIPES_OF_RECORD = ("decay_clone_search", "decay_clone_final", "wind_clone_final")
 NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma",
-               *(s for s in INIT_FROM if s not in ("decay_clone_search", "decay_clone_final")))  # fmt: skip
+               *(s for s in INIT_FROM if s not in RECIPES_OF_RECORD))  # fmt: skip
 
 
 def test_tasks(setup: str) -> dict[str, tuple[EnvConfig, int | None, list[int]]]:

@@ -141,9 +141,7 @@ def analyse(
 # ------------------------------------------------------------------------------------------- report
 #: Per set-up: what its test tasks are scored by, and the format of a value.
 METRIC = {p: ("zeta_eq", "{:.5f}") for p in DECAY_SETUPS}
-METRIC |= {
-    p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in ("wind", "wind_estimate", "wind_clone_long")
-}
+METRIC |= {p: ("RMS mid-rope sway over the last third (m)", "{:.3f}") for p in study.WIND_SETUPS}
 METRIC |= {p: ("RMS mid-rope sway (m)", "{:.3f}") for p in SCENARIO_SETUPS}
 
 
@@ -401,6 +399,7 @@ TITLE = {
     "wind_estimate": "as wind, the agents observing the observer laws' Kalman estimates too",
     "wind_clone_long": "as wind_estimate, PPO from the clone of negative stiffness, whole 300-s episodes, "
     "discount 0.9999",
+    "wind_clone_final": "as wind_clone_long, with the finished wind search's best trial's hyperparameters (trial 30)",
 }
 
 

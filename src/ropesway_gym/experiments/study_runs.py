@@ -40,6 +40,7 @@ from ropesway_gym.experiments.study import (
     SWEEP,
     TASK_SETUPS,
     VALIDATION,
+    WIND_SETUPS,
     budget,
     has_budget,
     run_dir,
@@ -186,7 +187,7 @@ def reference_policies(setup: str, config: EnvConfig, c_passive: float) -> dict[
 #: Set-ups whose references are another's: ``wind_estimate``'s episodes are ``wind``'s, the observation with the
 #: estimates in front changing no trajectory (``tests/test_estimate.py``), and the shipped agents among the
 #: references read the observation without them.
-SAME_REFERENCES = {"wind_estimate": "wind", "wind_clone_long": "wind", **{p: "decay_1m" for p in DECAY_SETUPS[1:]}}
+SAME_REFERENCES = {**{p: "wind" for p in WIND_SETUPS[1:]}, **{p: "decay_1m" for p in DECAY_SETUPS[1:]}}
 
 
 def passive_name(c: float) -> str:
