@@ -5,10 +5,13 @@ The recorded numbers were measured on one machine. Another CPU computes the same
 floating-point orders (torch's float32 kernels, numba compiled for the host CPU), and a 2000-step closed loop
 through a network amplifies last-bit differences. So the tolerance is not a fixed number: the test measures, on
 the machine it runs on, how far the return and the RMS sway move when every observation is perturbed by one
-float32 ulp (``ship.sensitivity``; 3 random perturbation draws per seed), and allows ``SAFETY`` times that. Measured
+float32 ulp (``ship.sensitivity``; 3 random perturbation draws per seed; the return's change relative to the sum of
+the rewards' magnitudes, as a return can be near zero), and allows ``SAFETY`` times that. Measured
 on the development machine (AMD EPYC): relative spread up to 1.0e-6 (SAC, seed 20000), 2.9e-8 (PPO), 1.2e-9 (PPO
 on the converged plant), 2.1e-5 (the PPO of ``RopeSway-DecayLong-v0``: 6000 decisions through the observer and a
-policy that switches the damper as the clipped law does); a 2-core Intel Xeon differed from the recorded returns by
+policy that switches the damper as the clipped law does; measured against its return, before Dec 2026), 3.8e-6 (the
+PPO of ``RopeSway-WindEstimate-v0``, seed 20000, whose return of -27.8 is 1/76 of its rewards' magnitudes: 2.9e-4
+against the return); a 2-core Intel Xeon differed from the recorded returns by
 3.0e-7 (SAC) and 6.6e-9 (PPO), within one such spread. A perturbation this small moves nothing a policy change would
 not move by far more (five seeds of one recipe differ by 1e-2 in return), and ``MAX_RTOL`` (a spread of at most
 1e-4) keeps the test from ever becoming vacuous.
@@ -56,10 +59,13 @@ def test_shipped_agent_reproduces_its_recorded_evaluation(agent_dir: Path) -> No
     again = ship.evaluate(agent_dir, seeds)
     for k, seed in enumerate(seeds):
         spread = ship.sensitivity(agent_dir, seed, n=3)
+        # the return's spread is relative to the rewards' magnitudes (a return can be near zero), the sway's to it
+        scale = {"returns": spread["reward_scale"][0], "rms_sway": abs(recorded["rms_sway"][k])}
         for key in ("returns", "rms_sway"):
             rtol = SAFETY * max(max(map(abs, spread[key])), 1e-13)
             assert rtol < MAX_RTOL, f"{key} of seed {seed}: 1-ulp spread {rtol / SAFETY:.2g} is too large to check"
-            np.testing.assert_allclose(again[key][k], recorded[key][k], rtol=rtol, err_msg=f"{key}, seed {seed}")
+            np.testing.assert_allclose(again[key][k], recorded[key][k], rtol=0, atol=rtol * scale[key],
+                                       err_msg=f"{key}, seed {seed}")  # fmt: skip
 
 
 def test_sensitivity_measures_a_perturbation(tmp_path: Path) -> None:

@@ -85,8 +85,9 @@ def test_zoo_enjoy_runs_the_shipped_ppo_with_its_normalisation(tmp_path: Path) -
     assert f"Loading {agent_dir / SHIPPED_ENV}.zip" in out and "Loading running average" in out, out
     printed = [float(x) for x in re.findall(r"^Episode Reward: (-?\d+\.\d\d)$", out, re.M)]
     assert len(printed) == 1, out  # exactly one episode of n steps
-    closed_loop = SAFETY * max(max(map(abs, ship.sensitivity(agent_dir, seed, n=3)["returns"])), 1e-13)
-    tol = 0.005 + (n + 1) * U32 * abs(expected) + closed_loop * abs(expected)
+    spread = ship.sensitivity(agent_dir, seed, n=3)
+    closed_loop = SAFETY * max(max(map(abs, spread["returns"])), 1e-13) * spread["reward_scale"][0]
+    tol = 0.005 + (n + 1) * U32 * abs(expected) + closed_loop
     assert abs(printed[0] - expected) <= tol, (printed[0], expected, tol)
 
 

@@ -200,22 +200,26 @@ RopeSway-WindTrain-v0:
     net_arch: [64, 64]
     log_std_init: -0.5
 RopeSway-WindEstimate-v0:
-  # the agent of agents/ppo/RopeSway-WindEstimate-v0_1 (seed 1)
+  # the agent of agents/ppo/RopeSway-WindEstimate-v0_1 (seed 0): the learned study's wind_clone_final, the settings
+  # of trial 30 of the search search_ppo_wind_clone_long_task (baselines/results/search/). It starts from the
+  # behaviour clone of negative stiffness on the wind (`ropesway clone --family wind`, then `ropesway train ...
+  # --init-from runs/clone/wind`; `ropesway study --setups wind_clone_final` does both); rl_zoo3.train with this
+  # entry starts from a random policy instead.
   policy: MlpPolicy
-  n_timesteps: 2000000
-  n_envs: 512
+  n_timesteps: 2880000
+  n_envs: 32
   normalize: true
-  n_steps: 16
-  batch_size: 512
-  n_epochs: 10
-  gamma: 0.995
+  n_steps: 6000
+  batch_size: 4096
+  n_epochs: 5
+  gamma: 0.9999
   gae_lambda: 0.95
-  learning_rate: lin_3e-4
-  clip_range: 0.2
-  ent_coef: 0.0
+  learning_rate: lin_0.000436
+  clip_range: 0.3
+  ent_coef: 0.0007781889059490084
   policy_kwargs:
     net_arch: [64, 64]
-    log_std_init: -0.5
+    log_std_init: -2.4490142347731556
 
 RopeSway-DecayLong-v0:
   # the agent of agents/ppo/RopeSway-DecayLong-v0_1 (seed 2): the learned study's decay_clone_search, the settings
@@ -297,9 +301,10 @@ ropesway_gym:
     checkpoint_freq: 500000
   RopeSway-WindEstimate-v0:
     vec_env: native
-    eval_freq: 400000
+    eval_freq: 576000
     n_eval_episodes: 10
-    checkpoint_freq: 500000
+    checkpoint_freq: 720000
+    actor_hold: 384000
   RopeSway-DecayLong-v0:
     vec_env: native
     eval_freq: 400000

@@ -149,9 +149,12 @@ class Nudged:
 
 
 def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None) -> dict[str, list[float]]:
-    """Relative change of the return and of the RMS mid-rope sway of the episode from ``seed`` when every
-    observation is moved by one float32 ulp, in a random direction per entry and step (``n`` draws, stepped
-    together with an unperturbed copy in the native vector env).
+    """The change of the return and of the RMS mid-rope sway of the episode from ``seed`` when every observation is
+    moved by one float32 ulp, in a random direction per entry and step (``n`` draws, stepped together with an
+    unperturbed copy in the native vector env): ``"returns"`` relative to ``"reward_scale"``, the sum of the
+    unperturbed episode's rewards' magnitudes (not to its return, which is near zero where gains and losses cancel:
+    seed 20000 of the wind search's PPO returns -27.8 over 3000 decisions whose rewards' magnitudes sum to 2110, so
+    that one change is 76 times larger against the return), ``"rms_sway"`` relative to the sway.
 
     This is the size of a last-bit difference in the closed loop: another CPU's torch kernels or host-compiled
     numba change results by a few ulps per step, and the 2000-step closed loop amplifies that as it amplifies
@@ -161,10 +164,12 @@ def sensitivity(agent_dir: Path, seed: int, n: int = 4, steps: int | None = None
         Nudged(load_agent(agent_dir), np.random.default_rng(seed)), config, [seed] * (n + 1), n_steps, ("sway_mid",)
     )
     total = r.total("reward")
+    scale = float(np.sum(np.where(r.alive[:, 0], np.abs(r.traces["reward"][:, 0]), 0.0)))
     rms = r.rms("sway_mid")
     return {
-        "returns": [float(x) for x in (total[1:] - total[0]) / abs(total[0])],
+        "returns": [float(x) for x in (total[1:] - total[0]) / scale],
         "rms_sway": [float(x) for x in (rms[1:] - rms[0]) / rms[0]],
+        "reward_scale": [scale],
     }
 
 

@@ -21,5 +21,5 @@ env_kwargs:
   scenario: wind_random
 gym_packages:
 - ropesway_gym
-n_timesteps: 2000000
-seed: 1
+n_timesteps: 2880000
+seed: 0

@@ -1,6 +1,6 @@
-batch_size: 512
-clip_range: 0.2
-ent_coef: 0.0
+batch_size: 4096
+clip_range: 0.3
+ent_coef: 0.0007781889059490084
 env_kwargs:
   delay_steps_range:
   - 3
@@ -21,16 +21,16 @@ env_kwargs:
   - c_p: 0.002
   scenario: wind_random
 gae_lambda: 0.95
-gamma: 0.995
-learning_rate: lin_3e-4
-n_envs: 512
-n_epochs: 10
-n_steps: 16
+gamma: 0.9999
+learning_rate: lin_0.000436
+n_envs: 32
+n_epochs: 5
+n_steps: 6000
 n_timesteps: 5000000
 normalize: true
 policy: MlpPolicy
 policy_kwargs:
-  log_std_init: -0.5
+  log_std_init: -2.4490142347731556
   net_arch:
   - 64
   - 64
