@@ -50,3 +50,27 @@ def test_bad_input_is_refused_by_name(tmp_path: Path) -> None:
         curves.run_summary(one)
     with pytest.raises(ValueError, match="name="):
         curves.run([one], "a b", tmp_path)
+
+
+def test_the_noise_is_paired_over_the_validation_episodes_when_the_run_has_them(tmp_path: Path) -> None:
+    """Episodes spread by +-100 and the policy loses 10 on every one: unpaired, 10 is within 2 standard errors of
+    the spread; paired over the same episodes it is far outside (the differences do not vary). A file that does not
+    match the curve is not used."""
+    np = pytest.importorskip("numpy")
+    base = np.array([-100.0, -30.0, 30.0, 100.0])
+    rows = [(0, float(base.mean()), float(base.std())), (10, float(base.mean() - 10), float(base.std()))]
+    run = _run(tmp_path / "run", rows)
+    unpaired = curves.run_summary(run)
+    assert not unpaired["paired"] and unpaired["within_noise"]
+    np.savez(run / "evaluations.npz", timesteps=np.array([0, 10]), results=np.stack([base, base - 10]),
+             ep_lengths=np.ones((2, 4)))  # fmt: skip
+    paired = curves.run_summary(run)
+    assert paired["paired"] and paired["standard_error"] == pytest.approx(0.0, abs=1e-9)
+    assert not paired["within_noise"]
+    noisy = base - 10 + np.array([5.0, -5.0, 5.0, -5.0])  # the loss varies by episode: paired s.e. 2.89
+    np.savez(run / "evaluations.npz", timesteps=np.array([0, 10]), results=np.stack([base, noisy]),
+             ep_lengths=np.ones((2, 4)))  # fmt: skip
+    assert curves.run_summary(run)["standard_error"] == pytest.approx(np.std([10 - 5, 10 + 5] * 2, ddof=1) / 2)
+    np.savez(run / "evaluations.npz", timesteps=np.array([0, 20]), results=np.stack([base, base - 10]),
+             ep_lengths=np.ones((2, 4)))  # fmt: skip
+    assert not curves.run_summary(run)["paired"]

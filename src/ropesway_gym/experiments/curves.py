@@ -6,9 +6,14 @@ rollout, SB3's definition: 1 a perfect critic, 0 no better than a constant, belo
 
 ``ropesway curves RUN [RUN ...] --name NAME [--out ropesway-results]`` writes ``curves_<NAME>.{json,md,png}``.
 
-The noise of one validation is its standard error, ``std / sqrt(n)`` over its ``n`` episodes. The same episodes are
-validated each time, so that is an upper bound of the noise of the difference between two validations of similar
-policies; "within noise" means ``best - final <= 2`` standard errors of the final validation.
+The noise: the same ``n`` episodes are validated each time, so the difference between two validations is paired,
+episode by episode. With the run's per-episode returns (train.py's ``evaluations.npz``, SB3's ``EvalCallback``
+layout) the noise is the paired standard error ``std(best_i - final_i) / sqrt(n)``; without them (a run of before
+Dec 2026, or one whose file does not match its curve), the final validation's own standard error ``std / sqrt(n)``,
+an upper bound for similar policies. "Within noise" means ``best - final <= 2`` of these. Where episodes differ
+far more than policies do (the wind: 300-s episodes whose returns spread over +-1800), only the paired one can tell:
+on ``wind_clone_final``'s s1 the fall from 255.5 to -211.7 is within 2 unpaired standard errors (1131) and not
+within 2 paired ones.
 """
 
 from __future__ import annotations
@@ -56,19 +61,45 @@ def episodes_per_validation(run: Path) -> int:
     return int(((cfg or {}).get("hyperparams") or {}).get("n_eval_episodes", 10))
 
 
+def episode_returns(run: Path, curve: Sequence[dict[str, float]]) -> list[list[float]] | None:
+    """Per validation of ``curve``, its episodes' returns (``evaluations.npz``), or None when the run has no such
+    file or it does not hold the curve's validations (the same steps, episodes averaging to the curve's means)."""
+    import numpy as np
+
+    path = run / "evaluations.npz"
+    if not path.is_file():
+        return None
+    with np.load(path) as f:
+        steps, results = f["timesteps"], f["results"]
+    if len(steps) != len(curve) or results.ndim != 2:
+        return None
+    for row, t, r in zip(curve, steps, results, strict=True):
+        if int(t) != int(row["timesteps"]) or not math.isclose(float(np.mean(r)), row["mean_return"], rel_tol=1e-4,
+                                                                abs_tol=1e-3):  # fmt: skip
+            return None
+    return [[float(x) for x in r] for r in results]
+
+
 def run_summary(run: Path) -> dict[str, Any]:
     """One run's curve and its verdict."""
     curve = validation_curve(run)
     require(len(curve) >= 2, "run", str(run), "a run with at least two validations")
     n = episodes_per_validation(run)
-    best = max(curve, key=lambda r: r["mean_return"])
-    final = curve[-1]
-    se = final["std_return"] / math.sqrt(n)
+    i_best = max(range(len(curve)), key=lambda i: curve[i]["mean_return"])
+    best, final = curve[i_best], curve[-1]
+    per_episode = episode_returns(run, curve)
+    if per_episode is not None and len(per_episode[-1]) >= 2:
+        diff = [b - f for b, f in zip(per_episode[i_best], per_episode[-1], strict=True)]
+        m = sum(diff) / len(diff)
+        se = math.sqrt(sum((d - m) ** 2 for d in diff) / (len(diff) - 1) / len(diff))
+    else:
+        se = final["std_return"] / math.sqrt(n)
     ev = scalars(run, "train/explained_variance")
     return {
         "run": str(run), "episodes": n, "curve": curve,
         "first": curve[0]["mean_return"], "best": best["mean_return"], "best_step": best["timesteps"],
         "final": final["mean_return"], "final_step": final["timesteps"], "standard_error": se,
+        "paired": per_episode is not None,
         "within_noise": best["mean_return"] - final["mean_return"] <= 2 * se,
         "rises": final["mean_return"] >= curve[0]["mean_return"],
         "explained_variance": ev,
@@ -87,8 +118,9 @@ def markdown(result: dict[str, Any]) -> str:
         f"# Learning curves: {result['name']}",
         "",
         f"Made by `ropesway curves {' '.join(r['run'] for r in rows)} --name {result['name']}` on "
-        f"{describe(result['stamp'])}. Validation return: train.py's fixed validation episodes; noise: the final "
-        "validation's standard error (std / sqrt(episodes)); within noise: best - final <= 2 standard errors. "
+        f"{describe(result['stamp'])}. Validation return: train.py's fixed validation episodes; noise: the paired "
+        "standard error of best - final over those episodes (s.e. paired), or without the run's per-episode "
+        "returns the final validation's own, std / sqrt(episodes) (s.e.); within noise: best - final <= 2 of it. "
         "Explained variance: SB3's `train/explained_variance` of the value function over each rollout (1 a perfect "
         "critic, 0 no better than a constant).",
         "",
@@ -104,7 +136,8 @@ def markdown(result: dict[str, Any]) -> str:
         evs = f"{ev[0]:.2f}, {min(ev):.2f}, {ev[-1]:.2f}" if ev else "-"
         lines.append(
             f"| `{r['run']}` | {r['first']:.1f} | {r['best']:.1f} ({r['best_step']:.0f}) | {r['final']:.1f} "
-            f"({r['final_step']:.0f}) | {r['best'] - r['final']:.1f} | {2 * r['standard_error']:.1f} | "
+            f"({r['final_step']:.0f}) | {r['best'] - r['final']:.1f} | {2 * r['standard_error']:.1f}"
+            f"{' (paired)' if r.get('paired') else ''} | "
             f"{'yes' if r['within_noise'] else 'no'} | {evs} |"
         )
     lines += ["", f"![curves](curves_{result['name']}.png)", ""]
