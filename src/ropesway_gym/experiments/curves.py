@@ -25,6 +25,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ropesway_gym._checks import require
 from ropesway_gym.experiments.stamp import describe, stamp
 
@@ -61,11 +64,9 @@ def episodes_per_validation(run: Path) -> int:
     return int(((cfg or {}).get("hyperparams") or {}).get("n_eval_episodes", 10))
 
 
-def episode_returns(run: Path, curve: Sequence[dict[str, float]]) -> list[list[float]] | None:
+def episode_returns(run: Path, curve: Sequence[dict[str, float]]) -> NDArray[np.float64] | None:
     """Per validation of ``curve``, its episodes' returns (``evaluations.npz``), or None when the run has no such
     file or it does not hold the curve's validations (the same steps, episodes averaging to the curve's means)."""
-    import numpy as np
-
     path = run / "evaluations.npz"
     if not path.is_file():
         return None
@@ -77,7 +78,7 @@ def episode_returns(run: Path, curve: Sequence[dict[str, float]]) -> list[list[f
         if int(t) != int(row["timesteps"]) or not math.isclose(float(np.mean(r)), row["mean_return"], rel_tol=1e-4,
                                                                 abs_tol=1e-3):  # fmt: skip
             return None
-    return [[float(x) for x in r] for r in results]
+    return np.asarray(results, dtype=np.float64)
 
 
 def run_summary(run: Path) -> dict[str, Any]:
@@ -89,9 +90,8 @@ def run_summary(run: Path) -> dict[str, Any]:
     best, final = curve[i_best], curve[-1]
     per_episode = episode_returns(run, curve)
     if per_episode is not None and len(per_episode[-1]) >= 2:
-        diff = [b - f for b, f in zip(per_episode[i_best], per_episode[-1], strict=True)]
-        m = sum(diff) / len(diff)
-        se = math.sqrt(sum((d - m) ** 2 for d in diff) / (len(diff) - 1) / len(diff))
+        diff = per_episode[i_best] - per_episode[-1]
+        se = float(np.std(diff, ddof=1) / math.sqrt(len(diff)))
     else:
         se = final["std_return"] / math.sqrt(n)
     ev = scalars(run, "train/explained_variance")
