@@ -310,3 +310,91 @@ def test_the_exact_forecast_predicts_the_forced_plant():
         plans["zero"][0].solve(x0, forecast=np.zeros((ocp.n_forecast, 3)))
     with pytest.raises(ValueError, match="forecast"):
         ceiling.make_ocp(cfg, m, "sway", 10.0, forecast="perfect")
+
+
+@pytest.fixture(scope="module")
+def paper_env():
+    """paper_disturbed's second test episode (a harmonic machine-room motion from the start) on the oracle's device,
+    60 s in at a constant damping."""
+    from ropesway_gym.experiments.bench import BENCH
+
+    cfg = ceiling.oracle_config(BENCH["paper_disturbed"].task.config)
+    env = RopeSwayVectorEnv(1, 2000, config=cfg)
+    env.reset(seed=1_300_001)
+    for _ in range(600):
+        env.step(np.array([[3e5]], np.float32))
+    return env, cfg, modal_form(env.core.plant_model)
+
+
+def test_the_paper_plant_keeps_all_its_modes(paper_env):
+    """(9) On the paper plant the design model is the plant's own modal form (M), both modes (:class:`ModalOCP`):
+    from the true state at a constant damping, the collocation told the episode's own machine-room motion predicts
+    the plant's state 10 s on to 0.5% (measured 0.07% on the machine it was written on: the coarse intervals' Radau
+    damping; the plant is integrated by its own scheme), and told a zero forecast it misses by more than 10%
+    (measured 37%): the forcing, the damper's share of it (``U G1 f``) included, is in the model with its sign."""
+    env, cfg, modal = paper_env
+    core = env.core
+    assert ceiling.whole_plant(cfg) and ceiling.retained(cfg, None) == modal.n_modes == 2
+    x0 = ceiling.modal_state(core)
+    np.testing.assert_array_equal(x0, core.plant.z[0].ravel())
+    U = 3e5
+    plans = {}
+    for told in ceiling.FORECASTS:
+        ocp = ceiling.make_modal_ocp(cfg, modal, "sway", 10.0, forecast=told)
+        assert (ocp.forcing is None) == (told == "zero") and ocp.horizon == pytest.approx(10.0)
+        plans[told] = (ocp, ocp.solve(x0, fixed_U=U, forecast=ceiling._forecast(ocp, core)))
+    for _ in range(100):
+        env.step(np.array([[U]], np.float32))
+    x1 = ceiling.modal_state(core)
+    errors = {}
+    for told, (ocp, plan) in plans.items():
+        assert plan.ok, plan.status
+        pred = plan.states[-1] * plan.scale
+        errors[told] = np.linalg.norm((pred - x1) / ocp.S) / np.linalg.norm(x1 / ocp.S)
+    assert errors["exact"] < 5e-3 and errors["zero"] > 0.1, errors
+
+
+def test_the_paper_plants_optimum_beats_constant_damping(paper_env):
+    """(10) The paper plant's OCP (exact forecast, 10 s): U within [0, c_max], its predicted cost no worse than the
+    best of a sweep of constant dampings on the same model (its own feasible points) and better than it (measured:
+    12% lower); bad input is refused by name."""
+    env, cfg, modal = paper_env
+    core = env.core
+    ocp = ceiling.make_modal_ocp(cfg, modal, "sway", 10.0, forecast="exact")
+    x, f = ceiling.modal_state(core), ceiling._forecast(ocp, core)
+    plan = ocp.solve(x, forecast=f)
+    assert plan.ok, plan.status
+    assert np.all(plan.U >= 0) and np.all(plan.U <= cfg.c_max)
+    best = min(ocp.solve(x, fixed_U=U, forecast=f).cost for U in (0.0, 1e4, 1e5, 3e5, 1e6))
+    assert plan.cost <= best + 1e-9
+    assert plan.cost < best * (1 - 1e-3)
+    ocp.reset()
+    with pytest.raises(ValueError, match="forecast"):
+        ocp.solve(x)
+    with pytest.raises(ValueError, match="x"):
+        ocp.solve(x[:2], forecast=f)
+    with pytest.raises(ValueError, match="fixed_U"):
+        ocp.solve(x, fixed_U=2 * cfg.c_max, forecast=f)
+    with pytest.raises(ValueError, match=r"n_retained=3 is not allowed.*None or 2"):
+        ceiling.retained(cfg, 3)
+    with pytest.raises(ValueError, match="measure"):
+        ceiling.make_modal_ocp(cfg, modal, "sway", 10.0, measure="sway")
+
+
+def test_a_short_paper_run_sways_less_than_passive():
+    """(11) 40 s of paper_disturbed's harmonic episode (the benchmark's quick task) with the exact forecast: RMS
+    mid-rope sway below every constant damper's of a sweep on the same episode and device (the paper's best passive
+    damper is ``c_max``; measured 0.158 m against the sweep's best 0.280 m), with the damping in ``[0, c_max]``."""
+    from ropesway_gym.control.policies import make_reference
+    from ropesway_gym.evaluation.episodes import score_task
+    from ropesway_gym.experiments.bench import BENCH
+
+    task = BENCH["paper_disturbed"].run_task(quick=True)
+    ep = ceiling.run_episode(task, 1_300_001, forecast="exact", say=lambda s: None)
+    rms = ceiling.score(task, ep)
+    cfg = ceiling.oracle_config(task.config).replace(action_space="normalized")
+    passive = [score_task(task, make_reference("constant", cfg, damping=U), [1_300_001], cfg).values[0]
+               for U in (1e5, 3e5, 1e6)]  # fmt: skip
+    assert ep.ok.mean() > 0.95
+    assert rms < 0.95 * min(passive), (rms, passive)
+    assert np.all((ep.damping >= 0) & (ep.damping <= task.config.c_max))

@@ -178,10 +178,12 @@ from ropesway_gym.physics.statespace import ModalForm, modal_form
 Array = NDArray[np.float64]
 
 #: The tasks with an objective here, and their objective: ``"decay"`` (terminal plus mean energy) or ``"sway"``
-#: (mean energy, zero disturbance forecast).
-OBJECTIVES = {"decay_1m": "decay", "wind_1200s": "sway"}
-#: Episodes per task by default: the noise-free free decay is deterministic, one is its value.
-DEFAULT_EPISODES = {"decay_1m": 1, "wind_1200s": 3}
+#: (mean energy). ``paper_disturbed``: the paper plant's held-out disturbed episodes (module docstring, "The paper
+#: plant"), on its whole modal form (:class:`ModalOCP`).
+OBJECTIVES = {"decay_1m": "decay", "wind_1200s": "sway", "paper_disturbed": "sway"}
+#: Episodes per task by default: the noise-free free decay is deterministic, one is its value; the paper plant's
+#: 200-s episodes take ~30 s each, all 20 of the benchmark's.
+DEFAULT_EPISODES = {"decay_1m": 1, "wind_1200s": 3, "paper_disturbed": 20}
 #: The horizon (s) by default.
 DEFAULT_HORIZON = 10.0
 #: Retained modes of the design model (the observer's default).
@@ -197,7 +199,7 @@ FINE_S, COARSE_S = 1.0, 0.5
 #: first mode's alone (``rho eta_1'^2 / 2 + lam_1 eta_1^2 / 2``, what ``zeta_eq`` scores).
 MEASURES = ("total", "first")
 #: The measure per task by default (module docstring, "The measure").
-DEFAULT_MEASURE = {"decay_1m": "first", "wind_1200s": "total"}
+DEFAULT_MEASURE = {"decay_1m": "first", "wind_1200s": "total", "paper_disturbed": "total"}
 MEASURE_LABEL = {"total": "energy (E)", "first": "first mode's energy"}
 #: What the oracle is told of the machine room's motion over its horizon: ``"zero"`` (nothing: at rest, a causal
 #: oracle) or ``"exact"`` (the episode's own future motion: the wind-aware oracle).
@@ -256,6 +258,34 @@ def simulate(m: DamperPointModel, x0: Array, U: Array, h: float) -> Array:
 
 
 # ---------------------------------------------------------------------------------------------- the OCP
+def radau(degree: int) -> tuple[Array, Array, Array, Array]:
+    """Radau IIA collocation of ``degree`` points on [0, 1]: the points ``tau`` (0 first, degree + 1,), the
+    derivative matrix ``C`` (``C[i, j]``: the derivative at point ``j`` of the Lagrange polynomial of point ``i``),
+    the end-point weights ``D`` and the quadrature weights ``B``."""
+    import casadi as ca
+
+    d = int(degree)
+    tau = np.append(0.0, ca.collocation_points(d, "radau"))
+    C, D, B = np.zeros((d + 1, d + 1)), np.zeros(d + 1), np.zeros(d + 1)
+    for j in range(d + 1):
+        p = np.poly1d([1.0])
+        for k in range(d + 1):
+            if k != j:
+                p *= np.poly1d([1.0, -tau[k]]) / (tau[j] - tau[k])
+        D[j], B[j] = p(1.0), np.polyint(p)(1.0)
+        dp = np.polyder(p)
+        C[j] = [dp(t) for t in tau]
+    return tau, C, D, B
+
+
+def collocation_times(t0: float, lengths: Array, tau: Array) -> Array:
+    """The times (s) of a horizon of intervals ``lengths`` from ``t0``: each interval's start and collocation points
+    ``tau``, then the horizon's end."""
+    starts = t0 + np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    pts = starts[:, None] + tau[None, :] * lengths[:, None]
+    return np.append(pts.ravel(), t0 + float(np.sum(lengths)))
+
+
 @dataclass(frozen=True)
 class Plan:
     """One solve: the damping ``U`` (n,) N s/m per decision of the horizon, the predicted normalised cost, the
@@ -335,17 +365,7 @@ class CeilingOCP:
         self.S = S = np.concatenate(
             [np.sqrt(2 / m.lam), np.full(r, np.sqrt(2 / m.rho)), [abs(m.beta[0]) * np.sqrt(2 / m.lam[0])]]
         )
-        # Radau IIA collocation on [0, 1]: derivative matrix C, end-point weights D, quadrature B.
-        tau = np.append(0.0, ca.collocation_points(d, "radau"))
-        C, D, B = np.zeros((d + 1, d + 1)), np.zeros(d + 1), np.zeros(d + 1)
-        for j in range(d + 1):
-            p = np.poly1d([1.0])
-            for k in range(d + 1):
-                if k != j:
-                    p *= np.poly1d([1.0, -tau[k]]) / (tau[j] - tau[k])
-            D[j], B[j] = p(1.0), np.polyint(p)(1.0)
-            dp = np.polyder(p)
-            C[j] = [dp(t) for t in tau]
+        tau, C, D, B = radau(d)
         self.tau = tau
 
         lam, beta, rho, c_p, g = (ca.DM(m.lam), ca.DM(m.beta), m.rho, m.c_p, m.g)
@@ -467,9 +487,7 @@ class CeilingOCP:
     def forecast_times(self, t0: float) -> Array:
         """The times (s) at which a solve from time ``t0`` takes the forecast (:attr:`n_forecast`,): each
         interval's start and collocation points, then the horizon's end."""
-        starts = t0 + np.concatenate([[0.0], np.cumsum(self.lengths)[:-1]])
-        pts = starts[:, None] + self.tau[None, :] * self.lengths[:, None]
-        return np.append(pts.ravel(), t0 + self.horizon)
+        return collocation_times(t0, self.lengths, self.tau)
 
     def scaled(self, x: Array, forecast: Array | None = None) -> tuple[Array, float]:
         """``x`` (physical) in the solver's units divided by ``sigma``, and ``sigma^2`` (J): ``sigma^2 = E(x)``,
@@ -607,8 +625,7 @@ def make_ocp(
         model = damper_point_model(config, r, modal)
     forcing = None if modal is None or forecast == "zero" else forcing_terms(modal, model.r)
     h = config.decision_period
-    n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
-    n_coarse = max(0, round((horizon_s - n_fine * h) / coarse_s))
+    n_fine, n_coarse = horizon_grid(h, horizon_s, coarse_s)
     return CeilingOCP(
         model,
         config.c_max,
@@ -623,6 +640,13 @@ def make_ocp(
     )
 
 
+def horizon_grid(h: float, horizon_s: float, coarse_s: float) -> tuple[int, int]:
+    """A horizon of ``horizon_s`` s in intervals: the first :data:`FINE_S` s one per decision of ``h`` s, the rest
+    of ``coarse_s`` s each (rounded to whole intervals): ``(n_fine, n_coarse)``."""
+    n_fine = max(1, min(round(FINE_S / h), round(horizon_s / h)))
+    return n_fine, max(0, round((horizon_s - n_fine * h) / coarse_s))
+
+
 def forcing_terms(modal: ModalForm, n_retained: int) -> tuple[Array, Array, Array]:
     """The machine room's motion ``f = (f1, f1', f1'')`` in the design model (module docstring, "The wind-aware
     oracle"): ``G0_r`` (r, 3), the retained modes' forcing (the first ``r`` rows of (M)'s ``G0``); ``p`` (3,), the
@@ -632,6 +656,233 @@ def forcing_terms(modal: ModalForm, n_retained: int) -> tuple[Array, Array, Arra
     r = check_n_retained(n_retained, modal.n_modes)
     p = modal.beta[r:] @ (modal.G0[r:] / modal.lam[r:, None])
     return modal.G0[:r].copy(), np.asarray(p, float), np.asarray(modal.ubar_d, float)
+
+
+# ---------------------------------------------------------------------------------------------- the paper plant
+class ModalOCP:
+    """The OCP of the module docstring on a plant's own modal form (M) (:mod:`ropesway_gym.physics.statespace`),
+    all its ``N`` modes kept: the design model of the paper's 2-mode plant, where no mode is left out for a static
+    correction (module docstring, "The paper plant"). With ``x = (eta, eta')``,
+
+        rho eta'' + c_p eta' + diag(lam) eta + U beta (beta' eta') = (G0 + U G1) f,                         (M)
+
+    bilinear in ``U`` and ``(x, f)``; the control is ``u = U / c_max`` in ``[0, 1]`` (on the paper plant the damper's
+    rate ``c_max beta' beta / rho`` is 0.8 /s: not stiff). The same collocation, horizon, objectives, measures,
+    scaling and forecasts as :class:`CeilingOCP`, whose interface it has (``solve``, ``forecast_times``, ``S``,
+    ``n_fine``, ``forcing``: ``(G0, G1)`` for the exact forecast, None for the zero one).
+    """
+
+    def __init__(
+        self,
+        modal: ModalForm,
+        c_max: float,
+        h: float,
+        n: int,
+        objective: str = "sway",
+        coarse: tuple[int, float] = (0, 0.0),
+        degree: int = DEGREE,
+        measure: str = "total",
+        forecast: str = "zero",
+        options: dict[str, Any] | None = None,
+    ) -> None:
+        require(measure in MEASURES, "measure", measure, f"one of {MEASURES}")
+        require(forecast in FORECASTS, "forecast", forecast, f"one of {FORECASTS}")
+        require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
+        require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
+        require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
+        ok = is_int(coarse[0], 0) and (coarse[0] == 0 or (is_finite(coarse[1]) and coarse[1] > 0))
+        require(ok, "coarse", coarse, "(intervals >= 0, their length > 0 s)")
+        require(objective in ("decay", "sway"), "objective", objective, "'decay' or 'sway'")
+        require(is_int(degree, 1) and degree <= 9, "degree", degree, "an integer in [1, 9]")
+        import casadi as ca
+
+        self.modal, self.c_max, self.h, self.n_fine, self.objective = modal, float(c_max), float(h), int(n), objective
+        self.lengths = np.array([self.h] * int(n) + [float(coarse[1])] * int(coarse[0]))
+        self.n = self.lengths.size
+        self.horizon = float(self.lengths.sum())
+        N, d = modal.n_modes, int(degree)
+        self.nx = nx = 2 * N
+        lam, beta, rho, c_p = np.asarray(modal.lam, float), np.asarray(modal.beta, float), modal.rho, modal.c_p
+        #: Scales: ``x = S * x_scaled``, each mode's potential and kinetic energy ``x_scaled^2``.
+        self.S = S = np.concatenate([np.sqrt(2 / lam), np.full(N, np.sqrt(2 / rho))])
+        self.forcing = None if forecast == "zero" else (np.asarray(modal.G0, float), np.asarray(modal.G1, float))
+        self.tau, C, D, B = radau(d)
+        self.n_forecast = self.n * (d + 1) + 1
+        P = ca.SX.sym("f", self.n_forecast, 3)
+        G0, G1, L, b = ca.DM(modal.G0), ca.DM(modal.G1), ca.DM(lam), ca.DM(beta)
+
+        def E_weighed(xs: Any) -> Any:
+            x = xs * ca.DM(S)
+            eta, v = x[:N], x[N:]
+            if measure == "first":
+                return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
+            return 0.5 * rho * ca.sumsqr(v) + 0.5 * ca.dot(L * eta, eta)
+
+        w_vars, lbw, ubw, g_eqs = [], [], [], []
+        self.ix: list[NDArray[np.intp]] = []  # the nodes' indices in the variables
+        self.ic: list[NDArray[np.intp]] = []  # the collocation points'
+        self.iu: list[int] = []
+        pos = 0
+
+        def add(v: Any, lo: float, hi: float) -> NDArray[np.intp]:
+            nonlocal pos
+            w_vars.append(v)
+            lbw.extend([lo] * v.numel())
+            ubw.extend([hi] * v.numel())
+            pos += v.numel()
+            return np.arange(pos - v.numel(), pos)
+
+        Xk = ca.SX.sym("X0", nx)
+        self.ix.append(add(Xk, -np.inf, np.inf))
+        running = 0
+        for k in range(self.n):
+            uk = ca.SX.sym(f"u{k}")
+            self.iu.append(int(add(uk, 0.0, 1.0)[0]))
+            pts = [Xk]
+            for j in range(d):
+                pts.append(ca.SX.sym(f"X{k}_{j}", nx))
+                self.ic.append(add(pts[-1], -np.inf, np.inf))
+            hk, U = float(self.lengths[k]), self.c_max * uk
+            for j in range(1, d + 1):
+                dx = sum(C[i, j] * pts[i] for i in range(d + 1)) * ca.DM(S)  # hk x' at point j
+                x = pts[j] * ca.DM(S)
+                eta, v = x[:N], x[N:]
+                f = P[k * (d + 1) + j, :].T
+                force = -c_p * v - L * eta - U * b * ca.dot(b, v) + ca.mtimes(G0 + U * G1, f)  # (M)
+                g_eqs.append((dx[:N] - hk * v) / S[:N])
+                g_eqs.append((rho * dx[N:] - hk * force) / (rho * S[N:]))
+                running += hk * B[j] * E_weighed(pts[j])
+            running += hk * B[0] * E_weighed(Xk)
+            X_end = sum(D[i] * pts[i] for i in range(d + 1))
+            Xk = ca.SX.sym(f"X{k + 1}", nx)
+            self.ix.append(add(Xk, -np.inf, np.inf))
+            g_eqs.append(Xk - X_end)
+        J = running / self.horizon + (E_weighed(Xk) if objective == "decay" else 0)
+        self.lbw, self.ubw = np.array(lbw), np.array(ubw)
+        opts = {
+            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,
+            "ipopt.mu_strategy": "adaptive", **(options or {}),
+        }  # fmt: skip
+        nlp = {"x": ca.vertcat(*w_vars), "f": OBJECTIVE_SCALE * J, "g": ca.vertcat(*g_eqs), "p": ca.vec(P)}
+        self._solver = ca.nlpsol("ceiling_modal", "ipopt", nlp, opts)
+        self._prev: tuple[Array, float] | None = None
+
+    def forecast_times(self, t0: float) -> Array:
+        """As :meth:`CeilingOCP.forecast_times`."""
+        return collocation_times(t0, self.lengths, self.tau)
+
+    def reset(self) -> None:
+        """Forget the previous solution (the next solve starts cold)."""
+        self._prev = None
+
+    def scaled(self, x: Array, forecast: Array | None) -> tuple[Array, float]:
+        """``x`` in the solver's units over ``sigma``, and ``sigma^2`` (J): (M)'s energy of ``x`` plus, with a
+        forecast, the largest static energy ``sum_i (G0 f)_i^2 / (2 lam_i)`` over it (as :meth:`CeilingOCP.scaled`)."""
+        N, x = self.modal.n_modes, np.asarray(x, float)
+        e = 0.5 * self.modal.rho * float(x[N:] @ x[N:]) + 0.5 * float(np.sum(self.modal.lam * x[:N] ** 2))
+        if forecast is not None and self.forcing is not None:
+            static = np.asarray(forecast, float) @ self.forcing[0].T
+            e += float(np.max(np.sum(static**2 / (2 * self.modal.lam), axis=1)))
+        return x / self.S / np.sqrt(max(e, 1e-300)), e
+
+    def solve(self, x: Array, fixed_U: float | Array | None = None, forecast: Array | None = None) -> Plan:
+        """The plan from the modal state ``x = (eta, eta')`` (2N,), as :meth:`CeilingOCP.solve`: warm-started from
+        the previous plan shifted by one decision (its primal point), else cold from the damper at ``c_max``."""
+        if self.forcing is not None:
+            ok = forecast is not None and np.shape(forecast) == (self.n_forecast, 3)
+            ok = ok and bool(np.all(np.isfinite(np.asarray(forecast, float))))
+            require(ok, "forecast", forecast, f"finite (n_forecast = {self.n_forecast}, 3) of f at forecast_times")
+        else:
+            require(forecast is None, "forecast", forecast, "None for a problem made with the zero forecast")
+        require(np.shape(x) == (self.nx,), "x", np.shape(x), f"the modal state (eta, eta'): ({self.nx},)")
+        x0, e = self.scaled(x, forecast)
+        sigma = float(np.sqrt(max(e, 1e-300)))
+        lbw, ubw = self.lbw.copy(), self.ubw.copy()
+        lbw[self.ix[0]] = ubw[self.ix[0]] = x0
+        if fixed_U is not None:
+            U_fix = np.broadcast_to(np.asarray(fixed_U, float), (self.n,))
+            ok = bool(np.all((U_fix >= 0) & (U_fix <= self.c_max)))
+            require(ok, "fixed_U", fixed_U, f"in [0, c_max = {self.c_max:g}] N s/m")
+            lbw[self.iu] = ubw[self.iu] = U_fix / self.c_max
+        f = np.zeros((self.n_forecast, 3)) if forecast is None else np.asarray(forecast, float) / sigma
+        if self._prev is not None and fixed_U is None:
+            w0 = self._shifted(x0, sigma)
+        else:
+            w0 = np.zeros(self.lbw.size)  # a cold start: the state held, the damper at c_max (the best passive)
+            for idx in self.ix + self.ic:
+                w0[idx] = x0
+            w0[self.iu] = 1.0 if fixed_U is None else lbw[self.iu]
+        sol = self._solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0, p=f.ravel(order="F"))
+        stats = self._solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        if fixed_U is None:
+            self._prev = (w, sigma)
+        return Plan(
+            self.c_max * np.clip(w[self.iu], 0.0, 1.0),
+            float(sol["f"]) / OBJECTIVE_SCALE,
+            np.array([w[i] for i in self.ix]) * self.S,
+            str(stats["return_status"]),
+            int(stats.get("iter_count", -1)),
+            sigma,
+        )
+
+    def _shifted(self, x0: Array, sigma: float) -> Array:
+        """The previous primal point one decision on, in this solve's scale: the fine intervals shifted by one, the
+        last of them repeating the old end of the fine part, the coarse ones kept."""
+        assert self._prev is not None
+        w, old_sigma = self._prev
+        ws = w * (old_sigma / sigma)
+        ws[self.iu] = w[self.iu]
+        per = self.ix[2][0] - self.ix[1][0]  # variables per interval: u_k, the collocation points, X_{k+1}
+        nx, nf = self.nx, self.n_fine
+        end = nx + (nf - 1) * per
+        ws[:end] = ws[per : end + per]
+        ws[end : end + per] = ws[end - per : end] if nf > 1 else ws[end : end + per]
+        ws[self.ix[0]] = x0
+        return ws
+
+
+def make_modal_ocp(
+    config: EnvConfig,
+    modal: ModalForm,
+    objective: str,
+    horizon_s: float,
+    degree: int = DEGREE,
+    coarse_s: float = COARSE_S,
+    measure: str = "total",
+    forecast: str = "zero",
+) -> ModalOCP:
+    """:class:`ModalOCP` on ``modal`` (the plant's modal form) over ``horizon_s`` s, on the grid of :func:`make_ocp`."""
+    require(is_finite(horizon_s) and horizon_s > 0, "horizon_s", horizon_s, "a finite number > 0 s")
+    require(is_finite(coarse_s) and coarse_s > 0, "coarse_s", coarse_s, "a finite number > 0 s")
+    n_fine, n_coarse = horizon_grid(config.decision_period, horizon_s, coarse_s)
+    return ModalOCP(modal, config.c_max, config.decision_period, n_fine, objective, (n_coarse, coarse_s), degree,
+                    measure, forecast)  # fmt: skip
+
+
+def whole_plant(config: EnvConfig) -> bool:
+    """Whether the ceiling's design model of ``config`` is its plant's whole modal form (:class:`ModalOCP`): the
+    paper's Galerkin model, whose few modes are all kept; else the damper-point model of :class:`CeilingOCP`."""
+    return config.plant == "paper"
+
+
+def retained(config: EnvConfig, n_retained: int | None) -> int:
+    """The design model's modes on ``config``'s plant: all of the paper plant's (``n_retained`` None or that
+    number), else ``n_retained`` (None: :data:`N_RETAINED`) checked by :func:`check_n_retained`."""
+    n_modes = plant_model(config).n_modes
+    if whole_plant(config):
+        ok = n_retained is None or (is_int(n_retained, 1) and int(n_retained) == n_modes)
+        require(ok, "n_retained", n_retained, f"None or {n_modes} (the paper plant's modes, all kept)")
+        return int(n_modes)
+    return check_n_retained(N_RETAINED if n_retained is None else n_retained, n_modes)
+
+
+def modal_state(core: RopeSwayCore) -> Array:
+    """Rope 0's modal state ``(eta, eta')`` (2N,) of ``core``'s plant: the state of :class:`ModalOCP`."""
+    require(not core.moving, "scenario", core.config.scenario_spec.name, "a scenario with the car at rest")
+    z = core.plant.z[0]
+    return np.concatenate([z[0], z[1]])
 
 
 # ---------------------------------------------------------------------------------------------- episodes
@@ -656,7 +907,7 @@ def run_episode(
     horizon_s: float = DEFAULT_HORIZON,
     objective: str | None = None,
     say: Callable[[str], Any] = print,
-    n_retained: int = N_RETAINED,
+    n_retained: int | None = None,
     degree: int = DEGREE,
     coarse_s: float = COARSE_S,
     measure: str | None = None,
@@ -665,7 +916,8 @@ def run_episode(
     """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
     the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
     damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay);
-    ``n_retained``: the design model's retained modes; ``degree``, ``coarse_s``: the OCP's collocation degree and
+    ``n_retained``: the design model's retained modes (None: :func:`retained`'s; the paper plant keeps all its
+    modes, :class:`ModalOCP`); ``degree``, ``coarse_s``: the OCP's collocation degree and
     coarse interval (:func:`make_ocp`); ``measure``: what the objective weighs (:data:`MEASURES`; None: the task's,
     :data:`DEFAULT_MEASURE`, else ``"total"``); ``forecast``: what the oracle is told of the machine room's motion
     over its horizon (:data:`FORECASTS`; ``"exact"``: the episode's own, read from the plant's disturbance)."""
@@ -678,15 +930,28 @@ def run_episode(
     env.reset(seed=int(seed))
     core = env.core
     modal = modal_form(core.plant_model)
-    model = damper_point_model(cfg, check_n_retained(n_retained, modal.n_modes), modal)
+    r = retained(cfg, n_retained)
     what = DEFAULT_MEASURE.get(task.name, "total") if measure is None else measure
-    ocp = make_ocp(cfg, model, obj, horizon_s, n_retained, degree, coarse_s, what, forecast)
+    ocp: CeilingOCP | ModalOCP
+    if whole_plant(cfg):
+        ocp = make_modal_ocp(cfg, modal, obj, horizon_s, degree, coarse_s, what, forecast)
+
+        def state() -> Array:
+            return modal_state(core)
+
+    else:
+        model = damper_point_model(cfg, r, modal)
+        ocp = make_ocp(cfg, model, obj, horizon_s, r, degree, coarse_s, what, forecast)
+
+        def state() -> Array:
+            return design_state(core, modal, r)
+
     n = task.steps
     rec = {k: np.full(n, np.nan) for k in ("t", "q1", "sway_mid", "damping")}
     its, ok = np.zeros(n, np.int64), np.zeros(n, bool)
     next_say = PROGRESS_S
     for k in range(n):
-        plan = ocp.solve(design_state(core, modal, model.r), forecast=_forecast(ocp, core))
+        plan = ocp.solve(state(), forecast=_forecast(ocp, core))
         its[k], ok[k] = plan.iterations, plan.ok
         _, _, terminated, _, info = env.step(np.array([[plan.U[0]]], np.float32))
         for key, v in (("t", info["t"][0]), ("q1", info["q"][0, 0]), ("sway_mid", info["sway_mid"][0])):
@@ -706,7 +971,7 @@ def run_episode(
     return Episode(int(seed), rec["t"], rec["q1"], rec["sway_mid"], rec["damping"], its, ok, time.perf_counter() - t0)
 
 
-def _forecast(ocp: CeilingOCP, core: RopeSwayCore) -> Array | None:
+def _forecast(ocp: CeilingOCP | ModalOCP, core: RopeSwayCore) -> Array | None:
     """The machine room's motion ``f`` (ocp.n_forecast, 3) at the OCP's forecast times from rope 0's time now, as
     its plant will see it (None for a problem without forcing)."""
     if ocp.forcing is None:
@@ -745,7 +1010,7 @@ def run_ceiling(
     horizon_s: float = DEFAULT_HORIZON,
     quick: bool = False,
     say: Callable[[str], Any] = print,
-    n_retained: int = N_RETAINED,
+    n_retained: int | None = None,
     measure: str | None = None,
     store: Path | None = None,
     forecast: str = "zero",
@@ -766,7 +1031,7 @@ def run_ceiling(
     require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
     b = BENCH[task_name]
     task = b.run_task(quick)
-    r = check_n_retained(n_retained, plant_model(oracle_config(task.config)).n_modes)
+    r = retained(oracle_config(task.config), n_retained)
     what = DEFAULT_MEASURE[task_name] if measure is None else measure
     require(what in MEASURES, "measure", measure, f"None or one of {MEASURES}")
     require(forecast in FORECASTS, "forecast", forecast, f"one of {FORECASTS}")
@@ -873,7 +1138,9 @@ def markdown(
         "model (S1)-(S3) of `control/observer.py`: `r` retained modes and the damper point with the static "
         "correction), "
         "re-solved every 0.1-s decision from the plant's TRUE state, applied to the full converged plant without "
-        "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`). `forecast`: what the oracle "
+        "sensor noise, actuator filter or delay (`ropesway_gym.experiments.ceiling`); on the paper plant "
+        "(`paper_disturbed`) the design model is the plant's own 2-mode modal form (M), nothing left out "
+        "(`ModalOCP`, r = 2). `forecast`: what the oracle "
         "is told of the machine room's motion over its horizon: `zero` (nothing: the ceiling of causal semi-active "
         "control with a perfect state, not a strict upper bound under wind) or `exact` (the episode's own future "
         "motion: the wind-aware oracle, a bound on what any damper law could do on that episode, up to IPOPT's local "
@@ -894,10 +1161,9 @@ def markdown(
             f" | {vals} | {r['mean']:.5g} | {np.mean(r['mean_damping']) / 1e3:.1f} | {r['wall_total_s']:.0f} | "
             f"{np.mean(r['iterations']):.1f} | {sum(r['not_converged'])} |"
         )
-    modes = sorted({int(r.get("n_retained", N_RETAINED)) for r in results})
-    flag = "" if modes == [N_RETAINED] else " --modes " + "/".join(map(str, modes))
     runs = "; ".join(
-        f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}{flag}"
+        f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}"
+        + ("" if int(r.get("n_retained", N_RETAINED)) == default_modes(r["task"]) else f" --modes {r['n_retained']}")
         + ("" if r.get("forecast", "zero") == "zero" else f" --forecast {r['forecast']}")
         + (
             ""
@@ -935,6 +1201,13 @@ def markdown(
         lines += [*against, "", "Made from the committed results by `python -m ropesway_gym.experiments.ceiling "
                   "--report-only --out baselines/results`."]  # fmt: skip
     return "\n".join(lines) + "\n"
+
+
+def default_modes(task_name: str) -> int:
+    """The design model's modes on ``task_name`` by default (:func:`retained`)."""
+    from ropesway_gym.experiments.bench import BENCH
+
+    return retained(oracle_config(BENCH[task_name].task.config), None)
 
 
 #: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
@@ -1035,7 +1308,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, help="the OCP's horizon, s")
     ap.add_argument("--episodes", type=int, default=None, help="episodes per task (default: 1 decay, 3 wind)")
     ap.add_argument(
-        "--modes", type=int, default=N_RETAINED, help=f"retained modes of the design model (default {N_RETAINED})"
+        "--modes",
+        type=int,
+        default=None,
+        help=f"retained modes of the design model (default {N_RETAINED}; the paper plant keeps all its modes)",
     )
     ap.add_argument(
         "--measure",
