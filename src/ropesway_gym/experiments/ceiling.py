@@ -148,6 +148,38 @@ over each 0.1-s decision is a likely reason, not measured here. On ``wind_1200s`
 rows are within 1% (3.21-3.25 m). So the oracle's margin over the law is not the value of a perfect state: the law
 does not gain from one; the margin is what optimising the damping over the horizon adds.
 
+The paper plant (``paper_disturbed``, :class:`ModalOCP`)
+-------------------------------------------------------
+The paper's Galerkin model has two modes, and nothing is left out for a static correction: the design model is the
+plant's own modal form (M), ``rho eta'' + c_p eta' + diag(lam) eta + U beta (beta' eta') = (G0 + U G1) f`` with ``x =
+(eta, eta')`` read from the plant (:func:`modal_state`), so the oracle's model is exact and only the collocation
+separates its prediction from the plant (``tests/test_ceiling.py``: 0.07% of the state 10 s ahead with the exact
+forecast, 37% off with a zero one). ``U G1 f`` is the machine room's motion that the damper itself passes into the
+rope, which a semi-active law can refuse by letting go. The control is ``u = U / c_max`` (the damper's rate ``c_max
+beta' beta / rho`` is 0.8 /s there, not stiff). The task is the benchmark's ``paper_disturbed``: the 20 held-out
+episodes of random initial sway and a harmonic or gusty machine-room motion of the training range, scored by the RMS
+mid-rope sway over the whole 200 s, the paper plant's target of issue 30 (20% below the best reference). Its best
+passive damper is ``c_max`` itself (1,000 kN s/m, 0.274 m), so a semi-active gain there is all in when to let go.
+
+The horizon matters here as it did not on the converged rope: a 10-s plan is shorter than the first mode's 12.8-s
+period, and under sustained harmonic forcing it is myopic. On the second test episode (harmonic, 0.075 Hz, exact
+forecast): 10 s 0.281 m, 20 s 0.245 m, 30 s 0.226 m, 60 s (1-s coarse intervals) 0.228 m; weighing the first mode's
+energy instead of (M)'s at 10 s, 0.281 m (the mid-rope sway is nearly all the first mode's: the second has its node
+there). Hence :data:`HORIZON`'s 30 s for this task. With 10 s (Dec 2026, ``--horizon 10 --forecast exact``,
+~30 s of wall time an episode) the oracle swayed 0.192 m on the 20 episodes, 30% below the best passive damper, but
+RecurrentPPO's shipped agent swayed less on four of them (0.237 against 0.281 m on that second one), SAC on two.
+Measured (Dec 2026, ``--tasks paper_disturbed --forecast exact``, 30-s horizon, 20 episodes, 1,319 s of wall time
+beside two training runs): **0.1746 m, 36% below the best passive damper**, below every row of the leaderboard on
+every one of the 20 episodes (mean ``U`` 530 kN s/m, 11.5 IPOPT iterations a solve, none unconverged). As fractions
+of its reduction (``ceiling.md``): negative stiffness 0.24, the shipped PPO / SAC / TQC / RecurrentPPO 0.17 / 0.25 /
+-0.37 / 0.34; the paper plant's target (20% below the best reference) is 0.55 of it. Told a zero forecast (10 s),
+the oracle sways 0.2716 m, 1% below the best passive damper, above it on five episodes and above the law (0.2499
+m) on fourteen: knowing nothing of the motion to come, each plan is the best free decay from the state, which holds
+the damper near ``c_max`` (919 kN s/m) and lets the machine room drive the rope through it. On the paper plant the
+semi-active room is in knowing the disturbance, and the learned agents observe only the sway sensors. A perfect
+state is worth little to the law there as well (``--impairments``): 0.2499 m nominal, 0.2368 m without noise,
+0.2398 m on the oracle's device.
+
 Still not a proven upper bound: IPOPT finds a local optimum of a non-convex problem, on a model that leaves out the
 plant's local modes; a law could in principle do better. It is the best causal semi-active reference measured here.
 """
@@ -184,8 +216,11 @@ OBJECTIVES = {"decay_1m": "decay", "wind_1200s": "sway", "paper_disturbed": "swa
 #: Episodes per task by default: the noise-free free decay is deterministic, one is its value; the paper plant's
 #: 200-s episodes take ~30 s each, all 20 of the benchmark's.
 DEFAULT_EPISODES = {"decay_1m": 1, "wind_1200s": 3, "paper_disturbed": 20}
-#: The horizon (s) by default.
+#: The horizon (s) by default, and per task where it differs (:func:`task_horizon`): on the paper plant a 10-s plan,
+#: shorter than its first mode's 12.8-s period, is myopic under sustained forcing (module docstring, "The paper
+#: plant").
 DEFAULT_HORIZON = 10.0
+HORIZON = {"paper_disturbed": 30.0}
 #: Retained modes of the design model (the observer's default).
 N_RETAINED = 3
 #: Radau IIA collocation degree per decision interval.
@@ -904,7 +939,7 @@ class Episode:
 def run_episode(
     task: Task,
     seed: int,
-    horizon_s: float = DEFAULT_HORIZON,
+    horizon_s: float | None = None,
     objective: str | None = None,
     say: Callable[[str], Any] = print,
     n_retained: int | None = None,
@@ -915,7 +950,8 @@ def run_episode(
 ) -> Episode:
     """One episode of ``task`` (its length) on :func:`oracle_config` of its config, seeded ``seed``: each decision
     the true state (:func:`design_state`), the OCP's plan over ``horizon_s`` warm-started from the last, its first
-    damping applied. ``objective``: None for the task's (:data:`OBJECTIVES`, ``"decay"`` for a free decay);
+    damping applied (``horizon_s`` None: :func:`task_horizon`). ``objective``: None for the task's (:data:`OBJECTIVES`,
+    ``"decay"`` for a free decay);
     ``n_retained``: the design model's retained modes (None: :func:`retained`'s; the paper plant keeps all its
     modes, :class:`ModalOCP`); ``degree``, ``coarse_s``: the OCP's collocation degree and
     coarse interval (:func:`make_ocp`); ``measure``: what the objective weighs (:data:`MEASURES`; None: the task's,
@@ -924,6 +960,7 @@ def run_episode(
     from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
 
     cfg = oracle_config(task.config)
+    horizon_s = task_horizon(task.name) if horizon_s is None else horizon_s
     obj = objective or OBJECTIVES.get(task.name, "decay" if task.metric == "zeta_eq" else "sway")
     t0 = time.perf_counter()
     env = RopeSwayVectorEnv(1, task.steps, config=cfg)
@@ -1004,10 +1041,15 @@ def ceiling_seeds(task_name: str, episodes: int | None) -> list[int]:
     return list(range(first, first + min(n_ep, available)))
 
 
+def task_horizon(task_name: str) -> float:
+    """The ceiling's horizon (s) on ``task_name`` by default: :data:`HORIZON`'s, else :data:`DEFAULT_HORIZON`."""
+    return HORIZON.get(task_name, DEFAULT_HORIZON)
+
+
 def run_ceiling(
     task_name: str,
     episodes: int | None = None,
-    horizon_s: float = DEFAULT_HORIZON,
+    horizon_s: float | None = None,
     quick: bool = False,
     say: Callable[[str], Any] = print,
     n_retained: int | None = None,
@@ -1017,7 +1059,8 @@ def run_ceiling(
 ) -> dict[str, Any]:
     """The ceiling on a task of :data:`OBJECTIVES`: ``episodes`` (None: :data:`DEFAULT_EPISODES`) episodes on the
     benchmark's first test seeds (:data:`ropesway_gym.experiments.bench.BENCH`), ``quick``: its shortened task
-    (60 s), with ``n_retained`` retained modes in the design model, the objective weighing ``measure`` (None:
+    (60 s), over a horizon of ``horizon_s`` s (None: :func:`task_horizon`), with ``n_retained`` retained modes in
+    the design model (None: :func:`retained`'s), the objective weighing ``measure`` (None:
     :data:`DEFAULT_MEASURE`) and the machine room's motion over the horizon told as ``forecast``
     (:data:`FORECASTS`). Returns the task, metric, window, seeds, horizon, retained modes, measure, per episode
     the metric (``values``), the mean damping (N s/m), the solver's mean iterations and unconverged solves, and the
@@ -1029,6 +1072,7 @@ def run_ceiling(
 
     require(task_name in OBJECTIVES, "task_name", task_name, f"one of {sorted(OBJECTIVES)}")
     require(episodes is None or is_int(episodes, 1), "episodes", episodes, "None or an integer >= 1")
+    horizon_s = task_horizon(task_name) if horizon_s is None else horizon_s
     b = BENCH[task_name]
     task = b.run_task(quick)
     r = retained(oracle_config(task.config), n_retained)
@@ -1164,6 +1208,7 @@ def markdown(
     runs = "; ".join(
         f"`python -m ropesway_gym.experiments.ceiling --tasks {r['task']} --episodes {len(r['seeds'])}"
         + ("" if int(r.get("n_retained", N_RETAINED)) == default_modes(r["task"]) else f" --modes {r['n_retained']}")
+        + ("" if float(r["horizon_s"]) == task_horizon(r["task"]) else f" --horizon {r['horizon_s']:g}")
         + ("" if r.get("forecast", "zero") == "zero" else f" --forecast {r['forecast']}")
         + (
             ""
@@ -1305,7 +1350,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     episode as it ends to ``DIR``'s :data:`EPISODES_FILE`, from which the same command resumes."""
     ap = argparse.ArgumentParser(prog="ropesway_gym.experiments.ceiling", description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="+", default=list(OBJECTIVES), choices=list(OBJECTIVES))
-    ap.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, help="the OCP's horizon, s")
+    ap.add_argument("--horizon", type=float, default=None,
+                    help=f"the OCP's horizon, s (default {DEFAULT_HORIZON:g}; "
+                         + ", ".join(f"{k} {v:g}" for k, v in HORIZON.items()) + ")")  # fmt: skip
     ap.add_argument("--episodes", type=int, default=None, help="episodes per task (default: 1 decay, 3 wind)")
     ap.add_argument(
         "--modes",
