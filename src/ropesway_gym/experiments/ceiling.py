@@ -239,6 +239,11 @@ MEASURE_LABEL = {"total": "energy (E)", "first": "first mode's energy"}
 #: What the oracle is told of the machine room's motion over its horizon: ``"zero"`` (nothing: at rest, a causal
 #: oracle) or ``"exact"`` (the episode's own future motion: the wind-aware oracle).
 FORECASTS = ("zero", "exact")
+#: IPOPT's options for every solve (an OCP's ``options`` add to them).
+IPOPT = {
+    "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5, "ipopt.mu_strategy": "adaptive",
+}  # fmt: skip
 #: Progress lines every this many seconds of simulated time.
 PROGRESS_S = 60.0
 #: The finished episodes of ``--out`` (:func:`run_ceiling`'s ``store``): a cut-off run resumes from them.
@@ -313,6 +318,37 @@ def radau(degree: int) -> tuple[Array, Array, Array, Array]:
     return tau, C, D, B
 
 
+def interval_lengths(c_max: float, h: float, n: int, coarse: tuple[int, float], objective: str, degree: int) -> Array:
+    """The horizon's intervals (s) of an OCP (:class:`CeilingOCP`, :class:`ModalOCP`): ``n`` decisions of ``h`` s,
+    then ``coarse[0]`` of ``coarse[1]`` s; a ValueError naming any of the OCP's arguments that is out of range."""
+    require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
+    require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
+    require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
+    ok = is_int(coarse[0], 0) and (coarse[0] == 0 or (is_finite(coarse[1]) and coarse[1] > 0))
+    require(ok, "coarse", coarse, "(intervals >= 0, their length > 0 s)")
+    require(objective in ("decay", "sway"), "objective", objective, "'decay' or 'sway'")
+    require(is_int(degree, 1) and degree <= 9, "degree", degree, "an integer in [1, 9]")
+    return np.array([float(h)] * int(n) + [float(coarse[1])] * int(coarse[0]))
+
+
+def check_forecast(forecast: Array | None, forced: bool, n_forecast: int) -> None:
+    """A ValueError naming ``forecast`` unless it is finite ``(n_forecast, 3)`` for a ``forced`` problem (one made
+    with the exact forecast), or None for one without forcing."""
+    if forced:
+        ok = forecast is not None and np.shape(forecast) == (n_forecast, 3)
+        ok = ok and bool(np.all(np.isfinite(np.asarray(forecast, float))))
+        require(ok, "forecast", forecast, f"finite (n_forecast = {n_forecast}, 3) of f at forecast_times")
+    else:
+        require(forecast is None, "forecast", forecast, "None for a problem made without forcing (a zero forecast)")
+
+
+def fixed_damping(fixed_U: float | Array, n: int, c_max: float) -> Array:
+    """``fixed_U`` (N s/m, a number or (n,)) over the horizon's ``n`` intervals, checked to be in ``[0, c_max]``."""
+    U_fix = np.broadcast_to(np.asarray(fixed_U, float), (n,))
+    require(bool(np.all((U_fix >= 0) & (U_fix <= c_max))), "fixed_U", fixed_U, f"in [0, c_max = {c_max:g}] N s/m")
+    return U_fix
+
+
 def collocation_times(t0: float, lengths: Array, tau: Array) -> Array:
     """The times (s) of a horizon of intervals ``lengths`` from ``t0``: each interval's start and collocation points
     ``tau``, then the horizon's end."""
@@ -377,18 +413,12 @@ class CeilingOCP:
         require(ok_f, "forcing", forcing, f"None or (G0_r ({m.r}, 3), p (3,), ubar_d (3,))")
         ok_r = n_retained is None or (is_int(n_retained, 1) and int(n_retained) == m.r)
         require(ok_r, "n_retained", n_retained, f"None or the design model's retained modes, m.r = {m.r}")
-        require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
-        require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
-        require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
-        ok = is_int(coarse[0], 0) and (coarse[0] == 0 or (is_finite(coarse[1]) and coarse[1] > 0))
-        require(ok, "coarse", coarse, "(intervals >= 0, their length > 0 s)")
-        require(objective in ("decay", "sway"), "objective", objective, "'decay' or 'sway'")
-        require(is_int(degree, 1) and degree <= 9, "degree", degree, "an integer in [1, 9]")
+        lengths = interval_lengths(c_max, h, n, coarse, objective, degree)
         import casadi as ca
 
         self.m, self.c_max, self.h, self.n_fine, self.objective = m, float(c_max), float(h), int(n), objective
         #: Each interval's length (s): ``n`` decisions, then ``coarse[0]`` of ``coarse[1]`` s (move blocking).
-        self.lengths = np.array([self.h] * int(n) + [float(coarse[1])] * int(coarse[0]))
+        self.lengths = lengths
         self.n = self.lengths.size
         self.horizon = float(self.lengths.sum())
         #: The largest control, ``theta(c_max)`` (:meth:`theta`).
@@ -492,11 +522,7 @@ class CeilingOCP:
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
         G = ca.vertcat(*g_eqs)
         self.n_g = int(G.numel())
-        opts = {
-            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
-            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,
-            "ipopt.mu_strategy": "adaptive", **(options or {}),
-        }  # fmt: skip
+        opts = {**IPOPT, **(options or {})}
         warm = {
             **opts, "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6, "ipopt.mu_init": 1e-5,
@@ -545,20 +571,13 @@ class CeilingOCP:
         the damping held at that instead (the objective of a feasible point; not kept for warm starts).
         ``forecast``: the machine-room motion ``f`` (:attr:`n_forecast`, 3) at :meth:`forecast_times`, for (and
         only for) a problem made with ``forcing``."""
-        if self.forcing is not None:
-            ok = forecast is not None and np.shape(forecast) == (self.n_forecast, 3)
-            ok = ok and bool(np.all(np.isfinite(np.asarray(forecast, float))))
-            require(ok, "forecast", forecast, f"finite (n_forecast = {self.n_forecast}, 3) of f at forecast_times")
-        else:
-            require(forecast is None, "forecast", forecast, "None for a problem made without forcing")
+        check_forecast(forecast, self.forcing is not None, self.n_forecast)
         x0, e = self.scaled(x, forecast)
         sigma = float(np.sqrt(max(e, 1e-300)))
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         lbw[self.ix[0]] = ubw[self.ix[0]] = x0
         if fixed_U is not None:
-            U_fix = np.broadcast_to(np.asarray(fixed_U, float), (self.n,))
-            ok = bool(np.all((U_fix >= 0) & (U_fix <= self.c_max)))
-            require(ok, "fixed_U", fixed_U, f"in [0, c_max = {self.c_max:g}] N s/m")
+            U_fix = fixed_damping(fixed_U, self.n, self.c_max)
             u = self.theta(U_fix)
             lbw[self.iu] = ubw[self.iu] = u
         args: dict[str, Any] = {"lbx": lbw, "ubx": ubw, "lbg": 0.0, "ubg": 0.0}
@@ -722,17 +741,11 @@ class ModalOCP:
     ) -> None:
         require(measure in MEASURES, "measure", measure, f"one of {MEASURES}")
         require(forecast in FORECASTS, "forecast", forecast, f"one of {FORECASTS}")
-        require(is_finite(c_max) and c_max > 0, "c_max", c_max, "a finite number > 0 N s/m")
-        require(is_finite(h) and h > 0, "h", h, "a finite number > 0 s")
-        require(is_int(n, 1), "n", n, "an integer >= 1 (decisions in the horizon)")
-        ok = is_int(coarse[0], 0) and (coarse[0] == 0 or (is_finite(coarse[1]) and coarse[1] > 0))
-        require(ok, "coarse", coarse, "(intervals >= 0, their length > 0 s)")
-        require(objective in ("decay", "sway"), "objective", objective, "'decay' or 'sway'")
-        require(is_int(degree, 1) and degree <= 9, "degree", degree, "an integer in [1, 9]")
+        lengths = interval_lengths(c_max, h, n, coarse, objective, degree)
         import casadi as ca
 
         self.modal, self.c_max, self.h, self.n_fine, self.objective = modal, float(c_max), float(h), int(n), objective
-        self.lengths = np.array([self.h] * int(n) + [float(coarse[1])] * int(coarse[0]))
+        self.lengths = lengths
         self.n = self.lengths.size
         self.horizon = float(self.lengths.sum())
         N, d = modal.n_modes, int(degree)
@@ -794,11 +807,7 @@ class ModalOCP:
             g_eqs.append(Xk - X_end)
         J = running / self.horizon + (E_weighed(Xk) if objective == "decay" else 0)
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
-        opts = {
-            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
-            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,
-            "ipopt.mu_strategy": "adaptive", **(options or {}),
-        }  # fmt: skip
+        opts = {**IPOPT, **(options or {})}
         nlp = {"x": ca.vertcat(*w_vars), "f": OBJECTIVE_SCALE * J, "g": ca.vertcat(*g_eqs), "p": ca.vec(P)}
         self._solver = ca.nlpsol("ceiling_modal", "ipopt", nlp, opts)
         self._prev: tuple[Array, float] | None = None
@@ -824,21 +833,14 @@ class ModalOCP:
     def solve(self, x: Array, fixed_U: float | Array | None = None, forecast: Array | None = None) -> Plan:
         """The plan from the modal state ``x = (eta, eta')`` (2N,), as :meth:`CeilingOCP.solve`: warm-started from
         the previous plan shifted by one decision (its primal point), else cold from the damper at ``c_max``."""
-        if self.forcing is not None:
-            ok = forecast is not None and np.shape(forecast) == (self.n_forecast, 3)
-            ok = ok and bool(np.all(np.isfinite(np.asarray(forecast, float))))
-            require(ok, "forecast", forecast, f"finite (n_forecast = {self.n_forecast}, 3) of f at forecast_times")
-        else:
-            require(forecast is None, "forecast", forecast, "None for a problem made with the zero forecast")
+        check_forecast(forecast, self.forcing is not None, self.n_forecast)
         require(np.shape(x) == (self.nx,), "x", np.shape(x), f"the modal state (eta, eta'): ({self.nx},)")
         x0, e = self.scaled(x, forecast)
         sigma = float(np.sqrt(max(e, 1e-300)))
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         lbw[self.ix[0]] = ubw[self.ix[0]] = x0
         if fixed_U is not None:
-            U_fix = np.broadcast_to(np.asarray(fixed_U, float), (self.n,))
-            ok = bool(np.all((U_fix >= 0) & (U_fix <= self.c_max)))
-            require(ok, "fixed_U", fixed_U, f"in [0, c_max = {self.c_max:g}] N s/m")
+            U_fix = fixed_damping(fixed_U, self.n, self.c_max)
             lbw[self.iu] = ubw[self.iu] = U_fix / self.c_max
         f = np.zeros((self.n_forecast, 3)) if forecast is None else np.asarray(forecast, float) / sigma
         if self._prev is not None and fixed_U is None:
