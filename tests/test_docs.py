@@ -3,6 +3,7 @@ benchmark task, per study's report, per module), and no internal link or image o
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -98,6 +99,23 @@ def test_each_task_page_gives_its_leaderboard_rows(site: Path) -> None:
     for name in BENCH:
         text = (site / "generated" / "tasks" / f"{name}.html").read_text()
         assert "best passive" in text and "<table" in text, name
+    # the tasks with an oracle result give it, with a link to the ceiling's report
+    text = (site / "generated" / "tasks" / "paper_disturbed.html").read_text()
+    assert "The semi-active ceiling" in text and "results/ceiling.html" in text
+
+
+def test_a_task_page_gives_its_ceiling_results(tmp_path: Path) -> None:
+    """One row per oracle result of ``ceiling.json`` on the task (not its quick runs, not other tasks'); none
+    without one."""
+    result = {"task": "wind_1200s", "metric": "steady_rms", "horizon_s": 10.0, "seeds": [1, 2], "mean": 3.275,
+              "mean_damping": [9e5, 1e6], "forecast": "exact", "measure": "first"}  # fmt: skip
+    path = tmp_path / "ceiling.json"
+    path.write_text(json.dumps({"results": [result, {**result, "quick": True, "mean": 9.0},
+                                            {**result, "task": "decay_1m", "mean": 8.0}]}))  # fmt: skip
+    lines = catalog.ceiling_lines("wind_1200s", path)
+    rows = [line for line in lines if line.startswith("| exact")]
+    assert rows == ["| exact | first | 10 | 2 | 3.275 | 950 |"]
+    assert catalog.ceiling_lines("paper_ood", path) == [] and catalog.ceiling_lines("x", tmp_path / "none") == []
 
 
 def test_the_api_reference_documents_the_public_names(site: Path) -> None:

@@ -170,7 +170,29 @@ def task_page(name: str, board: Any) -> str:
         section = md.split(f"\n## {name}\n", 1)[1].split("\n## ", 1)[0].strip()
         lines += ["", "## Leaderboard rows", "", "From `baselines/results/leaderboard.json` (`ropesway bench --out "
                   f"baselines/results`, {describe_stamp(board)}).", "", section]  # fmt: skip
+    lines += ceiling_lines(name)
     return "\n".join(lines) + "\n"
+
+
+def ceiling_lines(name: str, path: Path | None = None) -> list[str]:
+    """A task page's section on the semi-active ceiling: each oracle result of ``ceiling.json`` (``path``, None: the
+    committed one; ``python -m ropesway_gym.experiments.ceiling``) on task ``name``, none if it has none."""
+    path = RESULTS / "ceiling.json" if path is None else path
+    results = json.loads(path.read_text()).get("results", []) if path.is_file() else []
+    mine = [r for r in results if r["task"] == name and not r.get("quick")]
+    if not mine:
+        return []
+    lines = ["", "## The semi-active ceiling", "",
+             "Receding-horizon optimal damping with the true state and no noise, filter or delay "
+             "(`ropesway_gym.experiments.ceiling`; every row as a fraction of it, and how each was run: "
+             "{doc}`../results/ceiling`).", "",
+             f"| forecast | objective weighs | horizon (s) | episodes | {mine[0]['metric']} (mean) | mean U (kN s/m) |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for r in mine:
+        damping = sum(r["mean_damping"]) / len(r["mean_damping"]) / 1e3
+        lines.append(f"| {r.get('forecast', 'zero')} | {r.get('measure', 'total')} | {r['horizon_s']:g} | "
+                     f"{len(r['seeds'])} | {r['mean']:.5g} | {damping:.0f} |")  # fmt: skip
+    return lines
 
 
 def describe_stamp(board: Any) -> str:

@@ -149,7 +149,7 @@ rows are within 1% (3.21-3.25 m). So the oracle's margin over the law is not the
 does not gain from one; the margin is what optimising the damping over the horizon adds.
 
 The paper plant (``paper_disturbed``, :class:`ModalOCP`)
--------------------------------------------------------
+--------------------------------------------------------
 The paper's Galerkin model has two modes, and nothing is left out for a static correction: the design model is the
 plant's own modal form (M), ``rho eta'' + c_p eta' + diag(lam) eta + U beta (beta' eta') = (G0 + U G1) f`` with ``x =
 (eta, eta')`` read from the plant (:func:`modal_state`), so the oracle's model is exact and only the collocation
