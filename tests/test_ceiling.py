@@ -398,3 +398,14 @@ def test_a_short_paper_run_sways_less_than_passive():
     assert ep.ok.mean() > 0.95
     assert rms < 0.95 * min(passive), (rms, passive)
     assert np.all((ep.damping >= 0) & (ep.damping <= task.config.c_max))
+
+
+def test_rows_by_the_kind_of_disturbance():
+    """(12) The report splits a sway task's rows by the kind of machine-room motion each episode draws: the kinds
+    are the env's own draws (paper_disturbed's first test seed a gust, its second a harmonic motion), and each cell is
+    the mean over that kind's episodes and its reduction of the best passive damper's mean there; one kind, no
+    table."""
+    assert ceiling.disturbance_kinds("paper_disturbed", (1_300_000, 1_300_001)) == ("Gust", "Harmonic")
+    lines = ceiling.by_kind(["b", "a", "b"], {"row": [1.0, 2.0, 3.0]}, [2.0, 4.0, 2.0])
+    assert "| row | 2 (50%) | 2 (0%) |" in lines and "| row | a (1 episodes) | b (2 episodes) |" in lines
+    assert ceiling.by_kind(["a", "a"], {"row": [1.0, 2.0]}, [2.0, 2.0]) == []

@@ -176,7 +176,11 @@ of its reduction (``ceiling.md``): negative stiffness 0.24, the shipped PPO / SA
 the oracle sways 0.2716 m, 1% below the best passive damper, above it on five episodes and above the law (0.2499
 m) on fourteen: knowing nothing of the motion to come, each plan is the best free decay from the state, which holds
 the damper near ``c_max`` (919 kN s/m) and lets the machine room drive the rope through it. On the paper plant the
-semi-active room is in knowing the disturbance, and the learned agents observe only the sway sensors. A perfect
+semi-active room is in knowing the disturbance, and the learned agents observe only the sway sensors. By the kind
+of motion (``ceiling.md``, :func:`by_kind`): on the 9 harmonic episodes, steady and so predictable from their own
+past, the ceiling is 33% below the best passive damper and the shipped RecurrentPPO 19% (SAC 15%, the law 13%); on
+the 11 gusts (a ``sin^4`` burst of 45-72 s) the ceiling is 41% below it and every causal row within 2% of it or
+worse: there the room is in knowing when a gust comes. A perfect
 state is worth little to the law there as well (``--impairments``): 0.2499 m nominal, 0.2368 m without noise,
 0.2398 m on the oracle's device.
 
@@ -187,6 +191,7 @@ plant's local modes; a law could in principle do better. It is the best causal s
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -1292,6 +1297,8 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     x_p, x_c = pick(passive["values"]), float(res["mean"])
     rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", ""))
             for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)]  # fmt: skip
+    per_seed = {label: [r["values"][i] for i in on] for label, r in task["rows"].items()
+                if r["group"] != "zero" and len(r["values"]) == len(test)}  # fmt: skip
     folders = [] if records is None else [records / r for r in RECIPES.get(name, ()) if (records / r).is_dir()]
     recipes = [f.name for f in folders]
     for folder in folders:
@@ -1331,6 +1338,44 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
         shown = f"{damping / 1e3:.0f}" if np.isfinite(damping) else "-"
         where_from = f" ({note})" if note and "/" in note else ""
         lines.append(f"| {label}{where_from} | {x:.5g} | {frac:.3f} |{room} {shown} |")
+    if not decay and len(res.get("values", [])) == len(on):
+        kinds = disturbance_kinds(name, tuple(test[i] for i in on))
+        lines += by_kind(kinds, {"the ceiling": list(res["values"]), **per_seed}, per_seed[next(
+            label for label, r in task["rows"].items() if r["group"] == "best passive")])  # fmt: skip
+    return lines
+
+
+@functools.lru_cache(maxsize=64)
+def disturbance_kinds(task_name: str, seeds: tuple[int, ...]) -> tuple[str, ...]:
+    """The kind of machine-room motion (its class: ``Harmonic``, ``Gust``, ``Wind``, ...) each of ``seeds`` draws on
+    benchmark task ``task_name``'s env (``"none"`` for a rope the scenario leaves undisturbed)."""
+    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+    from ropesway_gym.experiments.bench import BENCH
+
+    task = BENCH[task_name].task
+    env = RopeSwayVectorEnv(len(seeds), task.steps, config=oracle_config(task.config))
+    env.reset(seed=[int(s) for s in seeds])
+    out = tuple(type(d).__name__ if d is not None else "none" for d in env.core.plant.disturbances.disturbances)
+    env.close()
+    return out
+
+
+def by_kind(kinds: Sequence[str], rows: dict[str, list[float]], passive: list[float]) -> list[str]:
+    """A table of each row's mean over the episodes of each kind of disturbance (``kinds``, one per episode, as the
+    rows' values), and how far below the best passive damper's (``passive``) it is there; none for one kind."""
+    names = sorted(set(kinds))
+    if len(names) < 2:
+        return []
+    k = np.asarray(kinds)
+    p = {n: float(np.mean(np.asarray(passive)[k == n])) for n in names}
+    lines = ["", "By the kind of machine-room motion each episode draws (mean, and how far below the best passive "
+             "damper's on those episodes):", "",
+             "| row | " + " | ".join(f"{n} ({int((k == n).sum())} episodes)" for n in names) + " |",
+             "|---|" + "---|" * len(names)]  # fmt: skip
+    for label, vals in rows.items():
+        v = np.asarray(vals, float)
+        cells = [f"{np.mean(v[k == n]):.4g} ({100 * (1 - np.mean(v[k == n]) / p[n]):.0f}%)" for n in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return lines
 
 
