@@ -380,3 +380,46 @@ def test_zoo_algorithm_names_are_accepted_as_ours() -> None:
     assert study.parse_args(["--algos", "ppo", "ppo_lstm"]).algos == ["ppo", "recurrentppo"]
     with pytest.raises(SystemExit):
         train.parse_args(["--algo", "lstm"])
+
+
+def test_runs_of_other_seeds_and_sessions_train_on_other_episodes() -> None:
+    """SB3 seeds a model's env ``i`` with ``seed + i`` (and again at every ``load``), so runs ``s`` and ``s + 1``
+    shared all but one env's episodes and a resumed run replayed its first session's. ``seed_training_envs`` gives
+    each run and session its own streams (:func:`training_seed`), away from the validation and held-out seeds, and
+    they are the ones the envs' first reset uses."""
+    from stable_baselines3 import PPO
+
+    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+
+    n = 512
+    starts = [train.training_seed(s, d) for s in range(5) for d in (0, 10**6)]
+    ranges = [set(range(a, a + n)) for a in starts]
+    assert all(a.isdisjoint(b) for i, a in enumerate(ranges) for b in ranges[i + 1 :])
+    assert min(min(r) for r in ranges) > 10**7  # above every validation, held-out and dataset seed
+    assert train.training_seed(3, 100) == train.training_seed(3, 100)  # a function of (seed, done) only
+    env = train.make_env("RopeSway-v0", {"max_episode_steps": 50}, 2, 0, "native")
+    model = PPO("MlpPolicy", env, seed=3, n_steps=8, batch_size=16, device="cpu")
+    seeds = train.seed_training_envs(model, 3)
+    assert seeds == [train.training_seed(3), train.training_seed(3) + 1]
+    model._setup_learn(16)  # what learn() does first: reset the envs
+    expected, _ = RopeSwayVectorEnv(2, 50).reset(seed=seeds)
+    np.testing.assert_array_equal(model._last_obs, expected)
+    old, _ = RopeSwayVectorEnv(2, 50).reset(seed=[3, 4])  # SB3's seed + i: other episodes
+    assert not np.array_equal(model._last_obs, old)
+
+
+def test_train_seeds_each_session(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``train.py`` seeds the training envs of a fresh run at (seed, 0) and of a resumed one at (seed, steps done)."""
+    calls: list[tuple[int, int]] = []
+    real = train.seed_training_envs
+
+    def spy(model: object, seed: int, done: int = 0) -> list[int]:
+        calls.append((seed, done))
+        return real(model, seed, done)
+
+    monkeypatch.setattr(train, "seed_training_envs", spy)
+    run_dir = run(tmp_path, "ppo", 256, "--seed", "7")
+    assert calls == [(7, 0)]
+    run(tmp_path, "ppo", 512, "--seed", "7", "--resume")
+    done = train.algo_class("ppo").load(run_dir / "model.zip").num_timesteps
+    assert calls[1][0] == 7 and 256 <= calls[1][1] < done

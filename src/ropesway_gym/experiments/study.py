@@ -416,7 +416,8 @@ def train_one(runs: Path, setup: str, algo: str, seed: int, scale: float) -> tup
     return f"{setup}/{algo}/s{seed}", wall, f"{status}; {vals[-1] if vals else 'no validation'}"
 
 
-#: Held-out test episodes: seeds no training or validation uses (train.py's envs start at 0 and validation at 10_000).
+#: Held-out test episodes: seeds no training or validation uses (train.py's envs are seeded from 2^31 on,
+#: ``training.training_seed``; validation from 10_000; runs before Dec 2026 trained on seeds from 0).
 DECAY_TEST = (1_000_000, 10)
 #: Per task set-up: the first seed and the number of its test episodes (the wind tasks' episodes are 1200 s long).
 TASK_TESTS = {**{p: (1_900_000, 10) for p in WIND_SETUPS}, **{p: DECAY_TEST for p in DECAY_SETUPS}}

@@ -32,6 +32,12 @@ nothing. An interrupted run loses at most one checkpoint interval (none on Ctrl-
 A set whose manifest is not one (``{}``, ``[]``) is skipped like a truncated zip. ``--resume`` reads the run's own
 ``config.yml`` and refuses, naming it, when it is missing or not whole.
 
+Training episodes: env ``i`` of a session that starts after ``done`` steps is seeded :func:`training_seed` ``(seed,
+done) + i`` (:func:`seed_training_envs`), not SB3's ``seed + i``, with which runs of neighbouring ``--seed`` drew
+nearly the same episodes and a resumed run those its first session began with (until Dec 2026: the five
+``wind_clone_final`` runs' training returns, one per rollout, correlate at 0.90 between seeds, moving together with
+the episodes drawn). The validation set is fixed (seeds 10,000+) and the same for every run.
+
 One process trains into a run directory at a time: it holds the folder's lock (``.lock``, :class:`RunLock`) while it
 runs, and a second one is refused with the holder's pid.
 """
@@ -97,6 +103,8 @@ HYPERPARAMS = ROOT / "agents" / "hyperparams"
 PROJECT_ENTRY = "ropesway_gym"
 #: Validation episodes start from this seed; the benchmark's held-out episodes use seeds >= 1_000_000.
 VALIDATION_SEED = 10_000
+#: Training episodes' seeds lie in ``[TRAIN_SEED_BASE, TRAIN_SEED_BASE + 2^30 + n_envs)`` (:func:`training_seed`).
+TRAIN_SEED_BASE = 2**31
 #: Keys of a hyperparameter entry that configure the run rather than the algorithm's constructor.
 RUN_KEYS = (
     "n_timesteps",
@@ -329,6 +337,26 @@ def linear_schedule(initial: float) -> Any:
         return max(progress_remaining, 0.0) * initial
 
     return schedule
+
+
+def training_seed(seed: int, done: int = 0) -> int:
+    """The first training env's seed for a session of a run of ``--seed seed`` that starts after ``done`` steps (env
+    ``i`` gets it plus ``i``): ``numpy.random.SeedSequence((seed, done))`` drawn into ``[2^31, 2^31 + 2^30)``. Runs
+    of other seeds and a run's other sessions so draw other episodes, and none is a validation (10,000+) or held-out
+    (1,000,000+) seed. SB3's own seeding gives env ``i`` the seed ``seed + i``: runs ``s`` and ``s + 1`` then share
+    all but one of their envs' episode streams, and a resumed run replays the episodes its first session began
+    with (its ``load`` seeds the envs again as the run's start)."""
+    state = np.random.SeedSequence([int(seed), int(done)]).generate_state(1)[0]
+    return TRAIN_SEED_BASE + int(state) % 2**30
+
+
+def seed_training_envs(model: BaseAlgorithm, seed: int, done: int = 0) -> list[int]:
+    """Seed ``model``'s training envs for a session (:func:`training_seed`), after the model is made or loaded
+    (SB3's ``set_random_seed`` has set them to ``seed + i``); the seeds take effect at the envs' next reset, the
+    first of ``learn``. Returns them."""
+    env = model.get_env()
+    assert env is not None
+    return [int(s) for s in env.seed(training_seed(seed, done)) if s is not None]
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str) -> VecEnv:
@@ -862,8 +890,8 @@ def resume_model(
     for _, path in sets:
         try:
             done = check_checkpoint(path, needed_files(algo, hp))
-            # A resumed run's envs start new random streams (seed shifted by the steps done), not the same episodes.
-            env = build_env(args, env_kwargs, n_envs, args.seed + done, vec_env)
+            # (the envs' seeds for this session are set after the load: seed_training_envs)
+            env = build_env(args, env_kwargs, n_envs, training_seed(args.seed, done), vec_env)
             try:
                 model, venv = load_checkpoint(algo, path, env, hp, run_dir)
             except CheckpointError:
@@ -916,13 +944,18 @@ def _train(
         for stale in ckpt_dir.glob(".partial_step_*"):  # what a kill during a save left
             shutil.rmtree(stale)
         model, env, done = resume_model(args, hp, env_kwargs, ckpt_dir, run_dir)
+        seed_training_envs(model, args.seed, done)  # new episodes, not the first session's again
         if done >= total:
             env.close()
             print(f"{run_dir} is finished ({done} steps of {total}): nothing to do; --timesteps N > {done} extends it")
             return run_dir
     else:
         env = wrap_normalize(
-            build_env(args, env_kwargs, n_envs, args.seed, vec_env), hp.get("normalize"), gamma, None, True
+            build_env(args, env_kwargs, n_envs, training_seed(args.seed), vec_env),
+            hp.get("normalize"),
+            gamma,
+            None,
+            True,
         )
         kw = algo_kwargs(hp)
         try:
@@ -940,6 +973,7 @@ def _train(
             raise SystemExit(f"{Algo.__name__} refused the hyperparameters {kw}: {e}") from None
         if args.init_from is not None:
             init_from(model, env, args.init_from)
+        seed_training_envs(model, args.seed)  # SB3 seeded them seed + i: the next seed's runs would share them
     # Validation set: one episode per seed VALIDATION_SEED + i; on RopeSway-v0 stepped together in its native vector
     # env, on another env by SB3's evaluate_policy (its eval env wrapped as the training env: SB3 syncs VecNormalize
     # wrapper by wrapper).
