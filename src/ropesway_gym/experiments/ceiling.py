@@ -180,9 +180,8 @@ semi-active room is in knowing the disturbance, and the learned agents observe o
 of motion (``ceiling.md``, :func:`by_kind`): on the 9 harmonic episodes, steady and so predictable from their own
 past, the ceiling is 33% below the best passive damper and the shipped RecurrentPPO 19% (SAC 15%, the law 13%); on
 the 11 gusts (a ``sin^4`` burst of 45-72 s) the ceiling is 41% below it and every causal row within 2% of it or
-worse: there the room is in knowing when a gust comes. A perfect
-state is worth little to the law there as well (``--impairments``): 0.2499 m nominal, 0.2368 m without noise,
-0.2398 m on the oracle's device.
+worse: there the room is in knowing when a gust comes. A perfect state is worth little to the law there as well
+(``--impairments``): 0.2499 m nominal, 0.2368 m without noise, 0.2398 m on the oracle's device.
 
 Still not a proven upper bound: IPOPT finds a local optimum of a non-convex problem, on a model that leaves out the
 plant's local modes; a law could in principle do better. It is the best causal semi-active reference measured here.
@@ -219,7 +218,7 @@ Array = NDArray[np.float64]
 #: plant"), on its whole modal form (:class:`ModalOCP`).
 OBJECTIVES = {"decay_1m": "decay", "wind_1200s": "sway", "paper_disturbed": "sway"}
 #: Episodes per task by default: the noise-free free decay is deterministic, one is its value; the paper plant's
-#: 200-s episodes take ~30 s each, all 20 of the benchmark's.
+#: 200-s episodes take ~65 s each at their 30-s horizon, all 20 of the benchmark's.
 DEFAULT_EPISODES = {"decay_1m": 1, "wind_1200s": 3, "paper_disturbed": 20}
 #: The horizon (s) by default, and per task where it differs (:func:`task_horizon`): on the paper plant a 10-s plan,
 #: shorter than its first mode's 12.8-s period, is myopic under sustained forcing (module docstring, "The paper
