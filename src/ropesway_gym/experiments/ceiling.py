@@ -761,10 +761,10 @@ class ModalOCP:
         self.tau, C, D, B = radau(d)
         self.n_forecast = self.n * (d + 1) + 1
         P = ca.SX.sym("f", self.n_forecast, 3)
-        G0, G1, L, b = ca.DM(modal.G0), ca.DM(modal.G1), ca.DM(lam), ca.DM(beta)
+        G0, G1, L, b, Sd = ca.DM(modal.G0), ca.DM(modal.G1), ca.DM(lam), ca.DM(beta), ca.DM(S)
 
         def E_weighed(xs: Any) -> Any:
-            x = xs * ca.DM(S)
+            x = xs * Sd
             eta, v = x[:N], x[N:]
             if measure == "first":
                 return 0.5 * rho * v[0] ** 2 + 0.5 * lam[0] * eta[0] ** 2
@@ -796,8 +796,8 @@ class ModalOCP:
                 self.ic.append(add(pts[-1], -np.inf, np.inf))
             hk, U = float(self.lengths[k]), self.c_max * uk
             for j in range(1, d + 1):
-                dx = sum(C[i, j] * pts[i] for i in range(d + 1)) * ca.DM(S)  # hk x' at point j
-                x = pts[j] * ca.DM(S)
+                dx = sum(C[i, j] * pts[i] for i in range(d + 1)) * Sd  # hk x' at point j
+                x = pts[j] * Sd
                 eta, v = x[:N], x[N:]
                 f = P[k * (d + 1) + j, :].T
                 force = -c_p * v - L * eta - U * b * ca.dot(b, v) + ca.mtimes(G0 + U * G1, f)  # (M)
@@ -879,7 +879,8 @@ class ModalOCP:
         nx, nf = self.nx, self.n_fine
         end = nx + (nf - 1) * per
         ws[:end] = ws[per : end + per]
-        ws[end : end + per] = ws[end - per : end] if nf > 1 else ws[end : end + per]
+        if nf > 1:
+            ws[end : end + per] = ws[end - per : end]
         ws[self.ix[0]] = x0
         return ws
 
@@ -1294,10 +1295,9 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
 
     passive = next(r for r in task["rows"].values() if r["group"] == "best passive")
     x_p, x_c = pick(passive["values"]), float(res["mean"])
-    rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", ""))
-            for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)]  # fmt: skip
-    per_seed = {label: [r["values"][i] for i in on] for label, r in task["rows"].items()
-                if r["group"] != "zero" and len(r["values"]) == len(test)}  # fmt: skip
+    kept = {label: r for label, r in task["rows"].items() if r["group"] != "zero" and len(r["values"]) == len(test)}
+    rows = [(label, pick(r["values"]), r["mean_damping"], r.get("note", "")) for label, r in kept.items()]
+    per_seed = {label: [r["values"][i] for i in on] for label, r in kept.items()}
     folders = [] if records is None else [records / r for r in RECIPES.get(name, ()) if (records / r).is_dir()]
     recipes = [f.name for f in folders]
     for folder in folders:
@@ -1339,8 +1339,7 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
         lines.append(f"| {label}{where_from} | {x:.5g} | {frac:.3f} |{room} {shown} |")
     if not decay and len(res.get("values", [])) == len(on):
         kinds = disturbance_kinds(name, tuple(test[i] for i in on))
-        lines += by_kind(kinds, {"the ceiling": list(res["values"]), **per_seed}, per_seed[next(
-            label for label, r in task["rows"].items() if r["group"] == "best passive")])  # fmt: skip
+        lines += by_kind(kinds, {"the ceiling": list(res["values"]), **per_seed}, [passive["values"][i] for i in on])
     return lines
 
 
