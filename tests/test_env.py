@@ -29,6 +29,7 @@ def make(**kwargs) -> gym.Env:
         {"render_mode": "rgb_array"},
         {"scenario": "car_trip"},
         {"scenario": "car_trip", "plant": "converged"},
+        {"scenario": "disturbed_random", "room_sensor": True},
     ],
 )
 def test_gymnasium_check_env_without_warnings(kwargs) -> None:

@@ -302,6 +302,30 @@ def test_wind_trains_on_both_ropes_and_tests_on_the_1200_s_tasks(tmp_path: Path)
     assert study_runs.SAME_REFERENCES == same
 
 
+@pytest.mark.parametrize("setup", sorted(study.SEARCHED))
+def test_a_searched_recipe_trains_with_its_trials_settings(setup: str) -> None:
+    """A recipe of a search (``study.SEARCHED``) trains with exactly what ``train.py`` was given in that trial (its
+    ``hyperparams``, in the committed journal), but for the validation and checkpoint periods (the trial's budget
+    may be scaled); the same env steps and the same training episodes."""
+    pytest.importorskip("optuna")
+    import optuna
+
+    from ropesway_gym.rl.trials import make_storage
+
+    name, number = study.SEARCHED[setup]
+    storage = make_storage(f"journal:{study.RESULTS / 'search' / (name + '.journal')}")
+    trial = optuna.load_study(study_name=name, storage=storage).trials[number]
+    assert trial.state == optuna.trial.TrialState.COMPLETE
+    given = {k: v for k, v in trial.user_attrs["hyperparams"].items() if k not in ("eval_freq", "checkpoint_freq")}
+    (algo, (steps, hp)), *_ = study.BUDGETS[setup].items()
+    assert hp == given
+    base = {"search_ppo_decay_clone_long_task": "decay_clone_long",
+            "search_ppo_wind_clone_long_task": "wind_clone_long",
+            "search_recurrentppo_decay_estimate_task": "decay_estimate"}[name]  # fmt: skip
+    assert steps == study.BUDGETS[base][algo][0] and study.train_env_kwargs(setup) == study.train_env_kwargs(base)
+    assert study.INIT_FROM.get(setup) == study.INIT_FROM.get(base)
+
+
 @pytest.mark.parametrize("setup", sorted(study_runs.SHIP_AS))
 def test_every_setup_ships_to_a_folder_ship_py_accepts(setup: str) -> None:
     """``SHIP_AS``: a folder named ``<registered RopeSway env>_<N>`` (``agents/ship.py``'s rule), whose env with the

@@ -108,6 +108,11 @@ class EnvConfig:
             (:func:`ropesway_gym.control.laws.negative_stiffness`):
             the env adds it to that law's action, in normalised units, and clips the sum, so the zero action is the
             law itself (residual policy learning: Silver et al. 2018, Johannink et al. 2019).
+        room_sensor: ``observation="sway"`` only, no moving car: the observation adds the last ``n_history``
+            readings of the machine room's lateral displacement ``f1(t)`` (eq. BC1: the rope's top end), one each
+            decision after the sway sensors' history, with the sway sensors' noise (m): a displacement sensor on
+            the building at the machine room (a GNSS receiver, or a double-integrated accelerometer). What the
+            disturbance does now, not what it will do (issue 30: the paper plant's ceiling gains on knowing it).
         ctrl_cost_weight: weight of the effort term of the reward.
         reward: ``"energy"`` (minus the rope's energy in reward units) or ``"decay_rate"`` (the energy's decay
             over the decision as a first-mode damping ratio, in percent; for free decays).
@@ -138,6 +143,7 @@ class EnvConfig:
     estimate: bool = False
     estimate_scale: str = "metres"
     residual: bool = False
+    room_sensor: bool = False
     ctrl_cost_weight: float = 0.1
     reward: RewardKind = "energy"
     max_sway: float = 20.0
@@ -202,6 +208,11 @@ class EnvConfig:
         if self.residual:
             ok = self.estimate and self.action_space == "normalized"
             require(ok, "residual", self.residual, "False unless estimate=True and action_space='normalized'")
+        require(isinstance(self.room_sensor, bool), "room_sensor", self.room_sensor, "True or False")
+        if self.room_sensor:
+            ok = self.observation == "sway" and not self.scenario_spec.moving
+            why = "False with observation='state' or a moving-car scenario (the sway observation of a static car only)"
+            require(ok, "room_sensor", self.room_sensor, why)
         ok = is_name(self.reward, ("energy", "decay_rate"))
         require(ok, "reward", self.reward, "'energy' or 'decay_rate'")
         require(

@@ -131,6 +131,7 @@ class RopeSwayCore:
                     np.full(self.n_features, FEATURE_BOUND * self.feature_unit),
                     np.full(c.n_history * self.sensors.n_sensors, c.max_sway),
                     extra,
+                    np.full(c.n_history if c.room_sensor else 0, c.max_sway),
                     [1.0],
                 ]
             ).astype(np.float32)
@@ -138,12 +139,15 @@ class RopeSwayCore:
             self.action_low, self.action_high = np.float32(-1.0), np.float32(1.0)
         else:
             self.action_low, self.action_high = np.float32(0.0), np.float32(c.c_max)
-        # Sensor noise, then the state noise of observation="state": drawn per decision, one generator call.
-        size = self.sensors.n_sensors + (2 * self.model.n_modes if c.observation == "state" else 0)
+        # Sensor noise, then the state noise of observation="state" or the room sensor's: drawn per decision, one
+        # generator call.
+        size = self.sensors.n_sensors + (2 * self.model.n_modes if c.observation == "state" else 0) + c.room_sensor
         self.noise = NoiseBuffer(c.noise, size, n, noise_buffer // max(size, 1))
         #: Each rope's noise level, m (``noise_level_range``: drawn per episode).
         self.noise_level = np.full(n, c.noise_level)
         self.history = np.zeros((n, c.n_history, self.sensors.n_sensors))
+        #: ``room_sensor=True``: the machine room's displacement readings, oldest first (m).
+        self.room_history = np.zeros((n, c.n_history if c.room_sensor else 0))
         self.obs = np.zeros((n, self.obs_high.size), np.float32)
         self.prev_action = np.full(n, -1.0)
         self.U_cmd = np.zeros(n)
@@ -266,13 +270,23 @@ class RopeSwayCore:
         if self.moving:
             kin = self.plant.kinematics()[sel]  # type: ignore[union-attr]
             body = np.concatenate([body, kin[:, :1] / self.params.H, kin[:, 1:2] / SPEED_SCALE], axis=1)
+        if c.room_sensor:  # f1 at the decision's end, read with the sway sensors' noise
+            f1 = self.plant.disturbances.grid(self.plant.t, 1, 0.0, _NOW)[sel, 0, 0]
+            r = f1 + scale_noise(u[:, -1], c.noise, c.noise_level if level is None else level[:, 0])
+            rh = self.room_history
+            if fill:
+                rh[sel] = r[:, None]
+            else:
+                rh[sel, :-1] = rh[sel, 1:]
+                rh[sel, -1] = r
+            room = np.clip(rh[sel], -c.max_sway, c.max_sway)
         n_f = self.n_features
         if self.features is not None:  # the observer reads what the observation holds: float32, clipped
             readings = body[:, -n_s:].astype(np.float32).astype(np.float64)
             (self.features.reset if fill else self.features.correct)(idx, readings)
             bound = FEATURE_BOUND * self.feature_unit
             self.obs[sel, :n_f] = np.clip(self.features.values(idx), -bound, bound)
-        self.obs[sel, n_f:-1] = body
+        self.obs[sel, n_f:-1] = body if not c.room_sensor else np.concatenate([body, room], axis=1)
         self.obs[sel, -1] = self.prev_action[sel]
 
     def info(self, blowup: NDArray[np.bool_], energy: Array | None = None) -> dict[str, Any]:

@@ -40,11 +40,11 @@ _NOISE = {"uniform": 0, "gaussian": 1, "none": 2}
 
 
 def supports(core: RopeSwayCore) -> bool:
-    """Whether :func:`decide` can step ``core``'s configuration (static car, one rope model, no residual actions;
-    the observer's features, ``estimate=True``, by :func:`ropesway_gym.control.kalman.decide`);
+    """Whether :func:`decide` can step ``core``'s configuration (static car, one rope model, no residual actions,
+    no room sensor; the observer's features, ``estimate=True``, by :func:`ropesway_gym.control.kalman.decide`);
     :meth:`CompiledDecision.ready` adds the per-episode condition."""
     c = core.config
-    return not core.moving and c.rope_variants is None and not c.residual
+    return not core.moving and c.rope_variants is None and not c.residual and not c.room_sensor
 
 
 @njit(cache=True)

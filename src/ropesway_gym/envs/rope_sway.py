@@ -68,6 +68,9 @@ class RopeSwayEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     observer's estimates the observer laws act on (:class:`ropesway_gym.control.observer.ObserverFeatures`: the damper
     point's displacement, velocity over ``omega_1`` and the retained modes' deflection there, the first mode's
     mid-rope sway and velocity over ``omega_1``, in m of mid-rope sway, bounded by ``5 max_sway``).
+    ``room_sensor=True`` (sway observation, no moving car) puts the last ``n_history`` readings of the machine
+    room's displacement ``f1`` (m, the sway sensors' noise, oldest first) between the sway readings and the
+    previous action.
 
     ## Rewards
 

@@ -1263,7 +1263,7 @@ def default_modes(task_name: str) -> int:
 
 
 #: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
-RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search", "decay_clone_final"),
+RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search", "decay_clone_final", "decay_estimate_final"),
            "wind_1200s": ("wind_clone_long", "wind_clone_final")}  # fmt: skip
 
 

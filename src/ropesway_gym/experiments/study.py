@@ -100,14 +100,14 @@ SETUPS = (
     "decay_1m", "paper", "building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
-    "decay_clone_search", "decay_clone_final", "wind_clone_final",
+    "decay_clone_search", "decay_clone_final", "wind_clone_final", "decay_estimate_final", "paper_room",
 )  # fmt: skip
 #: The set-ups scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_SETUP_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
 DECAY_SETUPS = (
     "decay_1m", "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "decay_clone_search",
-    "decay_clone_final",
+    "decay_clone_final", "decay_estimate_final",
 )  # fmt: skip
 #: The set-ups scored on the wind tasks ``wind_1200s`` and ``wind_lowcp_1200s`` (the first is the one of record).
 WIND_SETUPS = ("wind", "wind_estimate", "wind_clone_long", "wind_clone_final")
@@ -116,7 +116,7 @@ WIND_SETUPS = ("wind", "wind_estimate", "wind_clone_long", "wind_clone_final")
 #: kwargs their test episodes add to the scenario.
 SCENARIO_SETUPS: dict[str, dict[str, Any]] = {
     "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
-    "car_trip": {},
+    "car_trip": {}, "paper_room": {"room_sensor": True},
 }  # fmt: skip
 #: Set-ups scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
 #: is the one
@@ -141,6 +141,7 @@ TASK_SETUP_KWARGS: dict[str, dict[str, Any]] = {
     "decay_clone_search": {"estimate": True},
     "decay_clone_final": {"estimate": True},
     "wind_clone_final": {"estimate": True},
+    "decay_estimate_final": {"estimate": True},
 }
 ALGOS = ("ppo", "sac", "tqc", "recurrentppo")
 
@@ -167,7 +168,15 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-for _setup in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate"):
+for _setup in (
+    "building",
+    "building_converged",
+    "building_variants",
+    "car_trip",
+    "wind",
+    "wind_estimate",
+    "paper_room",
+):
     BUDGETS[_setup] = BUDGETS["paper"]
 #: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
 #: budgets (first study, git b0cd76d) its RecurrentPPO runs took ~2 min (106-123 s) and its PPO runs 2-6 min against
@@ -231,6 +240,17 @@ BUDGETS["decay_clone_final"] = {
                         "gamma": 0.9999, "batch_size": 4096, "learning_rate": "lin_1.31e-05", "n_epochs": 5,
                         "clip_range": 0.3, "ent_coef": 7.725124042783944e-07, "log_std_init": -0.5922556060670234}),
 }  # fmt: skip
+#: ``decay_estimate_final``: RecurrentPPO on ``decay_estimate``'s episodes and budget with the best trial (35) of the
+#: finished task-objective search ``search_recurrentppo_decay_estimate_task`` (40 trials; ``ropesway sweep status``,
+#: issue 30, item 3): 256-decision sequences, whole-rollout advantages (``gae_lambda = 1``) under a 100-s horizon
+#: (``gamma = 0.999``), 5 epochs of batches of 512, clip 0.1, a learning rate of 3.56e-4, an LSTM of 32. That trial
+#: scored ``zeta_eq`` 0.00535 on ``decay_1m``'s validation seeds (one run; the law: 0.00692).
+BUDGETS["decay_estimate_final"] = {
+    "recurrentppo": (900_000, {"n_steps": 256, "gae_lambda": 1.0, "gamma": 0.999, "batch_size": 512,
+                               "learning_rate": "lin_0.000356", "n_epochs": 5, "clip_range": 0.1,
+                               "ent_coef": 1.1171312175575257e-07, "log_std_init": -0.852381534702565,
+                               "lstm_hidden_size": 32}),
+}  # fmt: skip
 #: ``wind_clone_long``: ``decay_clone_long``'s recipe on ``wind_estimate``'s episodes (``RopeSway-WindEstimate-v0``:
 #: 300-s ``wind_random`` episodes of both wind ropes, noise and delay randomised), from the wind clone
 #: (``ropesway clone --family wind``): whole episodes per update (64 envs x 3000 decisions, the id's full episode,
@@ -251,6 +271,12 @@ BUDGETS["wind_clone_final"] = {
                         "gamma": 0.9999, "batch_size": 4096, "learning_rate": "lin_0.000436", "n_epochs": 5,
                         "clip_range": 0.3, "ent_coef": 0.0007781889059490084, "log_std_init": -2.4490142347731556}),
 }  # fmt: skip
+#: The set-ups whose settings a search found: set-up -> (its study in ``baselines/results/search/<name>.journal``, the
+#: trial). Their :data:`BUDGETS` overrides are that trial's (``tests/test_learned_study.py`` reads the journal).
+SEARCHED = {"decay_clone_search": ("search_ppo_decay_clone_long_task", 19),
+            "decay_clone_final": ("search_ppo_decay_clone_long_task", 44),
+            "wind_clone_final": ("search_ppo_wind_clone_long_task", 30),
+            "decay_estimate_final": ("search_recurrentppo_decay_estimate_task", 35)}  # fmt: skip
 #: The clone each ``decay_clone*`` (and ``wind_clone*``) set-up's runs start from (``train.py --init-from``), under
 #: the repository: ``ropesway clone --variants raw amplitude`` (and ``--family wind``) writes them.
 INIT_FROM = {"decay_clone": "runs/clone/raw", "decay_clone_episode": "runs/clone/raw",
@@ -289,6 +315,10 @@ ROPES_TEST = [{"l": 230.0, "c_p": 0.02, "m_e": 3000.0}, {"l": 290.0, "c_p": 0.01
 TRAIN_ON: dict[str, dict[str, Any]] = {
     "decay_1m": {"scenario": "free_random", "max_episode_steps": 2000, "reward": "decay_rate"},
     "paper": {"scenario": "random"},
+    #: ``paper_room``: ``paper`` with the machine room's displacement in the observation (``room_sensor=True``):
+    #: does knowing the disturbance as it acts close the gap to the ceiling (issue 30; the ceiling told a zero
+    #: forecast is 1% below the best passive damper, told the motion to come 36%)?
+    "paper_room": {"scenario": "random", "room_sensor": True},
     "building": {"scenario": "building_random", **RANDOMISED},
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
     "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
@@ -302,6 +332,7 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     },
 }
 for _setup, _base in (("wind_estimate", "wind"), ("decay_estimate", "decay_1m"), ("decay_residual", "decay_1m"),
+                      ("decay_estimate_final", "decay_1m"),
                       *((p, "wind" if p.startswith("wind") else "decay_1m") for p in INIT_FROM)):  # fmt: skip
     TRAIN_ON[_setup] = {**TRAIN_ON[_base], **TASK_SETUP_KWARGS[_setup]}
 #: ``decay_long``: ``decay_estimate`` on 600-s episodes, the task's length. On the task's episodes the shipped
@@ -322,7 +353,7 @@ SETUP_FAMILY = {"decay_1m": "decay_train", "paper": "paper_random", "building": 
                 "car_trip": "car_trip", "wind": "wind_train", "wind_estimate": "wind_estimate",
                 "decay_estimate": "decay_estimate", "decay_long": "decay_long",
                 "decay_clone_search": "decay_long", "decay_clone_final": "decay_long",
-                "wind_clone_final": "wind_estimate"}  # fmt: skip
+                "wind_clone_final": "wind_estimate", "decay_estimate_final": "decay_estimate"}  # fmt: skip
 #: Validations and checkpoint sets per run.
 N_VALIDATIONS, N_CHECKPOINTS = 5, 4
 
@@ -436,7 +467,7 @@ VARIANT_TESTS = {"building_random_ropes": (1_800_000, 20), **BUILDING_TESTS}
 SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
           "building_converged": (BUILDING_TESTS, "building_random"),
           "building_variants": (VARIANT_TESTS, "building_random_ropes"),
-          "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
+          "car_trip": (CAR_TESTS, "car_trip"), "paper_room": (PAPER_TESTS, "disturbed_random")}  # fmt: skip
 #: Test tasks that are not a scenario alone: name -> env kwargs (a task's name is otherwise its scenario).
 TASK_KWARGS: dict[str, dict[str, Any]] = {
     "building_random_ropes": {"scenario": "building_random", "rope_variants": ROPES_TEST},
@@ -458,7 +489,8 @@ EVAL_VERSION = 1
 #: compete for ``RopeSway-DecayLong-v0_1``, the family they train on, and ``wind_clone_final`` (the wind search's),
 #: which competes with ``wind_estimate``'s runs for ``RopeSway-WindEstimate-v0_1``.
 RECIPES_OF_RECORD = ("decay_clone_search", "decay_clone_final", "wind_clone_final")
-NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma",
+#: ``paper_room`` is a diagnosis of the paper plant's target, on an observation no registered id has.
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", "paper_room",
                *(s for s in INIT_FROM if s not in RECIPES_OF_RECORD))  # fmt: skip
 
 

@@ -390,7 +390,10 @@ TITLE = {
     "decay_clone_long": "as decay_clone, whole 600-s episodes, discount 0.9999",
     "decay_clone_search": "as decay_clone_long, with the search's best trial's hyperparameters (trial 19)",
     "decay_clone_final": "as decay_clone_long, with the finished search's best trial's hyperparameters (trial 44)",
+    "decay_estimate_final": "as decay_estimate, RecurrentPPO with the finished search's best trial's hyperparameters "
+    "(trial 35)",
     "paper": "2-mode paper plant, held-out scenarios",
+    "paper_room": "as paper, the agents observing the machine room's displacement too",
     "building": "2-mode paper plant, building families",
     "building_converged": "converged plant, building families",
     "building_variants": "2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass",
