@@ -210,6 +210,37 @@ def test_a_setup_without_runs_or_records_keeps_the_last_report(tmp_path: Path, m
     assert "plants" not in json.loads((out / "learned_study.json").read_text())
 
 
+def test_rerunning_one_algorithm_of_a_carried_setup_keeps_the_others(tmp_path: Path, monkeypatch: Any) -> None:
+    """A carried-over set-up (runs from before the records) whose SAC is run again: the tables hold the new SAC
+    runs only, and PPO's carried numbers stay, marked with the report they came from; a later report keeps them,
+    until PPO too is run again."""
+    refs = fake_refs()
+    before = {"sac": [fake_run(s, 0.004, 1e5) for s in range(3)], "ppo": [fake_run(s, 0.003, 1e4) for s in range(3)]}
+    old = study_report.analyse("decay_1m", refs, before, reps=200)
+    out = tmp_path / "out"
+    out.mkdir()
+    previous = {"git": "abc1234", "setups": {"decay_1m": old | {"carried_from": "0ld0ld0"}},
+                "references": {"decay_1m": refs}}  # fmt: skip
+    (out / "learned_study.json").write_text(json.dumps(previous))
+    new = {"sac": [fake_run(s, 0.005, 1e5) for s in range(3)], "ppo": []}
+    monkeypatch.setattr(study_report, "collect", lambda args, setup: {a: r for a, r in new.items() if r})
+    monkeypatch.setattr(study_report, "evaluate_references", lambda *x: refs)
+    args = study.parse_args(["--setups", "decay_1m", "--algos", "sac", "ppo", "--runs", str(tmp_path / "runs"),
+                             "--records", str(tmp_path / "rec"), "--out", str(out), "--reps", "200"])  # fmt: skip
+    r = study_report.report_all(args)["setups"]["decay_1m"]
+    assert list(r["algorithms"]) == ["sac"] and "carried_from" not in r
+    assert r["earlier"]["git"] == "0ld0ld0" and list(r["earlier"]["algorithms"]) == ["ppo"]
+    assert r["earlier"]["algorithms"]["ppo"]["value_iqm"] == old["algorithms"]["ppo"]["value_iqm"]
+    md = (out / "learned_study.md").read_text()
+    assert (
+        "\n| SAC | 3 |" in md and "\n| PPO |" not in md and "| PPO | 1,000,000 | - | earlier runs (git 0ld0ld0) |" in md
+    )
+    assert "as the report of git 0ld0ld0 gave them" in md and "- PPO (3 runs), IQM: decay_1m 0.00300" in md
+    assert study_report.report_all(args)["setups"]["decay_1m"]["earlier"] == r["earlier"]  # kept
+    new["ppo"] = [fake_run(s, 0.002, 1e4) for s in range(3)]
+    assert "earlier" not in study_report.report_all(args)["setups"]["decay_1m"]  # run again: in the tables
+
+
 def test_the_old_flag_spellings_still_parse() -> None:
     """The set-ups were once called plants: ``ropesway study --plants`` and ``ropesway decay-objective --plant`` give
     what ``--setups`` and ``--setup`` give (``tests/test_sweeps.py``: ``ropesway sweep``'s)."""

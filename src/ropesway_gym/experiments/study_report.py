@@ -235,12 +235,13 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
         for algo in (a for a in ALGOS if has_budget(setup, a)):  # every set-up's runs, not only this call's
             steps, hp = BUDGETS[setup][algo]
             walls = r["algorithms"].get(algo, {}).get("train_wall_s", [])
+            earlier = r.get("earlier", {})
+            wall = f"{np.mean(walls):.0f}" if walls else "not finished"
+            if not walls and algo in earlier.get("algorithms", {}):
+                wall = f"earlier runs (git {earlier['git']})"
             lines.append(
                 f"| {setup} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
-                f"{json.dumps(hp) if hp else '-'} | {np.mean(walls):.0f} |"
-                if walls
-                else f"| {setup} | {LABEL[algo]} | {round(steps * args.budget_scale):,} | "
-                f"{json.dumps(hp) if hp else '-'} | not finished |"
+                f"{json.dumps(hp) if hp else '-'} | {wall} |"
             )
     for setup, r in results["setups"].items():
         refs = results["references"][setup]
@@ -285,6 +286,14 @@ def report(args: argparse.Namespace, results: dict[str, Any]) -> str:
             for x in names:
                 imp = r["algorithms"][x]["improvement"]
                 lines.append(f"| {LABEL[x]} | " + " | ".join("-" if x == y else ci(imp[y]) for y in names) + " |")
+        if "earlier" in r:
+            e = r["earlier"]
+            lines += ["", f"Earlier runs of the other algorithms, as the report of git {e['git']} gave them (before "
+                      "the committed records, on the code of that time; not recomputed against this report's "
+                      "references, and not in the tables above):", ""]  # fmt: skip
+            for algo, s in e["algorithms"].items():
+                vals = ", ".join(f"{t} {ci(v, f)}" for t, v in zip(e["tasks"], s["value_iqm"], strict=True))
+                lines.append(f"- {LABEL[algo]} ({s['runs']} runs), IQM: {vals}")
         lines += ["", f"![{setup}](learned_study_{setup}.png)"]
     return "\n".join(lines) + "\n"
 
@@ -412,6 +421,21 @@ def setups_of(results: dict[str, Any]) -> dict[str, Any]:
     return dict(results.get("setups", results.get("plants", {})))
 
 
+def earlier_runs(old: dict[str, Any], algos: set[str], git: str | None) -> dict[str, Any] | None:
+    """The algorithms of a set-up's last analysis (``old``) that this one has no runs of, when that analysis was
+    carried over (runs from before the records): their numbers as they were reported (``"git"``, ``"tasks"``,
+    ``"algorithms"``: each one's ``runs`` and ``value_iqm``), so that re-running one algorithm of such a set-up
+    does not drop the others from the report. Already carried ``"earlier"`` runs stay; None if nothing is left."""
+    kept = dict(old.get("earlier", {}).get("algorithms", {}))
+    if "carried_from" in old:
+        kept |= {a: v for a, v in old.get("algorithms", {}).items()}
+    kept = {a: {"runs": v["runs"], "value_iqm": v["value_iqm"]} for a, v in kept.items() if a not in algos}
+    if not kept:
+        return None
+    origin = old.get("earlier", {}).get("git", old.get("carried_from", old.get("git", git)))
+    return {"git": origin, "tasks": old.get("earlier", {}).get("tasks", old.get("tasks", [])), "algorithms": kept}
+
+
 def report_all(args: argparse.Namespace) -> dict[str, Any]:
     """Evaluate every finished run of ``args.setups`` (:func:`collect`) and the references, analyse them, and write
     ``learned_study.{json,md}`` and the figures to ``args.out``; set-ups without runs carry their last report's
@@ -444,6 +468,9 @@ def report_all(args: argparse.Namespace) -> dict[str, Any]:
         refs = evaluate_references(args.records, setup)
         results["references"][setup] = refs
         results["setups"][setup] = analyse(setup, refs, runs, args.reps) | {"git": results["git"]}
+        earlier = earlier_runs(old, set(runs), previous.get("git"))
+        if earlier:
+            results["setups"][setup]["earlier"] = earlier
         for line in targets(setup, results["setups"][setup], refs):
             print(line, flush=True)
     for setup in before:  # set-ups this call leaves out (``--setups``) keep the last report's
