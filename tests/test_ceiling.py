@@ -231,6 +231,28 @@ def test_fractions_of_the_ceiling(tmp_path):
     assert "| zero" not in md
 
 
+def test_the_recipes_records_are_the_ceiling_tasks_episodes():
+    """A recipe's record of a ceiling task (``RECORD_TASK``) holds the benchmark's episodes: the same configuration
+    but for what the agents observe besides (``estimate``, ``room_sensor``: the plant never sees them), the same
+    seeds in the same order, the same length; so its values line up with the leaderboard's, seed by seed (the same
+    rope and disturbance; with ``room_sensor`` the room's readings draw noise too, so the sway sensors' noise is
+    another realisation)."""
+    import inspect
+
+    from ropesway_gym.envs.rope_sway_vector import RopeSwayVectorEnv
+    from ropesway_gym.experiments import study
+    from ropesway_gym.experiments.bench import BENCH
+
+    for task, recipes in ceiling.RECIPES.items():
+        b = BENCH[task]
+        for setup in recipes:
+            config, steps, seeds = study.test_tasks(setup)[ceiling.RECORD_TASK.get(task, task)]
+            seen = {"estimate": False, "estimate_scale": "metres", "room_sensor": False}
+            assert config.replace(**seen) == b.task.config, (task, setup)
+            episode = steps or inspect.signature(RopeSwayVectorEnv).parameters["max_episode_steps"].default
+            assert seeds == list(b.seeds("test")) and episode == b.task.steps, (task, setup)
+
+
 def test_a_cut_off_run_resumes_from_its_finished_episodes(tmp_path, monkeypatch):
     """Each finished episode goes to the store as it ends; run again, the stored ones are read, not run, and a
     changed setting (here the horizon) is a different episode."""

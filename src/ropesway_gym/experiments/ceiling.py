@@ -1264,7 +1264,12 @@ def default_modes(task_name: str) -> int:
 
 #: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
 RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search", "decay_clone_final", "decay_estimate_final"),
-           "wind_1200s": ("wind_clone_long", "wind_clone_final")}  # fmt: skip
+           "wind_1200s": ("wind_clone_long", "wind_clone_final"),
+           "paper_disturbed": ("paper", "paper_room")}  # fmt: skip
+#: The name a ceiling task's episodes have in the learned study's records, where it differs (the study's ``paper``
+#: set-ups test on the ``disturbed_random`` scenario at the benchmark's seeds and configuration,
+#: ``tests/test_ceiling.py``).
+RECORD_TASK = {"paper_disturbed": "disturbed_random"}
 
 
 def fractions(results: Sequence[dict[str, Any]], board: dict[str, Any], records: Path | None = None) -> list[str]:
@@ -1303,10 +1308,11 @@ def _fractions(res: dict[str, Any], task: dict[str, Any], records: Path | None) 
     for folder in folders:
         recipe = folder.name
         for f in sorted(folder.glob("*/s*.json")):
-            rec = json.loads(f.read_text())["tests"].get(name)
+            rec = json.loads(f.read_text())["tests"].get(RECORD_TASK.get(name, name))
             if rec:
                 label = f"{recipe} {f.parent.name} {f.stem} (learned study)"
                 rows.append((label, pick(rec["value"]), pick(rec["damping"]), ""))
+                per_seed[label] = [rec["value"][i] for i in on]
     seeds = ", ".join(str(test[i]) for i in on)
     where = "all test seeds" if decay else f"seed{'s' if len(on) > 1 else ''} {seeds}"
     head = (
