@@ -1265,7 +1265,7 @@ def default_modes(task_name: str) -> int:
 #: The learned study's set-ups whose runs are set against the ceiling: the recipes of each task (issue 30).
 RECIPES = {"decay_1m": ("decay_clone_long", "decay_clone_search", "decay_clone_final", "decay_estimate_final"),
            "wind_1200s": ("wind_clone_long", "wind_clone_final"),
-           "paper_disturbed": ("paper", "paper_room")}  # fmt: skip
+           "paper_disturbed": ("paper", "paper_room", "paper_decay_rate")}  # fmt: skip
 #: The name a ceiling task's episodes have in the learned study's records, where it differs (the study's ``paper``
 #: set-ups test on the ``disturbed_random`` scenario at the benchmark's seeds and configuration,
 #: ``tests/test_ceiling.py``).

@@ -101,6 +101,7 @@ SETUPS = (
     "decay_estimate", "decay_residual", "decay_long", "decay_residual_long", "decay_residual_gamma",
     "decay_clone", "decay_clone_episode", "decay_clone_amplitude", "decay_clone_long", "wind_clone_long",
     "decay_clone_search", "decay_clone_final", "wind_clone_final", "decay_estimate_final", "paper_room",
+    "paper_decay_rate",
 )  # fmt: skip
 #: The set-ups scored on the task ``decay_1m`` (its test episodes and references; each variant's training in
 #: :data:`TASK_SETUP_KWARGS`, :data:`BUDGETS` and :data:`TRAIN_ON`).
@@ -116,7 +117,7 @@ WIND_SETUPS = ("wind", "wind_estimate", "wind_clone_long", "wind_clone_final")
 #: kwargs their test episodes add to the scenario.
 SCENARIO_SETUPS: dict[str, dict[str, Any]] = {
     "paper": {}, "building": {}, "building_converged": {"plant": "converged"}, "building_variants": {},
-    "car_trip": {}, "paper_room": {"room_sensor": True},
+    "car_trip": {}, "paper_room": {"room_sensor": True}, "paper_decay_rate": {},
 }  # fmt: skip
 #: Set-ups scored on tasks of ``ropesway_gym.evaluation.tasks`` (each by its own metric), and their tasks: the first
 #: is the one
@@ -176,6 +177,7 @@ for _setup in (
     "wind",
     "wind_estimate",
     "paper_room",
+    "paper_decay_rate",
 ):
     BUDGETS[_setup] = BUDGETS["paper"]
 #: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
@@ -319,6 +321,12 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     #: does knowing the disturbance as it acts close the gap to the ceiling (issue 30; the ceiling told a zero
     #: forecast is 1% below the best passive damper, told the motion to come 36%)?
     "paper_room": {"scenario": "random", "room_sensor": True},
+    #: ``paper_decay_rate``: ``paper`` rewarded by the energy's decay rate (``reward="decay_rate"``, as the wind
+    #: set-ups): its discounted return is the start's log energy less a discounted mean of the log energy over the
+    #: episode, so every episode counts by its relative reduction. Minus the energy weighs an episode by its sway squared: a gust episode of
+    #: ``disturbed_random`` (0.19 m under the best passive damper) a quarter of a harmonic one (0.38 m), and every
+    #: ``paper`` run is worse than passive on the gusts.
+    "paper_decay_rate": {"scenario": "random", "reward": "decay_rate"},
     "building": {"scenario": "building_random", **RANDOMISED},
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
     "building_variants": {"scenario": "building_random", **RANDOMISED, "rope_variants": ROPES_TRAIN},
@@ -467,7 +475,8 @@ VARIANT_TESTS = {"building_random_ropes": (1_800_000, 20), **BUILDING_TESTS}
 SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
           "building_converged": (BUILDING_TESTS, "building_random"),
           "building_variants": (VARIANT_TESTS, "building_random_ropes"),
-          "car_trip": (CAR_TESTS, "car_trip"), "paper_room": (PAPER_TESTS, "disturbed_random")}  # fmt: skip
+          "car_trip": (CAR_TESTS, "car_trip"), "paper_room": (PAPER_TESTS, "disturbed_random"),
+          "paper_decay_rate": (PAPER_TESTS, "disturbed_random")}  # fmt: skip
 #: Test tasks that are not a scenario alone: name -> env kwargs (a task's name is otherwise its scenario).
 TASK_KWARGS: dict[str, dict[str, Any]] = {
     "building_random_ropes": {"scenario": "building_random", "rope_variants": ROPES_TEST},
@@ -489,8 +498,9 @@ EVAL_VERSION = 1
 #: compete for ``RopeSway-DecayLong-v0_1``, the family they train on, and ``wind_clone_final`` (the wind search's),
 #: which competes with ``wind_estimate``'s runs for ``RopeSway-WindEstimate-v0_1``.
 RECIPES_OF_RECORD = ("decay_clone_search", "decay_clone_final", "wind_clone_final")
-#: ``paper_room`` is a diagnosis of the paper plant's target, on an observation no registered id has.
-NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", "paper_room",
+#: ``paper_room`` and ``paper_decay_rate`` are diagnoses of the paper plant's target, on an observation or a reward
+#: no registered id has.
+NOT_SHIPPED = ("decay_residual", "decay_residual_long", "decay_residual_gamma", "paper_room", "paper_decay_rate",
                *(s for s in INIT_FROM if s not in RECIPES_OF_RECORD))  # fmt: skip
 
 

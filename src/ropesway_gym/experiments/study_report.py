@@ -403,6 +403,7 @@ TITLE = {
     "(trial 35)",
     "paper": "2-mode paper plant, held-out scenarios",
     "paper_room": "as paper, the agents observing the machine room's displacement too",
+    "paper_decay_rate": "as paper, rewarded by the energy's decay rate",
     "building": "2-mode paper plant, building families",
     "building_converged": "converged plant, building families",
     "building_variants": "2-mode paper plant, building families, 16 ropes: other floors, rope damping, car mass",
