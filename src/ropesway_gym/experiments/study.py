@@ -323,9 +323,9 @@ TRAIN_ON: dict[str, dict[str, Any]] = {
     "paper_room": {"scenario": "random", "room_sensor": True},
     #: ``paper_decay_rate``: ``paper`` rewarded by the energy's decay rate (``reward="decay_rate"``, as the wind
     #: set-ups): its discounted return is the start's log energy less a discounted mean of the log energy over the
-    #: episode, so every episode counts by its relative reduction. Minus the energy weighs an episode by its sway squared: a gust episode of
-    #: ``disturbed_random`` (0.19 m under the best passive damper) a quarter of a harmonic one (0.38 m), and every
-    #: ``paper`` run is worse than passive on the gusts.
+    #: episode, so every episode counts by its relative reduction. Minus the energy weighs an episode by its sway
+    #: squared: a gust episode of ``disturbed_random`` (0.19 m under the best passive damper) a quarter of a harmonic
+    #: one (0.38 m), and every ``paper`` run is worse than passive on the gusts.
     "paper_decay_rate": {"scenario": "random", "reward": "decay_rate"},
     "building": {"scenario": "building_random", **RANDOMISED},
     "building_converged": {"plant": "converged", "scenario": "building_random", **RANDOMISED},
