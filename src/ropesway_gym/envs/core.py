@@ -272,13 +272,13 @@ class RopeSwayCore:
             body = np.concatenate([body, kin[:, :1] / self.params.H, kin[:, 1:2] / SPEED_SCALE], axis=1)
         if c.room_sensor:  # f1 at the decision's end, read with the sway sensors' noise
             f1 = self.plant.disturbances.grid(self.plant.t, 1, 0.0, _NOW)[sel, 0, 0]
-            r = f1 + scale_noise(u[:, -1], c.noise, c.noise_level if level is None else level[:, 0])
+            reading = f1 + scale_noise(u[:, -1], c.noise, c.noise_level if level is None else level[:, 0])
             rh = self.room_history
             if fill:
-                rh[sel] = r[:, None]
+                rh[sel] = reading[:, None]
             else:
                 rh[sel, :-1] = rh[sel, 1:]
-                rh[sel, -1] = r
+                rh[sel, -1] = reading
             room = np.clip(rh[sel], -c.max_sway, c.max_sway)
         n_f = self.n_features
         if self.features is not None:  # the observer reads what the observation holds: float32, clipped
