@@ -47,7 +47,8 @@ def test_the_room_readings_carry_the_sensors_noise() -> None:
     same seed gives the same readings."""
     cfg = EnvConfig(scenario="disturbed_random", room_sensor=True)
     envs = [RopeSwayVectorEnv(num_envs=3, max_episode_steps=100, config=cfg) for _ in range(2)]
-    obs = [e.reset(seed=4)[0] for e in envs]
+    for e in envs:
+        e.reset(seed=4)
     errors = []
     for _ in range(50):
         steps = [e.step(np.zeros((3, 1), np.float32)) for e in envs]

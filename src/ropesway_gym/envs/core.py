@@ -271,7 +271,7 @@ class RopeSwayCore:
             kin = self.plant.kinematics()[sel]  # type: ignore[union-attr]
             body = np.concatenate([body, kin[:, :1] / self.params.H, kin[:, 1:2] / SPEED_SCALE], axis=1)
         if c.room_sensor:  # f1 at the decision's end, read with the sway sensors' noise
-            f1 = self.plant.disturbances.grid(self.plant.t, 1, 0.0, _NOW)[sel, 0, 0]
+            f1 = self._f1()[sel]
             reading = f1 + scale_noise(u[:, -1], c.noise, c.noise_level if level is None else level[:, 0])
             rh = self.room_history
             if fill:
@@ -336,9 +336,14 @@ class RopeSwayCore:
             "damping": self.last_U.copy(),
             "damping_cmd": self.U_cmd.copy(),
             "energy": plant.energy() if energy is None else energy,
-            "f1": plant.disturbances.grid(plant.t, 1, 0.0, _NOW)[:, 0, 0],
+            "f1": self._f1(),
             "numerical_blowup": blowup,
         }
+
+    def _f1(self) -> Array:
+        """Each rope's machine-room displacement ``f1`` now (m, eq. BC1; a static car's plant)."""
+        assert isinstance(self.plant, BatchPlant)
+        return self.plant.disturbances.grid(self.plant.t, 1, 0.0, _NOW)[:, 0, 0]
 
 
 def spaces(core: RopeSwayCore) -> tuple[Any, Any]:

@@ -169,16 +169,8 @@ BUDGETS: dict[str, dict[str, tuple[int, dict[str, Any]]]] = {
         "tqc": (120_000, OFF_POLICY),
     },
 }
-for _setup in (
-    "building",
-    "building_converged",
-    "building_variants",
-    "car_trip",
-    "wind",
-    "wind_estimate",
-    "paper_room",
-    "paper_decay_rate",
-):
+for _setup in ("building", "building_converged", "building_variants", "car_trip", "wind", "wind_estimate",
+               "paper_room", "paper_decay_rate"):  # fmt: skip
     BUDGETS[_setup] = BUDGETS["paper"]
 #: ``decay_estimate``: the on-policy runs' budgets raised to the ~6 min per run of the rule above. On decay_1m's
 #: budgets (first study, git b0cd76d) its RecurrentPPO runs took ~2 min (106-123 s) and its PPO runs 2-6 min against
@@ -475,8 +467,8 @@ VARIANT_TESTS = {"building_random_ropes": (1_800_000, 20), **BUILDING_TESTS}
 SUITES = {"paper": (PAPER_TESTS, "disturbed_random"), "building": (BUILDING_TESTS, "building_random"),
           "building_converged": (BUILDING_TESTS, "building_random"),
           "building_variants": (VARIANT_TESTS, "building_random_ropes"),
-          "car_trip": (CAR_TESTS, "car_trip"), "paper_room": (PAPER_TESTS, "disturbed_random"),
-          "paper_decay_rate": (PAPER_TESTS, "disturbed_random")}  # fmt: skip
+          "car_trip": (CAR_TESTS, "car_trip")}  # fmt: skip
+SUITES["paper_room"] = SUITES["paper_decay_rate"] = SUITES["paper"]
 #: Test tasks that are not a scenario alone: name -> env kwargs (a task's name is otherwise its scenario).
 TASK_KWARGS: dict[str, dict[str, Any]] = {
     "building_random_ropes": {"scenario": "building_random", "rope_variants": ROPES_TEST},

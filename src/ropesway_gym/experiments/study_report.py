@@ -429,7 +429,7 @@ def earlier_runs(old: dict[str, Any], algos: set[str], git: str | None) -> dict[
     does not drop the others from the report. Already carried ``"earlier"`` runs stay; None if nothing is left."""
     kept = dict(old.get("earlier", {}).get("algorithms", {}))
     if "carried_from" in old:
-        kept |= {a: v for a, v in old.get("algorithms", {}).items()}
+        kept |= old.get("algorithms", {})
     kept = {a: {"runs": v["runs"], "value_iqm": v["value_iqm"]} for a, v in kept.items() if a not in algos}
     if not kept:
         return None
